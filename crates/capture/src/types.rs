@@ -1,0 +1,281 @@
+//! The in-memory capture: images + per-image light + camera + per-pixel geometry.
+//!
+//! Invariants (checked by [`Capture::validate`], which every reader calls):
+//! - every image and every geometry plane has `width × height` pixels, row-major, row 0 at the top;
+//! - pixel values are finite, linear radiance (already divided by the light intensity only if the
+//!   reader says so: see [`Light::intensity`]);
+//! - normals inside the mask are unit length (within 1e-3) and finite;
+//! - the mask selects at least one pixel.
+
+use refshare_core::{Error, Result, Vec3};
+use std::path::PathBuf;
+
+/// Where a light is.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase")]
+pub enum LightKind {
+    /// A distant light; `direction` is the unit vector *towards* the light.
+    Directional {
+        /// Unit vector from the surface towards the light.
+        direction: Vec3,
+    },
+    /// A point light at `position` (world units); irradiance falls off as `1/d²`.
+    Point {
+        /// World position of the light.
+        position: Vec3,
+    },
+}
+
+/// One light: where it is and its RGB intensity (irradiance at normal incidence for a directional
+/// light, radiant intensity for a point light).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Light {
+    /// Position or direction.
+    #[serde(flatten)]
+    pub kind: LightKind,
+    /// RGB intensity, each channel > 0.
+    pub intensity: [f32; 3],
+}
+
+impl Light {
+    /// A directional light of the given unit direction and RGB intensity.
+    pub fn directional(direction: Vec3, intensity: [f32; 3]) -> Light {
+        Light { kind: LightKind::Directional { direction }, intensity }
+    }
+
+    /// Unit direction from the surface point `p` towards the light, and the irradiance scale
+    /// (1 for directional lights, `1/d²` for point lights).
+    pub fn towards(&self, p: Vec3) -> (Vec3, f64) {
+        match self.kind {
+            LightKind::Directional { direction } => (direction, 1.0),
+            LightKind::Point { position } => {
+                let d = position - p;
+                let d2 = d.dot(d).max(1e-300);
+                (d / d2.sqrt(), 1.0 / d2)
+            }
+        }
+    }
+}
+
+/// The camera that took every image of a capture (one fixed view per capture).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase")]
+pub enum Camera {
+    /// Orthographic; `direction` is the unit vector from the scene *towards* the camera
+    /// (canonical: `+z`).
+    Orthographic {
+        /// Unit vector towards the camera.
+        direction: Vec3,
+    },
+    /// Pinhole camera at `position`; the view direction at a surface point is towards it.
+    Perspective {
+        /// Centre of projection, world units.
+        position: Vec3,
+    },
+}
+
+impl Camera {
+    /// The canonical camera: orthographic, on `+z` looking down `−z`.
+    pub const CANONICAL: Camera = Camera::Orthographic { direction: Vec3::Z };
+
+    /// Unit direction from surface point `p` towards the camera.
+    pub fn towards(&self, p: Vec3) -> Vec3 {
+        match *self {
+            Camera::Orthographic { direction } => direction,
+            Camera::Perspective { position } => (position - p).try_normalize().unwrap_or(Vec3::Z),
+        }
+    }
+}
+
+/// Per-pixel geometry of the object as seen by the capture's camera. All planes `width × height`,
+/// row-major, row 0 at the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Geometry {
+    /// Image width in pixels.
+    pub width: usize,
+    /// Image height in pixels.
+    pub height: usize,
+    /// True where the pixel sees the object.
+    pub mask: Vec<bool>,
+    /// Unit outward normals (world frame); meaningful inside the mask.
+    pub normal: Vec<[f32; 3]>,
+    /// World positions; meaningful inside the mask. For an orthographic height field without
+    /// depth, `z` may be 0: only point lights and perspective cameras read positions.
+    pub position: Vec<[f32; 3]>,
+    /// Surface coordinates `(x, y)` in `[0, 1]²`.
+    pub surface: Vec<[f32; 2]>,
+}
+
+impl Geometry {
+    /// Number of pixels (`width × height`).
+    pub fn len(&self) -> usize {
+        self.width * self.height
+    }
+    /// True when the image has no pixels.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Number of pixels inside the mask.
+    pub fn mask_count(&self) -> usize {
+        self.mask.iter().filter(|&&m| m).count()
+    }
+    /// Surface coordinates of an orthographic height field: pixel centres scaled to `[0, 1]²`,
+    /// `x` to the right, `y` *up* (row 0 is `y = 1`).
+    pub fn image_plane_surface(width: usize, height: usize) -> Vec<[f32; 2]> {
+        let mut s = Vec::with_capacity(width * height);
+        for r in 0..height {
+            for c in 0..width {
+                let x = (c as f32 + 0.5) / width as f32;
+                let y = 1.0 - (r as f32 + 0.5) / height as f32;
+                s.push([x, y]);
+            }
+        }
+        s
+    }
+}
+
+/// Whether an image of a capture is meant for fitting, for testing, or neither said.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ImageRole {
+    /// Marked as a fitting input.
+    Input,
+    /// Marked as a held-out test image.
+    Test,
+    /// Not marked (e.g. a DiLiGenT capture): the command line chooses.
+    #[default]
+    Unmarked,
+}
+
+/// One image of a capture and the light it was taken under.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaptureImage {
+    /// Name (file name without directory, e.g. `001.png` or `input-03.exr`), used by `--inputs`.
+    pub name: String,
+    /// Where it was read from (for error messages); empty for in-memory captures.
+    pub path: PathBuf,
+    /// Input, test, or unmarked.
+    pub role: ImageRole,
+    /// The light.
+    pub light: Light,
+    /// Linear RGB radiance, row-major, row 0 at the top, `width × height`.
+    pub pixels: Vec<[f32; 3]>,
+    /// Per-channel value at or above which a pixel is saturated (`None`: never saturated, as in
+    /// synthetic f32 data). In the same units as `pixels`.
+    pub saturation: Option<[f32; 3]>,
+}
+
+/// A capture: one camera, per-pixel geometry, and images under known lights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Capture {
+    /// Where it was read from (directory), for messages and provenance.
+    pub source: PathBuf,
+    /// The camera.
+    pub camera: Camera,
+    /// Per-pixel geometry.
+    pub geometry: Geometry,
+    /// The images.
+    pub images: Vec<CaptureImage>,
+}
+
+impl Capture {
+    /// Image width.
+    pub fn width(&self) -> usize {
+        self.geometry.width
+    }
+    /// Image height.
+    pub fn height(&self) -> usize {
+        self.geometry.height
+    }
+    /// Index of the image called `name`.
+    pub fn find_image(&self, name: &str) -> Option<usize> {
+        self.images.iter().position(|im| im.name == name)
+    }
+    /// Indices of the images with the given role.
+    pub fn with_role(&self, role: ImageRole) -> Vec<usize> {
+        (0..self.images.len()).filter(|&i| self.images[i].role == role).collect()
+    }
+
+    /// Check the invariants listed in the module documentation; errors name the file or field.
+    pub fn validate(&self) -> Result<()> {
+        let g = &self.geometry;
+        let n = g.len();
+        let src = &self.source;
+        if n == 0 {
+            return Err(Error::format(src, "the capture has zero-size images"));
+        }
+        for (plane, len) in [
+            ("mask", g.mask.len()),
+            ("normal", g.normal.len()),
+            ("position", g.position.len()),
+            ("surface", g.surface.len()),
+        ] {
+            if len != n {
+                return Err(Error::format(
+                    src,
+                    format!("{plane} map has {len} pixels, expected {}x{} = {n}", g.width, g.height),
+                ));
+            }
+        }
+        if g.mask_count() == 0 {
+            return Err(Error::format(src, "the mask is empty: no pixel sees the object"));
+        }
+        for (i, (&m, nrm)) in g.mask.iter().zip(&g.normal).enumerate() {
+            if !m {
+                continue;
+            }
+            let len = Vec3::from_f32(*nrm).length();
+            if !(len.is_finite() && (len - 1.0).abs() < 1e-3) {
+                return Err(Error::format(
+                    src,
+                    format!(
+                        "normal at pixel (row {}, column {}) has length {len:.4}, expected unit length",
+                        i / g.width,
+                        i % g.width
+                    ),
+                ));
+            }
+        }
+        if self.images.is_empty() {
+            return Err(Error::format(src, "the capture has no images"));
+        }
+        for im in &self.images {
+            let at = if im.path.as_os_str().is_empty() { src.join(&im.name) } else { im.path.clone() };
+            if im.pixels.len() != n {
+                return Err(Error::format(
+                    &at,
+                    format!("image has {} pixels, expected {}x{} = {n}", im.pixels.len(), g.width, g.height),
+                ));
+            }
+            if let Some(i) = im.pixels.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+                return Err(Error::format(
+                    &at,
+                    format!("non-finite pixel value at (row {}, column {})", i / g.width, i % g.width),
+                ));
+            }
+            if !im.light.intensity.iter().all(|&c| c.is_finite() && c > 0.0) {
+                return Err(Error::format(
+                    &at,
+                    format!("light intensity {:?} must be finite and > 0", im.light.intensity),
+                ));
+            }
+            match im.light.kind {
+                LightKind::Directional { direction } => {
+                    let len = direction.length();
+                    if !(len.is_finite() && (len - 1.0).abs() < 1e-3) {
+                        return Err(Error::format(
+                            &at,
+                            format!("light direction has length {len:.4}, expected unit length"),
+                        ));
+                    }
+                }
+                LightKind::Point { position } => {
+                    if !position.is_finite() {
+                        return Err(Error::format(&at, "point light position is not finite"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,8 @@
+//! One module per subcommand: its clap arguments and its `run`.
+
+pub mod demo;
+pub mod eval;
+pub mod fit;
+pub mod info;
+pub mod render;
+pub mod synth;

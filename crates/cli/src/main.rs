@@ -1,0 +1,49 @@
+//! The `refshare` command-line tool: parses, calls the library, prints. No modelling lives here.
+
+mod cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// refshare: reflectance sharing — appearance capture from a sparse set of images.
+#[derive(Parser)]
+#[command(name = "refshare", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate a synthetic capture (PROTOCOL.md scenes S1, S2).
+    Synth(cmd::synth::Args),
+    /// Fit a reflectance model to a capture.
+    Fit(cmd::fit::Args),
+    /// Render a model under new lights or views.
+    Render(cmd::render::Args),
+    /// Measure a model's error against a capture's images.
+    Eval(cmd::eval::Args),
+    /// Describe a model file.
+    Info(cmd::info::Args),
+    /// The main job on the built-in default scene: S2, 5 inputs, 40 test lights.
+    Demo(cmd::demo::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Synth(a) => cmd::synth::run(a),
+        Command::Fit(a) => cmd::fit::run(a),
+        Command::Render(a) => cmd::render::run(a),
+        Command::Eval(a) => cmd::eval::run(a),
+        Command::Info(a) => cmd::info::run(a),
+        Command::Demo(a) => cmd::demo::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,18 @@
+//! Foundations of refshare that know nothing of images or of RBFs.
+//!
+//! - [`error`]: the one error type of the refshare library.
+//! - [`math`]: a small `f64` 3-vector and orthonormal frames.
+//! - [`angles`]: Rusinkiewicz halfway/difference angles and the paper's `(u, v, w)` map.
+//! - [`reflectance`]: the [`Reflectance`] trait every model (analytic, measured, fitted) implements.
+//! - [`models`]: the reference reflectance models (Lambertian, Oren–Nayar, Cook–Torrance, Ward,
+//!   Lafortune, the measured MERL materials through their neural fits) and spatially varying versions.
+
+pub mod angles;
+pub mod error;
+pub mod math;
+pub mod models;
+pub mod reflectance;
+
+pub use error::{Error, Result};
+pub use math::{Frame, Vec3};
+pub use reflectance::{Reflectance, ShadingPoint};

@@ -1,0 +1,1 @@
+//! Reference reflectance models. (Being written.)

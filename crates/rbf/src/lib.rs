@@ -1,0 +1,1 @@
+//! Linear-kernel RBF interpolation (being written).

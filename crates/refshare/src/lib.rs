@@ -1,0 +1,23 @@
+//! refshare: reflectance sharing — image-based appearance capture from a sparse set of images.
+//!
+//! Layers (each knows only those below it; see ARCHITECTURE.md):
+//! - [`render`]: any [`Reflectance`] + camera + geometry + lights → radiance images.
+//! - [`synth`]: the synthetic scenes S1 and S2 of PROTOCOL.md.
+//! - [`samples`]: reflectance samples `(x, y, u, v, w) → f` from a capture.
+//! - [`sharing`]: the reflectance-sharing estimators (homogeneous, spatial, albedo, dichromatic,
+//!   single image, regions) on top of `refshare-rbf`.
+//! - [`baselines`]: Lambertian, parametric (Ward, Cook–Torrance, Lafortune) and no-sharing fits.
+//! - [`model_file`]: the versioned, Python-readable model file.
+//! - [`eval`]: error metrics (relative RMS radiance error, PSNR) and error maps.
+
+pub mod baselines;
+pub mod eval;
+pub mod model_file;
+pub mod render;
+pub mod samples;
+pub mod sharing;
+pub mod synth;
+
+pub use refshare_capture as capture;
+pub use refshare_core as core;
+pub use refshare_core::{Error, Reflectance, Result, ShadingPoint};
