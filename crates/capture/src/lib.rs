@@ -9,10 +9,14 @@
 //! - [`manifest`]: refshare's own capture directory (`capture.json` + images).
 //! - [`diligent`]: DiLiGenT's photometric-stereo layout.
 
+pub mod checks;
 pub mod diligent;
 pub mod fsutil;
 pub mod image_io;
 pub mod manifest;
 pub mod types;
+
+#[cfg(test)]
+mod test_support;
 
 pub use types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light, LightKind};

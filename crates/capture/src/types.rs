@@ -119,6 +119,20 @@ impl Geometry {
     pub fn mask_count(&self) -> usize {
         self.mask.iter().filter(|&&m| m).count()
     }
+    /// World positions of an orthographic image plane when no depth is known: pixel centres at a
+    /// pitch of `1 / max(width, height)` (so aspect is kept), `x` to the right, `y` *up* (row 0 at
+    /// the top has the largest `y`), `z = 0`. Only point lights and perspective cameras read
+    /// positions, so this is enough for directional lights with an orthographic camera.
+    pub fn image_plane_position(width: usize, height: usize) -> Vec<[f32; 3]> {
+        let pitch = 1.0 / width.max(height).max(1) as f32;
+        let mut p = Vec::with_capacity(width * height);
+        for r in 0..height {
+            for c in 0..width {
+                p.push([(c as f32 + 0.5) * pitch, (height as f32 - r as f32 - 0.5) * pitch, 0.0]);
+            }
+        }
+        p
+    }
     /// Surface coordinates of an orthographic height field: pixel centres scaled to `[0, 1]²`,
     /// `x` to the right, `y` *up* (row 0 is `y = 1`).
     pub fn image_plane_surface(width: usize, height: usize) -> Vec<[f32; 2]> {

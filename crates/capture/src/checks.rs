@@ -1,0 +1,64 @@
+//! Checks every capture reader runs after [`Capture::validate`]: the images must be usable for
+//! fitting, not only well-formed.
+//!
+//! Rules (documented in docs/capture-format.md):
+//! - *all-dark*: an image in which no pixel inside the mask has any channel > 0 is an error;
+//! - *all-saturated*: an image with a saturation level in which every pixel inside the mask has a
+//!   channel at or above it is an error;
+//! - *below the horizon*: an image whose light has `n · l ≤ 0` at every pixel inside the mask
+//!   (for a directional light with the canonical camera and a visible surface, this is what a
+//!   light with `z ≤ 0` does to a surface that faces the camera) is an error.
+//!
+//! Each error names the image's file and the problem.
+
+use crate::types::Capture;
+use refshare_core::{Error, Result, Vec3};
+use std::path::PathBuf;
+
+/// Where an image of `capture` came from, for messages.
+pub(crate) fn image_path(capture: &Capture, index: usize) -> PathBuf {
+    let im = &capture.images[index];
+    if im.path.as_os_str().is_empty() {
+        capture.source.join(&im.name)
+    } else {
+        im.path.clone()
+    }
+}
+
+/// Run the usability checks listed in the module documentation on every image.
+pub fn check_images_usable(capture: &Capture) -> Result<()> {
+    let g = &capture.geometry;
+    for (index, im) in capture.images.iter().enumerate() {
+        let inside = || g.mask.iter().zip(&im.pixels).filter(|(&m, _)| m).map(|(_, p)| p);
+        if !inside().any(|p| p.iter().any(|&c| c > 0.0)) {
+            return Err(Error::format(
+                image_path(capture, index),
+                "image is all dark: no pixel inside the mask is brighter than 0",
+            ));
+        }
+        if let Some(level) = im.saturation {
+            if inside().all(|p| (0..3).any(|c| p[c] >= level[c])) {
+                return Err(Error::format(
+                    image_path(capture, index),
+                    format!("image is saturated at every pixel inside the mask (saturation level {level:?})"),
+                ));
+            }
+        }
+        let lit = g.mask.iter().zip(&g.normal).zip(&g.position).any(|((&m, n), p)| {
+            m && {
+                let (l, _) = im.light.towards(Vec3::from_f32(*p));
+                Vec3::from_f32(*n).dot(l) > 0.0
+            }
+        });
+        if !lit {
+            return Err(Error::format(
+                image_path(capture, index),
+                format!(
+                    "light {:?} is below the horizon of every normal inside the mask (n·l ≤ 0 everywhere)",
+                    im.light.kind
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
