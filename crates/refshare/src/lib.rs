@@ -9,9 +9,11 @@
 //! - [`baselines`]: Lambertian, parametric (Ward, Cook–Torrance, Lafortune) and no-sharing fits.
 //! - [`model_file`]: the versioned, Python-readable model file.
 //! - [`eval`]: error metrics (relative RMS radiance error, PSNR) and error maps.
+//! - [`figures`]: picture grids, error maps and line plots as PNG, with an embedded font.
 
 pub mod baselines;
 pub mod eval;
+pub mod figures;
 pub mod model_file;
 pub mod render;
 pub mod samples;

@@ -1,0 +1,133 @@
+//! Turning linear radiance and error magnitudes into 8-bit colours: the sRGB preview tone curve,
+//! the viridis colormap (perceptually uniform, readable in grey and by colour-blind readers), and
+//! error maps `|Î − I| / scale` with a matching colour bar.
+
+use super::canvas::{Canvas, Rgb8, BLACK};
+
+/// Linear value → 8-bit sRGB (IEC 61966-2-1 transfer curve), clamped to `[0, 1]` first.
+pub fn linear_to_srgb8(v: f32) -> u8 {
+    let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+    let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0 + 0.5) as u8
+}
+
+/// A linear radiance image → 8-bit sRGB preview, multiplied by `exposure` before the tone curve.
+pub fn preview(pixels: &[[f32; 3]], exposure: f32) -> Vec<Rgb8> {
+    pixels.iter().map(|p| p.map(|c| linear_to_srgb8(c * exposure))).collect()
+}
+
+/// Viridis at `t ∈ [0, 1]` (clamped), from a degree-6 polynomial fit to the matplotlib table
+/// (Matt Zucker's fit; max error well under one 8-bit step for our purposes).
+pub fn viridis(t: f32) -> Rgb8 {
+    const C: [[f64; 3]; 7] = [
+        [0.277_727_327_223_417_7, 0.005_407_344_544_966_578, 0.334_099_805_335_306_1],
+        [0.105_093_043_108_577_4, 1.404_613_529_898_575, 1.384_590_162_594_685],
+        [-0.330_861_828_725_556_3, 0.214_847_559_468_213, 0.095_095_163_028_236_59],
+        [-4.634_230_498_983_486, -5.799_100_973_351_585, -19.332_440_956_279_87],
+        [6.228_269_936_347_081, 14.179_933_366_805_09, 56.690_552_600_681_05],
+        [4.776_384_997_670_288, -13.745_145_377_746_01, -65.353_032_633_372_34],
+        [-5.435_455_855_934_631, 4.645_852_612_178_535, 26.312_435_249_583_2],
+    ];
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) as f64 } else { 0.0 };
+    let mut out = [0u8; 3];
+    for (k, o) in out.iter_mut().enumerate() {
+        let v = C.iter().rev().fold(0.0, |acc, c| acc * t + c[k]);
+        *o = (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+    }
+    out
+}
+
+/// Per-pixel error magnitude: the RMS over the three channels of `predicted − truth`
+/// (0 outside `valid`).
+pub fn error_magnitude(predicted: &[[f32; 3]], truth: &[[f32; 3]], valid: &[bool]) -> Vec<f32> {
+    predicted
+        .iter()
+        .zip(truth)
+        .zip(valid)
+        .map(|((p, t), &ok)| {
+            if !ok {
+                return 0.0;
+            }
+            let s: f32 = (0..3).map(|c| (p[c] - t[c]) * (p[c] - t[c])).sum();
+            (s / 3.0).sqrt()
+        })
+        .collect()
+}
+
+/// An error map: viridis of `error / scale` inside `valid`, black outside. Choose one `scale`
+/// for a whole set of maps (e.g. [`max_error`] over all of them) so that they compare.
+pub fn error_map(error: &[f32], valid: &[bool], scale: f32) -> Vec<Rgb8> {
+    let inv = if scale > 0.0 && scale.is_finite() { 1.0 / scale } else { 0.0 };
+    error.iter().zip(valid).map(|(&e, &ok)| if ok { viridis(e * inv) } else { BLACK }).collect()
+}
+
+/// The largest finite value of several error magnitude images (0 when there is none).
+pub fn max_error<'a>(maps: impl IntoIterator<Item = &'a [f32]>) -> f32 {
+    maps.into_iter().flatten().copied().filter(|v| v.is_finite()).fold(0.0, f32::max)
+}
+
+/// Draw a vertical colour bar (`width × height`, bottom = 0, top = `scale`) at `(x, y)` with its
+/// end values written to the right of it.
+pub fn colour_bar(canvas: &mut Canvas, x: i64, y: i64, width: usize, height: usize, scale: f32, text: Rgb8) {
+    for r in 0..height {
+        let t = 1.0 - r as f32 / (height.max(2) - 1) as f32;
+        canvas.fill_rect(x, y + r as i64, width, 1, viridis(t));
+    }
+    canvas.stroke_rect(x - 1, y - 1, width + 2, height + 2, text);
+    let lx = x + width as i64 + 4;
+    canvas.text(lx, y, &super::format_number(scale as f64), 1, text);
+    canvas.text(lx, y + height as i64 - Canvas::text_height(1) as i64, "0", 1, text);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_curve_end_points_and_monotone() {
+        assert_eq!(linear_to_srgb8(0.0), 0);
+        assert_eq!(linear_to_srgb8(1.0), 255);
+        assert_eq!(linear_to_srgb8(7.0), 255);
+        assert_eq!(linear_to_srgb8(f32::NAN), 0);
+        // 18 % grey is about 118 in sRGB.
+        assert!((linear_to_srgb8(0.18) as i32 - 118).abs() <= 1);
+        let mut last = 0;
+        for i in 0..=1000 {
+            let v = linear_to_srgb8(i as f32 / 1000.0);
+            assert!(v >= last);
+            last = v;
+        }
+    }
+
+    #[test]
+    fn viridis_matches_matplotlib_end_points_and_brightens() {
+        // matplotlib: viridis(0) = (68, 1, 84), viridis(0.5) = (33, 145, 140), viridis(1) = (253, 231, 37).
+        for (t, want) in [(0.0, [68, 1, 84]), (0.5, [33, 145, 140]), (1.0, [253, 231, 37])] {
+            let got = viridis(t);
+            for k in 0..3 {
+                assert!((got[k] as i32 - want[k]).abs() <= 6, "viridis({t}) = {got:?}, want {want:?}");
+            }
+        }
+        let luma = |c: Rgb8| 0.2126 * c[0] as f64 + 0.7152 * c[1] as f64 + 0.0722 * c[2] as f64;
+        let mut last = -1.0;
+        for i in 0..=100 {
+            let l = luma(viridis(i as f32 / 100.0));
+            assert!(l > last - 0.5, "luminance drops at t = {}", i as f32 / 100.0);
+            last = l;
+        }
+    }
+
+    #[test]
+    fn error_map_scales_and_masks() {
+        let truth = [[1.0, 1.0, 1.0], [0.0, 0.0, 0.0], [2.0, 2.0, 2.0]];
+        let pred = [[1.0, 1.0, 1.0], [0.5, 0.5, 0.5], [3.0, 3.0, 3.0]];
+        let valid = [true, true, false];
+        let e = error_magnitude(&pred, &truth, &valid);
+        assert_eq!(e, vec![0.0, 0.5, 0.0]);
+        assert_eq!(max_error([e.as_slice()]), 0.5);
+        let m = error_map(&e, &valid, 0.5);
+        assert_eq!(m[0], viridis(0.0));
+        assert_eq!(m[1], viridis(1.0));
+        assert_eq!(m[2], BLACK);
+    }
+}
