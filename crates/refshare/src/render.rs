@@ -1,1 +1,168 @@
-//! (Being written.)
+//! The renderer: any [`Reflectance`] model + camera + per-pixel geometry + lights → linear radiance.
+//!
+//! For every masked pixel with surface point `p`, normal `n`, view `v = camera.towards(p)` and
+//! light `(l, s) = light.towards(p)` (`s` the irradiance scale, `1/d²` for point lights):
+//!
+//! ```text
+//! I_k = E_k · s · max(f_k(x, n, l, v), 0) · (n·l)      if n·l > 0, else 0
+//! ```
+//!
+//! Only *attached* shadows are modelled (`n·l ≤ 0`): the scenes this crate renders are convex (the
+//! synthetic sphere and hemisphere, a height field seen from the light's side), where no point
+//! shadows another. Unmasked pixels are 0. Negative BRDF values (an interpolant can undershoot)
+//! are unphysical and are clamped to 0 by default (PROTOCOL.md, pitfalls).
+//!
+//! The hot path is the model: pixels are grouped into tiles of [`RenderSettings::tile`] pixels,
+//! each tile calls [`Reflectance::eval_batch`] once (the RBF models evaluate a batch with SIMD),
+//! and tiles run in parallel on rayon's pool.
+
+use crate::{Reflectance, ShadingPoint};
+use rayon::prelude::*;
+use refshare_capture::{Camera, Geometry, Light};
+use refshare_core::Vec3;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// How to render.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Clamp negative BRDF values to 0 before shading (default `true`).
+    pub clamp_negative: bool,
+    /// Pixels per tile, i.e. per `eval_batch` call (default 4096; at least 1 is used).
+    pub tile: usize,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings { clamp_negative: true, tile: 4096 }
+    }
+}
+
+/// A progress callback: `(pixels done, pixels in total)`. Called from worker threads.
+pub type Progress<'a> = &'a (dyn Fn(usize, usize) + Sync);
+
+/// Render one image of `geometry` seen by `camera` under `light` with the default settings.
+/// Returns `width × height` RGB radiance values, row-major.
+pub fn render(
+    model: &dyn Reflectance,
+    camera: &Camera,
+    geometry: &Geometry,
+    light: &Light,
+    progress: Option<Progress<'_>>,
+) -> Vec<[f32; 3]> {
+    render_with(model, camera, geometry, light, &RenderSettings::default(), progress)
+}
+
+/// Render one image with explicit [`RenderSettings`]. See the module documentation for the formula.
+pub fn render_with(
+    model: &dyn Reflectance,
+    camera: &Camera,
+    geometry: &Geometry,
+    light: &Light,
+    settings: &RenderSettings,
+    progress: Option<Progress<'_>>,
+) -> Vec<[f32; 3]> {
+    let total = geometry.len();
+    let mut image = vec![[0.0f32; 3]; total];
+    let tile = settings.tile.max(1);
+    let done = AtomicUsize::new(0);
+    image.par_chunks_mut(tile).enumerate().for_each(|(t, out)| {
+        let start = t * tile;
+        shade_tile(model, camera, geometry, light, settings.clamp_negative, start, out);
+        if let Some(report) = progress {
+            let now = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
+            report(now, total);
+        }
+    });
+    image
+}
+
+/// Render one image per light (the default settings), in order.
+pub fn render_many(
+    model: &dyn Reflectance,
+    camera: &Camera,
+    geometry: &Geometry,
+    lights: &[Light],
+) -> Vec<Vec<[f32; 3]>> {
+    lights.iter().map(|light| render(model, camera, geometry, light, None)).collect()
+}
+
+/// Shade the pixels `start .. start + out.len()` into `out` with one `eval_batch` call.
+fn shade_tile(
+    model: &dyn Reflectance,
+    camera: &Camera,
+    geometry: &Geometry,
+    light: &Light,
+    clamp_negative: bool,
+    start: usize,
+    out: &mut [[f32; 3]],
+) {
+    // Per lit pixel: its offset in the tile and the factor E-free `s · cos θi`.
+    let mut queries = Vec::with_capacity(out.len());
+    let mut lit = Vec::with_capacity(out.len());
+    for (offset, pixel) in out.iter_mut().enumerate() {
+        *pixel = [0.0; 3];
+        let i = start + offset;
+        if !geometry.mask[i] {
+            continue;
+        }
+        let Some(n) = Vec3::from_f32(geometry.normal[i]).try_normalize() else { continue };
+        let p = Vec3::from_f32(geometry.position[i]);
+        let v = camera.towards(p);
+        let (l, scale) = light.towards(p);
+        let cos_i = n.dot(l);
+        if cos_i.is_nan() || cos_i <= 0.0 {
+            continue; // attached shadow
+        }
+        let xy = geometry.surface[i];
+        queries.push(ShadingPoint { xy: [xy[0] as f64, xy[1] as f64], n, l, v });
+        lit.push((offset, (scale * cos_i) as f32));
+    }
+    if queries.is_empty() {
+        return;
+    }
+    let mut brdf = vec![[0.0f32; 3]; queries.len()];
+    model.eval_batch(&queries, &mut brdf);
+    for (&(offset, factor), f) in lit.iter().zip(&brdf) {
+        let mut radiance = [0.0f32; 3];
+        for k in 0..3 {
+            let value = if clamp_negative { f[k].max(0.0) } else { f[k] };
+            // A model must not return NaN; if one does, a black pixel is safer than a NaN image.
+            radiance[k] = if value.is_finite() { light.intensity[k] * factor * value } else { 0.0 };
+        }
+        out[offset] = radiance;
+    }
+}
+
+/// `v` rotated about the world `y` axis by `degrees` (right-handed: `+z` turns towards `+x`).
+pub fn rotate_about_y(v: Vec3, degrees: f64) -> Vec3 {
+    let (s, c) = degrees.to_radians().sin_cos();
+    Vec3::new(c * v.x + s * v.z, v.y, -s * v.x + c * v.z)
+}
+
+/// The camera rotated about the world `y` axis through the origin by `degrees` (see
+/// [`rotate_about_y`]): an orthographic camera's direction turns, a pinhole camera's position moves.
+pub fn rotate_view(camera: &Camera, degrees: f64) -> Camera {
+    match *camera {
+        Camera::Orthographic { direction } => {
+            Camera::Orthographic { direction: rotate_about_y(direction, degrees) }
+        }
+        Camera::Perspective { position } => {
+            Camera::Perspective { position: rotate_about_y(position, degrees) }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_about_y_turns_z_towards_x_and_keeps_length() {
+        let r = rotate_about_y(Vec3::Z, 90.0);
+        assert!((r - Vec3::new(1.0, 0.0, 0.0)).length() < 1e-12);
+        let v = Vec3::new(0.3, -0.7, 0.2);
+        let back = rotate_about_y(rotate_about_y(v, 37.0), -37.0);
+        assert!((back - v).length() < 1e-12);
+        assert!((rotate_about_y(v, 123.0).length() - v.length()).abs() < 1e-12);
+    }
+}
