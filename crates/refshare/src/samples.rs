@@ -1,12 +1,24 @@
 //! Reflectance samples from a capture: each valid pixel of each input image becomes one sample
 //! `(x, y, u, v, w) → f`, with `f = I / (E · cos θi)` per channel and weight `cos θi`.
+//!
+//! A pixel is left out, and counted under the *first* reason that applies, when it is
+//! 1. outside the mask (`masked`);
+//! 2. not finite in some channel, or its BRDF value would not be (`non_finite`);
+//! 3. in attached shadow: `n·l ≤ shadow_cos`, or facing away from the camera: `n·v ≤ 0` (`shadowed`);
+//! 4. at or above the image's saturation level in any channel (`saturated`);
+//! 5. below the dark-noise floor in every channel (`dark`).
+//!
+//! So `kept + masked + non_finite + shadowed + saturated + dark + outliers == considered`, where
+//! `considered` is every pixel of every listed image.
 
-use refshare_core::Vec3;
+use rayon::prelude::*;
+use refshare_capture::Capture;
+use refshare_core::{angles, Error, Result, Vec3};
 
 /// Why pixels were left out of a sample set, and how many were kept.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct SampleReport {
-    /// Pixels considered (mask size × images).
+    /// Pixels considered: `width × height ×` number of images.
     pub considered: usize,
     /// Kept as samples.
     pub kept: usize,
@@ -22,6 +34,57 @@ pub struct SampleReport {
     pub non_finite: usize,
     /// Excluded as outliers (cast shadows, interreflections) by a robust per-point test.
     pub outliers: usize,
+}
+
+impl SampleReport {
+    fn add(&mut self, o: &SampleReport) {
+        self.considered += o.considered;
+        self.kept += o.kept;
+        self.masked += o.masked;
+        self.shadowed += o.shadowed;
+        self.saturated += o.saturated;
+        self.dark += o.dark;
+        self.non_finite += o.non_finite;
+        self.outliers += o.outliers;
+    }
+}
+
+impl std::fmt::Display for SampleReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} samples kept of {} pixels (masked {}, shadowed {}, saturated {}, dark {}, non-finite {}, outliers {})",
+            self.kept,
+            self.considered,
+            self.masked,
+            self.shadowed,
+            self.saturated,
+            self.dark,
+            self.non_finite,
+            self.outliers
+        )
+    }
+}
+
+/// How pixels become samples.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SampleOptions {
+    /// Attached-shadow threshold on `cos θi = n·l`: pixels with `n·l ≤ shadow_cos` are excluded.
+    /// Default 0.02 (θi > 88.85°): grazing pixels have tiny radiance, so `I / cos θi` amplifies
+    /// their noise and normal errors without bound, while their weight in a radiance error is tiny.
+    pub shadow_cos: f64,
+    /// Dark-noise floor in pixel radiance units: a pixel below it in *every* channel is excluded.
+    /// `None` (default) keeps dark pixels (right for noise-free synthetic data, where a black
+    /// pixel is a true zero).
+    pub dark_floor: Option<f32>,
+    /// Honour each image's `saturation` level (default true).
+    pub use_saturation: bool,
+}
+
+impl Default for SampleOptions {
+    fn default() -> Self {
+        SampleOptions { shadow_cos: 0.02, dark_floor: None, use_saturation: true }
+    }
 }
 
 /// A set of reflectance samples, stored as parallel arrays (structure of arrays).
@@ -58,4 +121,163 @@ impl SampleSet {
     pub fn is_empty(&self) -> bool {
         self.value.is_empty()
     }
+
+    fn push(&mut self, s: &OneSample) {
+        self.xy.push(s.xy);
+        self.uvw.push(s.uvw);
+        self.value.push(s.value);
+        self.weight.push(s.weight);
+        self.normal.push(s.normal);
+        self.light.push(s.light);
+        self.view.push(s.view);
+        self.image.push(s.image);
+        self.pixel.push(s.pixel);
+    }
+
+    fn append(&mut self, mut o: SampleSet) {
+        self.xy.append(&mut o.xy);
+        self.uvw.append(&mut o.uvw);
+        self.value.append(&mut o.value);
+        self.weight.append(&mut o.weight);
+        self.normal.append(&mut o.normal);
+        self.light.append(&mut o.light);
+        self.view.append(&mut o.view);
+        self.image.append(&mut o.image);
+        self.pixel.append(&mut o.pixel);
+        self.report.add(&o.report);
+    }
+
+    /// The samples whose index satisfies `keep`, in order (the report is copied unchanged).
+    pub fn select(&self, keep: impl Fn(usize) -> bool) -> SampleSet {
+        let mut out = SampleSet { report: self.report, ..SampleSet::default() };
+        for i in (0..self.len()).filter(|&i| keep(i)) {
+            out.xy.push(self.xy[i]);
+            out.uvw.push(self.uvw[i]);
+            out.value.push(self.value[i]);
+            out.weight.push(self.weight[i]);
+            out.normal.push(self.normal[i]);
+            out.light.push(self.light[i]);
+            out.view.push(self.view[i]);
+            out.image.push(self.image[i]);
+            out.pixel.push(self.pixel[i]);
+        }
+        out
+    }
+}
+
+struct OneSample {
+    xy: [f32; 2],
+    uvw: [f32; 3],
+    value: [f32; 3],
+    weight: f32,
+    normal: Vec3,
+    light: Vec3,
+    view: Vec3,
+    image: u32,
+    pixel: u32,
+}
+
+/// Extract the samples of the listed images of `capture` (indices into `capture.images`).
+///
+/// Errors: an image index out of range or an invalid option → [`Error::invalid`]; no sample left
+/// → [`Error::numerical`] naming the capture and the exclusion counts.
+pub fn extract(capture: &Capture, images: &[usize], opts: &SampleOptions) -> Result<SampleSet> {
+    if !(opts.shadow_cos.is_finite() && (0.0..1.0).contains(&opts.shadow_cos)) {
+        return Err(Error::invalid("shadow threshold", format!("{} must be in [0, 1)", opts.shadow_cos)));
+    }
+    if let Some(&bad) = images.iter().find(|&&i| i >= capture.images.len()) {
+        return Err(Error::invalid(
+            "input images",
+            format!(
+                "image index {bad} out of range: {} has {} images",
+                capture.source.display(),
+                capture.images.len()
+            ),
+        ));
+    }
+    if images.is_empty() {
+        return Err(Error::invalid(
+            "input images",
+            format!("no input images chosen from {}", capture.source.display()),
+        ));
+    }
+    let parts: Vec<SampleSet> = images.par_iter().map(|&i| extract_image(capture, i, opts)).collect();
+    let mut set = SampleSet::default();
+    for p in parts {
+        set.append(p);
+    }
+    if set.is_empty() {
+        return Err(Error::numerical(
+            format!("samples from {}", capture.source.display()),
+            format!("no usable pixel in {} image(s): {}", images.len(), set.report),
+        ));
+    }
+    Ok(set)
+}
+
+fn extract_image(capture: &Capture, index: usize, opts: &SampleOptions) -> SampleSet {
+    let g = &capture.geometry;
+    let im = &capture.images[index];
+    let mut set = SampleSet::default();
+    let r = &mut set.report;
+    r.considered = g.len();
+    let saturation = if opts.use_saturation { im.saturation } else { None };
+    let mut kept = Vec::new();
+    for px in 0..g.len() {
+        if !g.mask[px] {
+            r.masked += 1;
+            continue;
+        }
+        let pixel = im.pixels[px];
+        let n = Vec3::from_f32(g.normal[px]);
+        let p = Vec3::from_f32(g.position[px]);
+        if !pixel.iter().all(|c| c.is_finite()) || !n.is_finite() || !p.is_finite() {
+            r.non_finite += 1;
+            continue;
+        }
+        let v = capture.camera.towards(p);
+        let (l, scale) = im.light.towards(p);
+        let cos_i = n.dot(l);
+        let lit = cos_i > opts.shadow_cos && n.dot(v) > 0.0;
+        if !lit {
+            r.shadowed += 1;
+            continue;
+        }
+        if saturation.is_some_and(|s| (0..3).any(|k| pixel[k] >= s[k])) {
+            r.saturated += 1;
+            continue;
+        }
+        if opts.dark_floor.is_some_and(|floor| pixel.iter().all(|&c| c < floor)) {
+            r.dark += 1;
+            continue;
+        }
+        let Ok(uvw) = angles::uvw_from_directions(n, l, v) else {
+            // Only reachable for directions within rounding of the horizon.
+            r.shadowed += 1;
+            continue;
+        };
+        let value: [f32; 3] = std::array::from_fn(|k| {
+            (pixel[k] as f64 / (im.light.intensity[k] as f64 * scale * cos_i)) as f32
+        });
+        if !value.iter().all(|c| c.is_finite()) || !uvw.iter().all(|c| c.is_finite()) {
+            r.non_finite += 1;
+            continue;
+        }
+        kept.push(OneSample {
+            xy: g.surface[px],
+            uvw: [uvw[0] as f32, uvw[1] as f32, uvw[2] as f32],
+            value,
+            weight: cos_i as f32,
+            normal: n,
+            light: l,
+            view: v,
+            image: index as u32,
+            pixel: px as u32,
+        });
+    }
+    set.report.kept = kept.len();
+    for s in &kept {
+        set.push(s);
+    }
+    set
 }

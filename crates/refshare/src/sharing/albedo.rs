@@ -1,0 +1,249 @@
+//! The albedo-modulated model: `f_k(x, θ) = a_k(x) · d_k(x, θ)`, a per-point albedo map times a
+//! smooth spatial RBF (DESIGN.md §1, "Texture and colour").
+//!
+//! Rapid spatial change (texture) goes into the albedo; the RBF then only has to share the smooth
+//! remainder, which it does far better than raw textured values.
+//!
+//! | parameter | meaning |
+//! |---|---|
+//! | `a_k(x)` | per texel and channel: the **median over the point's samples of `π · f_k`**, i.e. the Lambertian albedo each sample implies; the median ignores the few samples a highlight lifts. Texels without samples get the median over all texels. Floored at 1e-3 × that median (and 1e-8) so `f / a` stays finite |
+//! | `d_k(x, θ)` | 5-D spatial RBF (3 channels, shared centres) fitted to `f_k / a_k(x)` with weight `cos θi · mean_k a_k(x)`, so the greedy residual is still a radiance residual |
+//!
+//! For a Lambertian surface `d ≡ 1/π`, which the RBF's polynomial reproduces exactly: a textured
+//! Lambertian object is modelled without error. Without a diffuse/specular split the albedo also
+//! scales the specular part, which hurts metals (PROTOCOL.md pitfalls): choose by validation.
+
+use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
+use crate::model_file::ModelFile;
+use crate::samples::SampleSet;
+use refshare_core::{Error, Reflectance, Result, ShadingPoint};
+use refshare_rbf::GreedyRound;
+
+/// A per-texel RGB map over surface coordinates `[0, 1]²`, looked up by nearest texel.
+///
+/// Texel `(row, col)` covers `x ∈ [col/W, (col+1)/W)`, `y ∈ (1 − (row+1)/H, 1 − row/H]`: row 0
+/// is at the top (`y = 1`), like the capture's pixel grid, so for an image-plane capture texel
+/// `i` is pixel `i`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlbedoMap {
+    /// Width in texels.
+    pub width: usize,
+    /// Height in texels.
+    pub height: usize,
+    /// RGB per texel, row-major.
+    pub texels: Vec<[f32; 3]>,
+}
+
+impl AlbedoMap {
+    /// The texel index of surface coordinates `xy` (clamped into the map).
+    #[inline]
+    pub fn texel_of(&self, xy: [f64; 2]) -> usize {
+        let col = ((xy[0] * self.width as f64).floor().max(0.0) as usize).min(self.width - 1);
+        let row = (((1.0 - xy[1]) * self.height as f64).floor().max(0.0) as usize).min(self.height - 1);
+        row * self.width + col
+    }
+
+    /// Nearest-texel lookup; NaN coordinates land in texel 0.
+    #[inline]
+    pub fn lookup(&self, xy: [f64; 2]) -> [f32; 3] {
+        self.texels[self.texel_of(xy)]
+    }
+
+    /// Per-texel, per-channel median of `value(i)` over the samples `i` that fall in each texel;
+    /// texels without samples get the median over filled texels. Returns the map and, per sample,
+    /// its texel index.
+    pub fn median_of_samples(
+        width: usize,
+        height: usize,
+        samples: &SampleSet,
+        value: impl Fn(usize) -> [f32; 3],
+    ) -> Result<(AlbedoMap, Vec<u32>)> {
+        if width == 0 || height == 0 {
+            return Err(Error::invalid("albedo map", format!("size {width}x{height} is empty")));
+        }
+        let mut map = AlbedoMap { width, height, texels: vec![[0.0; 3]; width * height] };
+        let texel: Vec<u32> =
+            samples.xy.iter().map(|xy| map.texel_of([xy[0] as f64, xy[1] as f64]) as u32).collect();
+        // Group sample indices by texel (counting sort keeps it O(n) and deterministic).
+        let mut start = vec![0usize; width * height + 1];
+        for &t in &texel {
+            start[t as usize + 1] += 1;
+        }
+        for i in 0..width * height {
+            start[i + 1] += start[i];
+        }
+        let mut order = vec![0usize; samples.len()];
+        let mut fill = start.clone();
+        for (i, &t) in texel.iter().enumerate() {
+            order[fill[t as usize]] = i;
+            fill[t as usize] += 1;
+        }
+        let mut filled = vec![false; width * height];
+        let mut scratch: Vec<f32> = Vec::new();
+        for t in 0..width * height {
+            let members = &order[start[t]..start[t + 1]];
+            if members.is_empty() {
+                continue;
+            }
+            filled[t] = true;
+            let vals: Vec<[f32; 3]> = members.iter().map(|&i| value(i)).collect();
+            for k in 0..3 {
+                scratch.clear();
+                scratch.extend(vals.iter().map(|v| v[k]));
+                map.texels[t][k] = median(&mut scratch);
+            }
+        }
+        let mut global = [0.0f32; 3];
+        for (k, g) in global.iter_mut().enumerate() {
+            scratch.clear();
+            scratch.extend((0..width * height).filter(|&t| filled[t]).map(|t| map.texels[t][k]));
+            if scratch.is_empty() {
+                return Err(Error::numerical("albedo map", "no sample falls inside the map"));
+            }
+            *g = median(&mut scratch);
+        }
+        for t in (0..width * height).filter(|&t| !filled[t]) {
+            map.texels[t] = global;
+        }
+        Ok((map, texel))
+    }
+
+    /// Median over texels per channel.
+    pub fn global_median(&self) -> [f32; 3] {
+        let mut out = [0.0; 3];
+        let mut s = Vec::with_capacity(self.texels.len());
+        for (k, o) in out.iter_mut().enumerate() {
+            s.clear();
+            s.extend(self.texels.iter().map(|t| t[k]));
+            *o = median(&mut s);
+        }
+        out
+    }
+
+    /// Store as an f32 tensor `[height, width, 3]`.
+    pub fn to_file(&self, file: &mut ModelFile, name: &str, meaning: &str) {
+        file.put_f32(name, &[self.height, self.width, 3], self.texels.as_flattened().to_vec(), meaning);
+    }
+
+    /// Read what [`AlbedoMap::to_file`] wrote.
+    pub fn from_file(file: &ModelFile, name: &str) -> Result<AlbedoMap> {
+        let (shape, data) = file.get_f32(name, &[None, None, Some(3)])?;
+        if shape[0] == 0 || shape[1] == 0 {
+            return Err(Error::format(&file.path, format!("tensor `{name}` is an empty map")));
+        }
+        let texels = data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        Ok(AlbedoMap { width: shape[1], height: shape[0], texels })
+    }
+}
+
+/// Median of finite values (NaN-free input assumed); the lower middle for an even count.
+pub(crate) fn median(v: &mut [f32]) -> f32 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mid = (v.len() - 1) / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    *m
+}
+
+/// `f_k = a_k(x) · d_k(x, θ)`: an albedo map times a smooth 5-D RBF.
+pub struct AlbedoModel {
+    /// Per-texel albedo `a_k(x)` (a Lambertian-equivalent albedo, `π · f` units).
+    pub albedo: AlbedoMap,
+    /// The smooth factor `d_k(x, θ)` (3 channels).
+    pub rbf: RbfPart,
+    /// The settings it was fitted with.
+    pub settings: RbfSettings,
+}
+
+impl AlbedoModel {
+    /// Fit to the samples. The albedo map has `width × height` texels (use the capture's size).
+    pub fn fit(
+        samples: &SampleSet,
+        width: usize,
+        height: usize,
+        settings: &RbfSettings,
+        on_round: &mut dyn FnMut(&GreedyRound),
+    ) -> Result<(AlbedoModel, Vec<GreedyRound>)> {
+        let pi = std::f32::consts::PI;
+        let (mut albedo, texel) =
+            AlbedoMap::median_of_samples(width, height, samples, |i| samples.value[i].map(|f| pi * f))?;
+        let g = albedo.global_median();
+        for t in albedo.texels.iter_mut() {
+            for (a, g) in t.iter_mut().zip(&g) {
+                *a = a.max(g * 1e-3).max(1e-8);
+            }
+        }
+        let mut values = Vec::with_capacity(samples.len() * 3);
+        let mut weights = Vec::with_capacity(samples.len());
+        for ((&t, f), &w) in texel.iter().zip(&samples.value).zip(&samples.weight) {
+            let a = albedo.texels[t as usize];
+            values.extend(f.iter().zip(&a).map(|(&f, &a)| f as f64 / a as f64));
+            weights.push(w as f64 * (a[0] + a[1] + a[2]) as f64 / 3.0);
+        }
+        let (rbf, rounds) =
+            RbfPart::fit("albedo fit", Domain::Spatial, samples, &values, 3, &weights, settings, on_round)?;
+        Ok((AlbedoModel { albedo, rbf, settings: settings.clone() }, rounds))
+    }
+
+    /// Number of centres.
+    pub fn centres(&self) -> usize {
+        self.rbf.interpolant.len()
+    }
+
+    /// The model file: kind `albedo`, tensors `albedo [H, W, 3]` and `rbf.*`.
+    pub fn to_file(&self) -> ModelFile {
+        let mut f = ModelFile::new(
+            "albedo",
+            serde_json::json!({
+                "domain": "spatial",
+                "channels": 3,
+                "metric": self.rbf.interpolant.metric(),
+                "m_xy": self.settings.m_xy,
+                "m_w": self.settings.m_w,
+                "smoothing": self.settings.smoothing,
+                "centres": self.centres(),
+                "seed": self.settings.seed,
+                "value": "BRDF_k = albedo_k(x) * rbf_k(x, y, u, v, w), clamped at 0",
+            }),
+        );
+        self.albedo.to_file(
+            &mut f,
+            "albedo",
+            "per-texel albedo a_k (median of pi*f over the texel's samples), row 0 at y = 1, nearest-texel lookup",
+        );
+        self.rbf.to_file(&mut f, "rbf.");
+        f
+    }
+
+    /// Read a model file written by [`AlbedoModel::to_file`].
+    pub fn from_file(file: &ModelFile) -> Result<AlbedoModel> {
+        let albedo = AlbedoMap::from_file(file, "albedo")?;
+        let rbf = RbfPart::from_file(file, "rbf.", Domain::Spatial, 3)?;
+        let settings = RbfSettings {
+            centres: rbf.interpolant.len(),
+            m_xy: file.meta_f64("m_xy").unwrap_or(super::DEFAULT_M_XY),
+            m_w: file.meta_f64("m_w").unwrap_or(super::DEFAULT_M_W),
+            smoothing: file.meta_f64("smoothing").unwrap_or(0.0),
+            seed: file.meta.get("seed").and_then(|s| s.as_u64()).unwrap_or(0),
+            target_rms: None,
+        };
+        Ok(AlbedoModel { albedo, rbf, settings })
+    }
+}
+
+impl Reflectance for AlbedoModel {
+    fn name(&self) -> String {
+        format!("rbf-albedo({} centres, {}x{} albedo)", self.centres(), self.albedo.width, self.albedo.height)
+    }
+
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        self.rbf.eval_points(queries, out.as_flattened_mut());
+        for (q, o) in queries.iter().zip(out.iter_mut()) {
+            let a = self.albedo.lookup(q.xy);
+            for (o, a) in o.iter_mut().zip(&a) {
+                *o = clamp_brdf(*o * a);
+            }
+        }
+    }
+}
