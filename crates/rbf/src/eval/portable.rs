@@ -1,0 +1,78 @@
+//! Portable kernel: plain Rust over fixed-size lane arrays, which the compiler vectorizes for the
+//! baseline target. Exact `sqrt`. Also the reference shape for the hand-written x86 kernels.
+
+use super::GROUP;
+
+/// Adds `Σ_centres λ · ‖q − x‖` (f32 within the block, then f64) to `acc` (`channels × GROUP`).
+/// `q` is `dim × GROUP` (SoA), `block` packed centres (`dim` coordinates then `channels` weights).
+pub(crate) fn block(dim: usize, channels: usize, q: &[f32], block: &[f32], acc: &mut [f64]) {
+    macro_rules! fixed {
+        ($($d:literal),*; $($c:literal),*) => {
+            fixed!(@d [$($d),*] [$($c),*])
+        };
+        (@d [$($d:literal),*] $cs:tt) => {
+            match dim {
+                $($d => fixed!(@c $d $cs),)*
+                _ => dynamic(dim, channels, q, block, acc),
+            }
+        };
+        (@c $d:literal [$($c:literal),*]) => {
+            match channels {
+                $($c => kernel::<$d, $c>(q, block, acc),)*
+                _ => dynamic(dim, channels, q, block, acc),
+            }
+        };
+    }
+    fixed!(1, 2, 3, 4, 5, 6, 7, 8; 1, 2, 3, 4)
+}
+
+/// Monomorphized kernel for `D` coordinates and `C` channels.
+fn kernel<const D: usize, const C: usize>(q: &[f32], block: &[f32], acc: &mut [f64]) {
+    let mut qv = [[0.0f32; GROUP]; D];
+    for j in 0..D {
+        qv[j].copy_from_slice(&q[j * GROUP..(j + 1) * GROUP]);
+    }
+    let mut sum = [[0.0f32; GROUP]; C];
+    for centre in block.chunks_exact(D + C) {
+        let mut r2 = [0.0f32; GROUP];
+        for j in 0..D {
+            let x = centre[j];
+            for lane in 0..GROUP {
+                let t = qv[j][lane] - x;
+                r2[lane] += t * t;
+            }
+        }
+        let mut r = [0.0f32; GROUP];
+        for lane in 0..GROUP {
+            r[lane] = r2[lane].sqrt();
+        }
+        for c in 0..C {
+            let l = centre[D + c];
+            for lane in 0..GROUP {
+                sum[c][lane] += l * r[lane];
+            }
+        }
+    }
+    for c in 0..C {
+        for lane in 0..GROUP {
+            acc[c * GROUP + lane] += sum[c][lane] as f64;
+        }
+    }
+}
+
+/// Any dimension and channel count (slower; used outside the monomorphized range).
+fn dynamic(dim: usize, channels: usize, q: &[f32], block: &[f32], acc: &mut [f64]) {
+    let mut sum = vec![0.0f32; channels * GROUP];
+    for centre in block.chunks_exact(dim + channels) {
+        for lane in 0..GROUP {
+            let r2: f32 = (0..dim).map(|j| (q[j * GROUP + lane] - centre[j]).powi(2)).sum();
+            let r = r2.sqrt();
+            for c in 0..channels {
+                sum[c * GROUP + lane] += centre[dim + c] * r;
+            }
+        }
+    }
+    for (a, s) in acc.iter_mut().zip(&sum) {
+        *a += *s as f64;
+    }
+}

@@ -1,0 +1,58 @@
+//! The f32 evaluator agrees with the f64 reference on every SIMD path this CPU has.
+
+use refshare_rbf::{Interpolant, SimdPath, SplitMix64};
+
+const NOISE: f64 = 0.0;
+fn check_paths(n: usize, dim: usize, ch: usize, m: usize, seed: u64) {
+    let mut rng = SplitMix64::new(seed);
+    let pts: Vec<f64> = (0..n * dim).map(|_| rng.unit_f64()).collect();
+    let vals: Vec<f64> = (0..n * ch)
+        .map(|k| (3.0 * pts[(k / ch) * dim] + (k % ch) as f64).sin() + rng.unit_f64() * NOISE)
+        .collect();
+    let metric: Vec<f64> = (0..dim).map(|j| if j == dim - 1 { 0.3 } else { 1.0 }).collect();
+    let f = Interpolant::fit(&pts, dim, &vals, ch, &metric, 0.0).unwrap();
+    // Queries: random, plus some exactly on centres (r = 0 must give no NaN).
+    let mut q: Vec<f32> = (0..m * dim).map(|_| (rng.unit_f64() * 1.2 - 0.1) as f32).collect();
+    for i in 0..10.min(m) {
+        for j in 0..dim {
+            q[i * dim + j] = pts[i * dim + j] as f32;
+        }
+    }
+    let mut reference = vec![0.0f64; m * ch];
+    for i in 0..m {
+        let qi: Vec<f64> = q[i * dim..(i + 1) * dim].iter().map(|&x| x as f64).collect();
+        f.eval_f64(&qi, &mut reference[i * ch..(i + 1) * ch]);
+    }
+    let scale = reference.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    let lsum: f64 = f.lambda().iter().map(|l| l.abs()).sum();
+    eprintln!("n={n} dim={dim} sum|lambda|={lsum:e} scale={scale:e}");
+    let ev = f.evaluator();
+    let paths = SimdPath::available();
+    for path in [SimdPath::Avx512, SimdPath::Avx2] {
+        if !path.is_available() {
+            eprintln!("note: {path:?} not available on this CPU; path skipped");
+        }
+    }
+    for path in paths.into_iter().chain([SimdPath::Auto]) {
+        let mut out = vec![0.0f32; m * ch];
+        ev.eval_with(path, &q, &mut out);
+        let worst = out.iter().zip(&reference).map(|(a, b)| (*a as f64 - b).abs()).fold(0.0, f64::max);
+        assert!(out.iter().all(|x| x.is_finite()), "{path:?}: non-finite output");
+        assert!(
+            worst <= 1e-5 * scale,
+            "{path:?} n={n} dim={dim} ch={ch}: max error {worst:e} vs scale {scale:e}"
+        );
+    }
+}
+
+#[test]
+fn every_path_matches_reference_small() {
+    for (dim, ch) in [(2, 1), (3, 3), (4, 1), (5, 3), (6, 2), (9, 5)] {
+        check_paths(300, dim, ch, 77, dim as u64);
+    }
+}
+
+#[test]
+fn every_path_matches_reference_ten_thousand_centres() {
+    check_paths(10_000, 5, 1, 200, 11);
+}
