@@ -1,0 +1,450 @@
+//! Parametric baselines fitted by Levenberg–Marquardt on radiance residuals: homogeneous (one
+//! parameter set) and per point (one set per surface point).
+//!
+//! A [`Family`] is an analytic BRDF whose RGB coefficients enter linearly — `f = Σ_b c_b · B_b(l,
+//! v; θ)` with `c_b ∈ ℝ³₊` (diffuse `kd`, specular `ks`, lobe `ρ` ...) and a few non-linear shape
+//! parameters `θ` (roughness, lobe exponent ...). That structure gives the starting points: for
+//! each of a grid of `θ` (plus seeded random ones) the coefficients are solved exactly by
+//! non-negative linear least squares; the best few starts by cost are then refined by LM over all
+//! parameters. LM works in an unconstrained parametrization: `c = exp(x)` for coefficients, and
+//! each family maps its shape parameters through a logistic (bounded) or stays periodic.
+//!
+//! The residual is `(f_model − f_sample)·cos θi` per channel, the same weighting as the RBF fits.
+//! Homogeneous fits use at most `max_fit_samples` samples (a seeded random subset, see
+//! [`subsample`]); the reported cost is always over all samples.
+
+use super::data::{radiance_cost, subsample, LocalSamples, SplitMix64};
+use super::lm::{cholesky_solve, minimize, LmOptions, LmResult, Problem, Stop};
+use super::point_map::PointMap;
+use crate::samples::SampleSet;
+use refshare_core::{Error, Frame, Reflectance, Result, ShadingPoint, Vec3};
+
+/// An analytic BRDF family with linear RGB coefficients and non-linear shape parameters.
+pub trait Family: Clone + Send + Sync + std::fmt::Debug + 'static {
+    /// The model it builds.
+    type Model: Clone + Send + Sync + std::fmt::Debug;
+
+    /// Short name, e.g. `ward`.
+    fn name(&self) -> String;
+    /// Number of RGB coefficient vectors (`kd`, `ks`, lobes ...).
+    fn bases(&self) -> usize;
+    /// Number of unconstrained shape parameters.
+    fn shape_params(&self) -> usize;
+    /// The model with coefficients `coeffs` (`bases()` RGB vectors, ≥ 0) and unconstrained shape
+    /// parameters `shape`.
+    fn build(&self, coeffs: &[[f64; 3]], shape: &[f64]) -> Self::Model;
+    /// The inverse of [`Family::build`] (for starting from a known model).
+    fn split(&self, model: &Self::Model) -> (Vec<[f64; 3]>, Vec<f64>);
+    /// BRDF value in the local frame (`n = +z`), 0 below the horizon, never NaN.
+    fn eval(&self, model: &Self::Model, l: Vec3, v: Vec3) -> [f64; 3];
+    /// Shape-parameter starts: a fixed grid, then `random` seeded random ones.
+    fn shape_starts(&self, rng: &mut SplitMix64, random: usize) -> Vec<Vec<f64>>;
+    /// Natural parameters of `model` as one flat vector (the model file stores these).
+    fn natural(&self, model: &Self::Model) -> Vec<f64>;
+    /// Length of [`Family::natural`].
+    fn natural_len(&self) -> usize;
+    /// The model from its natural parameters; errors name the bad parameter.
+    fn model_from_natural(&self, p: &[f64]) -> Result<Self::Model>;
+}
+
+/// Settings of the parametric fits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParametricOptions {
+    /// Seed of the subset and of the random starts.
+    pub seed: u64,
+    /// Random shape starts drawn in addition to the family's fixed grid.
+    pub random_starts: usize,
+    /// LM runs: the best this many starts (by cost after the linear solve) are refined.
+    pub restarts: usize,
+    /// Homogeneous fits use at most this many samples (seeded random subset).
+    pub max_fit_samples: usize,
+    /// Per-point fits need at least this many samples at a point; fewer → the homogeneous fit.
+    pub min_point_samples: usize,
+    /// The solver's settings.
+    pub lm: LmOptions,
+}
+
+impl Default for ParametricOptions {
+    fn default() -> Self {
+        ParametricOptions {
+            seed: 0,
+            random_starts: 4,
+            restarts: 4,
+            max_fit_samples: 50_000,
+            min_point_samples: 6,
+            lm: LmOptions::default(),
+        }
+    }
+}
+
+/// The radiance least-squares problem of a family over some samples.
+struct FitProblem<'a, F: Family> {
+    family: &'a F,
+    data: &'a LocalSamples,
+}
+
+/// Largest `|x|` passed to `exp`: keeps coefficients finite whatever LM tries.
+const MAX_LOG: f64 = 40.0;
+
+impl<F: Family> FitProblem<'_, F> {
+    fn decode(&self, x: &[f64]) -> F::Model {
+        let b = self.family.bases();
+        let coeffs: Vec<[f64; 3]> =
+            (0..b).map(|j| std::array::from_fn(|k| x[3 * j + k].clamp(-MAX_LOG, MAX_LOG).exp())).collect();
+        self.family.build(&coeffs, &x[3 * b..])
+    }
+}
+
+impl<F: Family> Problem for FitProblem<'_, F> {
+    fn params(&self) -> usize {
+        3 * self.family.bases() + self.family.shape_params()
+    }
+    fn residual_count(&self) -> usize {
+        3 * self.data.len()
+    }
+    fn residuals(&self, x: &[f64], out: &mut [f64]) {
+        use rayon::prelude::*;
+        let model = self.decode(x);
+        let d = self.data;
+        let one = |i: usize, o: &mut [f64]| {
+            let f = self.family.eval(&model, d.l[i], d.v[i]);
+            for k in 0..3 {
+                o[k] = (f[k] - d.value[i][k]) * d.weight[i];
+            }
+        };
+        const CHUNK: usize = 2048;
+        if d.len() <= CHUNK {
+            for (i, o) in out.chunks_exact_mut(3).enumerate() {
+                one(i, o);
+            }
+        } else {
+            out.par_chunks_mut(3 * CHUNK).enumerate().for_each(|(c, block)| {
+                for (j, o) in block.chunks_exact_mut(3).enumerate() {
+                    one(c * CHUNK + j, o);
+                }
+            });
+        }
+    }
+}
+
+/// Unconstrained parameters `x` for coefficients `coeffs` and shape `shape`.
+fn encode(coeffs: &[[f64; 3]], shape: &[f64], floor: f64) -> Vec<f64> {
+    let mut x: Vec<f64> = coeffs.iter().flat_map(|c| c.map(|v| v.max(floor).ln())).collect();
+    x.extend_from_slice(shape);
+    x
+}
+
+/// Non-negative weighted least squares for the coefficients at a fixed shape: per channel,
+/// `min Σ w² (Σ_b c_b B_b − f)²`, by an active set (drop the most negative, re-solve).
+fn linear_coefficients<F: Family>(family: &F, shape: &[f64], data: &LocalSamples) -> Vec<[f64; 3]> {
+    let nb = family.bases();
+    let basis_models: Vec<F::Model> = (0..nb)
+        .map(|b| {
+            let coeffs: Vec<[f64; 3]> = (0..nb).map(|j| if j == b { [1.0; 3] } else { [0.0; 3] }).collect();
+            family.build(&coeffs, shape)
+        })
+        .collect();
+    let mut gram = vec![0.0; nb * nb];
+    let mut rhs = vec![[0.0f64; 3]; nb];
+    let mut basis = vec![0.0; nb];
+    for i in 0..data.len() {
+        let w2 = data.weight[i] * data.weight[i];
+        for (b, m) in basis_models.iter().enumerate() {
+            basis[b] = family.eval(m, data.l[i], data.v[i])[0];
+        }
+        for a in 0..nb {
+            for b in 0..nb {
+                gram[a * nb + b] += w2 * basis[a] * basis[b];
+            }
+            for (r, v) in rhs[a].iter_mut().zip(&data.value[i]) {
+                *r += w2 * basis[a] * v;
+            }
+        }
+    }
+    let trace: f64 = (0..nb).map(|a| gram[a * nb + a]).sum();
+    let ridge = 1e-12 * trace.max(1e-300);
+    let mut coeffs = vec![[0.0; 3]; nb];
+    for k in 0..3 {
+        let mut free: Vec<usize> = (0..nb).collect();
+        while !free.is_empty() {
+            let p = free.len();
+            let mut a: Vec<f64> = (0..p * p).map(|ij| gram[free[ij / p] * nb + free[ij % p]]).collect();
+            for d in 0..p {
+                a[d * p + d] += ridge;
+            }
+            let b: Vec<f64> = free.iter().map(|&j| rhs[j][k]).collect();
+            let Some(sol) = cholesky_solve(&mut a, p, &b) else { break };
+            let (worst, &min) =
+                sol.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1)).expect("free is not empty");
+            if min >= 0.0 {
+                for (j, &s) in free.iter().zip(&sol) {
+                    coeffs[*j][k] = s;
+                }
+                break;
+            }
+            free.remove(worst);
+        }
+    }
+    coeffs
+}
+
+/// A coefficient floor for the log parametrization: far below the data's scale, above 0.
+fn coefficient_floor(data: &LocalSamples) -> f64 {
+    let mean = data.value.iter().flatten().map(|v| v.abs()).sum::<f64>() / (3 * data.len()).max(1) as f64;
+    (mean * 1e-6).max(1e-12)
+}
+
+/// Result of one parametric fit.
+#[derive(Clone, Debug)]
+pub struct FitOutcome<M> {
+    /// The fitted model.
+    pub model: M,
+    /// Unconstrained parameters of the best run.
+    pub x: Vec<f64>,
+    /// Final LM cost on the samples it was fitted to.
+    pub fit_cost: f64,
+    /// Iterations of the best run.
+    pub iterations: usize,
+    /// Why the best run stopped.
+    pub stop: Stop,
+}
+
+/// Fits `family` to `data` from the given extra starts (unconstrained `x`) plus the family's
+/// grid/random starts with linearly solved coefficients; the best `restarts` starts by cost are
+/// refined by LM. `None` when `data` is empty.
+pub fn fit_family<F: Family>(
+    family: &F,
+    data: &LocalSamples,
+    extra_starts: &[Vec<f64>],
+    random_starts: usize,
+    restarts: usize,
+    seed: u64,
+    lm: &LmOptions,
+) -> Option<FitOutcome<F::Model>> {
+    if data.is_empty() {
+        return None;
+    }
+    let problem = FitProblem { family, data };
+    let floor = coefficient_floor(data);
+    let mut rng = SplitMix64::new(seed);
+    let mut candidates: Vec<Vec<f64>> = extra_starts.to_vec();
+    for shape in family.shape_starts(&mut rng, random_starts) {
+        let coeffs = linear_coefficients(family, &shape, data);
+        candidates.push(encode(&coeffs, &shape, floor));
+    }
+    let mut scratch = vec![0.0; problem.residual_count()];
+    let mut scored: Vec<(f64, usize)> = candidates
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            problem.residuals(x, &mut scratch);
+            let c = super::lm::sum_squares(&scratch);
+            (if c.is_finite() { c } else { f64::INFINITY }, i)
+        })
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut best: Option<LmResult> = None;
+    for &(_, i) in scored.iter().take(restarts.max(1)) {
+        let run = minimize(&problem, &candidates[i], lm);
+        if best.as_ref().is_none_or(|b| run.cost < b.cost) {
+            best = Some(run);
+        }
+    }
+    let best = best?;
+    Some(FitOutcome {
+        model: problem.decode(&best.x),
+        x: best.x,
+        fit_cost: best.cost,
+        iterations: best.iterations,
+        stop: best.stop,
+    })
+}
+
+/// Evaluates a local-frame model at a world-space shading point: 0 below the horizon, no NaN.
+fn eval_world<F: Family>(family: &F, model: &F::Model, q: &ShadingPoint) -> [f32; 3] {
+    if q.n.dot(q.l) <= 0.0 || q.n.dot(q.v) <= 0.0 {
+        return [0.0; 3];
+    }
+    let frame = Frame::from_normal(q.n);
+    let f = family.eval(model, frame.to_local(q.l), frame.to_local(q.v));
+    f.map(|c| if c.is_finite() { c.max(0.0) as f32 } else { 0.0 })
+}
+
+/// One parameter set for the whole surface.
+#[derive(Clone, Debug)]
+pub struct Homogeneous<F: Family> {
+    /// The family.
+    pub family: F,
+    /// The fitted parameters.
+    pub model: F::Model,
+}
+
+/// What a fit reports.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CostReport {
+    /// Sum over all samples and channels of the squared radiance residual.
+    pub cost: f64,
+    /// `sqrt(cost / (3 · samples))`: weighted RMS radiance residual.
+    pub weighted_rms: f64,
+    /// Samples the cost is over.
+    pub samples: usize,
+    /// Human-readable notes (subset sizes, fallbacks, LM stops).
+    pub notes: Vec<String>,
+}
+
+impl CostReport {
+    fn new(cost: f64, samples: usize, notes: Vec<String>) -> CostReport {
+        CostReport { cost, weighted_rms: (cost / (3 * samples).max(1) as f64).sqrt(), samples, notes }
+    }
+}
+
+impl<F: Family> Homogeneous<F> {
+    /// Fits one parameter set to all of `samples` (a seeded subset when there are more than
+    /// `max_fit_samples`; the cost is reported on all).
+    pub fn fit(family: F, samples: &SampleSet, opts: &ParametricOptions) -> Result<(Self, CostReport)> {
+        let all = LocalSamples::all(samples);
+        if all.is_empty() {
+            return Err(Error::numerical(format!("{} fit", family.name()), "no usable samples"));
+        }
+        let subset = subsample(all.len(), opts.max_fit_samples, opts.seed);
+        let fit_data = if subset.len() == all.len() { all.clone() } else { select(&all, &subset) };
+        let outcome =
+            fit_family(&family, &fit_data, &[], opts.random_starts, opts.restarts, opts.seed, &opts.lm)
+                .expect("fit data is not empty");
+        let cost = radiance_cost(&all, |l, v| family.eval(&outcome.model, l, v));
+        let notes = vec![
+            format!("fitted on {} of {} samples (seed {})", fit_data.len(), all.len(), opts.seed),
+            format!("LM: {} iterations, stop {:?}", outcome.iterations, outcome.stop),
+        ];
+        Ok((Homogeneous { family, model: outcome.model }, CostReport::new(cost, all.len(), notes)))
+    }
+}
+
+/// The samples of `data` at `indices`.
+fn select(data: &LocalSamples, indices: &[usize]) -> LocalSamples {
+    LocalSamples {
+        l: indices.iter().map(|&i| data.l[i]).collect(),
+        v: indices.iter().map(|&i| data.v[i]).collect(),
+        value: indices.iter().map(|&i| data.value[i]).collect(),
+        weight: indices.iter().map(|&i| data.weight[i]).collect(),
+    }
+}
+
+impl<F: Family> Reflectance for Homogeneous<F> {
+    fn name(&self) -> String {
+        format!("{}(homogeneous)", self.family.name())
+    }
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        for (q, o) in queries.iter().zip(out.iter_mut()) {
+            *o = eval_world(&self.family, &self.model, q);
+        }
+    }
+}
+
+/// One parameter set per surface point; points with too few samples use the homogeneous fit.
+#[derive(Clone, Debug)]
+pub struct PerPoint<F: Family> {
+    /// The family.
+    pub family: F,
+    points: PointMap,
+    models: Vec<F::Model>,
+    /// True where the point had too few samples and carries the homogeneous parameters.
+    fallback: Vec<bool>,
+}
+
+impl<F: Family> PerPoint<F> {
+    /// From stored parts (same lengths).
+    pub fn from_parts(
+        family: F,
+        xy: Vec<[f32; 2]>,
+        models: Vec<F::Model>,
+        fallback: Vec<bool>,
+    ) -> Result<Self> {
+        if xy.len() != models.len() || xy.len() != fallback.len() {
+            return Err(Error::invalid(
+                format!("{} per-point model", family.name()),
+                format!(
+                    "{} points, {} parameter sets, {} fallback flags",
+                    xy.len(),
+                    models.len(),
+                    fallback.len()
+                ),
+            ));
+        }
+        Ok(PerPoint { family, points: PointMap::new(xy), models, fallback })
+    }
+
+    /// Fits the homogeneous model first, then each surface point (source pixel) from its own
+    /// samples, in parallel, starting from the homogeneous parameters and from the family's
+    /// grid. Points with fewer than `min_point_samples` samples keep the homogeneous fit.
+    pub fn fit(family: F, samples: &SampleSet, opts: &ParametricOptions) -> Result<(Self, CostReport)> {
+        use rayon::prelude::*;
+        let (homogeneous, _) = Homogeneous::fit(family.clone(), samples, opts)?;
+        let (coeffs, shape) = family.split(&homogeneous.model);
+        let groups = super::data::group_by_pixel(samples);
+        let fitted: Vec<(F::Model, bool, f64, usize)> = groups
+            .par_iter()
+            .map(|(pixel, members)| {
+                let data = LocalSamples::from_indices(samples, members.iter().copied());
+                let start = encode(&coeffs, &shape, coefficient_floor(&data));
+                let outcome = (data.len() >= opts.min_point_samples)
+                    .then(|| {
+                        let seed = opts.seed ^ (*pixel as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+                        fit_family(&family, &data, &[start], 0, 2, seed, &opts.lm)
+                    })
+                    .flatten();
+                match outcome {
+                    Some(o) => {
+                        let cost = radiance_cost(&data, |l, v| family.eval(&o.model, l, v));
+                        (o.model, false, cost, data.len())
+                    }
+                    None => (
+                        homogeneous.model.clone(),
+                        true,
+                        radiance_cost(&data, |l, v| family.eval(&homogeneous.model, l, v)),
+                        data.len(),
+                    ),
+                }
+            })
+            .collect();
+        let xy = groups.iter().map(|(_, m)| samples.xy[m[0]]).collect();
+        let cost: f64 = fitted.iter().map(|f| f.2).sum();
+        let n: usize = fitted.iter().map(|f| f.3).sum();
+        let fallbacks = fitted.iter().filter(|f| f.1).count();
+        let notes = vec![format!(
+            "{} points, {} with fewer than {} samples use the homogeneous fit",
+            fitted.len(),
+            fallbacks,
+            opts.min_point_samples
+        )];
+        let (models, fallback): (Vec<_>, Vec<_>) = fitted.into_iter().map(|f| (f.0, f.1)).unzip();
+        Ok((PerPoint::from_parts(family, xy, models, fallback)?, CostReport::new(cost, n, notes)))
+    }
+
+    /// The fitted points' surface coordinates.
+    pub fn points(&self) -> &[[f32; 2]] {
+        self.points.points()
+    }
+    /// The parameters per point.
+    pub fn models(&self) -> &[F::Model] {
+        &self.models
+    }
+    /// Which points fell back to the homogeneous fit.
+    pub fn fallback(&self) -> &[bool] {
+        &self.fallback
+    }
+}
+
+impl<F: Family> Reflectance for PerPoint<F> {
+    fn name(&self) -> String {
+        format!("{}(per point, {} points)", self.family.name(), self.models.len())
+    }
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        for (q, o) in queries.iter().zip(out.iter_mut()) {
+            *o = match self.points.nearest(q.xy) {
+                Some(i) => eval_world(&self.family, &self.models[i], q),
+                None => [0.0; 3],
+            };
+        }
+    }
+}

@@ -1,0 +1,178 @@
+//! The parametric baselines recover known parameters from noise-free renders of their own
+//! model, and the per-point fits fall back to the homogeneous one where samples are too few.
+
+mod baselines_common;
+
+use baselines_common::{max_relative, queries, scene, Lcg};
+use refshare::baselines::analytic::{CookTorranceFamily, WardFamily};
+use refshare::baselines::lafortune::LafortuneFamily;
+use refshare::baselines::parametric::{Family, Homogeneous, ParametricOptions, PerPoint};
+use refshare::core::models::{CookTorrance, Lafortune, LafortuneLobe, Ward};
+use refshare::core::Vec3;
+use refshare::Reflectance;
+
+fn options() -> ParametricOptions {
+    ParametricOptions { max_fit_samples: 4000, ..ParametricOptions::default() }
+}
+
+/// The fitted model and the truth agree at random local directions inside the sampled domain
+/// (views within 55° of the normal: the scenes' normals are within 60° of the view).
+fn assert_same_brdf<F: Family>(
+    family: &F,
+    fitted: &F::Model,
+    truth: impl Fn(Vec3, Vec3) -> [f64; 3],
+    tol: f64,
+) {
+    let mut rng = Lcg::new(99);
+    for _ in 0..2000 {
+        let (l, v) = (rng.cap(70f64.to_radians()), rng.cap(55f64.to_radians()));
+        let (a, b) = (family.eval(fitted, l, v), truth(l, v));
+        for k in 0..3 {
+            assert!(
+                (a[k] - b[k]).abs() <= tol * b[k].abs().max(0.05),
+                "at l={l:?} v={v:?}: fitted {a:?}, truth {b:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn ward_recovers_its_own_parameters() {
+    let truth = Ward { kd: [0.5, 0.3, 0.15], ks: [0.06, 0.08, 0.1], alpha: 0.12 };
+    let samples = scene(24, 10, 1, |_, l, v| truth.eval_local(l, v));
+    let (fit, report) = Homogeneous::fit(WardFamily, &samples, &options()).unwrap();
+    let m = fit.model;
+    assert!((m.alpha - truth.alpha).abs() < 1e-5 * truth.alpha, "{m:?}");
+    for k in 0..3 {
+        assert!((m.kd[k] - truth.kd[k]).abs() < 1e-5 * truth.kd[k], "{m:?}");
+        assert!((m.ks[k] - truth.ks[k]).abs() < 1e-5 * truth.ks[k], "{m:?}");
+    }
+    assert!(report.weighted_rms < 1e-7, "{report:?}");
+}
+
+#[test]
+fn cook_torrance_recovers_its_own_parameters() {
+    let truth = CookTorrance { kd: [0.4, 0.4, 0.35], ks: [0.5, 0.45, 0.5], roughness: 0.22, f0: 0.04 };
+    let samples = scene(24, 10, 2, |_, l, v| truth.eval_local(l, v));
+    let (fit, report) = Homogeneous::fit(CookTorranceFamily::default(), &samples, &options()).unwrap();
+    let m = fit.model;
+    assert!((m.roughness - truth.roughness).abs() < 1e-5 * truth.roughness, "{m:?}");
+    for k in 0..3 {
+        assert!((m.kd[k] - truth.kd[k]).abs() < 1e-5 * truth.kd[k], "{m:?}");
+        assert!((m.ks[k] - truth.ks[k]).abs() < 1e-5 * truth.ks[k], "{m:?}");
+    }
+    assert!(report.weighted_rms < 1e-7, "{report:?}");
+}
+
+#[test]
+fn lafortune_one_lobe_recovers_its_own_brdf() {
+    // An unnormalized lobe (|C| ≠ 1): the fit finds the equivalent normalized one.
+    let truth = Lafortune {
+        kd: [0.3, 0.25, 0.2],
+        lobes: vec![LafortuneLobe { cxy: -0.8, cz: 0.75, exponent: 18.0, rho: [0.9, 1.0, 1.1] }],
+    };
+    let samples = scene(24, 10, 3, |_, l, v| truth.eval_local(l, v));
+    let family = LafortuneFamily::new(1).unwrap();
+    let (fit, report) = Homogeneous::fit(family, &samples, &options()).unwrap();
+    assert!((fit.model.lobes[0].exponent - 18.0).abs() < 1e-5, "{:?}", fit.model);
+    let c = &fit.model.lobes[0];
+    let ratio = c.cxy / c.cz;
+    assert!((ratio - (-0.8 / 0.75)).abs() < 1e-6, "lobe direction {c:?}");
+    assert_same_brdf(&family, &fit.model, |l, v| truth.eval_local(l, v), 1e-5);
+    assert!(report.weighted_rms < 1e-6, "{report:?}");
+}
+
+#[test]
+fn lafortune_two_lobes_recovers_its_own_brdf() {
+    let truth = Lafortune {
+        kd: [0.2, 0.2, 0.25],
+        lobes: vec![
+            LafortuneLobe { cxy: -0.70, cz: 0.72, exponent: 6.0, rho: [0.3, 0.25, 0.2] },
+            LafortuneLobe { cxy: -1.0, cz: 1.0, exponent: 60.0, rho: [2.0, 2.2, 2.4] },
+        ],
+    };
+    let samples = scene(28, 12, 4, |_, l, v| truth.eval_local(l, v));
+    let family = LafortuneFamily::new(2).unwrap();
+    let opts = ParametricOptions { random_starts: 8, ..options() };
+    let (fit, report) = Homogeneous::fit(family, &samples, &opts).unwrap();
+    eprintln!("{report:?}\n{:?}", fit.model);
+    assert_same_brdf(&family, &fit.model, |l, v| truth.eval_local(l, v), 1e-3);
+    assert!(report.weighted_rms < 1e-4, "{report:?}");
+}
+
+#[test]
+fn fits_are_deterministic_and_seeded() {
+    let truth = Ward { kd: [0.5, 0.3, 0.15], ks: [0.06, 0.08, 0.1], alpha: 0.12 };
+    let samples = scene(12, 6, 5, |_, l, v| truth.eval_local(l, v));
+    let opts = ParametricOptions { max_fit_samples: 200, ..options() };
+    let (a, ra) = Homogeneous::fit(WardFamily, &samples, &opts).unwrap();
+    let (b, rb) = Homogeneous::fit(WardFamily, &samples, &opts).unwrap();
+    assert_eq!(a.model, b.model);
+    assert_eq!(ra, rb);
+    assert_eq!(ra.samples, samples.len(), "the cost is over all samples, not the subset");
+}
+
+#[test]
+fn per_point_fits_beat_homogeneous_and_fall_back_where_samples_are_few() {
+    // Roughness varies across the surface (like S2); points with index % 7 == 0 keep 3 samples.
+    let side = 10;
+    let material = |p: usize| {
+        let x = (p % side) as f64 / (side - 1) as f64;
+        Ward { kd: [0.4, 0.3, 0.2], ks: [0.1, 0.1, 0.1], alpha: 0.3 - 0.22 * x }
+    };
+    let mut samples = scene(side, 16, 6, |p, l, v| material(p).eval_local(l, v));
+    let keep: Vec<bool> = {
+        let mut seen = vec![0usize; side * side];
+        samples
+            .pixel
+            .iter()
+            .map(|&p| {
+                seen[p as usize] += 1;
+                p % 7 != 0 || seen[p as usize] <= 3
+            })
+            .collect()
+    };
+    samples = filter(&samples, &keep);
+    let opts = ParametricOptions { min_point_samples: 6, ..options() };
+    let (homogeneous, h_report) = Homogeneous::fit(WardFamily, &samples, &opts).unwrap();
+    let (per_point, p_report) = PerPoint::fit(WardFamily, &samples, &opts).unwrap();
+    assert!(p_report.cost < 0.01 * h_report.cost, "per point {p_report:?} vs homogeneous {h_report:?}");
+    assert_eq!(p_report.samples, samples.len());
+    let mut fell_back = 0;
+    for (i, xy) in per_point.points().iter().enumerate() {
+        let p = ((xy[1] * side as f32 - 0.5).round() as usize) * side
+            + (xy[0] * side as f32 - 0.5).round() as usize;
+        let few = samples.pixel.iter().filter(|&&q| q as usize == p).count() < 6;
+        assert_eq!(per_point.fallback()[i], few, "point {p}");
+        if few {
+            fell_back += 1;
+            assert_eq!(per_point.models()[i], homogeneous.model, "fallback is the homogeneous fit");
+        }
+    }
+    assert!(fell_back >= 10, "the test must exercise the fallback ({fell_back})");
+    // As a Reflectance: evaluating at the samples reproduces them where the point was fitted.
+    let q = queries(&samples);
+    let mut out = vec![[0.0f32; 3]; q.len()];
+    per_point.eval_batch(&q, &mut out);
+    let fitted: Vec<usize> = (0..q.len()).filter(|&i| samples.pixel[i] % 7 != 0).collect();
+    let got: Vec<[f32; 3]> = fitted.iter().map(|&i| out[i]).collect();
+    let want: Vec<[f32; 3]> = fitted.iter().map(|&i| samples.value[i]).collect();
+    assert!(max_relative(&got, &want, 0.05) < 1e-3);
+}
+
+fn filter(set: &refshare::samples::SampleSet, keep: &[bool]) -> refshare::samples::SampleSet {
+    let pick = |i: usize| keep[i];
+    let idx: Vec<usize> = (0..set.len()).filter(|&i| pick(i)).collect();
+    refshare::samples::SampleSet {
+        xy: idx.iter().map(|&i| set.xy[i]).collect(),
+        uvw: idx.iter().map(|&i| set.uvw[i]).collect(),
+        value: idx.iter().map(|&i| set.value[i]).collect(),
+        weight: idx.iter().map(|&i| set.weight[i]).collect(),
+        normal: idx.iter().map(|&i| set.normal[i]).collect(),
+        light: idx.iter().map(|&i| set.light[i]).collect(),
+        view: idx.iter().map(|&i| set.view[i]).collect(),
+        image: idx.iter().map(|&i| set.image[i]).collect(),
+        pixel: idx.iter().map(|&i| set.pixel[i]).collect(),
+        report: set.report,
+    }
+}
