@@ -202,3 +202,200 @@ fn render_many_is_render_per_light_and_progress_reaches_the_total() {
     render_with(&model, &Camera::CANONICAL, &g, &lights[0], &settings, Some(&progress));
     assert_eq!(last.load(Ordering::Relaxed), g.len());
 }
+
+// ---------------------------------------------------------------- synthetic scenes
+
+use refshare::capture::{manifest, ImageRole};
+use refshare::synth::{s2_model, s2_novel_views, synthesize, Scene, SynthSpec};
+
+fn light_direction(light: &Light) -> Vec3 {
+    match light.kind {
+        LightKind::Directional { direction } => direction,
+        LightKind::Point { .. } => panic!("synthetic lights are directional"),
+    }
+}
+
+/// The brightest masked pixel of `image` and its index.
+fn peak(image: &[[f32; 3]], mask: &[bool]) -> (usize, f32) {
+    image
+        .iter()
+        .zip(mask)
+        .enumerate()
+        .filter(|(_, (_, &m))| m)
+        .map(|(i, (p, _))| (i, p[1]))
+        .fold((0, f32::MIN), |best, x| if x.1 > best.1 { x } else { best })
+}
+
+#[test]
+fn s2_highlight_is_sharper_and_brighter_on_the_right() {
+    let g = hemisphere_geometry(64).unwrap();
+    let model = s2_model();
+    let tilt = 40f64.to_radians();
+    let right = Light::directional(Vec3::new(tilt.sin(), 0.0, tilt.cos()), [1.0; 3]);
+    let left = Light::directional(Vec3::new(-tilt.sin(), 0.0, tilt.cos()), [1.0; 3]);
+    let on_right = render(model.as_ref(), &Camera::CANONICAL, &g, &right, None);
+    let on_left = render(model.as_ref(), &Camera::CANONICAL, &g, &left, None);
+    let (i_right, peak_right) = peak(&on_right, &g.mask);
+    let (i_left, peak_left) = peak(&on_left, &g.mask);
+    // The peaks sit near the mirror normal h = normalize(l + v), i.e. at x ≈ ±sin 20°.
+    let h = (light_direction(&right) + Vec3::Z).normalize();
+    assert!((Vec3::from_f32(g.normal[i_right]) - h).length() < 0.1);
+    let h_left = (light_direction(&left) + Vec3::Z).normalize();
+    assert!((Vec3::from_f32(g.normal[i_left]) - h_left).length() < 0.15);
+    // The mirrored configurations differ only by roughness (m ≈ 0.19 right, 0.29 left): the
+    // specular excess over S2's Lambertian base (albedo 0.4) is higher where m is smaller, by
+    // about (0.29/0.19)² ≈ 2.5 for Beckmann's peak 1/(π m²).
+    let excess = |image: &[[f32; 3]], i: usize, light: &Light| {
+        let cos = Vec3::from_f32(g.normal[i]).dot(light_direction(light));
+        image[i][1] as f64 - 0.4 / PI * cos
+    };
+    let (excess_right, excess_left) = (excess(&on_right, i_right, &right), excess(&on_left, i_left, &left));
+    assert!(peak_right > peak_left);
+    assert!(
+        excess_left > 0.0 && excess_right > 1.8 * excess_left,
+        "right {excess_right} vs left {excess_left}"
+    );
+    // Over the default S2 capture, the right half holds the brightest highlights.
+    let (capture, _) = synthesize(&SynthSpec { size: 48, ..SynthSpec::s2() }).unwrap();
+    let half_max = |right_half: bool| {
+        let w = capture.width();
+        capture
+            .images
+            .iter()
+            .flat_map(|im| im.pixels.iter().enumerate().filter(move |(i, _)| (i % w >= w / 2) == right_half))
+            .map(|(_, p)| p[1])
+            .fold(0.0f32, f32::max)
+    };
+    assert!(half_max(true) > half_max(false), "right {} left {}", half_max(true), half_max(false));
+}
+
+#[test]
+fn s1_lambertian_sphere_matches_the_closed_form() {
+    let spec = SynthSpec {
+        scene: Scene::S1 { material: "lambertian".into() },
+        size: 32,
+        input_lights: 4,
+        test_lights: 5,
+        seed: 0,
+    };
+    let (capture, model) = synthesize(&spec).unwrap();
+    assert!(model.name().to_lowercase().contains("lambert"), "{}", model.name());
+    assert_eq!((capture.width(), capture.height()), (32, 32));
+    assert_eq!(capture.with_role(ImageRole::Input).len(), 4);
+    assert_eq!(capture.with_role(ImageRole::Test).len(), 5);
+    assert_eq!(capture.images[0].name, "input-00.exr");
+    assert_eq!(capture.images[4].name, "test-00.exr");
+    let g = &capture.geometry;
+    for im in &capture.images {
+        let l = light_direction(&im.light);
+        assert_eq!(im.light.intensity, [1.0; 3], "irradiance 1");
+        for i in 0..g.len() {
+            let expected =
+                if g.mask[i] { 0.8 / PI * Vec3::from_f32(g.normal[i]).dot(l).max(0.0) } else { 0.0 };
+            for k in 0..3 {
+                assert!((im.pixels[i][k] as f64 - expected).abs() < 1e-6, "{} pixel {i}", im.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn input_and_test_lights_are_disjoint_and_s2_lights_are_above_20_degrees() {
+    let z_min = 20f64.to_radians().sin();
+    for spec in [
+        SynthSpec { size: 8, ..SynthSpec::s2() },
+        SynthSpec { size: 8, input_lights: 5, test_lights: 40, seed: 11, ..SynthSpec::s2() },
+        SynthSpec { size: 8, ..SynthSpec::s1("lambertian") },
+        SynthSpec { size: 8, input_lights: 12, ..SynthSpec::s1("lambertian") },
+    ] {
+        let (capture, _) = synthesize(&spec).unwrap();
+        let inputs = capture.with_role(ImageRole::Input);
+        let tests = capture.with_role(ImageRole::Test);
+        assert_eq!((inputs.len(), tests.len()), (spec.input_lights, spec.test_lights));
+        for &i in &inputs {
+            for &t in &tests {
+                let (a, b) =
+                    (light_direction(&capture.images[i].light), light_direction(&capture.images[t].light));
+                assert!(a.dot(b) < 1.0 - 1e-9, "{spec:?}: input {i} and test {t} share a light");
+            }
+        }
+        if spec.scene == Scene::S2 {
+            for im in &capture.images {
+                assert!(light_direction(&im.light).z >= z_min, "{}: elevation below 20°", im.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn synthesize_write_read_gives_identical_pixels() {
+    let dir = std::env::temp_dir().join(format!("refshare-render-synth-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let spec = SynthSpec { size: 24, input_lights: 3, test_lights: 4, seed: 5, ..SynthSpec::s2() };
+    let (capture, model) = synthesize(&spec).unwrap();
+    manifest::write(&capture, &dir, refshare::synth::provenance(&spec, model.as_ref())).unwrap();
+    let back = manifest::read(&dir).unwrap();
+    assert_eq!(back.camera, capture.camera);
+    assert_eq!(back.geometry, capture.geometry);
+    assert_eq!(back.images.len(), capture.images.len());
+    for (a, b) in capture.images.iter().zip(&back.images) {
+        assert_eq!((&a.name, a.role, a.light), (&b.name, b.role, b.light));
+        assert!(a.pixels == b.pixels, "{}: pixels changed in the round trip", a.name);
+    }
+    let provenance = manifest::read_provenance(&dir).unwrap();
+    assert_eq!(provenance["spec"]["seed"], 5);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn s1_metallic_blue_renders_finite_non_negative_images() {
+    let (capture, model) =
+        synthesize(&SynthSpec { size: 20, test_lights: 3, ..SynthSpec::s1("blue-metallic-paint") }).unwrap();
+    assert!(model.name().contains("blue-metallic-paint"), "{}", model.name());
+    let first = &capture.images[0]; // light = view: the whole disk is lit
+    let lit = first.pixels.iter().zip(&capture.geometry.mask).filter(|(p, &m)| m && p[2] > 0.0).count();
+    assert_eq!(lit, capture.geometry.mask_count());
+    for im in &capture.images {
+        assert!(im.pixels.iter().flatten().all(|c| c.is_finite() && *c >= 0.0), "{}", im.name);
+        let blue: f32 = im.pixels.iter().map(|p| p[2]).sum();
+        let red: f32 = im.pixels.iter().map(|p| p[0]).sum();
+        assert!(blue > red, "{}: metallic blue is blue", im.name);
+    }
+}
+
+#[test]
+fn bad_specs_are_errors_that_name_the_setting() {
+    let message = |spec: SynthSpec| match synthesize(&spec) {
+        Ok(_) => panic!("{spec:?} was accepted"),
+        Err(e) => e.to_string(),
+    };
+    let err = message(SynthSpec { size: 0, ..SynthSpec::s2() });
+    assert!(err.contains("--size"), "{err}");
+    let err = message(SynthSpec { input_lights: 0, test_lights: 0, ..SynthSpec::s2() });
+    assert!(err.contains("--lights"), "{err}");
+    let err = message(SynthSpec::s1("unobtainium"));
+    assert!(err.contains("unobtainium") && err.contains("lambertian"), "{err}");
+}
+
+#[test]
+fn s2_novel_views_match_the_canonical_view_and_keep_its_symmetry() {
+    let light = Light::directional(Vec3::new(0.3, 0.0, 0.954).normalize(), [1.0; 3]);
+    let views = s2_novel_views(32, &light, &[0.0, 20.0, -40.0]).unwrap();
+    assert_eq!(views.len(), 3);
+    let canonical =
+        render(s2_model().as_ref(), &Camera::CANONICAL, &hemisphere_geometry(32).unwrap(), &light, None);
+    assert_eq!(views[0].pixels, canonical, "0° is the canonical view");
+    for view in &views[1..] {
+        assert!(view.pixels != canonical);
+        // S2 and the light are symmetric under y → −y, and so is a camera rotated about y.
+        for row in 0..32 {
+            for col in 0..32 {
+                let (a, b) = (view.pixels[row * 32 + col], view.pixels[(31 - row) * 32 + col]);
+                for k in 0..3 {
+                    assert!((a[k] - b[k]).abs() <= 1e-5 * a[k].abs().max(1.0), "{}°", view.angle_deg);
+                }
+            }
+        }
+    }
+    assert!(s2_novel_views(8, &light, &[95.0]).is_err(), "the base is not modelled");
+}

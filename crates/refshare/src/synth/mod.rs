@@ -15,5 +15,11 @@
 
 pub mod geometry;
 pub mod lights;
+mod scenes;
 
 pub use geometry::{ball_view, hemisphere_geometry, sphere_geometry, Solid};
+pub use refshare_core::models::s2_roughness;
+pub use scenes::{
+    provenance, s2_model, s2_novel_views, synthesize, NovelView, Scene, SynthSpec, MAX_LIGHTS,
+    S1_DEFAULT_MATERIAL,
+};

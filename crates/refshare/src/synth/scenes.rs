@@ -1,0 +1,185 @@
+//! The scenes themselves: [`SynthSpec`] → capture + ground-truth model, and S2's novel views.
+
+use super::geometry::{self, ball_view, hemisphere_geometry, sphere_geometry, Solid};
+use super::lights;
+use crate::render::{render, rotate_about_y};
+use crate::Reflectance;
+use refshare_capture::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light};
+use refshare_core::models::{material_by_name, s2_cook_torrance};
+use refshare_core::{Error, Result, Vec3};
+use std::path::PathBuf;
+
+/// S1's default material: the paper's measured metallic blue.
+pub const S1_DEFAULT_MATERIAL: &str = "blue-metallic-paint";
+
+/// The largest number of input or test lights a spec may ask for.
+pub const MAX_LIGHTS: usize = 100_000;
+
+/// Which synthetic scene.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Scene {
+    /// The homogeneous sphere, with a material name known to `material_by_name`.
+    S1 {
+        /// Material name, e.g. `blue-metallic-paint`, `oren-nayar`, `lambertian`.
+        material: String,
+    },
+    /// The spatially varying hemisphere.
+    S2,
+}
+
+impl Scene {
+    /// `s1` or `s2`.
+    pub fn id(&self) -> &'static str {
+        match self {
+            Scene::S1 { .. } => "s1",
+            Scene::S2 => "s2",
+        }
+    }
+}
+
+/// What to synthesize: scene, image size, numbers of lights, seed.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct SynthSpec {
+    /// The scene.
+    pub scene: Scene,
+    /// Image side in pixels (square images).
+    pub size: usize,
+    /// Number of input images.
+    pub input_lights: usize,
+    /// Number of test images.
+    pub test_lights: usize,
+    /// Seed for the scene's random choices.
+    pub seed: u64,
+}
+
+impl SynthSpec {
+    /// S1 with PROTOCOL.md's defaults: 100×100, 10 inputs, 21 tests, seed 0.
+    pub fn s1(material: &str) -> SynthSpec {
+        SynthSpec {
+            scene: Scene::S1 { material: material.to_string() },
+            size: 100,
+            input_lights: 10,
+            test_lights: 21,
+            seed: 0,
+        }
+    }
+
+    /// S2 with PROTOCOL.md's defaults: 128×128, 10 inputs, 40 tests, seed 0.
+    pub fn s2() -> SynthSpec {
+        SynthSpec { scene: Scene::S2, size: 128, input_lights: 10, test_lights: 40, seed: 0 }
+    }
+
+    /// Check sizes and counts; errors name the setting as the CLI spells it.
+    pub fn validate(&self) -> Result<()> {
+        if self.size == 0 || self.size > geometry::MAX_SIZE {
+            return Err(Error::invalid(
+                "--size",
+                format!("{} is not in 1..={}", self.size, geometry::MAX_SIZE),
+            ));
+        }
+        for (what, n) in [("--lights", self.input_lights), ("--test-lights", self.test_lights)] {
+            if n > MAX_LIGHTS {
+                return Err(Error::invalid(what, format!("{n} is more than {MAX_LIGHTS}")));
+            }
+        }
+        if self.input_lights + self.test_lights == 0 {
+            return Err(Error::invalid("--lights", "a capture needs at least one image (input or test)"));
+        }
+        Ok(())
+    }
+}
+
+/// Render the scene: the capture (images named `input-00.exr`…, `test-00.exr`…, marked
+/// [`ImageRole::Input`] / [`ImageRole::Test`]) and its ground-truth reflectance model.
+pub fn synthesize(spec: &SynthSpec) -> Result<(Capture, Box<dyn Reflectance>)> {
+    spec.validate()?;
+    let (geometry, model, (inputs, tests)) = match &spec.scene {
+        Scene::S1 { material } => (
+            sphere_geometry(spec.size)?,
+            material_by_name(material)?,
+            lights::s1_lights(spec.input_lights, spec.test_lights),
+        ),
+        Scene::S2 => (
+            hemisphere_geometry(spec.size)?,
+            s2_model(),
+            lights::s2_lights(spec.input_lights, spec.test_lights, spec.seed),
+        ),
+    };
+    let camera = Camera::CANONICAL;
+    let mut images = Vec::with_capacity(inputs.len() + tests.len());
+    for (role, prefix, set) in [(ImageRole::Input, "input", &inputs), (ImageRole::Test, "test", &tests)] {
+        let digits = (set.len().saturating_sub(1)).to_string().len().max(2);
+        for (i, light) in set.iter().enumerate() {
+            images.push(CaptureImage {
+                name: format!("{prefix}-{i:0digits$}.exr"),
+                path: PathBuf::new(),
+                role,
+                light: *light,
+                pixels: render(model.as_ref(), &camera, &geometry, light, None),
+                saturation: None,
+            });
+        }
+    }
+    let capture = Capture {
+        source: PathBuf::from(format!("<synthetic {}>", spec.scene.id())),
+        camera,
+        geometry,
+        images,
+    };
+    capture.validate()?;
+    Ok((capture, model))
+}
+
+/// PROTOCOL.md's S2 ground truth: Cook–Torrance with roughness linear in `x`
+/// (`refshare_core::models::s2_cook_torrance`).
+pub fn s2_model() -> Box<dyn Reflectance> {
+    Box::new(s2_cook_torrance())
+}
+
+/// What made a synthetic capture, for the manifest's free-form `provenance` object.
+pub fn provenance(spec: &SynthSpec, model: &dyn Reflectance) -> serde_json::Value {
+    let lights = match spec.scene {
+        Scene::S1 { .. } => {
+            "S1: inputs thetad=(pi/2)i/n, tests thetad=(pi/2)(j+o)/T (refshare::synth::lights)"
+        }
+        Scene::S2 => {
+            "S2: Fibonacci spirals on elevation>=20deg, tests rotated by pi (refshare::synth::lights)"
+        }
+    };
+    serde_json::json!({
+        "generator": format!("refshare {}", env!("CARGO_PKG_VERSION")),
+        "spec": spec,
+        "model": model.name(),
+        "lights": lights,
+    })
+}
+
+/// One novel view of S2 (E7): the camera, what it sees, and the ground-truth image.
+#[derive(Clone, Debug)]
+pub struct NovelView {
+    /// Rotation of the canonical camera about `y`, degrees.
+    pub angle_deg: f64,
+    /// The rotated orthographic camera.
+    pub camera: Camera,
+    /// The hemisphere as this camera sees it (surface coordinates of the visible points).
+    pub geometry: Geometry,
+    /// The ground-truth radiance under `light`.
+    pub pixels: Vec<[f32; 3]>,
+}
+
+/// S2 seen from the canonical camera rotated about `y` by each of `angles_deg` (each in
+/// `(−90°, 90°)`), all under one `light`, rendered with the ground-truth model.
+pub fn s2_novel_views(size: usize, light: &Light, angles_deg: &[f64]) -> Result<Vec<NovelView>> {
+    let model = s2_model();
+    angles_deg
+        .iter()
+        .map(|&angle_deg| {
+            let direction = rotate_about_y(Vec3::Z, angle_deg);
+            let camera = Camera::Orthographic { direction };
+            let geometry = ball_view(size, direction, Solid::Hemisphere)
+                .map_err(|e| Error::invalid(format!("novel view at {angle_deg}°"), e.to_string()))?;
+            let pixels = render(model.as_ref(), &camera, &geometry, light, None);
+            Ok(NovelView { angle_deg, camera, geometry, pixels })
+        })
+        .collect()
+}
