@@ -1,1 +1,219 @@
-//! (Being written.)
+//! DiLiGenT's photometric-stereo layout (Shi et al., CVPR 2016), at any image size.
+//!
+//! A DiLiGenT directory holds:
+//! - `filenames.txt`: one image file name per line (16-bit RGB PNG, linear);
+//! - `light_directions.txt`: one `x y z` row per image, unit vector towards the light, x right,
+//!   y up, z towards the camera — the same frame as refshare's world frame;
+//! - `light_intensities.txt` (optional; all 1 when absent): one `r g b` row per image;
+//! - `mask.png`: nonzero inside the object;
+//! - `Normal_gt.mat`: MATLAB v5, variable `Normal_gt`, `rows × cols × 3` doubles, column-major
+//!   (element `(i, j, k)` at `i + H·(j + W·k)`), unit normals inside the mask.
+//!
+//! Conventions this reader applies (checked against the ball's photographs by the tests: pixels
+//! brighten where `n · l` is large only with these):
+//! - the normals' components are taken as stored: `x` right, `y` up, `z` towards the camera;
+//! - each image is divided channel by channel by its light intensity, so the [`Light`] of every
+//!   image has intensity `[1, 1, 1]` and pixels are radiance per unit light;
+//! - a light direction whose length is within 1 % of 1 (the files keep 4 decimals) is
+//!   normalized; further off is an error;
+//! - a pixel whose 16-bit code is ≥ [`SATURATION_CODE`] in a channel is saturated there: each
+//!   image's `saturation` is `SATURATION_CODE / 65535 / intensity` per channel, in pixel units;
+//! - camera orthographic along `+z` ([`Camera::CANONICAL`]); surface coordinates and positions
+//!   from the image plane ([`Geometry::image_plane_surface`], [`Geometry::image_plane_position`]).
+
+use crate::checks::check_images_usable;
+use crate::image_io::{self, BitDepth, Encoding};
+use crate::types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light};
+use refshare_core::{Error, Result, Vec3};
+use std::path::Path;
+
+/// 16-bit code value at or above which a channel counts as saturated (99.5 % of full scale:
+/// sensor response flattens just below the clip).
+pub const SATURATION_CODE: f32 = 65535.0 * 0.995;
+
+/// Largest accepted deviation of a light direction's length from 1 before it is an error.
+pub const LIGHT_LENGTH_TOLERANCE: f64 = 1e-2;
+
+/// True when `dir` looks like a DiLiGenT directory (`filenames.txt` and `light_directions.txt`).
+pub fn is_diligent_dir(dir: &Path) -> bool {
+    dir.join("filenames.txt").is_file() && dir.join("light_directions.txt").is_file()
+}
+
+fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+}
+
+/// Non-empty lines, with their 1-based line numbers.
+fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty())
+}
+
+/// Rows of exactly three finite numbers.
+fn read_rows3(path: &Path) -> Result<Vec<[f64; 3]>> {
+    let text = read_text(path)?;
+    let mut rows = Vec::new();
+    for (line_no, line) in lines(&text) {
+        let values: Vec<&str> =
+            line.split(|c: char| c.is_whitespace() || c == ',').filter(|s| !s.is_empty()).collect();
+        let parsed: Option<Vec<f64>> =
+            values.iter().map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite())).collect();
+        match parsed {
+            Some(v) if v.len() == 3 => rows.push([v[0], v[1], v[2]]),
+            _ => {
+                return Err(Error::format(
+                    path,
+                    format!("line {line_no}: expected three finite numbers, found {line:?}"),
+                ))
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// Read `Normal_gt.mat`: `(width, height, normals)` in refshare's frame, row-major.
+pub fn read_normal_mat(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>)> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mat = matfile::MatFile::parse(std::io::BufReader::new(file))
+        .map_err(|e| Error::format(path, format!("not a readable MATLAB v5 file: {e}")))?;
+    let array =
+        mat.find_by_name("Normal_gt").ok_or_else(|| Error::format(path, "no variable named Normal_gt"))?;
+    let size = array.size();
+    if size.len() != 3 || size[2] != 3 {
+        return Err(Error::format(path, format!("Normal_gt has size {size:?}, expected [rows, cols, 3]")));
+    }
+    let (h, w) = (size[0], size[1]);
+    let real: Vec<f64> = match array.data() {
+        matfile::NumericData::Double { real, .. } => real.clone(),
+        matfile::NumericData::Single { real, .. } => real.iter().map(|&v| v as f64).collect(),
+        _ => return Err(Error::format(path, "Normal_gt must hold double or single values")),
+    };
+    if real.len() != h * w * 3 {
+        return Err(Error::format(
+            path,
+            format!("Normal_gt holds {} values, expected {}", real.len(), h * w * 3),
+        ));
+    }
+    let at = |i: usize, j: usize, k: usize| real[i + h * (j + w * k)] as f32;
+    let mut normals = Vec::with_capacity(w * h);
+    for i in 0..h {
+        for j in 0..w {
+            normals.push([at(i, j, 0), at(i, j, 1), at(i, j, 2)]);
+        }
+    }
+    Ok((w, h, normals))
+}
+
+/// Read the DiLiGenT directory `dir` (see the module documentation), validate it and check that
+/// every image is usable. Errors name the file (and line or pixel) and the problem.
+pub fn read(dir: &Path) -> Result<Capture> {
+    let names_path = dir.join("filenames.txt");
+    let names: Vec<String> = lines(&read_text(&names_path)?).map(|(_, l)| l.to_string()).collect();
+    if names.is_empty() {
+        return Err(Error::format(&names_path, "lists no images"));
+    }
+    let dirs_path = dir.join("light_directions.txt");
+    let directions = read_rows3(&dirs_path)?;
+    if directions.len() != names.len() {
+        return Err(Error::format(
+            &dirs_path,
+            format!("has {} light rows but filenames.txt lists {} images", directions.len(), names.len()),
+        ));
+    }
+    let intensities_path = dir.join("light_intensities.txt");
+    let intensities = if intensities_path.exists() {
+        let rows = read_rows3(&intensities_path)?;
+        if rows.len() != names.len() {
+            return Err(Error::format(
+                &intensities_path,
+                format!("has {} rows but filenames.txt lists {} images", rows.len(), names.len()),
+            ));
+        }
+        if let Some(i) = rows.iter().position(|r| r.iter().any(|&c| c <= 0.0)) {
+            return Err(Error::format(&intensities_path, format!("row {}: intensities must be > 0", i + 1)));
+        }
+        rows
+    } else {
+        vec![[1.0; 3]; names.len()]
+    };
+
+    let normal_path = dir.join("Normal_gt.mat");
+    let (w, h, normal) = read_normal_mat(&normal_path)?;
+    let mask_path = dir.join("mask.png");
+    let (mw, mh, mask) = image_io::read_mask(&mask_path)?;
+    if (mw, mh) != (w, h) {
+        return Err(Error::format(&mask_path, format!("mask is {mw}x{mh} but Normal_gt.mat is {w}x{h}")));
+    }
+    if !mask.iter().any(|&m| m) {
+        return Err(Error::format(&mask_path, "the mask is empty: no pixel is inside"));
+    }
+    for (i, (&m, n)) in mask.iter().zip(&normal).enumerate() {
+        let len = Vec3::from_f32(*n).length();
+        if m && !(len.is_finite() && (len - 1.0).abs() < 1e-3) {
+            return Err(Error::format(
+                &normal_path,
+                format!(
+                    "normal at (row {}, column {}) has length {len:.4}, expected unit length",
+                    i / w,
+                    i % w
+                ),
+            ));
+        }
+    }
+
+    let mut images = Vec::with_capacity(names.len());
+    for (i, name) in names.iter().enumerate() {
+        let d = Vec3::from_array(directions[i]);
+        let len = d.length();
+        if (len - 1.0).abs() > LIGHT_LENGTH_TOLERANCE || !len.is_finite() {
+            return Err(Error::format(
+                &dirs_path,
+                format!("row {} (image {name}): light direction has length {len:.4}, expected 1", i + 1),
+            ));
+        }
+        let path = dir.join(name);
+        let img = image_io::read_image(&path, Encoding::Linear)?;
+        if (img.width, img.height) != (w, h) {
+            return Err(Error::format(
+                &path,
+                format!(
+                    "image is {}x{}, expected {w}x{h} (the size of Normal_gt.mat)",
+                    img.width, img.height
+                ),
+            ));
+        }
+        let intensity = intensities[i].map(|c| c as f32);
+        let saturation = match img.bit_depth {
+            BitDepth::U16 => Some(intensity.map(|c| SATURATION_CODE / 65535.0 / c)),
+            BitDepth::U8 => Some(intensity.map(|c| 1.0 / c)),
+            BitDepth::F16 | BitDepth::F32 => None,
+        };
+        let pixels = img
+            .pixels
+            .iter()
+            .map(|p| [p[0] / intensity[0], p[1] / intensity[1], p[2] / intensity[2]])
+            .collect();
+        images.push(CaptureImage {
+            name: name.clone(),
+            path,
+            role: ImageRole::Unmarked,
+            light: Light::directional(d / len, [1.0; 3]),
+            pixels,
+            saturation,
+        });
+    }
+    let geometry = Geometry {
+        width: w,
+        height: h,
+        mask,
+        normal,
+        position: Geometry::image_plane_position(w, h),
+        surface: Geometry::image_plane_surface(w, h),
+    };
+    let capture = Capture { source: dir.to_path_buf(), camera: Camera::CANONICAL, geometry, images };
+    capture.validate()?;
+    check_images_usable(&capture)?;
+    Ok(capture)
+}
+
+#[cfg(test)]
+mod tests;

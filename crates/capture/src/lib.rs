@@ -8,15 +8,67 @@
 //! - [`fsutil`]: atomic file writes, shared by every writer of refshare files.
 //! - [`manifest`]: refshare's own capture directory (`capture.json` + images).
 //! - [`diligent`]: DiLiGenT's photometric-stereo layout.
+//! - [`checks`]: the usability checks every reader runs (dark, saturated, unlit images).
+//! - [`select`]: choosing spread-out input lights.
+//!
+//! [`load_capture`] reads either kind of directory.
 
 pub mod checks;
 pub mod diligent;
 pub mod fsutil;
 pub mod image_io;
 pub mod manifest;
+pub mod select;
 pub mod types;
 
 #[cfg(test)]
 mod test_support;
 
+pub use image_io::{BitDepth, Encoding, RgbImage};
+pub use select::spread_lights;
 pub use types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light, LightKind};
+
+use refshare_core::{Error, Result};
+use std::path::Path;
+
+/// Read a capture directory of either supported kind: a refshare manifest directory (has
+/// `capture.json`) or a DiLiGenT directory (has `filenames.txt` and `light_directions.txt`).
+/// Anything else is an error that says what was expected.
+pub fn load_capture(dir: &Path) -> Result<Capture> {
+    if !dir.is_dir() {
+        let why = if dir.exists() { "is not a directory" } else { "does not exist" };
+        return Err(Error::format(dir, format!("capture directory {why}")));
+    }
+    if manifest::manifest_path(dir).is_file() {
+        manifest::read(dir)
+    } else if diligent::is_diligent_dir(dir) {
+        diligent::read(dir)
+    } else {
+        Err(Error::format(
+            dir,
+            "not a capture directory: expected capture.json (a refshare capture) or filenames.txt and \
+             light_directions.txt (a DiLiGenT capture)",
+        ))
+    }
+}
+
+#[cfg(test)]
+mod load_tests {
+    use super::*;
+    use crate::test_support::{scratch, sphere_capture};
+
+    #[test]
+    fn load_capture_detects_each_kind_and_explains_failures() {
+        let dir = scratch("load");
+        let cap = sphere_capture(8, 8, &[[0.0, 0.0, 1.0]]);
+        manifest::write(&cap, &dir, serde_json::Value::Null).unwrap();
+        assert_eq!(load_capture(&dir).unwrap().images[0].pixels, cap.images[0].pixels);
+        let mini = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/diligent-ball-mini");
+        assert_eq!(load_capture(&mini).unwrap().images.len(), 8);
+        let empty = scratch("load-empty");
+        let msg = load_capture(&empty).unwrap_err().to_string();
+        assert!(msg.contains("capture.json") && msg.contains("filenames.txt"), "{msg}");
+        let msg = load_capture(&empty.join("nope")).unwrap_err().to_string();
+        assert!(msg.contains("nope") && msg.contains("does not exist"), "{msg}");
+    }
+}

@@ -1,0 +1,241 @@
+//! DiLiGenT reader tests: the shared ball (when present), the vendored mini ball, bad inputs.
+
+use super::*;
+use crate::test_support::scratch;
+use std::path::PathBuf;
+
+fn shared_ball() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/diligent-ball");
+    if is_diligent_dir(&dir) {
+        Some(dir)
+    } else {
+        eprintln!("skipping: {} not found", dir.display());
+        None
+    }
+}
+
+/// Per image, the correlation between the pixel brightness (sum of channels) and the Lambertian
+/// shading `max(n · l, 0)` over unsaturated mask pixels, with the normals' y taken as `y_sign · y`.
+fn shading_correlation(cap: &Capture, y_sign: f32) -> Vec<f64> {
+    let g = &cap.geometry;
+    cap.images
+        .iter()
+        .map(|im| {
+            let sat = im.saturation.unwrap_or([f32::INFINITY; 3]);
+            let l = match im.light.kind {
+                crate::LightKind::Directional { direction } => direction,
+                _ => unreachable!(),
+            };
+            let (mut xs, mut ys) = (Vec::new(), Vec::new());
+            for p in 0..g.len() {
+                let px = im.pixels[p];
+                if !g.mask[p] || (0..3).any(|c| px[c] >= sat[c]) {
+                    continue;
+                }
+                let n = g.normal[p];
+                let n = Vec3::from_f32([n[0], y_sign * n[1], n[2]]);
+                xs.push(n.dot(l).max(0.0));
+                ys.push((px[0] + px[1] + px[2]) as f64);
+            }
+            let k = xs.len() as f64;
+            let (mx, my) = (xs.iter().sum::<f64>() / k, ys.iter().sum::<f64>() / k);
+            let cov: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+            let vx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+            let vy: f64 = ys.iter().map(|y| (y - my).powi(2)).sum();
+            cov / (vx * vy).sqrt()
+        })
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn check_ball(cap: &Capture) {
+    cap.validate().unwrap();
+    // Normals as stored (y up) explain the shading; flipping y must explain it clearly worse.
+    let ours = median(shading_correlation(cap, 1.0));
+    let flipped = median(shading_correlation(cap, -1.0));
+    eprintln!("median correlation of brightness with n·l: y up {ours:.3}, y flipped {flipped:.3}");
+    assert!(ours > 0.8, "median correlation with n·l is {ours:.3}");
+    assert!(ours > flipped + 0.1, "y up {ours:.3} vs y down {flipped:.3}");
+    for im in &cap.images {
+        assert_eq!(im.light.intensity, [1.0; 3]);
+        assert!((im.light.towards(Vec3::Z).0.length() - 1.0).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn shared_ball_reads_with_the_documented_conventions() {
+    let Some(dir) = shared_ball() else { return };
+    let cap = read(&dir).unwrap();
+    assert_eq!((cap.width(), cap.height(), cap.images.len()), (160, 160, 48));
+    assert_eq!(cap.images[0].name, "001.png");
+    check_ball(&cap);
+    // The first light row of the file, normalized.
+    let d = Vec3::new(-0.0635, -0.4317, 0.8998);
+    assert_eq!(cap.images[0].light.towards(Vec3::Z).0, d / d.length());
+}
+
+#[test]
+fn shared_ball_pixels_are_divided_by_the_intensity() {
+    let Some(dir) = shared_ball() else { return };
+    let cap = read(&dir).unwrap();
+    let raw = image_io::read_image(&dir.join("001.png"), Encoding::Linear).unwrap();
+    let intensity = [1.2909f32, 1.5776, 2.1336];
+    let p = cap.geometry.mask.iter().position(|&m| m).unwrap();
+    for (c, &i) in intensity.iter().enumerate() {
+        assert_eq!(cap.images[0].pixels[p][c], raw.pixels[p][c] / i);
+        assert_eq!(cap.images[0].saturation.unwrap()[c], SATURATION_CODE / 65535.0 / i);
+    }
+}
+
+fn mini_ball() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/diligent-ball-mini")
+}
+
+#[test]
+fn vendored_mini_ball_reads_with_the_documented_conventions() {
+    let dir = mini_ball();
+    let cap = read(&dir).unwrap();
+    assert_eq!((cap.width(), cap.height()), (80, 80));
+    assert_eq!(cap.images.len(), 8);
+    check_ball(&cap);
+}
+
+/// A copy of the mini ball in a scratch folder, to break.
+fn mini_copy(name: &str) -> PathBuf {
+    let dst = scratch(name);
+    for entry in std::fs::read_dir(mini_ball()).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), dst.join(entry.file_name())).unwrap();
+    }
+    dst
+}
+
+fn err(dir: &Path) -> String {
+    read(dir).expect_err("the reader must reject this directory").to_string()
+}
+
+#[test]
+fn wrong_count_of_light_rows_is_reported() {
+    let dir = mini_copy("rows");
+    let text = std::fs::read_to_string(dir.join("light_directions.txt")).unwrap();
+    let fewer: Vec<&str> = text.lines().skip(1).collect();
+    std::fs::write(dir.join("light_directions.txt"), fewer.join("\n")).unwrap();
+    let msg = err(&dir);
+    assert!(
+        msg.contains("light_directions.txt") && msg.contains("7 light rows") && msg.contains("8 images"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn unparsable_row_names_file_and_line() {
+    let dir = mini_copy("parse");
+    let text = std::fs::read_to_string(dir.join("light_intensities.txt")).unwrap();
+    let mut rows: Vec<String> = text.lines().map(String::from).collect();
+    rows[2] = "1.0 abc 1.0".into();
+    std::fs::write(dir.join("light_intensities.txt"), rows.join("\n")).unwrap();
+    let msg = err(&dir);
+    assert!(msg.contains("light_intensities.txt") && msg.contains("line 3") && msg.contains("abc"), "{msg}");
+}
+
+#[test]
+fn non_unit_light_is_reported() {
+    let dir = mini_copy("nonunit");
+    let text = std::fs::read_to_string(dir.join("light_directions.txt")).unwrap();
+    let mut rows: Vec<String> = text.lines().map(String::from).collect();
+    rows[1] = "0 0 0.5".into();
+    std::fs::write(dir.join("light_directions.txt"), rows.join("\n")).unwrap();
+    let msg = err(&dir);
+    assert!(msg.contains("light_directions.txt") && msg.contains("row 2") && msg.contains("0.5000"), "{msg}");
+}
+
+#[test]
+fn mask_size_mismatch_is_reported() {
+    let dir = mini_copy("mask");
+    image_io::write_mask_png(&dir.join("mask.png"), 10, 10, &[true; 100]).unwrap();
+    let msg = err(&dir);
+    assert!(msg.contains("mask.png") && msg.contains("10x10") && msg.contains("80x80"), "{msg}");
+}
+
+#[test]
+fn missing_image_is_named() {
+    let dir = mini_copy("missing");
+    let first =
+        std::fs::read_to_string(dir.join("filenames.txt")).unwrap().lines().next().unwrap().to_string();
+    std::fs::remove_file(dir.join(&first)).unwrap();
+    let msg = err(&dir);
+    assert!(msg.contains(&first), "{msg}");
+}
+
+#[test]
+fn wrong_image_size_is_named() {
+    let dir = mini_copy("size");
+    let first =
+        std::fs::read_to_string(dir.join("filenames.txt")).unwrap().lines().next().unwrap().to_string();
+    image_io::write_png16_linear(&dir.join(&first), 4, 4, &[[0.5; 3]; 16]).unwrap();
+    let msg = err(&dir);
+    assert!(msg.contains(&first) && msg.contains("4x4"), "{msg}");
+}
+
+#[test]
+fn non_unit_normals_are_reported() {
+    let dir = mini_copy("normals");
+    // Overwrite the .mat with normals of length 2 (written by the test's own minimal v5 writer).
+    let (w, h, normals) = read_normal_mat(&dir.join("Normal_gt.mat")).unwrap();
+    let doubled: Vec<[f32; 3]> = normals.iter().map(|n| n.map(|c| 2.0 * c)).collect();
+    write_normal_mat(&dir.join("Normal_gt.mat"), w, h, &doubled);
+    let msg = err(&dir);
+    assert!(msg.contains("Normal_gt.mat") && msg.contains("unit length"), "{msg}");
+}
+
+/// Minimal MATLAB v5 writer for one uncompressed `rows × cols × 3` double array `Normal_gt`.
+fn write_normal_mat(path: &Path, w: usize, h: usize, normals: &[[f32; 3]]) {
+    let mut header = b"MATLAB 5.0 MAT-file, written by refshare tests".to_vec();
+    header.resize(116, b' ');
+    header.extend([0u8; 8]);
+    header.extend(0x0100u16.to_le_bytes());
+    header.extend(b"IM");
+    let mut body = Vec::new();
+    let tag = |body: &mut Vec<u8>, ty: u32, len: u32| {
+        body.extend(ty.to_le_bytes());
+        body.extend(len.to_le_bytes());
+    };
+    tag(&mut body, 6, 8); // array flags: miUINT32, 8 bytes
+    body.extend(6u32.to_le_bytes()); // mxDOUBLE_CLASS
+    body.extend(0u32.to_le_bytes());
+    tag(&mut body, 5, 12); // dimensions: miINT32 × 3
+    for d in [h as i32, w as i32, 3] {
+        body.extend(d.to_le_bytes());
+    }
+    body.extend([0u8; 4]); // pad to 8
+    tag(&mut body, 1, 9); // name: miINT8
+    body.extend(b"Normal_gt");
+    body.extend([0u8; 7]);
+    tag(&mut body, 9, (w * h * 3 * 8) as u32); // miDOUBLE
+    for k in 0..3 {
+        for j in 0..w {
+            for i in 0..h {
+                let n: &[f32; 3] = &normals[i * w + j];
+                body.extend((n[k] as f64).to_le_bytes());
+            }
+        }
+    }
+    let mut bytes = header;
+    bytes.extend(14u32.to_le_bytes()); // miMATRIX
+    bytes.extend((body.len() as u32).to_le_bytes());
+    bytes.extend(body);
+    std::fs::write(path, bytes).unwrap();
+}
+
+#[test]
+fn mat_writer_and_reader_agree_on_column_major_order() {
+    let dir = scratch("mat");
+    let (w, h) = (3, 2);
+    let normals: Vec<[f32; 3]> = (0..w * h).map(|p| [p as f32, 10.0 + p as f32, 20.0 + p as f32]).collect();
+    write_normal_mat(&dir.join("n.mat"), w, h, &normals);
+    assert_eq!(read_normal_mat(&dir.join("n.mat")).unwrap(), (w, h, normals));
+}
