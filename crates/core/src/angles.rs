@@ -17,6 +17,18 @@
 //! [`IsoAngles`] sets it to 0 there too, because an isotropic BRDF cannot depend on it and the
 //! value would otherwise change under rotation about `n`.
 //!
+//! ```
+//! use refshare_core::angles::{uvw_from_directions, HorizonError};
+//! use refshare_core::Vec3;
+//! let n = Vec3::Z;
+//! let l = Vec3::new(0.6, 0.0, 0.8);
+//! let v = Vec3::new(-0.6, 0.0, 0.8); // the mirror direction: on the w axis
+//! let [u, v_, w] = uvw_from_directions(n, l, v).unwrap();
+//! assert!(u.abs() < 1e-12 && v_.abs() < 1e-12 && (w - 2.0 * 0.6f64.asin() / std::f64::consts::PI).abs() < 1e-12);
+//! let below = Vec3::new(0.0, 0.6, -0.8);
+//! assert_eq!(uvw_from_directions(n, below, v), Err(HorizonError::LightBelowHorizon));
+//! ```
+//!
 //! Angles are computed with `atan2` of a sine and a cosine (never `acos` near ±1), so they are
 //! accurate near 0 and never NaN for finite inputs.
 

@@ -13,6 +13,8 @@ pub mod math;
 pub mod models;
 pub mod reflectance;
 
+pub use angles::{uvw, uvw_from_directions, HalfDiff, HorizonError, IsoAngles};
 pub use error::{Error, Result};
 pub use math::{Frame, Vec3};
+pub use models::material_by_name;
 pub use reflectance::{Reflectance, ShadingPoint};

@@ -56,6 +56,7 @@ macro_rules! reflectance_via_local {
                 $crate::models::LocalBrdf::name(self)
             }
             fn eval_batch(&self, queries: &[$crate::reflectance::ShadingPoint], out: &mut [[f32; 3]]) {
+                debug_assert_eq!(queries.len(), out.len(), "eval_batch: one output per query");
                 for (q, o) in queries.iter().zip(out.iter_mut()) {
                     *o = $crate::models::eval_world(self, q);
                 }

@@ -2,6 +2,15 @@
 //! coordinates `(x, y)`, e.g. PROTOCOL S2's Cook–Torrance whose roughness falls linearly in `x`.
 //!
 //! The map is evaluated once per query, so it should be cheap (it builds the model by value).
+//!
+//! ```
+//! use refshare_core::models::{CookTorrance, SpatiallyVarying};
+//! // Roughness linear in x, as in PROTOCOL S2 (see also `s2_cook_torrance`).
+//! let sv = SpatiallyVarying::new("ct-ramp", |xy: [f64; 2]| CookTorrance {
+//!     kd: [0.4; 3], ks: [0.5; 3], roughness: 0.40 + (0.08 - 0.40) * xy[0], f0: 0.04,
+//! });
+//! assert!((sv.at([1.0, 0.0]).roughness - 0.08).abs() < 1e-12);
+//! ```
 
 use super::{CookTorrance, LocalBrdf};
 use crate::reflectance::{Reflectance, ShadingPoint};
@@ -42,6 +51,7 @@ where
         self.name.clone()
     }
     fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        debug_assert_eq!(queries.len(), out.len(), "eval_batch: one output per query");
         for (q, o) in queries.iter().zip(out.iter_mut()) {
             *o = super::eval_world(&self.at(q.xy), q);
         }
