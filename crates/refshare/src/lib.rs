@@ -7,6 +7,7 @@
 //! - [`sharing`]: the reflectance-sharing estimators (homogeneous, spatial, albedo, dichromatic,
 //!   single image, regions) on top of `refshare-rbf`.
 //! - [`baselines`]: Lambertian, parametric (Ward, Cook–Torrance, Lafortune) and no-sharing fits.
+//! - [`registry`]: every model kind by name, `fit`, `load_model`, `save_model`.
 //! - [`model_file`]: the versioned, Python-readable model file.
 //! - [`eval`]: error metrics (relative RMS radiance error, PSNR) and error maps.
 //! - [`figures`]: picture grids, error maps and line plots as PNG, with an embedded font.
@@ -15,6 +16,7 @@ pub mod baselines;
 pub mod eval;
 pub mod figures;
 pub mod model_file;
+pub mod registry;
 pub mod render;
 pub mod samples;
 pub mod sharing;

@@ -4,11 +4,14 @@
 use crate::model_file::{ModelFile, Provenance};
 use crate::samples::{self, SampleOptions, SampleReport, SampleSet};
 use crate::sharing::albedo::AlbedoModel;
+use crate::sharing::dichromatic::DichromaticModel;
 use crate::sharing::plain::RbfModel;
+use crate::sharing::regions::RegionsModel;
+use crate::sharing::single_image::SingleImageModel;
+use crate::sharing::GreedyRound;
 use crate::sharing::{Domain, RbfSettings, DEFAULT_CENTRES, DEFAULT_M_W, DEFAULT_M_XY};
 use refshare_capture::Capture;
 use refshare_core::{Error, Reflectance, Result};
-use refshare_rbf::GreedyRound;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -36,11 +39,13 @@ pub enum ModelKind {
     Lafortune,
     /// Baseline: per-point angular interpolation of the point's own samples.
     NoSharing,
+    /// A label map with one model per region (fitted with `RegionsModel::fit`, which needs the map).
+    Regions,
 }
 
 impl ModelKind {
     /// Every kind, in the order the CLI lists them.
-    pub const ALL: [ModelKind; 10] = [
+    pub const ALL: [ModelKind; 11] = [
         ModelKind::Homogeneous,
         ModelKind::Spatial,
         ModelKind::Albedo,
@@ -51,6 +56,7 @@ impl ModelKind {
         ModelKind::CookTorrance,
         ModelKind::Lafortune,
         ModelKind::NoSharing,
+        ModelKind::Regions,
     ];
 
     /// The name used on the command line and in model files (`"single-image"`, `"cook-torrance"`...).
@@ -66,6 +72,7 @@ impl ModelKind {
             ModelKind::CookTorrance => "cook-torrance",
             ModelKind::Lafortune => "lafortune",
             ModelKind::NoSharing => "no-sharing",
+            ModelKind::Regions => "regions",
         }
     }
 
@@ -88,6 +95,7 @@ impl ModelKind {
                 | ModelKind::Albedo
                 | ModelKind::Dichromatic
                 | ModelKind::SingleImage
+                | ModelKind::Regions
         )
     }
 }
@@ -225,6 +233,33 @@ impl SavedModel for AlbedoModel {
     }
 }
 
+impl SavedModel for DichromaticModel {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Dichromatic
+    }
+    fn to_file(&self) -> ModelFile {
+        DichromaticModel::to_file(self)
+    }
+}
+
+impl SavedModel for SingleImageModel {
+    fn kind(&self) -> ModelKind {
+        ModelKind::SingleImage
+    }
+    fn to_file(&self) -> ModelFile {
+        SingleImageModel::to_file(self)
+    }
+}
+
+impl SavedModel for RegionsModel {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Regions
+    }
+    fn to_file(&self) -> ModelFile {
+        RegionsModel::to_file(self)
+    }
+}
+
 /// Fit a model of `settings.kind` to the listed images of `capture`.
 pub fn fit(
     capture: &Capture,
@@ -261,6 +296,7 @@ pub fn fit_samples(
             max_abs: r.max_abs,
         })
     };
+    let mut total_centres = None;
     let (model, rounds): (Box<dyn SavedModel>, Vec<GreedyRound>) = match settings.kind {
         ModelKind::Homogeneous | ModelKind::Spatial => {
             let domain =
@@ -272,14 +308,107 @@ pub fn fit_samples(
             let (m, rounds) = AlbedoModel::fit(samples, width, height, &rbf, &mut |r| on_round("rbf", r))?;
             (Box::new(m), rounds)
         }
+        ModelKind::Dichromatic => {
+            let (m, rounds, grey) =
+                DichromaticModel::fit_by_colour(samples, width, height, &rbf, &mut |p, r| on_round(p, r))?;
+            if grey > 0 {
+                report.notes.push(format!(
+                    "{grey} of {} samples lie at grey points whose colour cannot separate diffuse from \
+                     specular (light colour = diffuse colour); they were kept wholly diffuse",
+                    samples.len()
+                ));
+            }
+            total_centres = Some(m.centres());
+            (Box::new(m), rounds)
+        }
+        ModelKind::SingleImage => {
+            let images = {
+                let mut v = samples.image.clone();
+                v.sort_unstable();
+                v.dedup();
+                v.len()
+            };
+            if images > 1 {
+                report.notes.push(format!(
+                    "single-image model fitted from {images} images: it ignores w = 2 theta_d / pi"
+                ));
+            }
+            let (m, rounds, grey) =
+                SingleImageModel::fit(samples, width, height, &rbf, &mut |r| on_round("specular", r))?;
+            if grey > 0 {
+                report.notes.push(format!(
+                    "{grey} samples at grey points: diffuse albedo from the 20th percentile of their 9x9 neighbourhood"
+                ));
+            }
+            (Box::new(m), rounds)
+        }
+        ModelKind::Regions => {
+            return Err(Error::invalid(
+                "--model",
+                "`regions` needs a label map: fit it with sharing::regions::RegionsModel::fit",
+            ));
+        }
         other => {
             return Err(Error::invalid("--model", format!("`{other}` is not available yet in this build")));
         }
     };
-    report.centres = rounds.last().map_or(0, |r| r.centres);
+    report.centres = total_centres.unwrap_or_else(|| rounds.last().map_or(0, |r| r.centres));
     report.weighted_rms = rounds.last().map_or(f64::NAN, |r| r.weighted_rms);
     report.rounds = rounds;
     Ok(model)
+}
+
+/// Fit the dichromatic model from a separate diffuse capture (e.g. cross-polarized) and specular
+/// capture (parallel − cross) of the same object, camera and lights; `inputs` index both.
+pub fn fit_dichromatic_pair(
+    diffuse: &Capture,
+    specular: &Capture,
+    inputs: &[usize],
+    settings: &FitSettings,
+    progress: &mut dyn FnMut(&FitProgress),
+) -> Result<(Box<dyn SavedModel>, FitReport)> {
+    let start = std::time::Instant::now();
+    if diffuse.geometry.len() != specular.geometry.len() || diffuse.images.len() != specular.images.len() {
+        return Err(Error::invalid(
+            "specular capture",
+            format!(
+                "{} does not match the diffuse capture {} (image size or count differs)",
+                specular.source.display(),
+                diffuse.source.display()
+            ),
+        ));
+    }
+    progress(&FitProgress::Stage("extracting samples".into()));
+    let d = samples::extract(diffuse, inputs, &settings.samples)?;
+    // Specular samples may be dark (no highlight): never drop them as dark or saturated-free.
+    let spec_opts = SampleOptions { dark_floor: None, ..settings.samples.clone() };
+    let s = samples::extract(specular, inputs, &spec_opts)?;
+    let mut on_round = |part: &str, r: &GreedyRound| {
+        progress(&FitProgress::Round {
+            part: part.to_string(),
+            round: r.round,
+            centres: r.centres,
+            weighted_rms: r.weighted_rms,
+            max_abs: r.max_abs,
+        })
+    };
+    let (m, rounds) = DichromaticModel::fit_separated(
+        &d,
+        &s,
+        diffuse.width(),
+        diffuse.height(),
+        &settings.rbf(),
+        &mut on_round,
+    )?;
+    let report = FitReport {
+        samples: d.report,
+        centres: m.centres(),
+        weighted_rms: rounds.last().map_or(f64::NAN, |r| r.weighted_rms),
+        rounds,
+        seconds: start.elapsed().as_secs_f64(),
+        ..FitReport::default()
+    };
+    Ok((Box::new(m), report))
 }
 
 /// Rebuild a model from a model file, dispatching on its kind.
@@ -289,6 +418,9 @@ pub fn model_from_file(file: &ModelFile) -> Result<Box<dyn SavedModel>> {
     Ok(match kind {
         ModelKind::Homogeneous | ModelKind::Spatial => Box::new(RbfModel::from_file(file)?),
         ModelKind::Albedo => Box::new(AlbedoModel::from_file(file)?),
+        ModelKind::Dichromatic => Box::new(DichromaticModel::from_file(file)?),
+        ModelKind::SingleImage => Box::new(SingleImageModel::from_file(file)?),
+        ModelKind::Regions => Box::new(RegionsModel::from_file(file)?),
         other => {
             return Err(Error::format(
                 &file.path,

@@ -1,4 +1,3 @@
-#![cfg(any())] // until refshare_rbf::fit_greedy lands (sharing is compiled out)
 //! Sample extraction, the reflectance-sharing estimators and their model files, on small
 //! hand-made captures (sharing_support).
 

@@ -14,10 +14,10 @@
 //! scales the specular part, which hurts metals (PROTOCOL.md pitfalls): choose by validation.
 
 use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
+use super::GreedyRound;
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
-use refshare_rbf::GreedyRound;
 
 /// A per-texel RGB map over surface coordinates `[0, 1]²`, looked up by nearest texel.
 ///

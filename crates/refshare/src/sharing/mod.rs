@@ -1,12 +1,16 @@
-//! The reflectance-sharing estimators (DESIGN.md §1). Temporarily compiled out until
-//! `refshare_rbf::fit_greedy` lands (it is being written in parallel); the code is in
-//! `shared.rs`, `plain.rs` and `albedo.rs`.
+//! The reflectance-sharing estimators (DESIGN.md §1): RBF interpolants over a joint spatial and
+//! angular domain, each one a [`Reflectance`](refshare_core::Reflectance) model.
+//! The shared pieces (domains, settings, one fitted RBF part) are documented in `shared.rs`,
+//! re-exported here.
 
-#[cfg(any())]
 pub mod albedo;
-#[cfg(any())]
+pub mod dichromatic;
+mod greedy_shim;
 pub mod plain;
-#[cfg(any())]
+pub mod regions;
 mod shared;
-#[cfg(any())]
+pub mod single_image;
+
+// The greedy fit: `refshare_rbf::fit_greedy` once it lands; until then a plain stand-in.
+pub use greedy_shim::{fit_greedy, GreedyFit, GreedyOptions, GreedyRound};
 pub use shared::*;

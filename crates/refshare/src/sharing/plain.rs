@@ -12,10 +12,10 @@
 //! three channels share centres. Predicted values are clamped at 0.
 
 use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
+use super::GreedyRound;
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
-use refshare_rbf::GreedyRound;
 
 /// An RGB BRDF interpolated over a homogeneous or spatial domain.
 pub struct RbfModel {

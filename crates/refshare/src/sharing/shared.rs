@@ -3,18 +3,22 @@
 //!
 //! | model | domain `q` | metric `M` | file |
 //! |---|---|---|---|
-//! | homogeneous | `(u, v, w)` | `diag(1, 1, m_w)` | [`plain`] |
-//! | spatial | `(x, y, u, v, w)` | `diag(m_xy, m_xy, 1, 1, m_w)` | [`plain`] |
-//! | albedo-modulated | `a(x) · d(x, y, u, v, w)` | spatial | [`albedo`] |
+//! | homogeneous | `(u, v, w)` | `diag(1, 1, m_w)` | [`plain`](super::plain) |
+//! | spatial | `(x, y, u, v, w)` | `diag(m_xy, m_xy, 1, 1, m_w)` | [`plain`](super::plain) |
+//! | albedo-modulated | `a(x) · d(x, y, u, v, w)` | spatial | [`albedo`](super::albedo) |
+//! | dichromatic | `a_k(x) d_k(x, y, u, v, w) + g(x, y, u, v, w)` | spatial | [`dichromatic`](super::dichromatic) |
+//! | single image | `a_k(x)/π + g(x, y, u, v)` | `diag(m_xy, m_xy, 1, 1)` | [`single_image`](super::single_image) |
+//! | regions | one model per label | — | [`regions`](super::regions) |
 //!
 //! This module holds what they share: the [`Domain`] (sample and query coordinates), the fit
 //! settings [`RbfSettings`], and [`RbfPart`], one fitted interpolant with its fast evaluator and
 //! its model-file tensors.
 
+use super::{fit_greedy, GreedyOptions, GreedyRound};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::{angles, Error, Result, ShadingPoint};
-use refshare_rbf::{Evaluator, GreedyOptions, GreedyRound, Interpolant};
+use refshare_rbf::{Evaluator, Interpolant};
 use serde::{Deserialize, Serialize};
 
 /// Default `m_w` (weight of `w = 2θd/π` in the metric). Measured: see `docs/model-format.md`
@@ -232,9 +236,8 @@ impl RbfPart {
             smoothing: settings.smoothing,
             ..GreedyOptions::default()
         };
-        let fit =
-            refshare_rbf::fit_greedy(&points, dim, values, channels, weights, &metric, &options, on_round)
-                .map_err(|e| Error::numerical(what, e.to_string()))?;
+        let fit = fit_greedy(&points, dim, values, channels, weights, &metric, &options, on_round)
+            .map_err(|e| Error::numerical(what, e.to_string()))?;
         Ok((RbfPart::new(domain, fit.interpolant), fit.rounds))
     }
 

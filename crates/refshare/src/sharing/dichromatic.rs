@@ -1,0 +1,263 @@
+//! The dichromatic model (DESIGN.md §1, "Texture and colour"):
+//! `f_k(x, θ) = a_k(x) · d_k(x, θ) + g(x, θ)`, so radiance `I_k = s_k (a_k d_k + g) cos θi`.
+//!
+//! | part | what |
+//! |---|---|
+//! | `a_k(x)` | per-texel diffuse albedo: median over the point's diffuse samples of `π · f_diffuse,k` |
+//! | `d_k(x, θ)` | 5-D spatial RBF, 3 channels, fitted to `f_diffuse,k / a_k` (weights `cos θi · mean a`) |
+//! | `g(x, θ)` | 5-D spatial RBF, 1 channel: the specular BRDF, the same in every channel |
+//!
+//! Because sample values are BRDF values (radiance already divided by the light's RGB intensity
+//! `s_k`), a specular reflection that has the light's colour in radiance is *white* in `f`: the
+//! specular term is one scalar `g`, and rendering multiplies by `s_k` like for any BRDF.
+//!
+//! Two ways to get diffuse and specular samples:
+//! 1. **Separate captures** ([`DichromaticModel::fit_separated`]): a diffuse capture (e.g.
+//!    cross-polarized) and a specular capture (parallel − cross) of the same object under the same
+//!    lights; the specular sample value is the mean of its three channels.
+//! 2. **Colour separation** ([`separate_by_colour`]), SUV-style (Mallick et al. 2005): rotate RGB so
+//!    one axis `S = (1, 1, 1)/√3` is the source colour in `f` space. The `U, V` part of a sample
+//!    is purely diffuse, so it gives the diffuse hue; the diffuse part's `S` component follows from
+//!    the point's *least specular* sample: the ratio `ρ(x) = min over the point's samples of
+//!    S / |UV|` (specular only ever adds to `S`). Then `diffuse = UV + ρ|UV| Ŝ` and
+//!    `g = max(0, (S − ρ|UV|)/√3)`. A grey (colourless) diffuse point has `|UV| ≈ 0` and cannot be
+//!    separated by colour: its samples stay wholly diffuse (counted in the fit notes).
+
+use super::albedo::AlbedoMap;
+use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
+use super::GreedyRound;
+use crate::model_file::ModelFile;
+use crate::samples::SampleSet;
+use refshare_core::{Error, Reflectance, Result, ShadingPoint};
+
+/// `|UV| / |f|` below which a sample's colour says nothing about its diffuse hue.
+const GREY_RATIO: f32 = 1e-3;
+
+/// Samples split into a diffuse RGB part and a scalar specular part (same order as the input).
+#[derive(Clone, Debug)]
+pub struct Separation {
+    /// Diffuse BRDF value per sample, RGB.
+    pub diffuse: Vec<[f32; 3]>,
+    /// Specular BRDF value per sample (white).
+    pub specular: Vec<f32>,
+    /// Samples at points whose colour did not allow a separation (left wholly diffuse).
+    pub grey_samples: usize,
+}
+
+/// SUV-style colour separation of samples whose light colour is divided out (module docs).
+/// Points are the texels of a `width × height` map over surface coordinates.
+pub fn separate_by_colour(samples: &SampleSet, width: usize, height: usize) -> Result<Separation> {
+    let inv_sqrt3 = 1.0 / 3f32.sqrt();
+    let s_and_uv = |f: [f32; 3]| {
+        let s = (f[0] + f[1] + f[2]) * inv_sqrt3;
+        let uv = [f[0] - s * inv_sqrt3, f[1] - s * inv_sqrt3, f[2] - s * inv_sqrt3];
+        (s, (uv[0] * uv[0] + uv[1] * uv[1] + uv[2] * uv[2]).sqrt())
+    };
+    // Per texel: the minimum of S/|UV| over coloured samples (NaN-free: grey samples skipped).
+    let probe = AlbedoMap { width, height, texels: Vec::new() };
+    if width == 0 || height == 0 {
+        return Err(Error::invalid("dichromatic separation", format!("map size {width}x{height} is empty")));
+    }
+    let mut ratio = vec![f32::INFINITY; width * height];
+    let texel: Vec<usize> =
+        samples.xy.iter().map(|xy| probe.texel_of([xy[0] as f64, xy[1] as f64])).collect();
+    for (i, f) in samples.value.iter().enumerate() {
+        let (s, uv) = s_and_uv(*f);
+        let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        if uv > GREY_RATIO * norm && uv > 0.0 {
+            ratio[texel[i]] = ratio[texel[i]].min(s / uv);
+        }
+    }
+    let mut out = Separation {
+        diffuse: Vec::with_capacity(samples.len()),
+        specular: Vec::with_capacity(samples.len()),
+        grey_samples: 0,
+    };
+    for (i, f) in samples.value.iter().enumerate() {
+        let rho = ratio[texel[i]];
+        if !rho.is_finite() {
+            out.grey_samples += 1;
+            out.diffuse.push(*f);
+            out.specular.push(0.0);
+            continue;
+        }
+        let (s, uv) = s_and_uv(*f);
+        let g = ((s - rho * uv) * inv_sqrt3).max(0.0);
+        out.diffuse.push(f.map(|c| (c - g).max(0.0)));
+        out.specular.push(g);
+    }
+    Ok(out)
+}
+
+/// `f_k = a_k(x) d_k(x, θ) + g(x, θ)`.
+pub struct DichromaticModel {
+    /// Diffuse albedo `a_k(x)` (`π · f` units).
+    pub albedo: AlbedoMap,
+    /// Normalized diffuse `d_k`, 3 channels, spatial domain.
+    pub diffuse: RbfPart,
+    /// Specular `g`, 1 channel, spatial domain.
+    pub specular: RbfPart,
+    /// The settings both RBFs were fitted with.
+    pub settings: RbfSettings,
+}
+
+impl DichromaticModel {
+    /// Fit from samples and their separation into diffuse and specular values.
+    pub fn fit_separation(
+        samples: &SampleSet,
+        separation: &Separation,
+        width: usize,
+        height: usize,
+        settings: &RbfSettings,
+        on_round: &mut dyn FnMut(&str, &GreedyRound),
+    ) -> Result<(DichromaticModel, Vec<GreedyRound>)> {
+        if separation.diffuse.len() != samples.len() || separation.specular.len() != samples.len() {
+            return Err(Error::invalid("dichromatic fit", "separation and samples differ in length"));
+        }
+        let pi = std::f32::consts::PI;
+        let (mut albedo, texel) =
+            AlbedoMap::median_of_samples(width, height, samples, |i| separation.diffuse[i].map(|f| pi * f))?;
+        let g = albedo.global_median();
+        for t in albedo.texels.iter_mut() {
+            for (a, g) in t.iter_mut().zip(&g) {
+                *a = a.max(g * 1e-3).max(1e-8);
+            }
+        }
+        let mut dvals = Vec::with_capacity(samples.len() * 3);
+        let mut dweights = Vec::with_capacity(samples.len());
+        for ((&t, f), &w) in texel.iter().zip(&separation.diffuse).zip(&samples.weight) {
+            let a = albedo.texels[t as usize];
+            dvals.extend(f.iter().zip(&a).map(|(&f, &a)| f as f64 / a as f64));
+            dweights.push(w as f64 * (a[0] + a[1] + a[2]) as f64 / 3.0);
+        }
+        let (diffuse, _) = RbfPart::fit(
+            "dichromatic diffuse fit",
+            Domain::Spatial,
+            samples,
+            &dvals,
+            3,
+            &dweights,
+            settings,
+            &mut |r| on_round("diffuse", r),
+        )?;
+        let svals: Vec<f64> = separation.specular.iter().map(|&g| g as f64).collect();
+        let sweights: Vec<f64> = samples.weight.iter().map(|&w| w as f64).collect();
+        let (specular, rounds) = RbfPart::fit(
+            "dichromatic specular fit",
+            Domain::Spatial,
+            samples,
+            &svals,
+            1,
+            &sweights,
+            settings,
+            &mut |r| on_round("specular", r),
+        )?;
+        Ok((DichromaticModel { albedo, diffuse, specular, settings: settings.clone() }, rounds))
+    }
+
+    /// Fit from one capture's samples, separated by colour ([`separate_by_colour`]). Returns the
+    /// number of samples that could not be separated too.
+    pub fn fit_by_colour(
+        samples: &SampleSet,
+        width: usize,
+        height: usize,
+        settings: &RbfSettings,
+        on_round: &mut dyn FnMut(&str, &GreedyRound),
+    ) -> Result<(DichromaticModel, Vec<GreedyRound>, usize)> {
+        let sep = separate_by_colour(samples, width, height)?;
+        let (m, rounds) = DichromaticModel::fit_separation(samples, &sep, width, height, settings, on_round)?;
+        Ok((m, rounds, sep.grey_samples))
+    }
+
+    /// Fit from a diffuse and a specular sample set of the same object and lights (e.g. cross- and
+    /// parallel-minus-cross-polarized captures). Samples are matched by (image, pixel); a diffuse
+    /// sample without a specular partner gets specular 0.
+    pub fn fit_separated(
+        diffuse: &SampleSet,
+        specular: &SampleSet,
+        width: usize,
+        height: usize,
+        settings: &RbfSettings,
+        on_round: &mut dyn FnMut(&str, &GreedyRound),
+    ) -> Result<(DichromaticModel, Vec<GreedyRound>)> {
+        let mut spec_of = std::collections::HashMap::with_capacity(specular.len());
+        for i in 0..specular.len() {
+            let v = specular.value[i];
+            spec_of.insert((specular.image[i], specular.pixel[i]), ((v[0] + v[1] + v[2]) / 3.0).max(0.0));
+        }
+        let sep = Separation {
+            diffuse: diffuse.value.clone(),
+            specular: (0..diffuse.len())
+                .map(|i| spec_of.get(&(diffuse.image[i], diffuse.pixel[i])).copied().unwrap_or(0.0))
+                .collect(),
+            grey_samples: 0,
+        };
+        DichromaticModel::fit_separation(diffuse, &sep, width, height, settings, on_round)
+    }
+
+    /// Total centres of both RBFs.
+    pub fn centres(&self) -> usize {
+        self.diffuse.interpolant.len() + self.specular.interpolant.len()
+    }
+
+    /// The model file: kind `dichromatic`, tensors `albedo`, `diffuse.*` (3 channels) and
+    /// `specular.*` (1 channel).
+    pub fn to_file(&self) -> ModelFile {
+        let mut f = ModelFile::new(
+            "dichromatic",
+            serde_json::json!({
+                "domain": "spatial",
+                "metric": self.diffuse.interpolant.metric(),
+                "m_xy": self.settings.m_xy,
+                "m_w": self.settings.m_w,
+                "smoothing": self.settings.smoothing,
+                "centres": self.centres(),
+                "seed": self.settings.seed,
+                "value": "BRDF_k = albedo_k(x) * diffuse_k(x,y,u,v,w) + specular(x,y,u,v,w), clamped at 0",
+            }),
+        );
+        self.albedo.to_file(&mut f, "albedo", "per-texel diffuse albedo a_k, row 0 at y = 1, nearest texel");
+        self.diffuse.to_file(&mut f, "diffuse.");
+        self.specular.to_file(&mut f, "specular.");
+        f
+    }
+
+    /// Read a model file written by [`DichromaticModel::to_file`].
+    pub fn from_file(file: &ModelFile) -> Result<DichromaticModel> {
+        let albedo = AlbedoMap::from_file(file, "albedo")?;
+        let diffuse = RbfPart::from_file(file, "diffuse.", Domain::Spatial, 3)?;
+        let specular = RbfPart::from_file(file, "specular.", Domain::Spatial, 1)?;
+        let settings = RbfSettings {
+            centres: diffuse.interpolant.len().max(specular.interpolant.len()),
+            m_xy: file.meta_f64("m_xy").unwrap_or(super::DEFAULT_M_XY),
+            m_w: file.meta_f64("m_w").unwrap_or(super::DEFAULT_M_W),
+            smoothing: file.meta_f64("smoothing").unwrap_or(0.0),
+            seed: file.meta.get("seed").and_then(|s| s.as_u64()).unwrap_or(0),
+            target_rms: None,
+        };
+        Ok(DichromaticModel { albedo, diffuse, specular, settings })
+    }
+}
+
+impl Reflectance for DichromaticModel {
+    fn name(&self) -> String {
+        format!(
+            "rbf-dichromatic({} diffuse + {} specular centres)",
+            self.diffuse.interpolant.len(),
+            self.specular.interpolant.len()
+        )
+    }
+
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        self.diffuse.eval_points(queries, out.as_flattened_mut());
+        let mut spec = vec![0.0f32; queries.len()];
+        self.specular.eval_points(queries, &mut spec);
+        for ((q, o), g) in queries.iter().zip(out.iter_mut()).zip(&spec) {
+            let a = self.albedo.lookup(q.xy);
+            let g = clamp_brdf(*g);
+            for (o, a) in o.iter_mut().zip(&a) {
+                *o = clamp_brdf(clamp_brdf(*o * a) + g);
+            }
+        }
+    }
+}

@@ -1,0 +1,174 @@
+//! The single-image model (DESIGN.md §1): from one orthographic image under one directional
+//! light every sample has the same `θd`, so the domain is `(x, y, u, v)`:
+//! `f_k(x, θ) = a_k(x)/π + g(x, y, u, v)`, a Lambertian diffuse albedo plus a 4-D specular RBF.
+//!
+//! | part | estimate |
+//! |---|---|
+//! | `a_k(x)` | colour separation ([`separate_by_colour`](super::dichromatic::separate_by_colour)) where the diffuse colour differs from the light's; at grey points, the 20th percentile of `π·f_k` over the 9×9 texels around the point (specular light only adds, so a low percentile over a neighbourhood is the diffuse level where the albedo varies slowly) |
+//! | `g` | `max(0, mean_k (f_k − a_k/π))` per sample, fitted with a 4-D RBF, metric `diag(m_xy, m_xy, 1, 1)`, weights `cos θi` |
+//!
+//! Given more than one image the model still fits (it ignores `w`), but it is meant for one.
+
+use super::albedo::AlbedoMap;
+use super::dichromatic::separate_by_colour;
+use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
+use super::GreedyRound;
+use crate::model_file::ModelFile;
+use crate::samples::SampleSet;
+use refshare_core::{Reflectance, Result, ShadingPoint};
+
+/// Half-width of the neighbourhood for grey points, texels.
+const WINDOW_RADIUS: usize = 4;
+/// Percentile of `π·f` over the neighbourhood taken as the diffuse albedo at grey points.
+const WINDOW_PERCENTILE: f64 = 0.2;
+
+/// `f_k = a_k(x)/π + g(x, y, u, v)`.
+pub struct SingleImageModel {
+    /// Lambertian albedo per texel.
+    pub albedo: AlbedoMap,
+    /// Specular `g`, 1 channel, domain `(x, y, u, v)`.
+    pub specular: RbfPart,
+    /// Fit settings.
+    pub settings: RbfSettings,
+}
+
+impl SingleImageModel {
+    /// Fit to the samples (normally of one image); the albedo map is `width × height`.
+    /// Returns the number of samples at grey points (albedo from the neighbourhood) too.
+    pub fn fit(
+        samples: &SampleSet,
+        width: usize,
+        height: usize,
+        settings: &RbfSettings,
+        on_round: &mut dyn FnMut(&GreedyRound),
+    ) -> Result<(SingleImageModel, Vec<GreedyRound>, usize)> {
+        let pi = std::f32::consts::PI;
+        let sep = separate_by_colour(samples, width, height)?;
+        let (mut albedo, texel) =
+            AlbedoMap::median_of_samples(width, height, samples, |i| sep.diffuse[i].map(|f| pi * f))?;
+        // Texels whose samples are all grey: a low percentile of the raw π·f around them.
+        let (raw, _) =
+            AlbedoMap::median_of_samples(width, height, samples, |i| samples.value[i].map(|f| pi * f))?;
+        let mut grey = vec![false; width * height];
+        let mut has = vec![false; width * height];
+        for (i, &t) in texel.iter().enumerate() {
+            has[t as usize] = true;
+            let f = samples.value[i];
+            let d = sep.diffuse[i];
+            if f == d && sep.specular[i] == 0.0 {
+                grey[t as usize] = true;
+            }
+        }
+        let mut window = Vec::new();
+        for r in 0..height {
+            for c in 0..width {
+                let t = r * width + c;
+                if !grey[t] {
+                    continue;
+                }
+                window.clear();
+                for rr in r.saturating_sub(WINDOW_RADIUS)..(r + WINDOW_RADIUS + 1).min(height) {
+                    for cc in c.saturating_sub(WINDOW_RADIUS)..(c + WINDOW_RADIUS + 1).min(width) {
+                        if has[rr * width + cc] {
+                            window.push(raw.texels[rr * width + cc]);
+                        }
+                    }
+                }
+                let mut ch = Vec::with_capacity(window.len());
+                for k in 0..3 {
+                    ch.clear();
+                    ch.extend(window.iter().map(|w| w[k]));
+                    let idx = ((ch.len() - 1) as f64 * WINDOW_PERCENTILE).round() as usize;
+                    ch.select_nth_unstable_by(idx, |a, b| a.total_cmp(b));
+                    albedo.texels[t][k] = ch[idx];
+                }
+            }
+        }
+        let values: Vec<f64> = (0..samples.len())
+            .map(|i| {
+                let a = albedo.texels[texel[i] as usize];
+                let f = samples.value[i];
+                let excess: f32 = (0..3).map(|k| f[k] - a[k] / pi).sum::<f32>() / 3.0;
+                excess.max(0.0) as f64
+            })
+            .collect();
+        let weights: Vec<f64> = samples.weight.iter().map(|&w| w as f64).collect();
+        let (specular, rounds) = RbfPart::fit(
+            "single-image specular fit",
+            Domain::SingleImage,
+            samples,
+            &values,
+            1,
+            &weights,
+            settings,
+            on_round,
+        )?;
+        let grey_samples = texel.iter().filter(|&&t| grey[t as usize]).count();
+        Ok((SingleImageModel { albedo, specular, settings: settings.clone() }, rounds, grey_samples))
+    }
+
+    /// Centres of the specular RBF.
+    pub fn centres(&self) -> usize {
+        self.specular.interpolant.len()
+    }
+
+    /// The model file: kind `single-image`, tensors `albedo` and `specular.*` (d = 4, 1 channel).
+    pub fn to_file(&self) -> ModelFile {
+        let mut f = ModelFile::new(
+            "single-image",
+            serde_json::json!({
+                "domain": "single-image",
+                "metric": self.specular.interpolant.metric(),
+                "m_xy": self.settings.m_xy,
+                "smoothing": self.settings.smoothing,
+                "centres": self.centres(),
+                "seed": self.settings.seed,
+                "value": "BRDF_k = albedo_k(x) / pi + specular(x, y, u, v), clamped at 0",
+            }),
+        );
+        self.albedo.to_file(
+            &mut f,
+            "albedo",
+            "per-texel Lambertian albedo a_k, row 0 at y = 1, nearest texel",
+        );
+        self.specular.to_file(&mut f, "specular.");
+        f
+    }
+
+    /// Read a model file written by [`SingleImageModel::to_file`].
+    pub fn from_file(file: &ModelFile) -> Result<SingleImageModel> {
+        let albedo = AlbedoMap::from_file(file, "albedo")?;
+        let specular = RbfPart::from_file(file, "specular.", Domain::SingleImage, 1)?;
+        let settings = RbfSettings {
+            centres: specular.interpolant.len(),
+            m_xy: file.meta_f64("m_xy").unwrap_or(super::DEFAULT_M_XY),
+            m_w: super::DEFAULT_M_W,
+            smoothing: file.meta_f64("smoothing").unwrap_or(0.0),
+            seed: file.meta.get("seed").and_then(|s| s.as_u64()).unwrap_or(0),
+            target_rms: None,
+        };
+        Ok(SingleImageModel { albedo, specular, settings })
+    }
+}
+
+impl Reflectance for SingleImageModel {
+    fn name(&self) -> String {
+        format!("rbf-single-image({} specular centres)", self.centres())
+    }
+
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        let mut spec = vec![0.0f32; queries.len()];
+        self.specular.eval_points(queries, &mut spec);
+        let inv_pi = std::f32::consts::FRAC_1_PI;
+        for ((q, o), g) in queries.iter().zip(out.iter_mut()).zip(&spec) {
+            let above = q.n.dot(q.l) > 0.0 && q.n.dot(q.v) > 0.0;
+            if !above {
+                *o = [0.0; 3];
+                continue;
+            }
+            let a = self.albedo.lookup(q.xy);
+            let g = clamp_brdf(*g);
+            *o = a.map(|a| clamp_brdf(a * inv_pi + g));
+        }
+    }
+}
