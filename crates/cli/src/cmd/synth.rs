@@ -1,10 +1,110 @@
-//! `refshare synth` (being written).
+//! `refshare synth`: render a synthetic scene of PROTOCOL.md (S1 sphere, S2 hemisphere) and write
+//! it as a capture directory (capture.json, f32 EXR radiance, PNG previews).
+
+use anyhow::{bail, Context};
+use refshare::capture::manifest;
+use refshare::synth::{provenance, synthesize, Scene, SynthSpec, S1_DEFAULT_MATERIAL};
+use std::path::PathBuf;
+
+/// Which synthetic scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SceneArg {
+    /// Homogeneous unit sphere, 100×100, 10 input and 21 test lights in the x–z plane.
+    S1,
+    /// Spatially varying hemisphere (Cook–Torrance, roughness 0.40 → 0.08 in x), 128×128,
+    /// 10 input and 40 test lights of elevation ≥ 20°.
+    S2,
+}
 
 /// Arguments of `refshare synth`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The scene.
+    #[arg(long, value_enum)]
+    scene: SceneArg,
+    /// S1's material: any name `material_by_name` knows (lambertian, oren-nayar, cook-torrance,
+    /// ward, lafortune, blue-metallic-paint and the other MERL fits). Default blue-metallic-paint.
+    #[arg(long)]
+    material: Option<String>,
+    /// Image side in pixels (default: 100 for s1, 128 for s2).
+    #[arg(long)]
+    size: Option<usize>,
+    /// Number of input images (default 10).
+    #[arg(long)]
+    lights: Option<usize>,
+    /// Number of test images (default: 21 for s1, 40 for s2).
+    #[arg(long)]
+    test_lights: Option<usize>,
+    /// Seed for the scene's random choices (S2: the rotation of the light spirals).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output capture directory (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Write into an existing non-empty directory (files of the same names are replaced; other
+    /// files are left alone).
+    #[arg(long)]
+    force: bool,
+}
 
 /// Run `refshare synth`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("refshare synth is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut spec = match args.scene {
+        SceneArg::S1 => SynthSpec::s1(args.material.as_deref().unwrap_or(S1_DEFAULT_MATERIAL)),
+        SceneArg::S2 => {
+            if let Some(material) = &args.material {
+                bail!(
+                    "--material {material}: S2's material is fixed (PROTOCOL.md); --material applies to s1"
+                );
+            }
+            SynthSpec::s2()
+        }
+    };
+    spec.size = args.size.unwrap_or(spec.size);
+    spec.input_lights = args.lights.unwrap_or(spec.input_lights);
+    spec.test_lights = args.test_lights.unwrap_or(spec.test_lights);
+    spec.seed = args.seed;
+
+    if !args.force && is_non_empty_dir(&args.out)? {
+        bail!("{}: directory exists and is not empty (use --force to write into it)", args.out.display());
+    }
+    let (capture, model) = synthesize(&spec)?;
+    manifest::write(&capture, &args.out, provenance(&spec, model.as_ref()))
+        .with_context(|| format!("writing the capture to {}", args.out.display()))?;
+
+    let mask = &capture.geometry.mask;
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for im in &capture.images {
+        for (p, _) in im.pixels.iter().zip(mask).filter(|(_, &m)| m) {
+            for &c in p {
+                lo = lo.min(c);
+                hi = hi.max(c);
+            }
+        }
+    }
+    let material = match &spec.scene {
+        Scene::S1 { material } => format!(" ({material})"),
+        Scene::S2 => String::new(),
+    };
+    println!(
+        "{}{material}: {}x{}, {} input + {} test images, radiance {lo:.4}..{hi:.4} over {} mask pixels, model {} -> {}",
+        spec.scene.id(),
+        capture.width(),
+        capture.height(),
+        spec.input_lights,
+        spec.test_lights,
+        capture.geometry.mask_count(),
+        model.name(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// True when `dir` exists and has any entry; an existing non-directory is an error.
+fn is_non_empty_dir(dir: &std::path::Path) -> anyhow::Result<bool> {
+    match std::fs::read_dir(dir) {
+        Ok(mut entries) => Ok(entries.next().is_some()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
+        Err(e) => Err(e).with_context(|| format!("{}: cannot use as the output directory", dir.display())),
+    }
 }
