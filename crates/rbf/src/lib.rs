@@ -15,11 +15,13 @@
 mod error;
 mod eval;
 mod geometry;
+mod greedy;
 mod interpolant;
 mod rng;
 mod saddle;
 
 pub use error::RbfError;
 pub use eval::{Evaluator, SimdPath};
+pub use greedy::{fit_greedy, GreedyFit, GreedyOptions, GreedyRound};
 pub use interpolant::Interpolant;
 pub use rng::SplitMix64;
