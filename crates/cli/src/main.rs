@@ -1,6 +1,7 @@
 //! The `refshare` command-line tool: parses, calls the library, prints. No modelling lives here.
 
 mod cmd;
+mod util;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

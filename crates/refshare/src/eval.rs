@@ -231,37 +231,12 @@ fn check_images(capture: &Capture, images: &[usize]) -> Result<()> {
 /// Render `model` under the light of each listed image, at the capture's camera and geometry.
 pub fn predict(model: &dyn Reflectance, capture: &Capture, images: &[usize]) -> Result<Vec<Vec<[f32; 3]>>> {
     check_images(capture, images)?;
-    Ok(images.iter().map(|&i| render_stand_in(model, capture, &capture.images[i].light)).collect())
-}
-
-// TEMPORARY stand-in for crate::render::render (being written in parallel); same contract.
-fn render_stand_in(
-    model: &dyn Reflectance,
-    capture: &Capture,
-    light: &refshare_capture::Light,
-) -> Vec<[f32; 3]> {
-    use refshare_core::{ShadingPoint, Vec3};
-    let g = &capture.geometry;
-    let mut out = vec![[0.0f32; 3]; g.len()];
-    for (i, px) in out.iter_mut().enumerate() {
-        if !g.mask[i] {
-            continue;
-        }
-        let p = Vec3::from_f32(g.position[i]);
-        let n = Vec3::from_f32(g.normal[i]);
-        let v = capture.camera.towards(p);
-        let (l, scale) = light.towards(p);
-        let cos = n.dot(l);
-        if cos <= 0.0 {
-            continue;
-        }
-        let sp = ShadingPoint { xy: [g.surface[i][0] as f64, g.surface[i][1] as f64], n, l, v };
-        let f = model.eval(&sp);
-        for c in 0..3 {
-            px[c] = light.intensity[c] * (scale * cos) as f32 * f[c].max(0.0);
-        }
-    }
-    out
+    Ok(images
+        .iter()
+        .map(|&i| {
+            crate::render::render(model, &capture.camera, &capture.geometry, &capture.images[i].light, None)
+        })
+        .collect())
 }
 
 /// Render the model under each listed image's light and score it against that image.
@@ -384,5 +359,35 @@ mod tests {
         assert!(score(&cap, &[], &[]).is_err());
         assert!(score(&cap, &[5], &[vec![]]).unwrap_err().to_string().contains("out of range"));
         assert!(score(&cap, &[0], &[vec![[0.0; 3]; 2]]).unwrap_err().to_string().contains("pixels"));
+    }
+
+    #[test]
+    fn evaluate_renders_at_the_capture_lights() {
+        use refshare_core::models::Lambertian;
+        let geometry = crate::synth::sphere_geometry(16).unwrap();
+        let truth = Lambertian { albedo: [0.5, 0.4, 0.3] };
+        let lights = [Vec3::Z, Vec3::new(0.6, 0.0, 0.8)];
+        let images = lights
+            .iter()
+            .enumerate()
+            .map(|(i, &d)| {
+                let light = Light::directional(d, [1.0, 2.0, 0.5]);
+                CaptureImage {
+                    name: format!("im{i}"),
+                    path: Default::default(),
+                    role: ImageRole::Test,
+                    light,
+                    pixels: crate::render::render(&truth, &Camera::CANONICAL, &geometry, &light, None),
+                    saturation: None,
+                }
+            })
+            .collect();
+        let cap = Capture { source: "mem".into(), camera: Camera::CANONICAL, geometry, images };
+        assert_eq!(evaluate(&truth, &cap, &[0, 1]).unwrap().relative_rms, 0.0);
+        // A model 10 % too bright everywhere: exactly 0.1 (up to f32 rounding of the pixels).
+        let bright = Lambertian { albedo: [0.55, 0.44, 0.33] };
+        let rep = evaluate(&bright, &cap, &[0, 1]).unwrap();
+        assert!((rep.relative_rms - 0.1).abs() < 1e-5, "{}", rep.relative_rms);
+        assert_eq!(rep.pixels, 2 * cap.geometry.mask_count());
     }
 }

@@ -1,10 +1,178 @@
-//! `refshare eval` (being written).
+//! `refshare eval`: render a model under the lights of a capture's test images and print the
+//! relative RMS radiance error (PROTOCOL.md), PSNR and a per-image table; error maps on request.
+
+use crate::util;
+use anyhow::{bail, Context, Result};
+use refshare::capture::{Capture, ImageRole};
+use refshare::eval::{self, EvalReport};
+use refshare::figures::{self, colormap};
+use refshare::model_file::ModelFile;
+use refshare::registry;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `refshare eval`.
-#[derive(clap::Args)]
-pub struct Args {}
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Model file written by `refshare fit`.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Capture directory holding the true images.
+    #[arg(long)]
+    pub capture: PathBuf,
+    /// `test` (marked test images, else every image that was not an input of the model), `all`,
+    /// or image names, comma-separated.
+    #[arg(long, default_value = "test")]
+    pub images: String,
+    /// Print the report as JSON on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write one error-map PNG per image (`<image>-error.png`, one shared scale) and a picture
+    /// grid (`grid.png`: true / predicted / error for up to 4 images) into this folder.
+    #[arg(long = "error-maps")]
+    pub error_maps: Option<PathBuf>,
+    /// Exposure of the previews in the picture grid.
+    #[arg(long, default_value_t = 1.0)]
+    pub exposure: f32,
+}
+
+/// The images `--images` names. `test`: the marked test images; when the capture marks none,
+/// every image not among `model_inputs` (the model file's recorded inputs).
+pub fn select_images(capture: &Capture, spec: &str, model_inputs: &[String]) -> Result<Vec<usize>> {
+    let chosen = match spec.trim() {
+        "all" => (0..capture.images.len()).collect(),
+        "test" => {
+            let marked = capture.with_role(ImageRole::Test);
+            if marked.is_empty() {
+                (0..capture.images.len())
+                    .filter(|&i| !model_inputs.contains(&capture.images[i].name))
+                    .collect()
+            } else {
+                marked
+            }
+        }
+        list => {
+            let names: Vec<String> = list.split(',').map(str::to_string).collect();
+            util::images_by_name(capture, &names, "--images")?
+        }
+    };
+    if chosen.is_empty() {
+        bail!("--images {spec}: no image left to evaluate on (every image of the capture was an input)");
+    }
+    Ok(chosen)
+}
+
+/// The per-image table and the totals, as printed.
+pub fn report_text(report: &EvalReport) -> String {
+    let w = report.images.iter().map(|r| r.name.len()).max().unwrap_or(5).max(5);
+    let mut out =
+        format!("{:<w$}  {:>10}  {:>9}  {:>8}  {:>9}\n", "image", "rel. RMS", "PSNR", "pixels", "saturated");
+    for r in &report.images {
+        out += &format!(
+            "{:<w$}  {:>10.5}  {:>9}  {:>8}  {:>9}\n",
+            r.name,
+            r.relative_rms,
+            util::db(r.psnr),
+            r.pixels,
+            r.saturated
+        );
+    }
+    out += &format!(
+        "relative RMS error over {} image(s): {}, PSNR {} (peak {:.4})\n",
+        report.images.len(),
+        util::fraction_and_percent(report.relative_rms),
+        util::db(report.psnr),
+        report.peak
+    );
+    if report.saturated > 0 {
+        out += &format!(
+            "{} pixel(s) saturated in their test image were left out; with them: {}, PSNR {}\n",
+            report.saturated,
+            util::fraction_and_percent(report.relative_rms_with_saturated),
+            util::db(report.psnr_with_saturated)
+        );
+    }
+    out
+}
+
+/// Write error maps (shared scale) and a picture grid of up to 4 images into `dir`.
+pub fn write_error_maps(
+    dir: &Path,
+    capture: &Capture,
+    images: &[usize],
+    predicted: &[Vec<[f32; 3]>],
+    exposure: f32,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("--error-maps: cannot create {}", dir.display()))?;
+    let (w, h) = (capture.width(), capture.height());
+    let valids: Vec<Vec<bool>> = images.iter().map(|&i| eval::valid_pixels(capture, i).0).collect();
+    let errors: Vec<Vec<f32>> = images
+        .iter()
+        .zip(predicted)
+        .zip(&valids)
+        .map(|((&i, p), v)| colormap::error_magnitude(p, &capture.images[i].pixels, v))
+        .collect();
+    let scale = colormap::max_error(errors.iter().map(|e| e.as_slice()));
+    let mut written = Vec::new();
+    for ((&i, e), v) in images.iter().zip(&errors).zip(&valids) {
+        let stem = Path::new(&capture.images[i].name).file_stem().map(|s| s.to_string_lossy().into_owned());
+        let path = dir.join(format!("{}-error.png", stem.unwrap_or_else(|| format!("image-{i}"))));
+        refshare::capture::image_io::write_png_rgb8(&path, w, h, &colormap::error_map(e, v, scale))?;
+        written.push(path);
+    }
+    let rows: Vec<usize> = pick_spread(images.len(), 4);
+    let comparisons: Vec<figures::Comparison<'_>> = rows
+        .iter()
+        .map(|&r| figures::Comparison {
+            label: capture.images[images[r]].name.clone(),
+            truth: &capture.images[images[r]].pixels,
+            predicted: &predicted[r],
+        })
+        .collect();
+    let grid = figures::comparison_grid(w, h, &capture.geometry.mask, &comparisons, exposure, "")?;
+    let path = dir.join("grid.png");
+    grid.render()?.save_png(&path)?;
+    written.push(path);
+    Ok(written)
+}
+
+/// Up to `k` indices spread evenly over `0..n`.
+pub fn pick_spread(n: usize, k: usize) -> Vec<usize> {
+    let k = k.min(n);
+    let mut out: Vec<usize> = (0..k).map(|j| j * n / k.max(1)).collect();
+    out.dedup();
+    out
+}
 
 /// Run `refshare eval`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("refshare eval is not implemented yet")
+pub fn run(args: Args) -> Result<()> {
+    let file = ModelFile::load(&args.model)?;
+    let model = registry::model_from_file(&file)?;
+    let capture = util::load_capture(&args.capture)?;
+    let images = select_images(&capture, &args.images, &file.provenance.inputs)?;
+    let bar = util::progress_bar(images.len() as u64, "rendering");
+    let mut predicted = Vec::with_capacity(images.len());
+    for &i in &images {
+        predicted.extend(eval::predict(model.as_ref(), &capture, &[i])?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let report = eval::score(&capture, &images, &predicted)?;
+    if args.json {
+        let doc = serde_json::json!({
+            "model": args.model.display().to_string(),
+            "kind": file.kind,
+            "capture": args.capture.display().to_string(),
+            "inputs": file.provenance.inputs,
+            "report": report,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        println!("{} on {} ({} images)", model.name(), args.capture.display(), images.len());
+        print!("{}", report_text(&report));
+    }
+    if let Some(dir) = &args.error_maps {
+        let written = write_error_maps(dir, &capture, &images, &predicted, args.exposure)?;
+        eprintln!("wrote {} error map(s) and grid.png into {}", written.len() - 1, dir.display());
+    }
+    Ok(())
 }

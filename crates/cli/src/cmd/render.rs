@@ -1,10 +1,115 @@
-//! `refshare render` (being written).
+//! `refshare render`: render a model under a new light and/or view at a capture's geometry, as an
+//! EXR radiance image plus a PNG preview.
+
+use crate::util;
+use anyhow::{bail, Result};
+use refshare::capture::{Camera, Capture, Geometry, Light};
+use refshare::model_file::ModelFile;
+use refshare::registry;
+use refshare::synth::{ball_view, Solid};
+use refshare_core::Vec3;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `refshare render`.
-#[derive(clap::Args)]
-pub struct Args {}
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Model file written by `refshare fit`.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Capture directory that provides camera and geometry (and the default light).
+    #[arg(long)]
+    pub capture: PathBuf,
+    /// Direction towards a directional light of irradiance 1, X,Y,Z (normalized). Default: the
+    /// light of the capture's first test image (as `eval --images test` chooses them).
+    #[arg(long, allow_hyphen_values = true)]
+    pub light: Option<String>,
+    /// Direction towards an orthographic camera, X,Y,Z (normalized). A synthetic capture's object
+    /// is re-ray-cast from the new view; otherwise the same pixels are shaded with the new `v`.
+    #[arg(long, allow_hyphen_values = true)]
+    pub view: Option<String>,
+    /// Multiply radiance by this before the sRGB preview.
+    #[arg(long, default_value_t = 1.0)]
+    pub exposure: f32,
+    /// Output image, `.exr` or `.png`; the other format is written next to it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace existing outputs.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Which analytic object a synthetic capture shows, from its manifest provenance (`spec.scene`).
+fn synthetic_solid(dir: &Path) -> Option<(Solid, usize)> {
+    let prov = refshare::capture::manifest::read_provenance(dir).ok()?;
+    let spec = prov.get("spec")?;
+    let size = spec.get("size")?.as_u64()? as usize;
+    match spec.get("scene")? {
+        serde_json::Value::String(s) if s == "S2" => Some((Solid::Hemisphere, size)),
+        serde_json::Value::Object(o) if o.contains_key("S1") => Some((Solid::Sphere, size)),
+        _ => None,
+    }
+}
+
+/// The camera and geometry for `--view`: re-ray-cast for synthetic captures, else the capture's
+/// geometry seen along the new direction (same pixels, new `v`).
+pub fn view_geometry(
+    capture: &Capture,
+    dir: &Path,
+    view: Option<Vec3>,
+) -> Result<(Camera, Geometry, &'static str)> {
+    let Some(view) = view else {
+        return Ok((capture.camera, capture.geometry.clone(), "the capture's camera"));
+    };
+    let camera = Camera::Orthographic { direction: view };
+    if let Some((solid, size)) = synthetic_solid(dir) {
+        let geometry = ball_view(size, view, solid)?;
+        return Ok((camera, geometry, "synthetic object ray-cast from the new view"));
+    }
+    Ok((camera, capture.geometry.clone(), "the capture's pixels shaded with the new view direction"))
+}
 
 /// Run `refshare render`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("refshare render is not implemented yet")
+pub fn run(args: Args) -> Result<()> {
+    let ext = args.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("exr") | Some("png")) {
+        bail!("--out: {} must end in .exr or .png", args.out.display());
+    }
+    for p in [args.out.with_extension("exr"), args.out.with_extension("png")] {
+        util::check_output_file(&p, args.force, "--out")?;
+    }
+    if !(args.exposure.is_finite() && args.exposure > 0.0) {
+        bail!("--exposure: {} must be a finite number > 0", args.exposure);
+    }
+    let file = ModelFile::load(&args.model)?;
+    let model = registry::model_from_file(&file)?;
+    let capture = util::load_capture(&args.capture)?;
+    let (light, light_from) = match &args.light {
+        Some(text) => {
+            (Light::directional(util::parse_direction("--light", text)?, [1.0; 3]), "--light".to_string())
+        }
+        None => {
+            let tests = super::eval::select_images(&capture, "test", &file.provenance.inputs)?;
+            let im = &capture.images[tests[0]];
+            (im.light, format!("the light of test image {}", im.name))
+        }
+    };
+    let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
+    let (camera, geometry, view_from) = view_geometry(&capture, &args.capture, view)?;
+    let bar = util::progress_bar(geometry.len() as u64, "rendering");
+    let progress = |done: usize, _total: usize| bar.set_position(done as u64);
+    let start = std::time::Instant::now();
+    let pixels = refshare::render::render(model.as_ref(), &camera, &geometry, &light, Some(&progress));
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let (exr, png) =
+        util::write_image_pair(&args.out, geometry.width, geometry.height, &pixels, args.exposure)?;
+    let peak = pixels.iter().flatten().copied().fold(0.0f32, f32::max);
+    println!(
+        "rendered {} {}x{} under {light_from}, view: {view_from} ({seconds:.3} s, peak radiance {peak:.4})",
+        model.name(),
+        geometry.width,
+        geometry.height
+    );
+    println!("wrote {} and {}", exr.display(), png.display());
+    Ok(())
 }

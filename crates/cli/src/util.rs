@@ -1,0 +1,208 @@
+//! Helpers shared by the subcommands: loading captures, choosing images by name or rule, parsing
+//! vectors, refusing to overwrite, writing images, progress bars, formatting.
+
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use refshare::capture::{Capture, ImageRole};
+use refshare_core::Vec3;
+use std::path::Path;
+
+/// Load a capture directory (refshare manifest or DiLiGenT layout), with the path in the error.
+pub fn load_capture(dir: &Path) -> Result<Capture> {
+    let capture = if refshare::capture::diligent::is_diligent_dir(dir) {
+        refshare::capture::diligent::read(dir)
+    } else {
+        refshare::capture::manifest::read(dir)
+    };
+    capture.with_context(|| format!("cannot load capture {}", dir.display()))
+}
+
+/// A few image names of `capture`, for error messages (`a, b, c, … (48 in all)`).
+pub fn some_names(capture: &Capture) -> String {
+    let names: Vec<&str> = capture.images.iter().take(6).map(|im| im.name.as_str()).collect();
+    let more = if capture.images.len() > names.len() {
+        format!(", … ({} in all)", capture.images.len())
+    } else {
+        String::new()
+    };
+    format!("{}{more}", names.join(", "))
+}
+
+/// Indices of the named images; an unknown name is an error that lists some valid ones.
+pub fn images_by_name(capture: &Capture, names: &[String], flag: &str) -> Result<Vec<usize>> {
+    let mut out = Vec::with_capacity(names.len());
+    for name in names {
+        let name = name.trim();
+        if name.is_empty() {
+            continue;
+        }
+        match capture.find_image(name) {
+            Some(i) if out.contains(&i) => bail!("{flag}: image `{name}` is listed twice"),
+            Some(i) => out.push(i),
+            None => bail!(
+                "{flag}: no image `{name}` in capture {}; its images are: {}",
+                capture.source.display(),
+                some_names(capture)
+            ),
+        }
+    }
+    if out.is_empty() {
+        bail!("{flag}: the list names no image");
+    }
+    Ok(out)
+}
+
+/// The fit's input images: `--inputs` names them; `--k K` picks K spread-out lights among the
+/// marked inputs (or among all images when none is marked); otherwise the marked inputs.
+pub fn select_inputs(
+    capture: &Capture,
+    inputs: Option<&[String]>,
+    k: Option<usize>,
+    seed: u64,
+) -> Result<Vec<usize>> {
+    if let Some(names) = inputs {
+        return images_by_name(capture, names, "--inputs");
+    }
+    let marked = capture.with_role(ImageRole::Input);
+    if let Some(k) = k {
+        let candidates: Vec<usize> =
+            if marked.is_empty() { (0..capture.images.len()).collect() } else { marked };
+        if k == 0 || k > candidates.len() {
+            bail!("--k: {k} is not in 1..={} (the number of candidate images)", candidates.len());
+        }
+        return Ok(spread_lights(capture, &candidates, k, seed));
+    }
+    if marked.is_empty() {
+        bail!(
+            "capture {} marks no image as input: choose them with --inputs NAME,NAME,… or --k K (images: {})",
+            capture.source.display(),
+            some_names(capture)
+        );
+    }
+    Ok(marked)
+}
+
+/// K lights spread over the candidates: farthest-point sampling on the light directions, first
+/// pick chosen by the seed. (Stand-in with the same contract as refshare_capture's
+/// `spread_lights`, used until that lands.)
+pub fn spread_lights(capture: &Capture, candidates: &[usize], k: usize, seed: u64) -> Vec<usize> {
+    let dir = |i: usize| {
+        let (l, _) = capture.images[i].light.towards(Vec3::new(0.0, 0.0, 0.0));
+        l
+    };
+    let mut picked = vec![candidates[(seed % candidates.len() as u64) as usize]];
+    while picked.len() < k.min(candidates.len()) {
+        let next = candidates
+            .iter()
+            .copied()
+            .filter(|c| !picked.contains(c))
+            .max_by(|&a, &b| {
+                let da = picked.iter().map(|&p| 1.0 - dir(a).dot(dir(p))).fold(f64::INFINITY, f64::min);
+                let db = picked.iter().map(|&p| 1.0 - dir(b).dot(dir(p))).fold(f64::INFINITY, f64::min);
+                da.total_cmp(&db).then(b.cmp(&a))
+            })
+            .expect("fewer picks than candidates");
+        picked.push(next);
+    }
+    picked
+}
+
+/// Parse `X,Y,Z` into a vector.
+pub fn parse_vec3(flag: &str, text: &str) -> Result<Vec3> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        bail!("{flag}: `{text}` is not three comma-separated numbers X,Y,Z");
+    }
+    let mut v = [0.0; 3];
+    for (o, p) in v.iter_mut().zip(&parts) {
+        *o = p.parse::<f64>().with_context(|| format!("{flag}: `{p}` in `{text}` is not a number"))?;
+        if !o.is_finite() {
+            bail!("{flag}: `{text}` has a non-finite component");
+        }
+    }
+    Ok(Vec3::from_array(v))
+}
+
+/// Parse `X,Y,Z` into a unit direction (normalized; zero vectors are an error).
+pub fn parse_direction(flag: &str, text: &str) -> Result<Vec3> {
+    parse_vec3(flag, text)?.try_normalize().with_context(|| format!("{flag}: `{text}` is the zero vector"))
+}
+
+/// Refuse to replace an existing file unless `force`; check that its folder exists.
+pub fn check_output_file(path: &Path, force: bool, flag: &str) -> Result<()> {
+    if path.is_dir() {
+        bail!("{flag}: {} is a directory, expected a file path", path.display());
+    }
+    if path.exists() && !force {
+        bail!("{flag}: {} already exists (pass --force to replace it)", path.display());
+    }
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if !parent.is_dir() {
+            bail!("{flag}: folder {} does not exist", parent.display());
+        }
+    }
+    Ok(())
+}
+
+/// Write a radiance image as EXR (f32) and as an 8-bit sRGB PNG preview at `exposure`: the
+/// requested path gets its own format, the other one goes next to it with the other extension.
+/// Returns the two paths written (EXR, PNG).
+pub fn write_image_pair(
+    out: &Path,
+    width: usize,
+    height: usize,
+    pixels: &[[f32; 3]],
+    exposure: f32,
+) -> Result<(std::path::PathBuf, std::path::PathBuf)> {
+    let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let (exr, png) = match ext.as_deref() {
+        Some("exr") => (out.to_path_buf(), out.with_extension("png")),
+        Some("png") => (out.with_extension("exr"), out.to_path_buf()),
+        _ => bail!("--out: {} must end in .exr or .png", out.display()),
+    };
+    refshare::capture::image_io::write_exr(&exr, width, height, pixels)?;
+    refshare::capture::image_io::write_png_preview(&png, width, height, pixels, exposure)?;
+    Ok((exr, png))
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal, e.g. in tests and pipes).
+pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    let style = ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}")
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.set_prefix(what.to_string());
+    bar
+}
+
+/// `0.0471` → `0.0471 (4.71 %)`.
+pub fn fraction_and_percent(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.4} ({:.2} %)", 100.0 * v)
+    } else {
+        format!("{v}")
+    }
+}
+
+/// PSNR for display (`inf` for a perfect prediction).
+pub fn db(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.2} dB")
+    } else {
+        "inf dB".into()
+    }
+}
+
+/// Bytes in a human unit.
+pub fn human_bytes(n: u64) -> String {
+    let n = n as f64;
+    if n < 1024.0 {
+        format!("{n} B")
+    } else if n < 1024.0 * 1024.0 {
+        format!("{:.1} KiB", n / 1024.0)
+    } else if n < 1024.0 * 1024.0 * 1024.0 {
+        format!("{:.1} MiB", n / (1024.0 * 1024.0))
+    } else {
+        format!("{:.2} GiB", n / (1024.0 * 1024.0 * 1024.0))
+    }
+}
