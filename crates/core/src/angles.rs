@@ -104,6 +104,41 @@ fn reduce_mod_pi(x: f64) -> f64 {
     }
 }
 
+/// What [`half_diff_local`] and [`uvw_local`] share: the halfway vector's polar parts and the
+/// difference vector's tangential components in the halfway frame.
+struct Halfway {
+    /// `sin θh`, `cos θh`.
+    sin_h: f64,
+    cos_h: f64,
+    /// `(cos φh, sin φh)`, `(1, 0)` when `sin θh` is below [`AZIMUTH_EPS`].
+    cos_phi_h: f64,
+    sin_phi_h: f64,
+    /// `θd`.
+    theta_d: f64,
+    /// `(sin θd cos φd, sin θd sin φd)`.
+    dx: f64,
+    dy: f64,
+}
+
+#[inline]
+fn halfway(l: Vec3, v: Vec3) -> Halfway {
+    let sum = l + v;
+    // For unit l, v: l − v = 2 (l − (l·h) h), twice the part of l across h. Using it instead of
+    // rotating l itself avoids cancellation when θd is small.
+    let e = (l - v) * 0.5;
+    let sum_len = sum.length();
+    // |l + v| = 2 cos θd and |l − v| = 2 sin θd: an accurate θd at both ends.
+    let theta_d = e.length().atan2(0.5 * sum_len);
+    let h = if sum_len > 1e-300 { sum / sum_len } else { Vec3::Z };
+    let sin_h = (h.x * h.x + h.y * h.y).sqrt();
+    let (cos_phi_h, sin_phi_h) = if sin_h < AZIMUTH_EPS { (1.0, 0.0) } else { (h.x / sin_h, h.y / sin_h) };
+    // Rotate e about n by −φh, then about the (new) y axis by −θh.
+    let x1 = cos_phi_h * e.x + sin_phi_h * e.y;
+    let dy = -sin_phi_h * e.x + cos_phi_h * e.y;
+    let dx = h.z * x1 - sin_h * e.z;
+    Halfway { sin_h, cos_h: h.z, cos_phi_h, sin_phi_h, theta_d, dx, dy }
+}
+
 /// Halfway/difference angles of unit directions `l`, `v` given in the local frame (`n = +z`).
 ///
 /// Directions below the horizon are accepted (the angles are still defined); use
@@ -111,24 +146,28 @@ fn reduce_mod_pi(x: f64) -> f64 {
 /// undefined and `n` is used (`θh = 0`, `θd = π/2`). Never returns NaN for finite input.
 #[inline]
 pub fn half_diff_local(l: Vec3, v: Vec3) -> HalfDiff {
-    let sum = l + v;
-    let diff = l - v;
-    let sum_len = sum.length();
-    // For unit l, v: |l + v| = 2 cos θd and |l − v| = 2 sin θd, an accurate θd at both ends.
-    let theta_d = diff.length().atan2(sum_len);
-    let h = if sum_len > 1e-300 { sum / sum_len } else { Vec3::Z };
-    let sin_h = h.x.hypot(h.y);
-    let theta_h = sin_h.atan2(h.z);
-    let (phi_h, cos_phi_h, sin_phi_h) =
-        if sin_h < AZIMUTH_EPS { (0.0, 1.0, 0.0) } else { (h.y.atan2(h.x), h.x / sin_h, h.y / sin_h) };
-    let (sin_th, cos_th) = (sin_h, h.z);
-    // Rotate l about n by −φh, then about the (new) y axis by −θh.
-    let x1 = cos_phi_h * l.x + sin_phi_h * l.y;
-    let y1 = -sin_phi_h * l.x + cos_phi_h * l.y;
-    let dx = cos_th * x1 - sin_th * l.z;
-    let dy = y1;
-    let phi_d = if dx.hypot(dy) < AZIMUTH_EPS { 0.0 } else { dy.atan2(dx) };
-    HalfDiff { theta_h, phi_h, theta_d, phi_d }
+    let hw = halfway(l, v);
+    let theta_h = hw.sin_h.atan2(hw.cos_h);
+    let phi_h = if hw.sin_h < AZIMUTH_EPS { 0.0 } else { hw.sin_phi_h.atan2(hw.cos_phi_h) };
+    let phi_d = if (hw.dx * hw.dx + hw.dy * hw.dy).sqrt() < AZIMUTH_EPS { 0.0 } else { hw.dy.atan2(hw.dx) };
+    HalfDiff { theta_h, phi_h, theta_d: hw.theta_d, phi_d }
+}
+
+/// The paper's `(u, v, w)` of local unit directions (`n = +z`), computed without the azimuths:
+/// `cos 2φd` and `sin 2φd` come straight from the difference vector, so this is several times
+/// faster than `iso_angles_local(l, v).uvw()`, which it equals up to rounding (same conventions
+/// at the singularities). Directions are not checked against the horizon.
+#[inline]
+pub fn uvw_local(l: Vec3, v: Vec3) -> [f64; 3] {
+    let hw = halfway(l, v);
+    let w = hw.theta_d / FRAC_PI_2;
+    let r2 = hw.dx * hw.dx + hw.dy * hw.dy;
+    if hw.sin_h < AZIMUTH_EPS || r2.sqrt() < AZIMUTH_EPS {
+        // φd := 0 (IsoAngles' convention).
+        return [hw.sin_h, 0.0, w];
+    }
+    let (c2, s2) = ((hw.dx * hw.dx - hw.dy * hw.dy) / r2, 2.0 * hw.dx * hw.dy / r2);
+    [hw.sin_h * c2, hw.sin_h * s2, w]
 }
 
 /// Halfway/difference angles of world-space unit directions `l`, `v` at a surface point whose
@@ -220,22 +259,33 @@ impl From<HorizonError> for crate::Error {
 /// Normalizes `n`, `l`, `v` (world space, any length), checks that both directions are strictly
 /// above the horizon, and returns the isotropic angles. Errors say which input was at fault.
 pub fn iso_angles_from_directions(n: Vec3, l: Vec3, v: Vec3) -> Result<IsoAngles, HorizonError> {
+    let (l, v) = checked_local(n, l, v)?;
+    Ok(iso_angles_local(l, v))
+}
+
+/// Normalizes and checks like [`iso_angles_from_directions`]; the unit local-frame `(l, v)`.
+#[inline]
+fn checked_local(n: Vec3, l: Vec3, v: Vec3) -> Result<(Vec3, Vec3), HorizonError> {
     let n = n.try_normalize().ok_or(HorizonError::BadNormal)?;
     let l = l.try_normalize().ok_or(HorizonError::BadLight)?;
     let v = v.try_normalize().ok_or(HorizonError::BadView)?;
     match (n.dot(l) > 0.0, n.dot(v) > 0.0) {
-        (true, true) => {}
-        (false, true) => return Err(HorizonError::LightBelowHorizon),
-        (true, false) => return Err(HorizonError::ViewBelowHorizon),
-        (false, false) => return Err(HorizonError::BothBelowHorizon),
+        (true, true) => {
+            let f = Frame::from_normal(n);
+            Ok((f.to_local(l), f.to_local(v)))
+        }
+        (false, true) => Err(HorizonError::LightBelowHorizon),
+        (true, false) => Err(HorizonError::ViewBelowHorizon),
+        (false, false) => Err(HorizonError::BothBelowHorizon),
     }
-    Ok(IsoAngles::from_half_diff(&half_diff(&Frame::from_normal(n), l, v)))
 }
 
 /// The paper's `(u, v, w)` for world-space `n`, `l`, `v` (normalized here). Reports, rather than
 /// silently maps, `n·l ≤ 0`, `n·v ≤ 0` and zero or non-finite vectors.
+#[inline]
 pub fn uvw_from_directions(n: Vec3, l: Vec3, v: Vec3) -> Result<[f64; 3], HorizonError> {
-    iso_angles_from_directions(n, l, v).map(|a| a.uvw())
+    let (l, v) = checked_local(n, l, v)?;
+    Ok(uvw_local(l, v))
 }
 
 #[cfg(test)]

@@ -4,8 +4,8 @@
 
 use proptest::prelude::*;
 use refshare_core::angles::{
-    directions_from_half_diff, half_diff, half_diff_local, iso_angles_local, uvw, uvw_from_directions,
-    HalfDiff, HorizonError,
+    directions_from_half_diff, half_diff, half_diff_local, iso_angles_from_directions, iso_angles_local, uvw,
+    uvw_from_directions, uvw_local, HalfDiff, HorizonError,
 };
 use refshare_core::{Frame, Vec3};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -123,6 +123,17 @@ proptest! {
     }
 
     #[test]
+    fn fast_uvw_equals_uvw_of_the_isotropic_angles(n in sphere(), l in upper(), v in upper()) {
+        let a = uvw_local(l, v);
+        prop_assert!(dist3(a, iso_angles_local(l, v).uvw()) < 1e-9, "{a:?}");
+        let f = Frame::from_normal(n);
+        let (lw, vw) = (f.to_world(l), f.to_world(v));
+        let world = uvw_from_directions(n, lw, vw).unwrap();
+        let iso = iso_angles_from_directions(n, lw, vw).unwrap().uvw();
+        prop_assert!(dist3(world, iso) < 1e-9, "{world:?} vs {iso:?}");
+    }
+
+    #[test]
     fn retro_reflection_maps_to_w_zero(l in upper()) {
         let q = uvw_from_directions(Vec3::Z, l, l).unwrap();
         prop_assert!(q.iter().all(|x| x.is_finite()));
@@ -148,6 +159,7 @@ proptest! {
             prop_assert!(all_finite(&hd), "{a:?} {b:?} -> {hd:?}");
             prop_assert!(uvw(&hd).iter().all(|x| x.is_finite()));
             prop_assert!(iso_angles_local(a, b).uvw().iter().all(|x| x.is_finite()));
+            prop_assert!(uvw_local(a, b).iter().all(|x| x.is_finite()));
         }
     }
 }
