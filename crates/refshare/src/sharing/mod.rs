@@ -5,12 +5,11 @@
 
 pub mod albedo;
 pub mod dichromatic;
-mod greedy_shim;
 pub mod plain;
 pub mod regions;
 mod shared;
 pub mod single_image;
 
-// The greedy fit: `refshare_rbf::fit_greedy` once it lands; until then a plain stand-in.
-pub use greedy_shim::{fit_greedy, GreedyFit, GreedyOptions, GreedyRound};
+// The greedy fit (Carr et al. 2001) of the RBF engine, re-exported for the models' signatures.
+pub use refshare_rbf::{fit_greedy, GreedyFit, GreedyOptions, GreedyRound};
 pub use shared::*;
