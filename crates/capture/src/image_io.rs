@@ -316,14 +316,7 @@ pub fn write_mask_png(path: &Path, width: usize, height: usize, mask: &[bool]) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::PathBuf;
-
-    fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("refshare-image-io-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
-    }
+    use crate::test_support::scratch;
 
     /// A deterministic pseudo-random sequence in [0, 1) (no dependency needed for test data).
     fn values(n: usize, seed: u64) -> Vec<f32> {

@@ -3,14 +3,39 @@
 
 use crate::types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light};
 use refshare_core::Vec3;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// A scratch folder that is removed when the test that made it passes (kept after a failure, for
+/// a look at what was written).
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
 
 /// A fresh, empty scratch folder unique to this process and `name`.
-pub fn scratch(name: &str) -> PathBuf {
+pub fn scratch(name: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("refshare-capture-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    Scratch(dir)
 }
 
 /// A `w × h` orthographic view of a unit sphere (radius 0.45 of the image) with Lambertian

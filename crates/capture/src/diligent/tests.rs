@@ -1,7 +1,7 @@
 //! DiLiGenT reader tests: the shared ball (when present), the vendored mini ball, bad inputs.
 
 use super::*;
-use crate::test_support::scratch;
+use crate::test_support::{scratch, Scratch};
 use std::path::PathBuf;
 
 fn shared_ball() -> Option<PathBuf> {
@@ -105,7 +105,7 @@ fn vendored_mini_ball_reads_with_the_documented_conventions() {
 }
 
 /// A copy of the mini ball in a scratch folder, to break.
-fn mini_copy(name: &str) -> PathBuf {
+fn mini_copy(name: &str) -> Scratch {
     let dst = scratch(name);
     for entry in std::fs::read_dir(mini_ball()).unwrap() {
         let entry = entry.unwrap();

@@ -1,11 +1,11 @@
 //! Round trips and bad-input tests of the manifest reader and writer.
 
 use super::*;
-use crate::test_support::{scratch, sphere_capture};
+use crate::test_support::{scratch, sphere_capture, Scratch};
 
 const LIGHTS: [[f64; 3]; 3] = [[0.0, 0.0, 1.0], [0.5, 0.3, 0.8], [-0.4, 0.6, 0.7]];
 
-fn written(name: &str) -> (PathBuf, Capture) {
+fn written(name: &str) -> (Scratch, Capture) {
     let dir = scratch(name);
     let cap = sphere_capture(12, 10, &LIGHTS);
     write(&cap, &dir, serde_json::json!({"scene": "test", "seed": 7})).unwrap();
