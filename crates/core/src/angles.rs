@@ -170,6 +170,20 @@ pub fn uvw_local(l: Vec3, v: Vec3) -> [f64; 3] {
     [hw.sin_h * c2, hw.sin_h * s2, w]
 }
 
+/// The halfway/difference *vectors* of local unit directions, with no trigonometry:
+/// `(sin θh, cos θh, d)` where `d = (sin θd cos φd, sin θd sin φd, cos θd)` is `l` in the frame
+/// attached to `h`, with [`IsoAngles`]' convention `φd = 0` when `sin θh ≈ 0`. This is the
+/// input of the measured-material fits; equal to the angle route up to rounding.
+#[inline]
+pub fn halfway_difference_local(l: Vec3, v: Vec3) -> (f64, f64, Vec3) {
+    let hw = halfway(l, v);
+    let cos_d = hw.theta_d.cos();
+    if hw.sin_h < AZIMUTH_EPS {
+        return (hw.sin_h, hw.cos_h, Vec3::new((hw.dx * hw.dx + hw.dy * hw.dy).sqrt(), 0.0, cos_d));
+    }
+    (hw.sin_h, hw.cos_h, Vec3::new(hw.dx, hw.dy, cos_d))
+}
+
 /// Halfway/difference angles of world-space unit directions `l`, `v` at a surface point whose
 /// local frame is `frame` (its `n` is the normal).
 #[inline]

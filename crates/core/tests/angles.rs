@@ -4,8 +4,9 @@
 
 use proptest::prelude::*;
 use refshare_core::angles::{
-    directions_from_half_diff, half_diff, half_diff_local, iso_angles_from_directions, iso_angles_local, uvw,
-    uvw_from_directions, uvw_local, HalfDiff, HorizonError,
+    directions_from_half_diff, half_diff, half_diff_local, halfway_difference_local,
+    iso_angles_from_directions, iso_angles_local, uvw, uvw_from_directions, uvw_local, HalfDiff,
+    HorizonError,
 };
 use refshare_core::{Frame, Vec3};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -131,6 +132,17 @@ proptest! {
         let world = uvw_from_directions(n, lw, vw).unwrap();
         let iso = iso_angles_from_directions(n, lw, vw).unwrap().uvw();
         prop_assert!(dist3(world, iso) < 1e-9, "{world:?} vs {iso:?}");
+    }
+
+    #[test]
+    fn difference_vector_agrees_with_the_isotropic_angles(l in upper(), v in upper()) {
+        let (sh, ch, d) = halfway_difference_local(l, v);
+        let iso = iso_angles_local(l, v);
+        prop_assert!((sh - iso.theta_h.sin()).abs() < 1e-12 && (ch - iso.theta_h.cos()).abs() < 1e-12);
+        // IsoAngles folds φd into [0, π): d agrees up to the reciprocal flip (−dx, −dy, dz).
+        let e = iso.difference_vector();
+        let flip = Vec3::new(-e.x, -e.y, e.z);
+        prop_assert!((d - e).length().min((d - flip).length()) < 1e-9, "{d:?} vs {e:?}");
     }
 
     #[test]

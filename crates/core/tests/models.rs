@@ -76,6 +76,14 @@ proptest! {
     }
 
     #[test]
+    fn nbrdf_is_the_average_of_the_network_at_phi_d_and_phi_d_plus_pi(l in upper(), v in upper()) {
+        let m = Nbrdf::builtin("gold-metallic-paint").unwrap();
+        let (a, b) = (m.eval_network_local(l, v), m.eval_network_local(v, l));
+        let avg: [f64; 3] = std::array::from_fn(|c| 0.5 * (a[c] + b[c]));
+        prop_assert!(rel_close(m.eval_local(l, v), avg, 1e-9), "{avg:?}");
+    }
+
+    #[test]
     fn oren_nayar_with_zero_roughness_is_lambertian(l in upper(), v in upper()) {
         let albedo = [0.9, 0.4, 0.1];
         let on = OrenNayar { albedo, sigma: 0.0 }.eval_local(l, v);

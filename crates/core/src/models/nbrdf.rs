@@ -15,7 +15,7 @@
 //! value does not depend on the choice of tangent.
 
 use super::{above_horizon, reflectance_via_local, LocalBrdf};
-use crate::angles::iso_angles_local;
+use crate::angles::halfway_difference_local;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use std::path::Path;
@@ -64,10 +64,17 @@ impl Dense {
             }
         }
         for yj in y.iter_mut() {
-            *yj = match self.activation {
-                Activation::Relu => yj.max(0.0),
-                Activation::ExpMinusOneRelu => (yj.exp() - 1.0).max(0.0),
-            };
+            *yj = self.activation.apply(*yj);
+        }
+    }
+}
+
+impl Activation {
+    #[inline]
+    fn apply(self, x: f64) -> f64 {
+        match self {
+            Activation::Relu => x.max(0.0),
+            Activation::ExpMinusOneRelu => (x.exp() - 1.0).max(0.0),
         }
     }
 }
@@ -196,10 +203,45 @@ impl Nbrdf {
         if !above_horizon(l, v) {
             return [0.0; 3];
         }
-        let iso = iso_angles_local(l, v);
-        let (sh, ch) = iso.theta_h.sin_cos();
-        let d = iso.difference_vector();
+        let (sh, ch, d) = halfway_difference_local(l, v);
         self.eval_network([sh, 0.0, ch, d.x, d.y, d.z])
+    }
+
+    /// The network at `d` and at its reciprocal partner `(−dx, −dy, dz)` in one pass: the
+    /// first layer's shared part is computed once and every weight is loaded once for both.
+    #[inline]
+    fn eval_network_pair(&self, sh: f64, ch: f64, d: Vec3) -> ([f64; 3], [f64; 3]) {
+        let mut a = [0.0; MAX_WIDTH];
+        let mut b = [0.0; MAX_WIDTH];
+        let first = &self.layers[0];
+        let n = first.outputs;
+        let w = &first.weights;
+        let (w0, w2, w3, w4, w5) =
+            (&w[..n], &w[2 * n..3 * n], &w[3 * n..4 * n], &w[4 * n..5 * n], &w[5 * n..6 * n]);
+        for j in 0..n {
+            let shared = first.bias[j] + sh * w0[j] + ch * w2[j] + d.z * w5[j];
+            let odd = d.x * w3[j] + d.y * w4[j];
+            a[j] = first.activation.apply(shared + odd);
+            b[j] = first.activation.apply(shared - odd);
+        }
+        let (mut ya, mut yb) = ([0.0; MAX_WIDTH], [0.0; MAX_WIDTH]);
+        for layer in &self.layers[1..] {
+            let m = layer.outputs;
+            let (ya, yb) = (&mut ya[..m], &mut yb[..m]);
+            ya.copy_from_slice(&layer.bias);
+            yb.copy_from_slice(&layer.bias);
+            for ((xa, xb), w) in a.iter().zip(&b).zip(layer.weights.chunks_exact(m)) {
+                for ((pa, pb), wj) in ya.iter_mut().zip(yb.iter_mut()).zip(w) {
+                    *pa += xa * wj;
+                    *pb += xb * wj;
+                }
+            }
+            for j in 0..m {
+                a[j] = layer.activation.apply(ya[j]);
+                b[j] = layer.activation.apply(yb[j]);
+            }
+        }
+        ([a[0], a[1], a[2]], [b[0], b[1], b[2]])
     }
 
     /// RGB BRDF value for local unit directions (`n = +z`), made exactly reciprocal by averaging
@@ -209,11 +251,8 @@ impl Nbrdf {
         if !above_horizon(l, v) {
             return [0.0; 3];
         }
-        let iso = iso_angles_local(l, v);
-        let (sh, ch) = iso.theta_h.sin_cos();
-        let d = iso.difference_vector();
-        let a = self.eval_network([sh, 0.0, ch, d.x, d.y, d.z]);
-        let b = self.eval_network([sh, 0.0, ch, -d.x, -d.y, d.z]);
+        let (sh, ch, d) = halfway_difference_local(l, v);
+        let (a, b) = self.eval_network_pair(sh, ch, d);
         std::array::from_fn(|c| 0.5 * (a[c] + b[c]))
     }
 }
