@@ -33,16 +33,16 @@ pub struct Args {
     #[arg(long)]
     pub centres: Option<usize>,
     /// Metric weight of the surface coordinates (x, y) (spatial models).
-    #[arg(long = "m-xy")]
+    #[arg(long = "m-xy", allow_hyphen_values = true)]
     pub m_xy: Option<f64>,
     /// Metric weight of the angular coordinate w.
-    #[arg(long = "m-w")]
+    #[arg(long = "m-w", allow_hyphen_values = true)]
     pub m_w: Option<f64>,
     /// Spline smoothing ρ ≥ 0 (noisy photographs).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub smoothing: Option<f64>,
     /// Stop adding centres once the weighted RMS radiance residual is below this.
-    #[arg(long = "target-rms")]
+    #[arg(long = "target-rms", allow_hyphen_values = true)]
     pub target_rms: Option<f64>,
     /// Number of lobes (lafortune).
     #[arg(long)]
@@ -75,6 +75,11 @@ pub fn settings_from(args: &Args) -> Result<FitSettings> {
     s.m_xy = args.m_xy.or(s.m_xy);
     s.m_w = args.m_w.or(s.m_w);
     s.smoothing = args.smoothing.unwrap_or(s.smoothing);
+    if let Some(t) = args.target_rms {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("--target-rms: {t} must be a finite number > 0");
+        }
+    }
     s.target_rms = args.target_rms.or(s.target_rms);
     s.lobes = args.lobes.unwrap_or(s.lobes);
     s.seed = args.seed;
