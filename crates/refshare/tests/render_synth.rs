@@ -206,6 +206,7 @@ fn render_many_is_render_per_light_and_progress_reaches_the_total() {
 // ---------------------------------------------------------------- synthetic scenes
 
 use refshare::capture::{manifest, ImageRole};
+use refshare::samples::{extract, SampleOptions};
 use refshare::synth::{s2_model, s2_novel_views, synthesize, Scene, SynthSpec};
 
 fn light_direction(light: &Light) -> Vec3 {
@@ -334,13 +335,29 @@ fn synthesize_write_read_gives_identical_pixels() {
     let spec = SynthSpec { size: 24, input_lights: 3, test_lights: 4, seed: 5, ..SynthSpec::s2() };
     let (capture, model) = synthesize(&spec).unwrap();
     manifest::write(&capture, &dir, refshare::synth::provenance(&spec, model.as_ref())).unwrap();
-    let back = manifest::read(&dir).unwrap();
+    let back = refshare::capture::load_capture(&dir).unwrap();
     assert_eq!(back.camera, capture.camera);
     assert_eq!(back.geometry, capture.geometry);
     assert_eq!(back.images.len(), capture.images.len());
     for (a, b) in capture.images.iter().zip(&back.images) {
         assert_eq!((&a.name, a.role, a.light), (&b.name, b.role, b.light));
         assert!(a.pixels == b.pixels, "{}: pixels changed in the round trip", a.name);
+    }
+    // The same samples, and each is the ground-truth BRDF: extraction undoes rendering.
+    let opts = SampleOptions::default();
+    let inputs = capture.with_role(ImageRole::Input);
+    let (before, after) =
+        (extract(&capture, &inputs, &opts).unwrap(), extract(&back, &inputs, &opts).unwrap());
+    assert_eq!((&before.uvw, &before.value, &before.xy), (&after.uvw, &after.value, &after.xy));
+    assert!(before.len() > 500);
+    for k in 0..before.len() {
+        let xy = before.xy[k].map(|c| c as f64);
+        let q = ShadingPoint { xy, n: before.normal[k], l: before.light[k], v: before.view[k] };
+        let truth = model.eval(&q);
+        for c in 0..3 {
+            let (got, want) = (before.value[k][c], truth[c]);
+            assert!((got - want).abs() <= 1e-5 * want.abs().max(1e-2), "sample {k}: {got} vs {want}");
+        }
     }
     let provenance = manifest::read_provenance(&dir).unwrap();
     assert_eq!(provenance["spec"]["seed"], 5);

@@ -17,6 +17,7 @@ pub const MAX_LIGHTS: usize = 100_000;
 
 /// Which synthetic scene.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "id", rename_all = "lowercase")]
 pub enum Scene {
     /// The homogeneous sphere, with a material name known to `material_by_name`.
     S1 {
@@ -139,12 +140,14 @@ pub fn s2_model() -> Box<dyn Reflectance> {
 /// What made a synthetic capture, for the manifest's free-form `provenance` object.
 pub fn provenance(spec: &SynthSpec, model: &dyn Reflectance) -> serde_json::Value {
     let lights = match spec.scene {
-        Scene::S1 { .. } => {
-            "S1: inputs thetad=(pi/2)i/n, tests thetad=(pi/2)(j+o)/T (refshare::synth::lights)"
-        }
-        Scene::S2 => {
-            "S2: Fibonacci spirals on elevation>=20deg, tests rotated by pi (refshare::synth::lights)"
-        }
+        Scene::S1 { .. } => serde_json::json!({
+            "rule": "inputs theta_d = (pi/2) i/n, tests theta_d = (pi/2)(j + o)/T, l = (sin 2theta_d, 0, cos 2theta_d)",
+            "test_offset_o": lights::s1_test_offset(spec.input_lights),
+        }),
+        Scene::S2 => serde_json::json!({
+            "rule": "Fibonacci spirals on the cap of elevation >= 20 deg; tests rotated by pi from inputs",
+            "min_elevation_deg": lights::S2_MIN_ELEVATION_DEG,
+        }),
     };
     serde_json::json!({
         "generator": format!("refshare {}", env!("CARGO_PKG_VERSION")),
