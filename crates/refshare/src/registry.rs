@@ -127,6 +127,9 @@ pub struct FitSettings {
     pub samples: SampleOptions,
     /// Number of lobes (Lafortune).
     pub lobes: usize,
+    /// Ward and Cook–Torrance: one parameter set per surface point instead of one for all.
+    #[serde(default)]
+    pub per_point: bool,
 }
 
 impl FitSettings {
@@ -142,6 +145,7 @@ impl FitSettings {
             target_rms: None,
             samples: SampleOptions::default(),
             lobes: 3,
+            per_point: false,
         }
     }
 
@@ -348,8 +352,16 @@ pub fn fit_samples(
                 "`regions` needs a label map: fit it with sharing::regions::RegionsModel::fit",
             ));
         }
-        other => {
-            return Err(Error::invalid("--model", format!("`{other}` is not available yet in this build")));
+        ModelKind::Lambertian
+        | ModelKind::Ward
+        | ModelKind::CookTorrance
+        | ModelKind::Lafortune
+        | ModelKind::NoSharing => {
+            let fit = crate::baselines::fit(samples, settings, progress)?;
+            report.final_cost = Some(fit.report.cost);
+            report.weighted_rms = fit.report.weighted_rms;
+            report.notes.extend(fit.report.notes);
+            return Ok(fit.model);
         }
     };
     report.centres = total_centres.unwrap_or_else(|| rounds.last().map_or(0, |r| r.centres));
@@ -421,12 +433,12 @@ pub fn model_from_file(file: &ModelFile) -> Result<Box<dyn SavedModel>> {
         ModelKind::Dichromatic => Box::new(DichromaticModel::from_file(file)?),
         ModelKind::SingleImage => Box::new(SingleImageModel::from_file(file)?),
         ModelKind::Regions => Box::new(RegionsModel::from_file(file)?),
-        other => {
-            return Err(Error::format(
+        other => crate::baselines::from_file(file)?.ok_or_else(|| {
+            Error::format(
                 &file.path,
                 format!("model kind `{other}` cannot be loaded by this build of refshare"),
-            ))
-        }
+            )
+        })?,
     })
 }
 

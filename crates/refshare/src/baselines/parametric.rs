@@ -293,7 +293,8 @@ pub struct CostReport {
 }
 
 impl CostReport {
-    fn new(cost: f64, samples: usize, notes: Vec<String>) -> CostReport {
+    /// A report from a cost over `samples` samples.
+    pub fn from_cost(cost: f64, samples: usize, notes: Vec<String>) -> CostReport {
         CostReport { cost, weighted_rms: (cost / (3 * samples).max(1) as f64).sqrt(), samples, notes }
     }
 }
@@ -316,7 +317,7 @@ impl<F: Family> Homogeneous<F> {
             format!("fitted on {} of {} samples (seed {})", fit_data.len(), all.len(), opts.seed),
             format!("LM: {} iterations, stop {:?}", outcome.iterations, outcome.stop),
         ];
-        Ok((Homogeneous { family, model: outcome.model }, CostReport::new(cost, all.len(), notes)))
+        Ok((Homogeneous { family, model: outcome.model }, CostReport::from_cost(cost, all.len(), notes)))
     }
 }
 
@@ -418,7 +419,7 @@ impl<F: Family> PerPoint<F> {
             opts.min_point_samples
         )];
         let (models, fallback): (Vec<_>, Vec<_>) = fitted.into_iter().map(|f| (f.0, f.1)).unzip();
-        Ok((PerPoint::from_parts(family, xy, models, fallback)?, CostReport::new(cost, n, notes)))
+        Ok((PerPoint::from_parts(family, xy, models, fallback)?, CostReport::from_cost(cost, n, notes)))
     }
 
     /// The fitted points' surface coordinates.

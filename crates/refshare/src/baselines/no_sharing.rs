@@ -1,0 +1,191 @@
+//! The "no sharing" baseline: at each surface point, interpolation in the angular dimensions only,
+//! from that point's own samples (one per input image).
+//!
+//! Each point gets its own 3-D RBF over `(u, v, w)` — linear kernel, degree-1 polynomial, metric
+//! `diag(1, 1, m_w)` as the homogeneous sharing model — through its samples, when it has at least
+//! `min_rbf_samples` (default 5) distinct, non-degenerate ones. Otherwise (fewer samples, exact
+//! duplicates only, or all in a plane of the angular domain) the point falls back to its
+//! Lambertian fit: a constant BRDF, the weighted least-squares `Σ f w² / Σ w²` (the same as the
+//! Lambertian baseline), stored as an interpolant with no centres and a constant polynomial, so
+//! one representation covers both. Predictions are clamped at 0 (the affine part extrapolates).
+//! A query is answered by the nearest fitted point in `(x, y)`.
+//!
+//! It is the paper's foil: without sharing across the surface, each point's BRDF is known only
+//! at as many directions as there are images.
+
+use super::data::group_by_pixel;
+use super::point_map::PointMap;
+use crate::samples::SampleSet;
+use refshare_core::angles::uvw_from_directions;
+use refshare_core::{Error, Reflectance, Result, ShadingPoint};
+use refshare_rbf::Interpolant;
+
+/// Settings of the no-sharing fit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoSharingOptions {
+    /// Metric weight of `w` (as the homogeneous sharing model's `m_w`).
+    pub m_w: f64,
+    /// Fewest distinct samples at a point for its own RBF (≥ 5: `dim + 1 = 4` only fits a plane).
+    pub min_rbf_samples: usize,
+}
+
+impl Default for NoSharingOptions {
+    fn default() -> Self {
+        NoSharingOptions { m_w: 0.3, min_rbf_samples: 5 }
+    }
+}
+
+/// Per-point angular interpolants.
+#[derive(Clone, Debug)]
+pub struct NoSharing {
+    points: PointMap,
+    interpolants: Vec<Interpolant>,
+    fallback: Vec<bool>,
+    m_w: f64,
+}
+
+impl NoSharing {
+    /// Fits every surface point (source pixel) of `samples` from its own samples, in parallel.
+    pub fn fit(samples: &SampleSet, opts: &NoSharingOptions) -> Result<NoSharing> {
+        use rayon::prelude::*;
+        if !(opts.m_w > 0.0 && opts.m_w.is_finite()) {
+            return Err(Error::invalid("--m-w", format!("must be a positive number, got {}", opts.m_w)));
+        }
+        if opts.min_rbf_samples < 5 {
+            return Err(Error::invalid("no-sharing min_rbf_samples", "must be at least 5"));
+        }
+        let metric = [1.0, 1.0, opts.m_w];
+        let groups = group_by_pixel(samples);
+        let fitted: Vec<Option<(Interpolant, bool)>> = groups
+            .par_iter()
+            .map(|(_, members)| fit_point(samples, members, &metric, opts.min_rbf_samples))
+            .collect();
+        let mut xy = Vec::new();
+        let mut interpolants = Vec::new();
+        let mut fallback = Vec::new();
+        for ((_, members), f) in groups.iter().zip(fitted) {
+            if let Some((interp, fell_back)) = f {
+                xy.push(samples.xy[members[0]]);
+                interpolants.push(interp);
+                fallback.push(fell_back);
+            }
+        }
+        if xy.is_empty() {
+            return Err(Error::numerical("no-sharing fit", "no surface point has a usable sample"));
+        }
+        Ok(NoSharing { points: PointMap::new(xy), interpolants, fallback, m_w: opts.m_w })
+    }
+
+    /// From stored parts; every interpolant must be 3-D with 3 channels.
+    pub fn from_parts(
+        xy: Vec<[f32; 2]>,
+        interpolants: Vec<Interpolant>,
+        fallback: Vec<bool>,
+        m_w: f64,
+    ) -> Result<Self> {
+        if xy.len() != interpolants.len() || xy.len() != fallback.len() {
+            return Err(Error::invalid(
+                "no-sharing model",
+                format!(
+                    "{} points, {} interpolants, {} fallback flags",
+                    xy.len(),
+                    interpolants.len(),
+                    fallback.len()
+                ),
+            ));
+        }
+        if let Some(i) = interpolants.iter().position(|r| r.dim() != 3 || r.channels() != 3) {
+            return Err(Error::invalid("no-sharing model", format!("interpolant {i} is not 3-D RGB")));
+        }
+        Ok(NoSharing { points: PointMap::new(xy), interpolants, fallback, m_w })
+    }
+
+    /// The fitted points' surface coordinates.
+    pub fn points(&self) -> &[[f32; 2]] {
+        self.points.points()
+    }
+    /// The interpolant of each point (no centres where the point fell back to a constant).
+    pub fn interpolants(&self) -> &[Interpolant] {
+        &self.interpolants
+    }
+    /// Which points fell back to the constant (Lambertian) fit.
+    pub fn fallback(&self) -> &[bool] {
+        &self.fallback
+    }
+    /// The metric weight of `w`.
+    pub fn m_w(&self) -> f64 {
+        self.m_w
+    }
+}
+
+/// One point: its own RBF, or the constant fallback (`true`); `None` without a usable sample.
+fn fit_point(
+    samples: &SampleSet,
+    members: &[usize],
+    metric: &[f64; 3],
+    min: usize,
+) -> Option<(Interpolant, bool)> {
+    let usable: Vec<usize> = members
+        .iter()
+        .copied()
+        .filter(|&i| {
+            let w = samples.weight[i];
+            w > 0.0
+                && w.is_finite()
+                && samples.value[i].iter().all(|c| c.is_finite())
+                && samples.uvw[i].iter().all(|c| c.is_finite())
+        })
+        .collect();
+    if usable.is_empty() {
+        return None;
+    }
+    // Distinct directions only (two images with the same light and view are one direction).
+    let mut points: Vec<f64> = Vec::new();
+    let mut values: Vec<f64> = Vec::new();
+    for &i in &usable {
+        let q = samples.uvw[i].map(|c| c as f64);
+        let duplicate = points.chunks_exact(3).any(|p| p.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-7));
+        if !duplicate {
+            points.extend_from_slice(&q);
+            values.extend(samples.value[i].iter().map(|&c| c as f64));
+        }
+    }
+    if points.len() / 3 >= min {
+        if let Ok(interp) = Interpolant::fit(&points, 3, &values, 3, metric, 0.0) {
+            return Some((interp, false));
+        }
+    }
+    let (mut num, mut den) = ([0.0f64; 3], 0.0f64);
+    for &i in &usable {
+        let w2 = (samples.weight[i] as f64).powi(2);
+        for (n, &f) in num.iter_mut().zip(&samples.value[i]) {
+            *n += f as f64 * w2;
+        }
+        den += w2;
+    }
+    let mut poly = vec![0.0; 4 * 3];
+    for (p, n) in poly.iter_mut().zip(num) {
+        *p = (n / den).max(0.0);
+    }
+    let constant = Interpolant::from_parts(3, 3, metric.to_vec(), vec![], vec![], poly).ok()?;
+    Some((constant, true))
+}
+
+impl Reflectance for NoSharing {
+    fn name(&self) -> String {
+        let own = self.fallback.iter().filter(|f| !**f).count();
+        format!("no-sharing({} points, {} with their own RBF)", self.interpolants.len(), own)
+    }
+
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        let mut f = [0.0f64; 3];
+        for (q, o) in queries.iter().zip(out.iter_mut()) {
+            *o = [0.0; 3];
+            let (Some(i), Ok(uvw)) = (self.points.nearest(q.xy), uvw_from_directions(q.n, q.l, q.v)) else {
+                continue;
+            };
+            self.interpolants[i].eval_f64(&uvw, &mut f);
+            *o = f.map(|c| if c.is_finite() { c.max(0.0) as f32 } else { 0.0 });
+        }
+    }
+}
