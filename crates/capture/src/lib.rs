@@ -33,8 +33,12 @@ use std::path::Path;
 
 /// Read a capture directory of either supported kind: a refshare manifest directory (has
 /// `capture.json`) or a DiLiGenT directory (has `filenames.txt` and `light_directions.txt`).
-/// Anything else is an error that says what was expected.
+/// A path to a `capture.json` file is taken as its directory. Anything else is an error that says
+/// what was expected.
 pub fn load_capture(dir: &Path) -> Result<Capture> {
+    if dir.is_file() && dir.file_name().is_some_and(|n| n == manifest::MANIFEST_NAME) {
+        return manifest::read(dir.parent().unwrap_or(Path::new(".")));
+    }
     if !dir.is_dir() {
         let why = if dir.exists() { "is not a directory" } else { "does not exist" };
         return Err(Error::format(dir, format!("capture directory {why}")));
@@ -63,6 +67,8 @@ mod load_tests {
         let cap = sphere_capture(8, 8, &[[0.0, 0.0, 1.0]]);
         manifest::write(&cap, &dir, serde_json::Value::Null).unwrap();
         assert_eq!(load_capture(&dir).unwrap().images[0].pixels, cap.images[0].pixels);
+        let via_file = load_capture(&dir.join(manifest::MANIFEST_NAME)).unwrap();
+        assert_eq!(via_file.geometry, cap.geometry);
         let mini = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/diligent-ball-mini");
         assert_eq!(load_capture(&mini).unwrap().images.len(), 8);
         let empty = scratch("load-empty");

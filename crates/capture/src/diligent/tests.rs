@@ -239,3 +239,32 @@ fn mat_writer_and_reader_agree_on_column_major_order() {
     write_normal_mat(&dir.join("n.mat"), w, h, &normals);
     assert_eq!(read_normal_mat(&dir.join("n.mat")).unwrap(), (w, h, normals));
 }
+
+#[test]
+fn absent_intensities_mean_unit_light_and_bad_ones_are_rejected() {
+    let dir = mini_copy("intensities");
+    let with = read(&dir).unwrap();
+    let rows = read_rows3(&dir.join("light_intensities.txt")).unwrap();
+    std::fs::remove_file(dir.join("light_intensities.txt")).unwrap();
+    let without = read(&dir).unwrap();
+    let p = with.geometry.mask.iter().position(|&m| m).unwrap();
+    for (i, (a, b)) in with.images.iter().zip(&without.images).enumerate() {
+        for (c, &intensity) in rows[i].iter().enumerate() {
+            // Dividing by the intensity is the only difference.
+            assert_eq!(a.pixels[p][c], b.pixels[p][c] / intensity as f32);
+        }
+    }
+    let text: String =
+        rows.iter().enumerate().map(|(i, _)| if i == 4 { "1 0 1\n" } else { "1 1 1\n" }).collect();
+    std::fs::write(dir.join("light_intensities.txt"), text).unwrap();
+    let msg = err(&dir);
+    assert!(msg.contains("light_intensities.txt") && msg.contains("row 5") && msg.contains("> 0"), "{msg}");
+}
+
+#[test]
+fn empty_filenames_is_reported() {
+    let dir = mini_copy("nofiles");
+    std::fs::write(dir.join("filenames.txt"), "\n\n").unwrap();
+    let msg = err(&dir);
+    assert!(msg.contains("filenames.txt") && msg.contains("no images"), "{msg}");
+}

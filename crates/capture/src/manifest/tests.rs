@@ -255,3 +255,40 @@ fn point_lights_need_a_position_map() {
     let msg = read_err(&dir);
     assert!(msg.contains("geometry.position"), "{msg}");
 }
+
+#[test]
+fn position_and_surface_maps_of_the_wrong_size_are_named() {
+    let (dir, _) = written("geomsize");
+    image_io::write_exr(&dir.join("surface.exr"), 4, 4, &[[0.5; 3]; 16]).unwrap();
+    let msg = read_err(&dir);
+    assert!(msg.contains("surface.exr") && msg.contains("4x4"), "{msg}");
+    image_io::write_exr(&dir.join("position.exr"), 4, 4, &[[0.5; 3]; 16]).unwrap();
+    let msg = read_err(&dir);
+    assert!(msg.contains("position.exr") && msg.contains("4x4"), "{msg}");
+}
+
+#[test]
+fn declared_size_must_match_the_normal_map() {
+    let (dir, _) = written("declared");
+    edit_manifest(&dir, |v| v["height"] = 11.into());
+    let msg = read_err(&dir);
+    assert!(msg.contains("capture.json") && msg.contains("height") && msg.contains("11"), "{msg}");
+}
+
+#[test]
+fn npy_normal_map_is_accepted_through_the_manifest() {
+    let (dir, cap) = written("npy");
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    let mut header = "{'descr': '<f4', 'fortran_order': False, 'shape': (10, 12, 3), }".to_string();
+    let pad = (64 - (10 + header.len() + 1) % 64) % 64; // magic + version + length + '\n'
+    header.push_str(&" ".repeat(pad));
+    header.push('\n');
+    bytes.extend((header.len() as u16).to_le_bytes());
+    bytes.extend(header.as_bytes());
+    for v in cap.geometry.normal.iter().flatten() {
+        bytes.extend(v.to_le_bytes());
+    }
+    std::fs::write(dir.join("normals.npy"), bytes).unwrap();
+    edit_manifest(&dir, |v| v["geometry"]["normal"] = "normals.npy".into());
+    assert_eq!(read(&dir).unwrap().geometry.normal, cap.geometry.normal);
+}
