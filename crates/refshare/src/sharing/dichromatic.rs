@@ -40,51 +40,86 @@ pub struct Separation {
     pub diffuse: Vec<[f32; 3]>,
     /// Specular BRDF value per sample (white).
     pub specular: Vec<f32>,
-    /// Samples at points whose colour did not allow a separation (left wholly diffuse).
+    /// Per sample: its point's colour did not allow a separation (left wholly diffuse).
+    pub grey: Vec<bool>,
+    /// Number of `true` in `grey`.
     pub grey_samples: usize,
 }
 
 /// SUV-style colour separation of samples whose light colour is divided out (module docs).
 /// Points are the texels of a `width × height` map over surface coordinates.
 pub fn separate_by_colour(samples: &SampleSet, width: usize, height: usize) -> Result<Separation> {
+    separate_by_colour_windowed(samples, width, height, 0)
+}
+
+/// As [`separate_by_colour`], but the diffuse ratio `ρ` of a texel is the minimum over the
+/// `(2·radius + 1)²` texels around it: with one sample per point (one image) the point itself
+/// cannot tell diffuse from specular, its neighbours (same diffuse chroma, other `θh`) can.
+pub fn separate_by_colour_windowed(
+    samples: &SampleSet,
+    width: usize,
+    height: usize,
+    radius: usize,
+) -> Result<Separation> {
+    if width == 0 || height == 0 {
+        return Err(Error::invalid("dichromatic separation", format!("map size {width}x{height} is empty")));
+    }
     let inv_sqrt3 = 1.0 / 3f32.sqrt();
     let s_and_uv = |f: [f32; 3]| {
         let s = (f[0] + f[1] + f[2]) * inv_sqrt3;
         let uv = [f[0] - s * inv_sqrt3, f[1] - s * inv_sqrt3, f[2] - s * inv_sqrt3];
         (s, (uv[0] * uv[0] + uv[1] * uv[1] + uv[2] * uv[2]).sqrt())
     };
-    // Per texel: the minimum of S/|UV| over coloured samples (NaN-free: grey samples skipped).
+    // Per texel: the minimum of S/|UV| over coloured samples (grey samples skipped).
     let probe = AlbedoMap { width, height, texels: Vec::new() };
-    if width == 0 || height == 0 {
-        return Err(Error::invalid("dichromatic separation", format!("map size {width}x{height} is empty")));
-    }
-    let mut ratio = vec![f32::INFINITY; width * height];
+    let mut own = vec![f32::INFINITY; width * height];
     let texel: Vec<usize> =
         samples.xy.iter().map(|xy| probe.texel_of([xy[0] as f64, xy[1] as f64])).collect();
     for (i, f) in samples.value.iter().enumerate() {
         let (s, uv) = s_and_uv(*f);
         let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
         if uv > GREY_RATIO * norm && uv > 0.0 {
-            ratio[texel[i]] = ratio[texel[i]].min(s / uv);
+            own[texel[i]] = own[texel[i]].min(s / uv);
         }
     }
+    let ratio = if radius == 0 {
+        own
+    } else {
+        let mut out = vec![f32::INFINITY; width * height];
+        for r in 0..height {
+            for c in 0..width {
+                let mut m = f32::INFINITY;
+                for rr in r.saturating_sub(radius)..(r + radius + 1).min(height) {
+                    for cc in c.saturating_sub(radius)..(c + radius + 1).min(width) {
+                        m = m.min(own[rr * width + cc]);
+                    }
+                }
+                out[r * width + c] = m;
+            }
+        }
+        out
+    };
     let mut out = Separation {
         diffuse: Vec::with_capacity(samples.len()),
         specular: Vec::with_capacity(samples.len()),
+        grey: Vec::with_capacity(samples.len()),
         grey_samples: 0,
     };
     for (i, f) in samples.value.iter().enumerate() {
         let rho = ratio[texel[i]];
-        if !rho.is_finite() {
+        let (s, uv) = s_and_uv(*f);
+        let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        if !rho.is_finite() || uv <= GREY_RATIO * norm {
             out.grey_samples += 1;
+            out.grey.push(true);
             out.diffuse.push(*f);
             out.specular.push(0.0);
             continue;
         }
-        let (s, uv) = s_and_uv(*f);
         let g = ((s - rho * uv) * inv_sqrt3).max(0.0);
         out.diffuse.push(f.map(|c| (c - g).max(0.0)));
         out.specular.push(g);
+        out.grey.push(false);
     }
     Ok(out)
 }
@@ -190,6 +225,7 @@ impl DichromaticModel {
             specular: (0..diffuse.len())
                 .map(|i| spec_of.get(&(diffuse.image[i], diffuse.pixel[i])).copied().unwrap_or(0.0))
                 .collect(),
+            grey: vec![false; diffuse.len()],
             grey_samples: 0,
         };
         DichromaticModel::fit_separation(diffuse, &sep, width, height, settings, on_round)

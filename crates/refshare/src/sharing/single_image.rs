@@ -4,13 +4,13 @@
 //!
 //! | part | estimate |
 //! |---|---|
-//! | `a_k(x)` | colour separation ([`separate_by_colour`](super::dichromatic::separate_by_colour)) where the diffuse colour differs from the light's; at grey points, the 20th percentile of `π·f_k` over the 9×9 texels around the point (specular light only adds, so a low percentile over a neighbourhood is the diffuse level where the albedo varies slowly) |
+//! | `a_k(x)` | colour separation ([`separate_by_colour_windowed`](super::dichromatic::separate_by_colour_windowed), the diffuse ratio from the 9×9 texels around the point) where the diffuse colour differs from the light's; at grey points, the 20th percentile of `π·f_k` over the 9×9 texels around the point (specular light only adds, so a low percentile over a neighbourhood is the diffuse level where the albedo varies slowly) |
 //! | `g` | `max(0, mean_k (f_k − a_k/π))` per sample, fitted with a 4-D RBF, metric `diag(m_xy, m_xy, 1, 1)`, weights `cos θi` |
 //!
 //! Given more than one image the model still fits (it ignores `w`), but it is meant for one.
 
 use super::albedo::AlbedoMap;
-use super::dichromatic::separate_by_colour;
+use super::dichromatic::separate_by_colour_windowed;
 use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
 use super::GreedyRound;
 use crate::model_file::ModelFile;
@@ -43,7 +43,7 @@ impl SingleImageModel {
         on_round: &mut dyn FnMut(&GreedyRound),
     ) -> Result<(SingleImageModel, Vec<GreedyRound>, usize)> {
         let pi = std::f32::consts::PI;
-        let sep = separate_by_colour(samples, width, height)?;
+        let sep = separate_by_colour_windowed(samples, width, height, WINDOW_RADIUS)?;
         let (mut albedo, texel) =
             AlbedoMap::median_of_samples(width, height, samples, |i| sep.diffuse[i].map(|f| pi * f))?;
         // Texels whose samples are all grey: a low percentile of the raw π·f around them.
@@ -53,9 +53,7 @@ impl SingleImageModel {
         let mut has = vec![false; width * height];
         for (i, &t) in texel.iter().enumerate() {
             has[t as usize] = true;
-            let f = samples.value[i];
-            let d = sep.diffuse[i];
-            if f == d && sep.specular[i] == 0.0 {
+            if sep.grey[i] {
                 grey[t as usize] = true;
             }
         }
