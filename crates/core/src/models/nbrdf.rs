@@ -6,13 +6,19 @@
 //! `d = (sin θd cos φd, sin θd sin φd, cos θd)` (Rusinkiewicz angles, `φh = 0`); its output is
 //! linear RGB (1/sr).
 //!
-//! Reciprocity. Swapping `l` and `v` maps `φd` to `φd + π`, and the fit respects that only to a
-//! few percent. [`Nbrdf::eval_local`] therefore returns the average of the network at `φd` and
+//! Reciprocity. Swapping `l` and `v` maps `φd` to `φd + π`, and the fit respects that only
+//! approximately: the data README says a few percent, but on a grid over the hemisphere (both
+//! cosines > 0.2, blue channel > 10⁻³) the raw fits differ by up to 10–100 % between `(l, v)` and
+//! `(v, l)` (blue-metallic-paint 31 %, in its low tails), and far more at grazing angles. [`Nbrdf::eval_local`] therefore returns the average of the network at `φd` and
 //! `φd + π`: exactly reciprocal (the RBF method's `(u, v, w)` domain assumes it, so a
 //! non-reciprocal ground truth would count the fit's asymmetry as the method's error), and equal
 //! to the measured table up to the fit's own error. [`Nbrdf::eval_network_local`] is the raw fit.
 //! At `θh ≈ 0` the isotropic convention `φd = 0` of [`crate::angles::IsoAngles`] is used, so the
 //! value does not depend on the choice of tangent.
+//!
+//! The fits extrapolate at grazing angles: e.g. white-paint reaches f ≈ 1.7·10³ at
+//! `cos θi = cos θo ≈ 0.008`. Values are returned as the network gives them (clamped at 0 by
+//! its last activation), not capped.
 
 use super::{above_horizon, reflectance_via_local, LocalBrdf};
 use crate::angles::halfway_difference_local;
