@@ -21,10 +21,23 @@ use refshare_core::{angles, Error, Result, ShadingPoint};
 use refshare_rbf::{Evaluator, Interpolant};
 use serde::{Deserialize, Serialize};
 
-/// Default `m_w` (weight of `w = 2θd/π` in the metric). Measured: see `docs/model-format.md`
-/// and the crate tests; the paper's range is `[0.1, 0.5]`.
+/// Default `m_w` (weight of `w = 2θd/π` in the metric); the paper's range is `[0.1, 0.5]`.
+///
+/// Measured (test error, relative RMS; 1000 centres, seed 0; `tests/sharing_measure.rs`):
+///
+/// | scene | m_w = 0.1 | 0.25 | **0.5** | 1.0 | 2.0 |
+/// |---|---|---|---|---|---|
+/// | S1 Oren–Nayar, 100², 10 in / 21 test | 0.0246 | 0.0209 | 0.0260 | 0.0485 | 0.1079 |
+/// | S1 blue-metallic-paint, same | 0.1960 | 0.0753 | 0.0461 | 0.0420 | 0.0966 |
+/// | S2 spatial (m_xy 0.3), 128², 10 in / 40 test | — | 0.0037 | 0.0033 | 0.0040 | — |
+///
+/// Small `m_w` squeezes the per-image sheets of samples together and hurts the metal (PROTOCOL.md
+/// pitfalls); large `m_w` hurts everything. 0.5 is within 25 % of the best on each scene.
 pub const DEFAULT_M_W: f64 = 0.5;
-/// Default `m_xy` (weight of the surface coordinates in the spatial metric); paper: `[0.2, 0.4]`.
+/// Default `m_xy` (weight of the surface coordinates in the spatial metric); paper `[0.2, 0.4]`.
+///
+/// Measured on S2, 128², 10 inputs / 40 test lights, 1000 centres, m_w 0.5: test error
+/// 0.0037 (m_xy 0.2), **0.0033 (0.3)**, 0.0035 (0.4), 0.0073 (1.0); homogeneous: 0.0248.
 pub const DEFAULT_M_XY: f64 = 0.3;
 /// Default centre budget of a greedy fit.
 pub const DEFAULT_CENTRES: usize = 1000;
