@@ -84,6 +84,25 @@ proptest! {
     }
 
     #[test]
+    fn every_named_material_is_isotropic(n in sphere(), l in upper(), v in upper(), angle in -PI..PI) {
+        // Rotating l and v together about n leaves an isotropic BRDF unchanged.
+        let frame = Frame::from_normal(n);
+        let rot = |d: Vec3| {
+            let (s, c) = angle.sin_cos();
+            frame.to_world(Vec3::new(c * d.x - s * d.y, s * d.x + c * d.y, d.z))
+        };
+        let q = ShadingPoint { xy: [0.3, 0.6], n, l: frame.to_world(l), v: frame.to_world(v) };
+        let r = ShadingPoint { l: rot(l), v: rot(v), ..q };
+        for name in material_names() {
+            let m = material_by_name(name).unwrap();
+            let (a, b) = (m.eval(&q), m.eval(&r));
+            for c in 0..3 {
+                prop_assert!((a[c] - b[c]).abs() <= 1e-4 * a[c].abs().max(1e-3), "{name}: {a:?} vs {b:?}");
+            }
+        }
+    }
+
+    #[test]
     fn oren_nayar_with_zero_roughness_is_lambertian(l in upper(), v in upper()) {
         let albedo = [0.9, 0.4, 0.1];
         let on = OrenNayar { albedo, sigma: 0.0 }.eval_local(l, v);
