@@ -6,7 +6,9 @@
 //! 2. not finite in some channel, or its BRDF value would not be (`non_finite`);
 //! 3. in attached shadow: `n·l ≤ shadow_cos`, or facing away from the camera: `n·v ≤ 0` (`shadowed`);
 //! 4. at or above the image's saturation level in any channel (`saturated`);
-//! 5. below the dark-noise floor in every channel (`dark`).
+//! 5. below the dark-noise floor in every channel (`dark`);
+//! 6. with [`SampleOptions::outlier_low`] set: darker than that fraction of the median of its
+//!    point's samples (`outliers`: cast shadows, which the geometry does not predict).
 //!
 //! So `kept + masked + non_finite + shadowed + saturated + dark + outliers == considered`, where
 //! `considered` is every pixel of every listed image.
@@ -68,6 +70,7 @@ impl std::fmt::Display for SampleReport {
 
 /// How pixels become samples.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct SampleOptions {
     /// Attached-shadow threshold on `cos θi = n·l`: pixels with `n·l ≤ shadow_cos` are excluded.
     /// Default 0.02 (θi > 88.85°): grazing pixels have tiny radiance, so `I / cos θi` amplifies
@@ -79,11 +82,17 @@ pub struct SampleOptions {
     pub dark_floor: Option<f32>,
     /// Honour each image's `saturation` level (default true).
     pub use_saturation: bool,
+    /// Cast-shadow rejection for real photographs: a sample whose mean BRDF value is below
+    /// `outlier_low ×` the median over its point's samples is excluded as an outlier (points with
+    /// fewer than 3 samples are left alone). A highlight only ever raises values, so a low test
+    /// does not remove specular samples; interreflections (too bright) are not detected.
+    /// `None` (default): keep everything (synthetic scenes have no cast shadows).
+    pub outlier_low: Option<f32>,
 }
 
 impl Default for SampleOptions {
     fn default() -> Self {
-        SampleOptions { shadow_cos: 0.02, dark_floor: None, use_saturation: true }
+        SampleOptions { shadow_cos: 0.02, dark_floor: None, use_saturation: true, outlier_low: None }
     }
 }
 
@@ -206,6 +215,12 @@ pub fn extract(capture: &Capture, images: &[usize], opts: &SampleOptions) -> Res
     for p in parts {
         set.append(p);
     }
+    if let Some(ratio) = opts.outlier_low {
+        if !(ratio.is_finite() && (0.0..1.0).contains(&ratio)) {
+            return Err(Error::invalid("outlier threshold", format!("{ratio} must be in [0, 1)")));
+        }
+        set = reject_dark_outliers(set, capture.geometry.len(), ratio);
+    }
     if set.is_empty() {
         return Err(Error::numerical(
             format!("samples from {}", capture.source.display()),
@@ -213,6 +228,35 @@ pub fn extract(capture: &Capture, images: &[usize], opts: &SampleOptions) -> Res
         ));
     }
     Ok(set)
+}
+
+/// Drop samples darker than `ratio ×` their point's median (module docs, item 6).
+fn reject_dark_outliers(set: SampleSet, pixels: usize, ratio: f32) -> SampleSet {
+    let level = |v: &[f32; 3]| (v[0] + v[1] + v[2]) / 3.0;
+    let mut by_pixel: Vec<Vec<f32>> = vec![Vec::new(); pixels];
+    for (p, v) in set.pixel.iter().zip(&set.value) {
+        by_pixel[*p as usize].push(level(v));
+    }
+    let median: Vec<Option<f32>> = by_pixel
+        .into_iter()
+        .map(|mut v| {
+            (v.len() >= 3).then(|| {
+                let mid = (v.len() - 1) / 2;
+                *v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
+            })
+        })
+        .collect();
+    let keep: Vec<bool> = set
+        .pixel
+        .iter()
+        .zip(&set.value)
+        .map(|(p, v)| median[*p as usize].is_none_or(|m| level(v) >= ratio * m))
+        .collect();
+    let dropped = keep.iter().filter(|k| !**k).count();
+    let mut out = set.select(|i| keep[i]);
+    out.report.outliers += dropped;
+    out.report.kept -= dropped;
+    out
 }
 
 fn extract_image(capture: &Capture, index: usize, opts: &SampleOptions) -> SampleSet {

@@ -272,3 +272,32 @@ fn kinds_parse_and_settings_are_checked() {
     let e = registry::fit(&cap, &[0, 1], &bad, &mut |_| {}).err().unwrap().to_string();
     assert!(e.contains("--m-w"), "{e}");
 }
+
+#[test]
+fn cast_shadows_are_rejected_as_outliers_when_asked() {
+    let model = grey_lambertian(0.5);
+    let mut cap = support::capture(&model, 16, 5, 0);
+    // A cast shadow in image 2: a block of pixels at 5 % of their true radiance.
+    let g = cap.geometry.clone();
+    let shadowed: Vec<usize> = (0..g.len())
+        .filter(|&i| g.mask[i] && (i % 16) < 8 && i / 16 < 8)
+        .filter(|&i| cap.images[2].pixels[i][0] > 0.0)
+        .collect();
+    for &i in &shadowed {
+        cap.images[2].pixels[i] = cap.images[2].pixels[i].map(|c| c * 0.05);
+    }
+    let plain = extract(&cap, &inputs(&cap), &SampleOptions::default()).unwrap();
+    assert_eq!(plain.report.outliers, 0);
+    let robust =
+        extract(&cap, &inputs(&cap), &SampleOptions { outlier_low: Some(0.3), ..Default::default() })
+            .unwrap();
+    let r = robust.report;
+    assert_eq!(r.outliers, shadowed.len(), "exactly the cast-shadow pixels go");
+    assert_eq!(
+        r.kept + r.masked + r.non_finite + r.shadowed + r.saturated + r.dark + r.outliers,
+        r.considered
+    );
+    assert!(robust.value.iter().flatten().all(|c| (c - 0.5 / std::f32::consts::PI).abs() < 1e-5));
+    let e = extract(&cap, &[0], &SampleOptions { outlier_low: Some(1.5), ..Default::default() }).unwrap_err();
+    assert!(e.to_string().contains("outlier"), "{e}");
+}
