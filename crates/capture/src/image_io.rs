@@ -522,3 +522,33 @@ mod tests {
         assert!(msg.contains("x.exr") && msg.contains("3x3"), "{msg}");
     }
 }
+
+#[cfg(test)]
+mod layout_tests {
+    use super::*;
+    use crate::test_support::scratch;
+
+    #[test]
+    fn exr_without_rgb_channels_is_a_format_error_naming_the_file() {
+        let dir = scratch("exr-y");
+        let path = dir.join("depth.exr");
+        let channel = exr::prelude::AnyChannel::new("Z", exr::prelude::FlatSamples::F32(vec![1.0; 4]));
+        let layer = exr::prelude::Layer::new(
+            (2, 2),
+            exr::prelude::LayerAttributes::named("depth"),
+            exr::prelude::Encoding::UNCOMPRESSED,
+            exr::prelude::AnyChannels::sort(smallvec_one(channel)),
+        );
+        exr::prelude::WritableImage::write(&exr::prelude::Image::from_layer(layer)).to_file(&path).unwrap();
+        let msg = read_image(&path, Encoding::Linear).unwrap_err().to_string();
+        assert!(msg.contains("depth.exr") && msg.contains("rgb"), "{msg}");
+    }
+
+    fn smallvec_one(
+        c: exr::prelude::AnyChannel<exr::prelude::FlatSamples>,
+    ) -> exr::prelude::SmallVec<[exr::prelude::AnyChannel<exr::prelude::FlatSamples>; 4]> {
+        let mut v = exr::prelude::SmallVec::new();
+        v.push(c);
+        v
+    }
+}
