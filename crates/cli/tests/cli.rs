@@ -238,3 +238,26 @@ fn user_errors_are_one_clear_message() {
     assert!(err.contains(".exr or .png"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn demo_writes_grid_model_and_capture_and_prints_the_error() {
+    let dir = scratch("demo");
+    let out = dir.join("demo");
+    let text = ok(&["demo", "--size", "24", "--centres", "80", "--out", s(&out)]);
+    assert!(text.contains("relative RMS error") && text.contains("over the 40 test lights"), "{text}");
+    assert!(text.contains("rbf-homogeneous") && text.contains("lambertian"), "comparison rows:\n{text}");
+    let grid = refshare::capture::image_io::read_image(
+        &out.join("grid.png"),
+        refshare::capture::image_io::Encoding::Srgb,
+    )
+    .expect("grid.png is a PNG");
+    assert!(grid.width > 3 * 24 && grid.height > 4 * 24);
+    // The demo's model evaluates on its capture to the error it printed.
+    let json =
+        ok(&["eval", "--model", s(&out.join("spatial.rsm")), "--capture", s(&out.join("capture")), "--json"]);
+    let doc: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let rms = doc["report"]["relative_rms"].as_f64().unwrap();
+    assert_eq!(doc["report"]["images"].as_array().unwrap().len(), 40);
+    assert!(text.contains(&format!("{rms:.4}")), "demo printed a different error than eval's {rms}:\n{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -133,10 +133,12 @@ pub fn run(args: Args) -> Result<()> {
     let rows = super::eval::pick_spread(tests.len(), 4);
     let comparisons: Vec<figures::Comparison<'_>> = rows
         .iter()
-        .map(|&r| figures::Comparison {
-            label: capture.images[tests[r]].name.trim_end_matches(".exr").to_string(),
-            truth: &capture.images[tests[r]].pixels,
-            predicted: &predicted[r],
+        .map(|&r| {
+            figures::Comparison::new(
+                capture.images[tests[r]].name.trim_end_matches(".exr"),
+                &capture.images[tests[r]].pixels,
+                &predicted[r],
+            )
         })
         .collect();
     let caption = format!(

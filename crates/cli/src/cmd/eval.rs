@@ -123,9 +123,12 @@ pub fn write_error_maps(
     let comparisons: Vec<figures::Comparison<'_>> = rows
         .iter()
         .map(|&r| figures::Comparison {
-            label: capture.images[images[r]].name.clone(),
-            truth: &capture.images[images[r]].pixels,
-            predicted: &predicted[r],
+            valid: Some(&valids[r]),
+            ..figures::Comparison::new(
+                capture.images[images[r]].name.clone(),
+                &capture.images[images[r]].pixels,
+                &predicted[r],
+            )
         })
         .collect();
     let grid = figures::comparison_grid(w, h, &capture.geometry.mask, &comparisons, exposure, "")?;

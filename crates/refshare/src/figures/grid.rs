@@ -104,11 +104,22 @@ pub struct Comparison<'a> {
     pub truth: &'a [[f32; 3]],
     /// The model's prediction.
     pub predicted: &'a [[f32; 3]],
+    /// This row's counted pixels, when they differ from the grid's mask (e.g. pixels saturated
+    /// in this test image left out: they show black in the error map and do not set its scale).
+    pub valid: Option<&'a [bool]>,
+}
+
+impl<'a> Comparison<'a> {
+    /// A row whose counted pixels are the grid's mask.
+    pub fn new(label: impl Into<String>, truth: &'a [[f32; 3]], predicted: &'a [[f32; 3]]) -> Self {
+        Comparison { label: label.into(), truth, predicted, valid: None }
+    }
 }
 
 /// The standard comparison figure: columns "true", "predicted", "error" for each row, previews
 /// at `exposure`, error maps `|Î − I|` (RMS over channels) on ONE scale for all rows (the largest
-/// error shown), with its colour bar. `valid` marks the pixels that count (the mask).
+/// error shown), with its colour bar. `valid` marks the pixels that count (the mask), unless a
+/// row brings its own [`Comparison::valid`].
 pub fn comparison_grid(
     width: usize,
     height: usize,
@@ -125,15 +136,17 @@ pub fn comparison_grid(
         ));
     }
     for row in rows {
-        if row.truth.len() != n || row.predicted.len() != n {
+        if row.truth.len() != n || row.predicted.len() != n || row.valid.is_some_and(|v| v.len() != n) {
             return Err(Error::invalid(
                 "comparison grid",
                 format!("row {:?}: images must have {width}x{height} pixels", row.label),
             ));
         }
     }
-    let errors: Vec<Vec<f32>> =
-        rows.iter().map(|r| colormap::error_magnitude(r.predicted, r.truth, valid)).collect();
+    let errors: Vec<Vec<f32>> = rows
+        .iter()
+        .map(|r| colormap::error_magnitude(r.predicted, r.truth, r.valid.unwrap_or(valid)))
+        .collect();
     let scale = colormap::max_error(errors.iter().map(|e| e.as_slice()));
     let grid_rows = rows
         .iter()
@@ -143,7 +156,7 @@ pub fn comparison_grid(
             cells: vec![
                 colormap::preview(r.truth, exposure),
                 colormap::preview(r.predicted, exposure),
-                colormap::error_map(e, valid, scale),
+                colormap::error_map(e, r.valid.unwrap_or(valid), scale),
             ],
         })
         .collect();
@@ -168,10 +181,7 @@ mod tests {
         let truth = vec![[0.5f32; 3]; 16];
         let exact = truth.clone();
         let off: Vec<[f32; 3]> = truth.iter().map(|p| p.map(|c| c + 0.25)).collect();
-        let rows = [
-            Comparison { label: "exact".into(), truth: &truth, predicted: &exact },
-            Comparison { label: "off".into(), truth: &truth, predicted: &off },
-        ];
+        let rows = [Comparison::new("exact", &truth, &exact), Comparison::new("off", &truth, &off)];
         let grid = comparison_grid(w, h, &valid, &rows, 1.0, "caption").unwrap();
         assert_eq!(grid.colour_bar_scale, Some(0.25));
         // The exact row's error map is all viridis(0); the other all viridis(1).
@@ -189,7 +199,7 @@ mod tests {
         let valid = vec![true; 4];
         let a = vec![[0.0f32; 3]; 4];
         let b = vec![[0.0f32; 3]; 3];
-        let rows = [Comparison { label: "x".into(), truth: &a, predicted: &b }];
+        let rows = [Comparison::new("x", &a, &b)];
         assert!(comparison_grid(2, 2, &valid, &rows, 1.0, "").is_err());
         let grid = PictureGrid {
             width: 2,
@@ -200,5 +210,20 @@ mod tests {
             caption: String::new(),
         };
         assert!(grid.render().unwrap_err().to_string().contains("1 images for 2 columns"));
+    }
+
+    #[test]
+    fn a_row_mask_hides_its_pixels_and_keeps_them_out_of_the_scale() {
+        let valid = vec![true; 4];
+        let truth = vec![[1.0f32; 3]; 4];
+        let mut pred = truth.clone();
+        pred[0] = [9.0; 3]; // a saturated pixel's wild error
+        pred[1] = [1.5; 3];
+        let row_valid = [false, true, true, true];
+        let rows = [Comparison { valid: Some(&row_valid), ..Comparison::new("sat", &truth, &pred) }];
+        let grid = comparison_grid(2, 2, &valid, &rows, 1.0, "").unwrap();
+        assert_eq!(grid.colour_bar_scale, Some(0.5));
+        assert_eq!(grid.rows[0].cells[2][0], BLACK);
+        assert_eq!(grid.rows[0].cells[2][1], colormap::viridis(1.0));
     }
 }
