@@ -9,12 +9,7 @@ use std::path::Path;
 
 /// Load a capture directory (refshare manifest or DiLiGenT layout), with the path in the error.
 pub fn load_capture(dir: &Path) -> Result<Capture> {
-    let capture = if refshare::capture::diligent::is_diligent_dir(dir) {
-        refshare::capture::diligent::read(dir)
-    } else {
-        refshare::capture::manifest::read(dir)
-    };
-    capture.with_context(|| format!("cannot load capture {}", dir.display()))
+    refshare::capture::load_capture(dir).context("cannot load capture")
 }
 
 /// A few image names of `capture`, for error messages (`a, b, c, … (48 in all)`).
@@ -70,7 +65,7 @@ pub fn select_inputs(
         if k == 0 || k > candidates.len() {
             bail!("--k: {k} is not in 1..={} (the number of candidate images)", candidates.len());
         }
-        return Ok(spread_lights(capture, &candidates, k, seed));
+        return Ok(refshare::capture::select::spread_lights(capture, &candidates, k, seed));
     }
     if marked.is_empty() {
         bail!(
@@ -80,31 +75,6 @@ pub fn select_inputs(
         );
     }
     Ok(marked)
-}
-
-/// K lights spread over the candidates: farthest-point sampling on the light directions, first
-/// pick chosen by the seed. (Stand-in with the same contract as refshare_capture's
-/// `spread_lights`, used until that lands.)
-pub fn spread_lights(capture: &Capture, candidates: &[usize], k: usize, seed: u64) -> Vec<usize> {
-    let dir = |i: usize| {
-        let (l, _) = capture.images[i].light.towards(Vec3::new(0.0, 0.0, 0.0));
-        l
-    };
-    let mut picked = vec![candidates[(seed % candidates.len() as u64) as usize]];
-    while picked.len() < k.min(candidates.len()) {
-        let next = candidates
-            .iter()
-            .copied()
-            .filter(|c| !picked.contains(c))
-            .max_by(|&a, &b| {
-                let da = picked.iter().map(|&p| 1.0 - dir(a).dot(dir(p))).fold(f64::INFINITY, f64::min);
-                let db = picked.iter().map(|&p| 1.0 - dir(b).dot(dir(p))).fold(f64::INFINITY, f64::min);
-                da.total_cmp(&db).then(b.cmp(&a))
-            })
-            .expect("fewer picks than candidates");
-        picked.push(next);
-    }
-    picked
 }
 
 /// Parse `X,Y,Z` into a vector.
