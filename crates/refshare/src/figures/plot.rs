@@ -76,14 +76,18 @@ impl Axis {
 }
 
 /// "Nice" tick positions covering `[lo, hi]`: steps of 1, 2 or 5 × 10^k (linear), or the powers
-/// of ten (log; with 2 and 5 in between when the range spans under two decades).
+/// of ten (log; with 2 and 5 in between when the range spans two decades, and more within one).
 pub fn ticks(lo: f64, hi: f64, log: bool) -> Vec<f64> {
     if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
         return vec![lo];
     }
     if log {
         let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
-        let mults: &[f64] = if b - a <= 2 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+        let mults: &[f64] = match b - a {
+            ..=1 => &[1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0],
+            2 => &[1.0, 2.0, 5.0],
+            _ => &[1.0],
+        };
         let mut out = Vec::new();
         for e in a..=b {
             for m in mults {
@@ -268,6 +272,9 @@ mod tests {
     fn log_ticks_are_powers_of_ten() {
         assert_eq!(ticks(0.001, 1.0, true).len(), 4);
         assert!(ticks(0.011, 0.09, true).contains(&0.02));
+        // Within one decade there are still several labelled ticks.
+        let t = ticks(0.15, 0.5, true);
+        assert!(t.len() >= 4 && t.iter().all(|&v| (0.15..=0.5).contains(&v)), "{t:?}");
     }
 
     #[test]
