@@ -1,10 +1,136 @@
-//! AVX-512 and AVX2 kernels (placeholders delegating to the portable kernel until the
-//! hand-written versions land).
+//! Hand-written x86-64 kernels: AVX-512F (`rsqrt14` + one Newton step) and AVX2 + FMA (`rsqrt` +
+//! one Newton step). 32 queries sit in SIMD lanes (2 × 16 or 4 × 8); each centre is a handful of
+//! broadcasts. The squared distance is clamped to 1e-30 before the reciprocal square root, so a
+//! query exactly on a centre gives `r ≈ 1e-15`, never NaN.
+//!
+//! Safety: the public functions are only called after `SimdPath::resolve` checked the CPU features
+//! with `is_x86_feature_detected!`; the slices have the lengths the portable kernel documents.
 
-pub(crate) fn block_avx512(dim: usize, channels: usize, q: &[f32], block: &[f32], acc: &mut [f64]) {
-    super::portable::block(dim, channels, q, block, acc)
+use std::arch::x86_64::*;
+
+use super::GROUP;
+
+/// Dispatches `(dim, channels)` to a monomorphized kernel, or to the portable dynamic kernel.
+macro_rules! dispatch {
+    ($kernel:ident, $dim:expr, $channels:expr, $q:expr, $block:expr, $acc:expr) => {
+        dispatch!(@d $kernel, $dim, $channels, $q, $block, $acc, [1, 2, 3, 4, 5, 6, 7, 8])
+    };
+    (@d $kernel:ident, $dim:expr, $channels:expr, $q:expr, $block:expr, $acc:expr, [$($d:literal),*]) => {
+        match $dim {
+            $($d => match $channels {
+                1 => unsafe { $kernel::<$d, 1>($q, $block, $acc) },
+                2 => unsafe { $kernel::<$d, 2>($q, $block, $acc) },
+                3 => unsafe { $kernel::<$d, 3>($q, $block, $acc) },
+                4 => unsafe { $kernel::<$d, 4>($q, $block, $acc) },
+                _ => super::portable::block($dim, $channels, $q, $block, $acc),
+            },)*
+            _ => super::portable::block($dim, $channels, $q, $block, $acc),
+        }
+    };
 }
 
+/// AVX-512 block kernel; requires `avx512f` (checked by the caller).
+pub(crate) fn block_avx512(dim: usize, channels: usize, q: &[f32], block: &[f32], acc: &mut [f64]) {
+    debug_assert!(std::arch::is_x86_feature_detected!("avx512f"));
+    assert!(q.len() >= dim * GROUP && acc.len() >= channels * GROUP);
+    dispatch!(kernel_avx512, dim, channels, q, block, acc)
+}
+
+/// AVX2 block kernel; requires `avx2` and `fma` (checked by the caller).
 pub(crate) fn block_avx2(dim: usize, channels: usize, q: &[f32], block: &[f32], acc: &mut [f64]) {
-    super::portable::block(dim, channels, q, block, acc)
+    debug_assert!(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"));
+    assert!(q.len() >= dim * GROUP && acc.len() >= channels * GROUP);
+    dispatch!(kernel_avx2, dim, channels, q, block, acc)
+}
+
+#[target_feature(enable = "avx512f")]
+unsafe fn kernel_avx512<const D: usize, const C: usize>(q: &[f32], block: &[f32], acc: &mut [f64]) {
+    const V: usize = GROUP / 16;
+    let mut qv = [[_mm512_setzero_ps(); V]; D];
+    for j in 0..D {
+        for g in 0..V {
+            // SAFETY: q holds D × GROUP floats (asserted by the caller).
+            qv[j][g] = unsafe { _mm512_loadu_ps(q.as_ptr().add(j * GROUP + g * 16)) };
+        }
+    }
+    let mut sum = [[_mm512_setzero_ps(); V]; C];
+    let tiny = _mm512_set1_ps(1e-30);
+    let three_halves = _mm512_set1_ps(1.5);
+    let half = _mm512_set1_ps(0.5);
+    for centre in block.chunks_exact(D + C) {
+        let mut r2 = [_mm512_setzero_ps(); V];
+        for j in 0..D {
+            let x = _mm512_set1_ps(centre[j]);
+            for g in 0..V {
+                let t = _mm512_sub_ps(qv[j][g], x);
+                r2[g] = _mm512_fmadd_ps(t, t, r2[g]);
+            }
+        }
+        for g in 0..V {
+            let x = _mm512_max_ps(r2[g], tiny);
+            let y = _mm512_rsqrt14_ps(x);
+            // r = x·y·(3/2 − x·y²/2): one Newton step on y ≈ 1/√x, times x.
+            let xy = _mm512_mul_ps(x, y);
+            let corr = _mm512_fnmadd_ps(_mm512_mul_ps(xy, half), y, three_halves);
+            let r = _mm512_mul_ps(xy, corr);
+            for c in 0..C {
+                sum[c][g] = _mm512_fmadd_ps(_mm512_set1_ps(centre[D + c]), r, sum[c][g]);
+            }
+        }
+    }
+    for c in 0..C {
+        for g in 0..V {
+            let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(sum[c][g]));
+            let hi =
+                _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(sum[c][g]))));
+            let base = c * GROUP + g * 16;
+            // SAFETY: acc holds C × GROUP doubles (asserted by the caller).
+            unsafe {
+                let p = acc.as_mut_ptr().add(base);
+                _mm512_storeu_pd(p, _mm512_add_pd(_mm512_loadu_pd(p), lo));
+                _mm512_storeu_pd(p.add(8), _mm512_add_pd(_mm512_loadu_pd(p.add(8)), hi));
+            }
+        }
+    }
+}
+
+#[target_feature(enable = "avx2,fma")]
+unsafe fn kernel_avx2<const D: usize, const C: usize>(q: &[f32], block: &[f32], acc: &mut [f64]) {
+    const V: usize = GROUP / 8;
+    let mut sum = [[_mm256_setzero_ps(); V]; C];
+    let tiny = _mm256_set1_ps(1e-30);
+    let three_halves = _mm256_set1_ps(1.5);
+    let half = _mm256_set1_ps(0.5);
+    for centre in block.chunks_exact(D + C) {
+        for g in 0..V {
+            let mut r2 = _mm256_setzero_ps();
+            for j in 0..D {
+                // SAFETY: q holds D × GROUP floats (asserted by the caller).
+                let qj = unsafe { _mm256_loadu_ps(q.as_ptr().add(j * GROUP + g * 8)) };
+                let t = _mm256_sub_ps(qj, _mm256_set1_ps(centre[j]));
+                r2 = _mm256_fmadd_ps(t, t, r2);
+            }
+            let x = _mm256_max_ps(r2, tiny);
+            let y = _mm256_rsqrt_ps(x);
+            let xy = _mm256_mul_ps(x, y);
+            let corr = _mm256_fnmadd_ps(_mm256_mul_ps(xy, half), y, three_halves);
+            let r = _mm256_mul_ps(xy, corr);
+            for c in 0..C {
+                sum[c][g] = _mm256_fmadd_ps(_mm256_set1_ps(centre[D + c]), r, sum[c][g]);
+            }
+        }
+    }
+    for c in 0..C {
+        for g in 0..V {
+            let lo = _mm256_cvtps_pd(_mm256_castps256_ps128(sum[c][g]));
+            let hi = _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(sum[c][g]));
+            let base = c * GROUP + g * 8;
+            // SAFETY: acc holds C × GROUP doubles (asserted by the caller).
+            unsafe {
+                let p = acc.as_mut_ptr().add(base);
+                _mm256_storeu_pd(p, _mm256_add_pd(_mm256_loadu_pd(p), lo));
+                _mm256_storeu_pd(p.add(4), _mm256_add_pd(_mm256_loadu_pd(p.add(4)), hi));
+            }
+        }
+    }
 }
