@@ -65,9 +65,11 @@ pub fn render_with(
     let mut image = vec![[0.0f32; 3]; total];
     let tile = settings.tile.max(1);
     let done = AtomicUsize::new(0);
-    image.par_chunks_mut(tile).enumerate().for_each(|(t, out)| {
+    // Scratch buffers are reused across the tiles of one rayon job: a fresh 4096-query buffer per
+    // tile is a large allocation (fresh zeroed pages) every time.
+    image.par_chunks_mut(tile).enumerate().for_each_init(Scratch::default, |scratch, (t, out)| {
         let start = t * tile;
-        shade_tile(model, camera, geometry, light, settings.clamp_negative, start, out);
+        shade_tile(model, camera, geometry, light, settings.clamp_negative, start, out, scratch);
         if let Some(report) = progress {
             let now = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
             report(now, total);
@@ -86,7 +88,17 @@ pub fn render_many(
     lights.iter().map(|light| render(model, camera, geometry, light, None)).collect()
 }
 
+/// Per-job buffers of [`shade_tile`].
+#[derive(Default)]
+struct Scratch {
+    queries: Vec<ShadingPoint>,
+    /// Per lit pixel: its offset in the tile and the factor `s · cos θi` (without `E`).
+    lit: Vec<(usize, f32)>,
+    brdf: Vec<[f32; 3]>,
+}
+
 /// Shade the pixels `start .. start + out.len()` into `out` with one `eval_batch` call.
+#[allow(clippy::too_many_arguments)] // private; the scene description plus the tile and its buffers
 fn shade_tile(
     model: &dyn Reflectance,
     camera: &Camera,
@@ -95,10 +107,11 @@ fn shade_tile(
     clamp_negative: bool,
     start: usize,
     out: &mut [[f32; 3]],
+    scratch: &mut Scratch,
 ) {
-    // Per lit pixel: its offset in the tile and the factor E-free `s · cos θi`.
-    let mut queries = Vec::with_capacity(out.len());
-    let mut lit = Vec::with_capacity(out.len());
+    let Scratch { queries, lit, brdf } = scratch;
+    queries.clear();
+    lit.clear();
     for (offset, pixel) in out.iter_mut().enumerate() {
         *pixel = [0.0; 3];
         let i = start + offset;
@@ -120,9 +133,10 @@ fn shade_tile(
     if queries.is_empty() {
         return;
     }
-    let mut brdf = vec![[0.0f32; 3]; queries.len()];
-    model.eval_batch(&queries, &mut brdf);
-    for (&(offset, factor), f) in lit.iter().zip(&brdf) {
+    brdf.clear();
+    brdf.resize(queries.len(), [0.0; 3]);
+    model.eval_batch(queries, brdf);
+    for (&(offset, factor), f) in lit.iter().zip(brdf.iter()) {
         let mut radiance = [0.0f32; 3];
         for k in 0..3 {
             let value = if clamp_negative { f[k].max(0.0) } else { f[k] };
