@@ -28,6 +28,8 @@ enum Command {
     Info(cmd::info::Args),
     /// The main job on the built-in default scene: S2, 5 inputs, 40 test lights.
     Demo(cmd::demo::Args),
+    /// Run the paper's experiments E2-E7 (CSV, plot and image strip each).
+    Experiment(cmd::experiment::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => cmd::eval::run(a),
         Command::Info(a) => cmd::info::run(a),
         Command::Demo(a) => cmd::demo::run(a),
+        Command::Experiment(a) => cmd::experiment::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -14,6 +14,7 @@
 
 pub mod baselines;
 pub mod eval;
+pub mod experiments;
 pub mod figures;
 pub mod model_file;
 pub mod registry;

@@ -1,0 +1,79 @@
+//! `refshare experiment E2|E3|E4|E5|E6|E7|all --out DIR [--quick] [--seed S] [--write-results FILE]`:
+//! run the paper's experiments (PROTOCOL.md E2–E7), one progress bar each; every experiment writes
+//! `DIR/<id>/series.csv`, `plot.png` and `strip.png`. `--write-results` then judges every claim
+//! from the CSVs found in DIR and rewrites the `## Paper experiments` section of FILE (other
+//! sections are kept), copying the plots next to it under `figures/`.
+
+use crate::util;
+use anyhow::{Context, Result};
+use refshare::experiments::{self, results, ExperimentId, ExperimentOptions};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `refshare experiment`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Which experiment: E2, E3, E4, E5, E6, E7 or all.
+    pub id: String,
+    /// Output folder (one subfolder per experiment).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Reduced sizes (48-px images, short sweeps) for CI: `all` in about a minute.
+    #[arg(long)]
+    pub quick: bool,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Rewrite the `## Paper experiments` section of this markdown file (e.g. docs/RESULTS.md)
+    /// from the CSVs in --out; plots are copied to `figures/` beside it.
+    #[arg(long = "write-results")]
+    pub write_results: Option<PathBuf>,
+}
+
+/// Run `refshare experiment`.
+pub fn run(args: Args) -> Result<()> {
+    let ids: Vec<ExperimentId> = if args.id.eq_ignore_ascii_case("all") {
+        ExperimentId::ALL.to_vec()
+    } else {
+        vec![ExperimentId::from_name(&args.id)?]
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("--out: cannot create {}", args.out.display()))?;
+    let opts = ExperimentOptions { quick: args.quick, seed: args.seed };
+    let start = Instant::now();
+    for id in ids {
+        let bar = util::progress_bar(1, id.name());
+        let mut on = |p: &experiments::Progress| {
+            bar.set_length(p.total as u64);
+            bar.set_position(p.done as u64);
+            if !p.message.is_empty() {
+                bar.set_message(p.message.clone());
+            }
+        };
+        let out = experiments::run(id, &opts, &args.out, &mut on)?;
+        bar.finish_and_clear();
+        let verdict = results::verdict(id, &out.table, opts.quick);
+        println!(
+            "{id} {:<52} {:>7.1} s  {}  -> {}",
+            id.title(),
+            out.seconds,
+            verdict.held.label(),
+            out.csv.parent().unwrap_or(&args.out).display()
+        );
+        println!("   {}", verdict.ours);
+    }
+    println!("done in {:.1} s", start.elapsed().as_secs_f64());
+    if let Some(file) = &args.write_results {
+        let command = format!(
+            "refshare experiment {} --out {}{} --seed {} --write-results {}",
+            args.id,
+            args.out.display(),
+            if args.quick { " --quick" } else { "" },
+            args.seed,
+            file.display()
+        );
+        results::write_results(&args.out, file, &command, opts.quick, start.elapsed().as_secs_f64())?;
+        println!("wrote the `## Paper experiments` section of {}", file.display());
+    }
+    Ok(())
+}
