@@ -176,3 +176,11 @@ pub fn human_bytes(n: u64) -> String {
         format!("{:.2} GiB", n / (1024.0 * 1024.0 * 1024.0))
     }
 }
+
+/// This process's peak resident memory so far (Linux `VmHWM`), or `None` where unavailable.
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.trim_start_matches("VmHWM:").trim().trim_end_matches("kB").trim().parse().ok()?;
+    Some(kib * 1024)
+}

@@ -170,6 +170,9 @@ pub fn run(args: Args) -> Result<()> {
     );
     registry::save_model(model.as_ref(), &provenance, &args.out)?;
     print!("{}", report_text(&report, &settings));
+    if let Some(peak) = util::peak_rss_bytes() {
+        println!("peak memory (resident): {}", util::human_bytes(peak));
+    }
     let size = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
     println!(
         "wrote {} ({}, {}) in {:.2} s",
