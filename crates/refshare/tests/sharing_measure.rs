@@ -73,3 +73,89 @@ fn measure_s2_metric() {
     sweep(&cap, ModelKind::Spatial, 1000, &[0.2, 0.3, 0.4, 1.0], &[0.25, 0.5, 1.0]);
     sweep(&cap, ModelKind::Albedo, 1000, &[0.3], &[0.5]);
 }
+
+/// The renderer's hot path through a fitted model's `eval_batch`: a 512×512 image of a
+/// 2000-centre spatial model (PROTOCOL.md target ≤ 0.1 s; benchmark it in release).
+#[test]
+#[ignore]
+fn measure_render_512_spatial_2000() {
+    let (cap, _) = synthesize(&SynthSpec { size: 128, ..SynthSpec::s2() }).unwrap();
+    let settings = FitSettings { centres: 2000, ..FitSettings::new(ModelKind::Spatial) };
+    let t = std::time::Instant::now();
+    let (model, report) =
+        registry::fit(&cap, &cap.with_role(ImageRole::Input), &settings, &mut |_| {}).unwrap();
+    println!(
+        "fit: {} centres from {} samples in {:.2} s",
+        report.centres,
+        report.samples.kept,
+        t.elapsed().as_secs_f64()
+    );
+    let geometry = refshare::synth::hemisphere_geometry(512).unwrap();
+    let light = cap.images[cap.with_role(ImageRole::Test)[0]].light;
+    let mut times = Vec::new();
+    for _ in 0..5 {
+        let t = std::time::Instant::now();
+        let img = refshare::render::render(model.as_ref(), &cap.camera, &geometry, &light, None);
+        times.push(t.elapsed().as_secs_f64());
+        assert!(img.iter().flatten().all(|c| c.is_finite()));
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "render 512x512, {} masked pixels, 2000 centres: median {:.4} s, min {:.4} s",
+        geometry.mask_count(),
+        times[2],
+        times[0]
+    );
+}
+
+/// Where the render time goes: query coordinates, the evaluator alone, one big `eval_batch`.
+#[test]
+#[ignore]
+fn measure_eval_batch_breakdown() {
+    use refshare::core::{ShadingPoint, Vec3};
+    use refshare::sharing::{plain::RbfModel, Domain};
+    let (cap, _) = synthesize(&SynthSpec { size: 128, ..SynthSpec::s2() }).unwrap();
+    let set =
+        refshare::samples::extract(&cap, &cap.with_role(ImageRole::Input), &Default::default()).unwrap();
+    let settings = refshare::sharing::RbfSettings { centres: 2000, ..Default::default() };
+    let (model, _) = RbfModel::fit(Domain::Spatial, &set, &settings, &mut |_| {}).unwrap();
+    let g = refshare::synth::hemisphere_geometry(512).unwrap();
+    let l = Vec3::new(0.3, 0.4, 0.866).normalize();
+    let queries: Vec<ShadingPoint> = (0..g.len())
+        .filter(|&i| g.mask[i])
+        .map(|i| {
+            let s = g.surface[i];
+            ShadingPoint { xy: [s[0] as f64, s[1] as f64], n: Vec3::from_f32(g.normal[i]), l, v: Vec3::Z }
+        })
+        .collect();
+    let time = |f: &mut dyn FnMut()| {
+        let mut t: Vec<f64> = (0..5)
+            .map(|_| {
+                let s = std::time::Instant::now();
+                f();
+                s.elapsed().as_secs_f64()
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        t[2]
+    };
+    let (pts, _) = Domain::Spatial.query_points(&queries);
+    let mut vals = vec![0.0f32; pts.len() / 5 * 3];
+    let t_coords = time(&mut || drop(Domain::Spatial.query_points(&queries)));
+    let t_eval = time(&mut || model.rbf.evaluator.eval(&pts, &mut vals));
+    let mut out = vec![[0.0f32; 3]; queries.len()];
+    let t_batch = time(&mut || model.eval_batch(&queries, &mut out));
+    let mut small = vec![[0.0f32; 3]; queries.len()];
+    let t_tiles = time(&mut || {
+        for (q, o) in queries.chunks(4096).zip(small.chunks_mut(4096)) {
+            model.eval_batch(q, o)
+        }
+    });
+    let pairs = queries.len() as f64 * 2000.0;
+    println!(
+        "{} queries x 2000 centres: coords {t_coords:.4} s, evaluator {t_eval:.4} s ({:.2e} pairs/s), \
+         eval_batch {t_batch:.4} s, eval_batch in 4096 tiles (serial) {t_tiles:.4} s",
+        queries.len(),
+        pairs / t_eval
+    );
+}
