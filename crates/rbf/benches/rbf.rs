@@ -32,6 +32,16 @@ fn peak_mib() -> Option<f64> {
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
 }
+/// CPU seconds (user + system) this process has used, from /proc/self/stat (100 ticks/s).
+/// The machine is shared: `pairs / cpu_seconds × threads` estimates the rate on idle cores.
+fn cpu_seconds() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else { return f64::NAN };
+    let Some(after) = s.rfind(')').map(|i| &s[i + 2..]) else { return f64::NAN };
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    (ticks(11) + ticks(12)) / 100.0
+}
+
 fn reset_peak() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
@@ -82,7 +92,7 @@ fn bench_eval(args: &Args, json: &mut Vec<String>) -> Option<f64> {
     let m = 262_144;
     let runs = if args.quick { 3 } else { 7 };
     println!("\n== evaluation, {m} queries, f32, median of {runs} ==");
-    println!("{:>3} {:>6} {:>10} {:>14} {:>10}", "d", "N", "path", "pairs/s", "ms");
+    println!("{:>3} {:>6} {:>10} {:>14} {:>10} {:>16}", "d", "N", "path", "pairs/s", "ms", "pairs/cpu-s×thr");
     let mut rows = Vec::new();
     let mut best_5d = None;
     for dim in [3, 5] {
@@ -96,6 +106,7 @@ fn bench_eval(args: &Args, json: &mut Vec<String>) -> Option<f64> {
             let mut out = vec![0.0f32; m];
             for path in SimdPath::available() {
                 ev.eval_with(path, &q, &mut out); // warm-up
+                let cpu0 = cpu_seconds();
                 let times: Vec<f64> = (0..runs)
                     .map(|_| {
                         let t = Instant::now();
@@ -103,14 +114,20 @@ fn bench_eval(args: &Args, json: &mut Vec<String>) -> Option<f64> {
                         t.elapsed().as_secs_f64()
                     })
                     .collect();
+                let cpu = cpu_seconds() - cpu0;
+                let cpu_rate = (n * m * runs) as f64 / cpu * rayon::current_num_threads() as f64;
                 let t = median(times);
                 let rate = (n * m) as f64 / t;
                 if dim == 5 && n == 5000 && path == SimdPath::available()[0] {
                     best_5d = Some(rate);
                 }
-                println!("{dim:>3} {n:>6} {:>10} {rate:>14.3e} {:>10.2}", format!("{path:?}"), t * 1e3);
+                println!(
+                    "{dim:>3} {n:>6} {:>10} {rate:>14.3e} {:>10.2} {cpu_rate:>16.3e}",
+                    format!("{path:?}"),
+                    t * 1e3
+                );
                 rows.push(format!(
-                    "{{\"dim\":{dim},\"centres\":{n},\"path\":\"{path:?}\",\"pairs_per_s\":{rate},\"seconds\":{t}}}"
+                    "{{\"dim\":{dim},\"centres\":{n},\"path\":\"{path:?}\",\"pairs_per_s\":{rate},\"seconds\":{t},\"pairs_per_cpu_s_times_threads\":{cpu_rate}}}"
                 ));
             }
         }
@@ -192,24 +209,28 @@ fn repo_root() -> PathBuf {
 fn bench_scipy(args: &Args, best_5d: Option<f64>, json: &mut Vec<String>) {
     let root = repo_root();
     let venv_python = root.join(".venv/bin/python");
-    if !venv_python.exists() && args.setup_scipy {
-        println!("\ncreating .venv with scipy (asked by --setup-scipy / REFSHARE_SETUP_SCIPY=1)...");
-        let ok = Command::new("python3")
-            .args(["-m", "venv"])
-            .arg(root.join(".venv"))
-            .status()
-            .is_ok_and(|s| s.success())
+    let has = |py: &Path| {
+        Command::new(py).args(["-c", "import scipy, numpy"]).output().is_ok_and(|o| o.status.success())
+    };
+    if args.setup_scipy && !(venv_python.exists() && has(&venv_python)) {
+        println!("\nsetting up .venv with scipy (asked by --setup-scipy / REFSHARE_SETUP_SCIPY=1)...");
+        let venv_ok = venv_python.exists()
+            || Command::new("python3")
+                .args(["-m", "venv"])
+                .arg(root.join(".venv"))
+                .status()
+                .is_ok_and(|s| s.success());
+        let pip_ok = venv_ok
             && Command::new(root.join(".venv/bin/pip"))
                 .args(["install", "-q", "scipy", "numpy"])
                 .status()
                 .is_ok_and(|s| s.success());
-        if !ok {
+        if !pip_ok {
             println!("venv setup failed");
         }
     }
     let python = if venv_python.exists() { venv_python } else { PathBuf::from("python3") };
-    let has_scipy =
-        Command::new(&python).args(["-c", "import scipy, numpy"]).output().is_ok_and(|o| o.status.success());
+    let has_scipy = has(&python);
     println!("\n== scipy RBFInterpolator(kernel='linear', degree=1), 5-D, 5000 centres ==");
     if !has_scipy {
         println!("skipped: no python3 with scipy (run with --setup-scipy to create .venv)");
