@@ -13,7 +13,7 @@
 //! normal (off-specular, `k = −0.8`); then seeded random ones.
 
 use super::analytic::{bounded_from_unconstrained, unconstrained_from_bounded};
-use super::data::SplitMix64;
+use super::data::{LocalSamples, SplitMix64};
 use super::parametric::Family;
 use refshare_core::models::{Lafortune, LafortuneLobe};
 use refshare_core::{Error, Result, Vec3};
@@ -77,6 +77,17 @@ impl Family for LafortuneFamily {
     #[inline]
     fn eval(&self, m: &Lafortune, l: Vec3, v: Vec3) -> [f64; 3] {
         m.eval_local(l, v)
+    }
+    fn basis_table(&self, shape: &[f64], data: &LocalSamples) -> Vec<f64> {
+        // One pass over the lobes per sample (the default would evaluate every lobe per basis).
+        let unit = self.build(&vec![[1.0; 3]; 1 + self.lobes], shape);
+        let mut table = Vec::with_capacity(data.len() * (1 + self.lobes));
+        for (l, v) in data.l.iter().zip(&data.v) {
+            let lit = l.z > 0.0 && v.z > 0.0;
+            table.push(if lit { std::f64::consts::FRAC_1_PI } else { 0.0 });
+            table.extend(unit.lobes.iter().map(|lobe| if lit { lobe.shape(*l, *v) } else { 0.0 }));
+        }
+        table
     }
     fn shape_starts(&self, rng: &mut SplitMix64, random: usize) -> Vec<Vec<f64>> {
         let n = self.lobes;

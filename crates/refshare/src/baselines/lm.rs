@@ -18,6 +18,11 @@ pub trait Problem: Sync {
     /// Writes the residuals at `x` into `out` (`out.len() == residual_count()`).
     /// Must be finite for every finite `x`.
     fn residuals(&self, x: &[f64], out: &mut [f64]);
+    /// Writes the Jacobian at `x` (column-major: column `j` is `jac[j·m..(j+1)·m]`) given the
+    /// residuals `r` there, and returns true; or returns false to get forward differences.
+    fn jacobian(&self, _x: &[f64], _r: &[f64], _jac: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// Settings of one Levenberg–Marquardt run.
@@ -93,7 +98,9 @@ pub fn minimize(problem: &dyn Problem, x0: &[f64], options: &LmOptions) -> LmRes
             stop = Stop::ZeroCost;
             break;
         }
-        forward_jacobian(problem, &x, &r, &mut jac);
+        if !problem.jacobian(&x, &r, &mut jac) {
+            forward_jacobian(problem, &x, &r, &mut jac);
+        }
         normal_equations(&jac, &r, m, p, &mut normal, &mut gradient);
         // Inner loop: raise the damping until a step lowers the cost.
         let mut accepted = false;
@@ -148,8 +155,9 @@ pub fn sum_squares(r: &[f64]) -> f64 {
     r.iter().map(|v| v * v).sum()
 }
 
-/// Forward-difference Jacobian, column-major; `r` holds the residuals at `x`.
-fn forward_jacobian(problem: &dyn Problem, x: &[f64], r: &[f64], jac: &mut [f64]) {
+/// Forward-difference Jacobian, column-major; `r` holds the residuals at `x`. Each column costs
+/// one residual evaluation.
+pub fn forward_jacobian(problem: &dyn Problem, x: &[f64], r: &[f64], jac: &mut [f64]) {
     let m = r.len();
     let mut xh = x.to_vec();
     for (j, column) in jac.chunks_exact_mut(m).enumerate() {

@@ -37,6 +37,24 @@ pub trait Family: Clone + Send + Sync + std::fmt::Debug + 'static {
     fn split(&self, model: &Self::Model) -> (Vec<[f64; 3]>, Vec<f64>);
     /// BRDF value in the local frame (`n = +z`), 0 below the horizon, never NaN.
     fn eval(&self, model: &Self::Model, l: Vec3, v: Vec3) -> [f64; 3];
+    /// The basis values `B_b(l, v; shape)` of every sample, row-major `samples × bases()` (the
+    /// BRDF is `Σ_b c_b B_b`). The default evaluates one unit-coefficient model per basis;
+    /// families with cheaper access override it.
+    fn basis_table(&self, shape: &[f64], data: &LocalSamples) -> Vec<f64> {
+        let nb = self.bases();
+        let units: Vec<Self::Model> = (0..nb)
+            .map(|b| {
+                let coeffs: Vec<[f64; 3]> =
+                    (0..nb).map(|j| if j == b { [1.0; 3] } else { [0.0; 3] }).collect();
+                self.build(&coeffs, shape)
+            })
+            .collect();
+        let mut table = Vec::with_capacity(data.len() * nb);
+        for i in 0..data.len() {
+            table.extend(units.iter().map(|m| self.eval(m, data.l[i], data.v[i])[0]));
+        }
+        table
+    }
     /// Shape-parameter starts: a fixed grid, then `random` seeded random ones.
     fn shape_starts(&self, rng: &mut SplitMix64, random: usize) -> Vec<Vec<f64>>;
     /// Natural parameters of `model` as one flat vector (the model file stores these).
@@ -102,6 +120,10 @@ impl<F: Family> Problem for FitProblem<'_, F> {
     fn residual_count(&self) -> usize {
         3 * self.data.len()
     }
+    fn jacobian(&self, x: &[f64], r: &[f64], jac: &mut [f64]) -> bool {
+        self.jacobian_columns(x, r, jac);
+        true
+    }
     fn residuals(&self, x: &[f64], out: &mut [f64]) {
         use rayon::prelude::*;
         let model = self.decode(x);
@@ -127,6 +149,43 @@ impl<F: Family> Problem for FitProblem<'_, F> {
     }
 }
 
+impl<F: Family> FitProblem<'_, F> {
+    /// Analytic columns for the coefficients (`∂r/∂xⱼ = c · B_b · w` on its channel's rows, from
+    /// one basis table), forward differences for the few shape parameters.
+    fn jacobian_columns(&self, x: &[f64], r: &[f64], jac: &mut [f64]) {
+        let nb = self.family.bases();
+        let m = r.len();
+        let table = self.family.basis_table(&x[3 * nb..], self.data);
+        for b in 0..nb {
+            for k in 0..3 {
+                let j = 3 * b + k;
+                let column = &mut jac[j * m..(j + 1) * m];
+                column.fill(0.0);
+                // Beyond the clamp the parameter has no effect.
+                if x[j].abs() >= MAX_LOG {
+                    continue;
+                }
+                let c = x[j].exp();
+                for (i, basis) in table.chunks_exact(nb).enumerate() {
+                    column[3 * i + k] = c * basis[b] * self.data.weight[i];
+                }
+            }
+        }
+        let mut xh = x.to_vec();
+        for j in 3 * nb..x.len() {
+            let h = 1.5e-8 * x[j].abs().max(1.0);
+            xh[j] = x[j] + h;
+            let column = &mut jac[j * m..(j + 1) * m];
+            self.residuals(&xh, column);
+            let inv_h = 1.0 / (xh[j] - x[j]);
+            for (c, &r0) in column.iter_mut().zip(r) {
+                *c = (*c - r0) * inv_h;
+            }
+            xh[j] = x[j];
+        }
+    }
+}
+
 /// Unconstrained parameters `x` for coefficients `coeffs` and shape `shape`.
 fn encode(coeffs: &[[f64; 3]], shape: &[f64], floor: f64) -> Vec<f64> {
     let mut x: Vec<f64> = coeffs.iter().flat_map(|c| c.map(|v| v.max(floor).ln())).collect();
@@ -138,20 +197,11 @@ fn encode(coeffs: &[[f64; 3]], shape: &[f64], floor: f64) -> Vec<f64> {
 /// `min Σ w² (Σ_b c_b B_b − f)²`, by an active set (drop the most negative, re-solve).
 fn linear_coefficients<F: Family>(family: &F, shape: &[f64], data: &LocalSamples) -> Vec<[f64; 3]> {
     let nb = family.bases();
-    let basis_models: Vec<F::Model> = (0..nb)
-        .map(|b| {
-            let coeffs: Vec<[f64; 3]> = (0..nb).map(|j| if j == b { [1.0; 3] } else { [0.0; 3] }).collect();
-            family.build(&coeffs, shape)
-        })
-        .collect();
+    let table = family.basis_table(shape, data);
     let mut gram = vec![0.0; nb * nb];
     let mut rhs = vec![[0.0f64; 3]; nb];
-    let mut basis = vec![0.0; nb];
-    for i in 0..data.len() {
+    for (i, basis) in table.chunks_exact(nb).enumerate() {
         let w2 = data.weight[i] * data.weight[i];
-        for (b, m) in basis_models.iter().enumerate() {
-            basis[b] = family.eval(m, data.l[i], data.v[i])[0];
-        }
         for a in 0..nb {
             for b in 0..nb {
                 gram[a * nb + b] += w2 * basis[a] * basis[b];
