@@ -9,7 +9,7 @@
 //! { "format": "refshare-model", "version": 1, "kind": "spatial",
 //!   "meta": { ...model-specific settings: domain, metric, m_xy, m_w, smoothing, centres... },
 //!   "provenance": { "capture": ..., "inputs": [...], "settings": {...}, "seed": 7,
-//!                   "refshare_version": "0.1.0", "command": "...", "date": "..." },
+//!                   "refshare_version": "0.1.0", "command": "...", "date": "" },
 //!   "tensors": { "rbf.centres": "what this tensor means", ... } }
 //! ```
 //!
@@ -53,13 +53,19 @@ pub struct Provenance {
     /// The command line that produced the model, if any.
     #[serde(default)]
     pub command: String,
-    /// When it was written (UTC, RFC 3339-like), if known.
+    /// When it was written (UTC, RFC 3339-like); empty unless requested with the environment
+    /// variable [`RECORD_DATE_ENV`]`=1`, so that refitting gives a bit-identical file.
     #[serde(default)]
     pub date: String,
 }
 
+/// Set this environment variable to `1` to record the wall-clock time in [`Provenance::date`].
+/// Off by default: a timestamp makes two fits of the same inputs differ byte for byte.
+pub const RECORD_DATE_ENV: &str = "REFSHARE_RECORD_DATE";
+
 impl Provenance {
-    /// A provenance with this crate's version and the current UTC time filled in.
+    /// A provenance with this crate's version and the command line filled in, and the current UTC
+    /// time only when [`RECORD_DATE_ENV`] is `1` (see [`Provenance::date`]).
     pub fn now(capture: impl Into<String>, inputs: Vec<String>, settings: Value, seed: u64) -> Provenance {
         Provenance {
             capture: capture.into(),
@@ -68,7 +74,11 @@ impl Provenance {
             seed,
             refshare_version: env!("CARGO_PKG_VERSION").to_string(),
             command: std::env::args().collect::<Vec<_>>().join(" "),
-            date: utc_now(),
+            date: if std::env::var(RECORD_DATE_ENV).is_ok_and(|v| v == "1") {
+                utc_now()
+            } else {
+                String::new()
+            },
         }
     }
 }
@@ -363,6 +373,7 @@ impl ModelFile {
         };
         let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| match e {
             safetensors::SafeTensorError::MetadataIncompleteBuffer
+            | safetensors::SafeTensorError::HeaderTooSmall
             | safetensors::SafeTensorError::InvalidHeaderLength => {
                 Error::format(path, format!("truncated or damaged model file ({} bytes): {e}", bytes.len()))
             }
