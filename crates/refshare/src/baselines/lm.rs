@@ -40,7 +40,7 @@ pub struct LmOptions {
 
 impl Default for LmOptions {
     fn default() -> Self {
-        LmOptions { max_iterations: 200, cost_tolerance: 1e-12, step_tolerance: 1e-10, initial_damping: 1e-3 }
+        LmOptions { max_iterations: 200, cost_tolerance: 1e-9, step_tolerance: 1e-10, initial_damping: 1e-3 }
     }
 }
 
