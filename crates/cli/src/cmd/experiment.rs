@@ -13,7 +13,7 @@ use std::time::Instant;
 /// Arguments of `refshare experiment`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Which experiment: E2, E3, E4, E5, E6, E7 or all.
+    /// Which experiment: E2, E3, E4, E5, E6, E7, all, or ER (the DiLiGenT ball, see --data).
     pub id: String,
     /// Output folder (one subfolder per experiment).
     #[arg(long)]
@@ -28,10 +28,16 @@ pub struct Args {
     /// from the CSVs in --out; plots are copied to `figures/` beside it.
     #[arg(long = "write-results")]
     pub write_results: Option<PathBuf>,
+    /// ER only: the DiLiGenT ball directory.
+    #[arg(long, default_value = "../shared/data/diligent-ball")]
+    pub data: PathBuf,
 }
 
 /// Run `refshare experiment`.
 pub fn run(args: Args) -> Result<()> {
+    if args.id.eq_ignore_ascii_case("ER") {
+        return run_er(&args);
+    }
     let ids: Vec<ExperimentId> = if args.id.eq_ignore_ascii_case("all") {
         ExperimentId::ALL.to_vec()
     } else {
@@ -74,6 +80,41 @@ pub fn run(args: Args) -> Result<()> {
         );
         results::write_results(&args.out, file, &command, opts.quick, start.elapsed().as_secs_f64())?;
         println!("wrote the `## Paper experiments` section of {}", file.display());
+    }
+    Ok(())
+}
+
+/// `refshare experiment ER --out DIR [--data DIR] [--seed S] [--write-results FILE]`: the
+/// real-photograph benchmark (refshare::real_bench) on the DiLiGenT ball.
+fn run_er(args: &Args) -> Result<()> {
+    use refshare::real_bench::{self, ErOptions};
+    let opts = ErOptions { seed: args.seed, ..ErOptions::new(args.data.clone()) };
+    let bar = util::progress_bar(0, "ER");
+    let out = real_bench::run(&opts, &args.out, &mut |line| bar.set_message(line.to_string()))?;
+    bar.finish_and_clear();
+    for row in &out.rows {
+        println!(
+            "ER k={:<2} {:<28} rel. RMS {:.4}  PSNR {:.2} dB  (with saturated: {:.4}, {:.2} dB)  fit {:.2} s",
+            row.k,
+            row.method,
+            row.eval.relative_rms,
+            row.eval.psnr,
+            row.eval.relative_rms_with_saturated,
+            row.eval.psnr_with_saturated,
+            row.fit_seconds
+        );
+    }
+    println!("ER done in {:.1} s -> {}", out.seconds, args.out.join("ER").display());
+    if let Some(file) = &args.write_results {
+        let command = format!(
+            "refshare experiment ER --data {} --out {} --seed {} --write-results {}",
+            args.data.display(),
+            args.out.display(),
+            args.seed,
+            file.display()
+        );
+        real_bench::write_results(&out, &args.out, file, &command)?;
+        println!("wrote the `{}` section of {}", real_bench::SECTION, file.display());
     }
     Ok(())
 }

@@ -1,0 +1,397 @@
+//! ER, the real-photograph benchmark of PROTOCOL.md: the DiLiGenT `ball` (48 images), `k` input
+//! lights picked by farthest-point sampling ([`spread_lights`], seeded), every other image a test
+//! image, error over the mask. Every method — the reflectance-sharing variants and every
+//! baseline — is fitted to the *same* samples (robust photo handling of [`crate::robust`]) and
+//! scored on the same pixels, with and without the pixels saturated in the test image.
+//!
+//! The sharing models' smoothing and outlier threshold are chosen per `k` by leave-one-out on the
+//! inputs ([`robust::choose_settings`] with the spatial model), never on the test lights.
+//!
+//! Writes `DIR/ER/`: `table.csv` (one row per `k` and method), `validation.csv` (the candidates
+//! tried), `k<K>-errors.png` (true / predicted / error of one test image, one row per method, one
+//! error scale) and `results.md` (the section for docs/RESULTS.md).
+
+use crate::eval::{self, EvalReport};
+use crate::figures::{comparison_grid, Comparison};
+use crate::registry::{self, FitReport, FitSettings, ModelKind};
+use crate::robust::{self, Candidate, LevelReport, PhotoSettings};
+use crate::samples::SampleReport;
+use refshare_capture::{load_capture, spread_lights, Capture};
+use refshare_core::{Error, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The heading of ER's section in docs/RESULTS.md.
+pub const SECTION: &str = "## Real photographs (ER)";
+
+/// How to run ER.
+#[derive(Clone, Debug)]
+pub struct ErOptions {
+    /// The DiLiGenT ball directory (`../shared/data/diligent-ball`).
+    pub data: PathBuf,
+    /// Numbers of inputs (PROTOCOL.md: 3, 5, 10).
+    pub ks: Vec<usize>,
+    /// Seed of the first light pick, the greedy centres and the baselines' restarts.
+    pub seed: u64,
+    /// Centre budget of the RBF models.
+    pub centres: usize,
+    /// Smoothing candidates for the validation.
+    pub smoothings: Vec<f64>,
+    /// Outlier-threshold candidates for the validation (`None` = off).
+    pub outlier_ks: Vec<Option<f32>>,
+}
+
+impl ErOptions {
+    /// PROTOCOL.md's protocol on `data`: k ∈ {3, 5, 10}, 1000 centres, seed 0.
+    pub fn new(data: PathBuf) -> ErOptions {
+        ErOptions {
+            data,
+            ks: vec![3, 5, 10],
+            seed: 0,
+            centres: crate::sharing::DEFAULT_CENTRES,
+            smoothings: vec![0.0, 0.003, 0.01, 0.03],
+            outlier_ks: vec![None, Some(3.0)],
+        }
+    }
+}
+
+/// One method of ER: a label and its fit settings (before the photo settings are applied).
+#[derive(Clone, Debug)]
+pub struct Method {
+    /// Table label.
+    pub label: &'static str,
+    /// The fit.
+    pub settings: FitSettings,
+}
+
+/// The methods ER compares: sharing first, then every baseline.
+pub fn methods(seed: u64, centres: usize) -> Vec<Method> {
+    let s = |kind: ModelKind| FitSettings { seed, centres, ..FitSettings::new(kind) };
+    vec![
+        Method { label: "sharing: spatial", settings: s(ModelKind::Spatial) },
+        Method { label: "sharing: homogeneous", settings: s(ModelKind::Homogeneous) },
+        Method { label: "sharing: albedo", settings: s(ModelKind::Albedo) },
+        Method { label: "sharing: dichromatic", settings: s(ModelKind::Dichromatic) },
+        Method { label: "lambertian (per point)", settings: s(ModelKind::Lambertian) },
+        Method { label: "ward", settings: s(ModelKind::Ward) },
+        Method { label: "ward (per point)", settings: FitSettings { per_point: true, ..s(ModelKind::Ward) } },
+        Method { label: "cook-torrance", settings: s(ModelKind::CookTorrance) },
+        Method {
+            label: "cook-torrance (per point)",
+            settings: FitSettings { per_point: true, ..s(ModelKind::CookTorrance) },
+        },
+        Method { label: "lafortune (3 lobes)", settings: s(ModelKind::Lafortune) },
+        Method { label: "no sharing", settings: s(ModelKind::NoSharing) },
+    ]
+}
+
+/// One row of ER's table.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ErRow {
+    /// Number of inputs.
+    pub k: usize,
+    /// Method label.
+    pub method: String,
+    /// The test-set evaluation.
+    pub eval: EvalReport,
+    /// Seconds to fit.
+    pub fit_seconds: f64,
+    /// RBF centres (0 for baselines).
+    pub centres: usize,
+}
+
+/// What ER measured.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ErOutput {
+    /// Saturation and dark level of the whole capture.
+    pub levels: LevelReport,
+    /// Per `k`: the input image names.
+    pub inputs: Vec<(usize, Vec<String>)>,
+    /// Per `k`: the chosen photo settings and every candidate tried.
+    pub validation: Vec<(usize, PhotoSettings, Vec<Candidate>)>,
+    /// Per `k`: the sample report of the fitting samples.
+    pub samples: Vec<(usize, SampleReport)>,
+    /// Every `(k, method)` row.
+    pub rows: Vec<ErRow>,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// Run ER, writing `out/ER/` (module docs). `on` hears one line per step.
+pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErOutput> {
+    let start = Instant::now();
+    let dir = out.join("ER");
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let capture = load_capture(&opts.data)?;
+    let all: Vec<usize> = (0..capture.images.len()).collect();
+    let levels = robust::measure_levels(&capture, &all);
+    let sample_opts = robust::photo_sample_options(&levels);
+    let mut result =
+        ErOutput { levels, inputs: vec![], validation: vec![], samples: vec![], rows: vec![], seconds: 0.0 };
+    for &k in &opts.ks {
+        if k < 2 || k >= capture.images.len() {
+            return Err(Error::invalid("ER", format!("k = {k}: needs 2 ≤ k < {}", capture.images.len())));
+        }
+        let inputs = spread_lights(&capture, &all, k, opts.seed);
+        let tests: Vec<usize> = all.iter().copied().filter(|i| !inputs.contains(i)).collect();
+        result.inputs.push((k, inputs.iter().map(|&i| capture.images[i].name.clone()).collect()));
+        on(&format!("k = {k}: validating smoothing and outlier threshold on the inputs"));
+        let methods = methods(opts.seed, opts.centres);
+        let (photo, tried) = robust::choose_settings(
+            &capture,
+            &inputs,
+            &methods[0].settings,
+            &sample_opts,
+            &opts.smoothings,
+            &opts.outlier_ks,
+        )?;
+        let set = robust::photo_samples(&capture, &inputs, &photo)?;
+        result.samples.push((k, set.report));
+        let mut predictions = Vec::new();
+        for m in &methods {
+            on(&format!("k = {k}: fitting {}", m.label));
+            let settings = FitSettings {
+                smoothing: if m.settings.kind.is_sharing() { photo.smoothing } else { 0.0 },
+                ..m.settings.clone()
+            };
+            let t = Instant::now();
+            let mut report = FitReport::default();
+            let model = registry::fit_samples(
+                &set,
+                capture.width(),
+                capture.height(),
+                &settings,
+                &mut report,
+                &mut |_| {},
+            )?;
+            let fit_seconds = t.elapsed().as_secs_f64();
+            let predicted = eval::predict(model.as_ref(), &capture, &tests)?;
+            let ev = eval::score(&capture, &tests, &predicted)?;
+            // Keep one test image per method for the error-map figure.
+            predictions.push(predicted.into_iter().next().unwrap_or_default());
+            result.rows.push(ErRow {
+                k,
+                method: m.label.to_string(),
+                eval: ev,
+                fit_seconds,
+                centres: report.centres,
+            });
+        }
+        result.validation.push((k, photo, tried));
+        write_error_maps(&capture, tests[0], &methods, &predictions, &dir.join(format!("k{k}-errors.png")))?;
+    }
+    result.seconds = start.elapsed().as_secs_f64();
+    write_csv(&result, &dir)?;
+    Ok(result)
+}
+
+fn write_error_maps(
+    capture: &Capture,
+    test: usize,
+    methods: &[Method],
+    predictions: &[Vec<[f32; 3]>],
+    path: &Path,
+) -> Result<()> {
+    let truth = &capture.images[test].pixels;
+    let (valid, _) = eval::valid_pixels(capture, test);
+    let rows: Vec<Comparison<'_>> = methods
+        .iter()
+        .zip(predictions)
+        .map(|(m, p)| Comparison { label: m.label.to_string(), truth, predicted: p, valid: Some(&valid) })
+        .collect();
+    let caption = format!("test image {}; saturated pixels black", capture.images[test].name);
+    let grid =
+        comparison_grid(capture.width(), capture.height(), &capture.geometry.mask, &rows, 2.0, &caption)?;
+    grid.render()?.save_png(path)
+}
+
+fn write_csv(r: &ErOutput, dir: &Path) -> Result<()> {
+    let mut t = String::from(
+        "k,method,relative_rms,psnr_db,relative_rms_with_saturated,psnr_with_saturated_db,pixels,saturated,\
+         fit_seconds,centres\n",
+    );
+    for row in &r.rows {
+        let e = &row.eval;
+        let _ = writeln!(
+            t,
+            "{},{},{:.6},{:.3},{:.6},{:.3},{},{},{:.3},{}",
+            row.k,
+            row.method,
+            e.relative_rms,
+            e.psnr,
+            e.relative_rms_with_saturated,
+            e.psnr_with_saturated,
+            e.pixels,
+            e.saturated,
+            row.fit_seconds,
+            row.centres
+        );
+    }
+    let path = dir.join("table.csv");
+    std::fs::write(&path, t).map_err(|e| Error::io(&path, e))?;
+    let mut v = String::from("k,smoothing,outlier_k,held_back_relative_rms,chosen\n");
+    for (k, chosen, tried) in &r.validation {
+        for c in tried {
+            let _ = writeln!(
+                v,
+                "{k},{},{},{:.6},{}",
+                c.photo.smoothing,
+                c.photo.outlier_k.map_or("off".to_string(), |x| x.to_string()),
+                c.held_back_rms,
+                c.photo == *chosen
+            );
+        }
+    }
+    let path = dir.join("validation.csv");
+    std::fs::write(&path, v).map_err(|e| Error::io(&path, e))
+}
+
+/// The ER section for docs/RESULTS.md (heading [`SECTION`]), from a run's output; `command`
+/// regenerates it, `figures` is the relative folder of the copied error-map PNGs.
+pub fn markdown(r: &ErOutput, command: &str, figures: &str) -> String {
+    let mut s = format!("{SECTION}\n\n");
+    let _ = writeln!(
+        s,
+        "DiLiGenT `ball`, 48 images (160×160 crop), inputs by farthest-point sampling on the light \
+         directions (seed in the command), test on all other images, error over the mask. Relative RMS \
+         radiance error (DESIGN.md §4) and PSNR (peak: brightest counted true value), first without the \
+         pixels saturated in their test image (their true value is unknown), then with them. Every method \
+         is fitted to the same samples and scored on the same pixels. Regenerate with:\n\n    {command}\n"
+    );
+    let lv = &r.levels;
+    let _ = writeln!(
+        s,
+        "Measured levels (all 48 images, pixel units after dividing by the light intensity): {} of {} \
+         masked pixels saturated; attached-shadow pixels (n·l < {}): {}, brightest channel median {:.2e}, \
+         99th percentile {:.2e} = the dark floor used.\n",
+        lv.saturated_pixels,
+        lv.masked_pixels,
+        robust::SHADOW_COS,
+        lv.shadow_pixels,
+        lv.shadow_median,
+        lv.shadow_p99
+    );
+    for (k, names) in &r.inputs {
+        let (_, photo, tried) = r.validation.iter().find(|(kk, _, _)| kk == k).expect("validated k");
+        let report = r.samples.iter().find(|(kk, _)| kk == k).map(|(_, s)| *s).unwrap_or_default();
+        let _ = writeln!(s, "### k = {k}: inputs {}\n", names.join(", "));
+        let tried: Vec<String> = tried
+            .iter()
+            .map(|c| {
+                format!(
+                    "ρ {} / outliers {} → {:.4}",
+                    c.photo.smoothing,
+                    c.photo.outlier_k.map_or("off".to_string(), |x| format!("{x}σ")),
+                    c.held_back_rms
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "Leave-one-out on the inputs (spatial model): {}. Chosen: smoothing ρ = {}, outlier rejection {}. \
+             Samples: {}.\n",
+            tried.join("; "),
+            photo.smoothing,
+            photo.outlier_k.map_or("off".to_string(), |x| format!("{x}σ")),
+            report
+        );
+        let _ = writeln!(
+            s,
+            "| method | rel. RMS | PSNR (dB) | rel. RMS with sat. | PSNR with sat. | fit (s) |\n|---|---|---|---|---|---|"
+        );
+        let rows: Vec<&ErRow> = r.rows.iter().filter(|row| row.k == *k).collect();
+        let best_baseline = rows
+            .iter()
+            .filter(|row| !row.method.starts_with("sharing"))
+            .map(|row| row.eval.relative_rms)
+            .fold(f64::INFINITY, f64::min);
+        for row in &rows {
+            let e = &row.eval;
+            let mark =
+                if row.method.starts_with("sharing") && e.relative_rms < best_baseline { " **" } else { "" };
+            let _ = writeln!(
+                s,
+                "| {}{mark} | {:.4} | {:.2} | {:.4} | {:.2} | {:.2} |",
+                row.method,
+                e.relative_rms,
+                e.psnr,
+                e.relative_rms_with_saturated,
+                e.psnr_with_saturated,
+                row.fit_seconds
+            );
+        }
+        if let Some(first) = rows.first() {
+            let _ = writeln!(
+                s,
+                "\n{} test pixels counted, {} left out as saturated in their test image (** = beats every \
+                 baseline). Error maps: [{figures}/er-k{k}-errors.png]({figures}/er-k{k}-errors.png).\n",
+                first.eval.pixels, first.eval.saturated
+            );
+        }
+    }
+    s
+}
+
+/// Replace (or append) the [`SECTION`] of the markdown `text` with `section`, keeping every other
+/// section as it is.
+pub fn replace_section(text: &str, section: &str) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    let Some(start) = lines.iter().position(|l| l.trim_end() == SECTION) else {
+        let mut out = text.trim_end().to_string();
+        if !out.is_empty() {
+            out.push_str("\n\n");
+        }
+        out.push_str(section.trim_end());
+        out.push('\n');
+        return out;
+    };
+    let end =
+        lines[start + 1..].iter().position(|l| l.starts_with("## ")).map_or(lines.len(), |p| start + 1 + p);
+    let mut out = lines[..start].join("\n");
+    if !out.is_empty() {
+        out.push('\n');
+    }
+    out.push_str(section.trim_end());
+    out.push('\n');
+    if end < lines.len() {
+        out.push('\n');
+        out.push_str(&lines[end..].join("\n"));
+        out.push('\n');
+    }
+    out
+}
+
+/// Write ER's section into `file` (other sections kept) and copy the error maps from `out/ER/`
+/// to `figures/er-k<K>-errors.png` beside it.
+pub fn write_results(r: &ErOutput, out: &Path, file: &Path, command: &str) -> Result<()> {
+    let figures = file.parent().unwrap_or(Path::new(".")).join("figures");
+    std::fs::create_dir_all(&figures).map_err(|e| Error::io(&figures, e))?;
+    for (k, _) in &r.inputs {
+        let from = out.join("ER").join(format!("k{k}-errors.png"));
+        let to = figures.join(format!("er-k{k}-errors.png"));
+        std::fs::copy(&from, &to).map_err(|e| Error::io(&from, e))?;
+    }
+    let text = if file.exists() {
+        std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?
+    } else {
+        String::new()
+    };
+    let updated = replace_section(&text, &markdown(r, command, "figures"));
+    std::fs::write(file, updated).map_err(|e| Error::io(file, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn replace_section_keeps_the_other_sections() {
+        let text = "# T\n\n## A\na\n\n## Real photographs (ER)\nold\n\n## B\nb\n";
+        let out = replace_section(text, "## Real photographs (ER)\n\nnew\n");
+        assert!(out.contains("## A\na") && out.contains("## B\nb") && out.contains("new"));
+        assert!(!out.contains("old"));
+        let appended = replace_section("# T\n", "## Real photographs (ER)\nx\n");
+        assert!(appended.starts_with("# T\n\n## Real photographs (ER)\nx"));
+    }
+}
