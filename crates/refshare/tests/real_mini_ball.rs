@@ -1,0 +1,58 @@
+//! End to end on real photographs without ../shared: the vendored 80×80 DiLiGenT mini ball
+//! (tests/data/diligent-ball-mini, 8 images). Fit from 5 spread lights with the robust photo
+//! handling of `refshare::robust`, evaluate on the other 3.
+
+use refshare::capture::{load_capture, spread_lights, Capture};
+use refshare::eval;
+use refshare::registry::{self, FitReport, FitSettings, ModelKind};
+use refshare::robust::{self, PhotoSettings};
+use std::path::PathBuf;
+
+fn mini_ball() -> Capture {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/diligent-ball-mini");
+    load_capture(&dir).expect("the vendored mini ball loads")
+}
+
+/// Fit `kind` to `inputs` with the photo settings and return the test-set relative RMS error.
+fn test_error(
+    cap: &Capture,
+    inputs: &[usize],
+    tests: &[usize],
+    kind: ModelKind,
+    photo: &PhotoSettings,
+) -> f64 {
+    let set = robust::photo_samples(cap, inputs, photo).unwrap();
+    let settings = FitSettings { centres: 400, smoothing: photo.smoothing, ..FitSettings::new(kind) };
+    let mut report = FitReport::default();
+    let model =
+        registry::fit_samples(&set, cap.width(), cap.height(), &settings, &mut report, &mut |_| {}).unwrap();
+    let rep = eval::evaluate(model.as_ref(), cap, tests).unwrap();
+    assert!(rep.relative_rms.is_finite() && rep.relative_rms_with_saturated >= rep.relative_rms * 0.999);
+    rep.relative_rms
+}
+
+#[test]
+fn spatial_sharing_from_five_lights_beats_per_point_lambertian_on_the_mini_ball() {
+    let cap = mini_ball();
+    let all: Vec<usize> = (0..cap.images.len()).collect();
+    let inputs = spread_lights(&cap, &all, 5, 0);
+    let tests: Vec<usize> = all.iter().copied().filter(|i| !inputs.contains(i)).collect();
+    assert_eq!(tests.len(), 3);
+
+    // The measured dark floor is a few 16-bit codes above zero and far below lit pixels.
+    let levels = robust::measure_levels(&cap, &all);
+    assert!(levels.shadow_pixels > 0);
+    assert!(levels.shadow_p99 > 0.0 && levels.shadow_p99 < 0.05, "{levels:?}");
+    let photo = PhotoSettings {
+        samples: robust::photo_sample_options(&levels),
+        outlier_k: Some(3.0),
+        smoothing: 0.01,
+    };
+    let sharing = test_error(&cap, &inputs, &tests, ModelKind::Spatial, &photo);
+    let lambertian = test_error(&cap, &inputs, &tests, ModelKind::Lambertian, &photo);
+    eprintln!("mini ball, 5 inputs / 3 tests: spatial {sharing:.4}, per-point Lambertian {lambertian:.4}");
+    // Measured (seed 0, 400 centres): spatial 0.0600, per-point Lambertian 0.0916. Bounds with margin:
+    // sharing at least 15 % better than Lambertian, and below 0.075.
+    assert!(sharing < 0.85 * lambertian, "spatial {sharing} vs Lambertian {lambertian}");
+    assert!(sharing < 0.075, "spatial {sharing}: measured 0.0600");
+}
