@@ -78,7 +78,7 @@ pub struct Evaluator {
     /// Metric (f64) and shift (centroid of the scaled centres): `s = q·m − shift`.
     metric: Vec<f64>,
     shift: Vec<f64>,
-    /// Packed centres: per centre `dim` scaled, shifted coordinates then `channels` weights.
+    /// Packed centres: per centre `dim` scaled, shifted coordinates then `channels` weights λ/2.
     packed: Vec<f32>,
     poly: Vec<f64>,
 }
@@ -101,7 +101,8 @@ impl Evaluator {
         let mut packed = Vec::with_capacity(n * (d + ch));
         for (x, lam) in interp.centres().chunks_exact(d).zip(interp.lambda().chunks_exact(ch)) {
             packed.extend((0..d).map(|j| (x[j] * metric[j] - shift[j]) as f32));
-            packed.extend(lam.iter().map(|&l| l as f32));
+            // Halved (exactly) so that the SIMD kernels can skip the ½ of their Newton step.
+            packed.extend(lam.iter().map(|&l| (0.5 * l) as f32));
         }
         Self { dim: d, channels: ch, metric, shift, packed, poly: interp.poly().to_vec() }
     }

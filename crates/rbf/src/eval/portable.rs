@@ -53,9 +53,10 @@ fn kernel<const D: usize, const C: usize>(q: &[f32], block: &[f32], acc: &mut [f
             }
         }
     }
+    // The packed weights are λ/2 (see mod.rs): double the block sum (exact).
     for c in 0..C {
         for lane in 0..GROUP {
-            acc[c * GROUP + lane] += sum[c][lane] as f64;
+            acc[c * GROUP + lane] += 2.0 * sum[c][lane] as f64;
         }
     }
 }
@@ -73,6 +74,6 @@ fn dynamic(dim: usize, channels: usize, q: &[f32], block: &[f32], acc: &mut [f64
         }
     }
     for (a, s) in acc.iter_mut().zip(&sum) {
-        *a += *s as f64;
+        *a += 2.0 * *s as f64;
     }
 }

@@ -1,7 +1,8 @@
 //! Hand-written x86-64 kernels: AVX-512F (`rsqrt14` + one Newton step) and AVX2 + FMA (`rsqrt` +
 //! one Newton step). 32 queries sit in SIMD lanes (2 × 16 or 4 × 8); each centre is a handful of
-//! broadcasts. The squared distance is clamped to 1e-30 before the reciprocal square root, so a
-//! query exactly on a centre gives `r ≈ 1e-15`, never NaN.
+//! broadcasts. The squared distance starts at 1e-30 (a free clamp), so a query exactly on a centre
+//! gives `r ≈ 1e-15`, never NaN. The kernels compute `2r` (the Newton step without its ½) against
+//! the packed `λ/2`, saving one multiply per pair; halving is exact in binary floating point.
 //!
 //! Safety: the public functions are only called after `SimdPath::resolve` checked the CPU features
 //! with `is_x86_feature_detected!`; the slices have the lengths the portable kernel documents.
@@ -55,10 +56,10 @@ unsafe fn kernel_avx512<const D: usize, const C: usize>(q: &[f32], block: &[f32]
     }
     let mut sum = [[_mm512_setzero_ps(); V]; C];
     let tiny = _mm512_set1_ps(1e-30);
-    let three_halves = _mm512_set1_ps(1.5);
-    let half = _mm512_set1_ps(0.5);
+    let three = _mm512_set1_ps(3.0);
     for centre in block.chunks_exact(D + C) {
-        let mut r2 = [_mm512_setzero_ps(); V];
+        // Starting the sum at 1e-30 clamps r² away from 0 at no cost.
+        let mut r2 = [tiny; V];
         for j in 0..D {
             let x = _mm512_set1_ps(centre[j]);
             for g in 0..V {
@@ -67,11 +68,11 @@ unsafe fn kernel_avx512<const D: usize, const C: usize>(q: &[f32], block: &[f32]
             }
         }
         for g in 0..V {
-            let x = _mm512_max_ps(r2[g], tiny);
+            let x = r2[g];
             let y = _mm512_rsqrt14_ps(x);
-            // r = x·y·(3/2 − x·y²/2): one Newton step on y ≈ 1/√x, times x.
+            // 2r = x·y·(3 − x·y²): one Newton step on y ≈ 1/√x, times x; the packed λ are halved.
             let xy = _mm512_mul_ps(x, y);
-            let corr = _mm512_fnmadd_ps(_mm512_mul_ps(xy, half), y, three_halves);
+            let corr = _mm512_fnmadd_ps(xy, y, three);
             let r = _mm512_mul_ps(xy, corr);
             for c in 0..C {
                 sum[c][g] = _mm512_fmadd_ps(_mm512_set1_ps(centre[D + c]), r, sum[c][g]);
@@ -99,21 +100,20 @@ unsafe fn kernel_avx2<const D: usize, const C: usize>(q: &[f32], block: &[f32], 
     const V: usize = GROUP / 8;
     let mut sum = [[_mm256_setzero_ps(); V]; C];
     let tiny = _mm256_set1_ps(1e-30);
-    let three_halves = _mm256_set1_ps(1.5);
-    let half = _mm256_set1_ps(0.5);
+    let three = _mm256_set1_ps(3.0);
     for centre in block.chunks_exact(D + C) {
         for g in 0..V {
-            let mut r2 = _mm256_setzero_ps();
+            let mut r2 = tiny;
             for j in 0..D {
                 // SAFETY: q holds D × GROUP floats (asserted by the caller).
                 let qj = unsafe { _mm256_loadu_ps(q.as_ptr().add(j * GROUP + g * 8)) };
                 let t = _mm256_sub_ps(qj, _mm256_set1_ps(centre[j]));
                 r2 = _mm256_fmadd_ps(t, t, r2);
             }
-            let x = _mm256_max_ps(r2, tiny);
+            let x = r2;
             let y = _mm256_rsqrt_ps(x);
             let xy = _mm256_mul_ps(x, y);
-            let corr = _mm256_fnmadd_ps(_mm256_mul_ps(xy, half), y, three_halves);
+            let corr = _mm256_fnmadd_ps(xy, y, three);
             let r = _mm256_mul_ps(xy, corr);
             for c in 0..C {
                 sum[c][g] = _mm256_fmadd_ps(_mm256_set1_ps(centre[D + c]), r, sum[c][g]);
