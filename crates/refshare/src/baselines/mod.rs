@@ -43,6 +43,11 @@ use refshare_core::{Error, Result};
 
 pub use files::from_file;
 
+/// Samples the Lafortune fit uses at most (a seeded subset; the cost is still reported on all):
+/// with `N` lobes each LM iteration costs `~(2N + 1)·N` lobe evaluations per sample, so the
+/// 50 000 of the other families made 6–10 lobes take minutes at PROTOCOL.md's S1 size.
+pub const LAFORTUNE_FIT_SAMPLES: usize = 15_000;
+
 /// A fitted baseline and what its fit reports.
 pub struct BaselineFit {
     /// The model, ready to render, evaluate or save.
@@ -78,6 +83,7 @@ pub fn fit(
             if settings.per_point {
                 return Err(Error::invalid("--per-point", "Lafortune is fitted homogeneous only"));
             }
+            let opts = ParametricOptions { max_fit_samples: LAFORTUNE_FIT_SAMPLES, ..opts };
             parametric(LafortuneFamily::new(settings.lobes)?, samples, false, &opts)?
         }
         ModelKind::NoSharing => {
