@@ -51,7 +51,20 @@ fn fails_with(args: &[&str], expect: &[&str]) -> String {
     for e in expect {
         assert!(lines[0].contains(e), "refshare {args:?}: message lacks {e:?}:\n{err}");
     }
+    record_for_docs(args[0], lines[0]);
     lines[0].to_string()
+}
+
+/// With `REFSHARE_ERRORS_TABLE=FILE`, append `case <TAB> command <TAB> message` to FILE: the raw
+/// material of the table in docs/errors.md (scratch paths shortened to `…/`).
+fn record_for_docs(command: &str, message: &str) {
+    let Ok(file) = std::env::var("REFSHARE_ERRORS_TABLE") else { return };
+    let case = std::thread::current().name().unwrap_or("?").to_string();
+    let scratch = std::env::temp_dir().join(format!("refshare-bad-{}-", std::process::id()));
+    let message = message.replace(scratch.to_str().unwrap(), "…/");
+    let line = format!("{case}\t{command}\t{message}\n");
+    let mut f = std::fs::OpenOptions::new().create(true).append(true).open(file).unwrap();
+    std::io::Write::write_all(&mut f, line.as_bytes()).unwrap();
 }
 
 /// A fresh folder for one case.
@@ -614,4 +627,89 @@ fn diligent_empty_filenames() {
     let (dir, cap) = diligent_copy("dl-empty-names");
     std::fs::write(cap.join("filenames.txt"), b"\n\n").unwrap();
     diligent_fit_fails(&dir, &cap, &["filenames.txt", "lists no images"]);
+}
+
+// ---------------------------------------------------------------- nothing lost (issue 7, item 3)
+
+/// Names in `dir` that look like a writer's temporary file (`*.tmp-<pid>`).
+fn temporaries(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect()
+}
+
+#[test]
+fn fit_refuses_to_replace_a_model_without_force() {
+    let dir = scratch("keep-model");
+    let out = dir.join("m.rsm");
+    std::fs::write(&out, b"precious").unwrap();
+    let cap = fixture().capture.clone();
+    let args = ["fit", "--capture", s(&cap), "--model", "lambertian", "--out", s(&out)];
+    fails_with(&args, &["--out", "m.rsm", "already exists", "--force"]);
+    assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+    // With --force the file is replaced whole, and no temporary file is left beside it.
+    ok(&["fit", "--capture", s(&cap), "--model", "lambertian", "--out", s(&out), "--force"]);
+    ModelFile::load(&out).expect("the replaced model loads");
+    assert!(temporaries(&dir).is_empty(), "left {:?}", temporaries(&dir));
+}
+
+#[test]
+fn render_refuses_to_replace_either_image_without_force() {
+    let dir = scratch("keep-render");
+    std::fs::write(dir.join("r.png"), b"precious").unwrap();
+    let (model, cap) = (&fixture().model, &fixture().capture);
+    let out = dir.join("r.exr");
+    fails_with(
+        &["render", "--model", s(model), "--capture", s(cap), "--out", s(&out)],
+        &["--out", "r.png", "already exists", "--force"],
+    );
+    assert!(!out.exists(), "render wrote the EXR though it refused the PNG");
+    assert_eq!(std::fs::read(dir.join("r.png")).unwrap(), b"precious");
+}
+
+#[test]
+fn synth_refuses_a_non_empty_folder_without_force() {
+    let dir = scratch("keep-synth");
+    std::fs::write(dir.join("notes.txt"), b"precious").unwrap();
+    fails_with(
+        &["synth", "--scene", "s2", "--size", "8", "--out", s(&dir)],
+        &["refshare-bad-", "not empty", "--force"],
+    );
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+}
+
+#[test]
+fn output_folder_must_exist() {
+    let dir = scratch("no-out-folder");
+    let out = dir.join("missing").join("m.rsm");
+    let cap = fixture().capture.clone();
+    fails_with(
+        &["fit", "--capture", s(&cap), "--model", "lambertian", "--out", s(&out)],
+        &["--out", "missing", "does not exist"],
+    );
+}
+
+#[test]
+fn killed_fit_leaves_no_model_file() {
+    // A fit stopped half-way (Ctrl-C, out of time, the machine going down) must leave nothing
+    // where the model should be: the file appears only by the final rename.
+    let dir = scratch("killed-fit");
+    let cap = dir.join("s2");
+    ok(&["synth", "--scene", "s2", "--size", "48", "--lights", "8", "--test-lights", "1", "--out", s(&cap)]);
+    let out = dir.join("m.rsm");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_refshare"))
+        .args(["fit", "--capture", s(&cap), "--model", "spatial", "--centres", "4000", "--out", s(&out)])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let finished_early = child.try_wait().unwrap().is_some();
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(!finished_early, "the fit finished in 0.4 s: make it larger so that it can be interrupted");
+    assert!(!out.exists(), "an interrupted fit left {}", out.display());
+    assert!(temporaries(&dir).is_empty(), "left {:?}", temporaries(&dir));
 }
