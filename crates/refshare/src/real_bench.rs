@@ -186,6 +186,50 @@ pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErO
     Ok(result)
 }
 
+/// The methods drawn in the error-map figures (all of them are in the table; the figure keeps
+/// one of each family so that the PNG stays small).
+const IN_FIGURE: [&str; 7] = [
+    "sharing: spatial",
+    "sharing: homogeneous",
+    "sharing: albedo",
+    "lambertian (per point)",
+    "ward",
+    "lafortune (3 lobes)",
+    "no sharing",
+];
+
+/// The `k` whose error maps are copied into docs/figures (one figure keeps the repository small).
+pub const FIGURE_K: usize = 5;
+
+/// Why the table looks as it does: the investigation behind it (numbers from
+/// `tests/real_ball_measure.rs`, k = 5, seed 0), appended to the generated section.
+pub const NOTES: &str = "\
+**Where the error is, and why Lafortune wins on the ball.** The ball is one glossy material with a
+small, sharp highlight. `cargo test --release -p refshare --test real_ball_measure -- --ignored
+--nocapture` splits the k = 5 test error into the highlight zone (θh < 10°: 19 506 counted test
+pixels, 2.9 % of them) and the rest. The zone carries 76–82 % of the squared error of every method.
+Outside it reflectance sharing is best (relative RMS: spatial 0.0377, homogeneous 0.0381,
+Lafortune 0.0394, Ward 0.0542); inside it Lafortune's analytic lobe is best (0.2114 vs 0.2417
+spatial, 0.2280 homogeneous). The highlight's peak is clipped in the photographs (saturated
+samples are excluded from every fit), and with 3–10 lights the input half-angles near the peak are
+few, so the RBF must bridge the peak from its shoulders, where a cosine lobe extrapolates it; the
+error over the whole set follows the highlight zone. Ward and Cook–Torrance lose both inside and
+outside. So the goal \"sharing beats every baseline at k = 5 and 10\" holds against Lambertian,
+Ward, Cook–Torrance and no sharing, and over the 97 % of the pixels outside the highlight zone, but
+**not** against homogeneous Lafortune over the whole set. The geometry is not the cause: the
+brightest pixel of each image lies within one pixel of where n = h predicts it (checked on 7 images).
+
+Other findings: the per-point Ward and Cook–Torrance fits match the homogeneous ones at k = 3 and 5
+(identical errors: the per-point fit seems to fall back to the shared parameters) and diverge at
+k = 10 (errors of 10^16–10^17: a bug in the per-point baselines, reported, not fixed here). The
+dichromatic model loses to the plain spatial one: the ball's diffuse colour is close to the light's
+after dividing by the light intensity, so colour-space separation has little to work with. At k = 3
+leave-one-out fits from 2 images and its error (0.56) mostly measures extrapolation; the choice it
+makes is still the smoothing that also helps at k = 5. The low-outlier rejection never won the
+validation on the ball (it is convex: no cast shadows), so it is off there; it stays available for
+captures with cast shadows.
+";
+
 fn write_error_maps(
     capture: &Capture,
     test: usize,
@@ -198,6 +242,7 @@ fn write_error_maps(
     let rows: Vec<Comparison<'_>> = methods
         .iter()
         .zip(predictions)
+        .filter(|(m, _)| IN_FIGURE.contains(&m.label))
         .map(|(m, p)| Comparison { label: m.label.to_string(), truth, predicted: p, valid: Some(&valid) })
         .collect();
     let caption = format!("test image {}; saturated pixels black", capture.images[test].name);
@@ -322,14 +367,20 @@ pub fn markdown(r: &ErOutput, command: &str, figures: &str) -> String {
             );
         }
         if let Some(first) = rows.first() {
+            let maps = if *k == FIGURE_K {
+                format!("Error maps: ![ER k = {k}]({figures}/er-k{k}-errors.png)")
+            } else {
+                format!("Error maps: `ER/k{k}-errors.png` in the output folder")
+            };
             let _ = writeln!(
                 s,
                 "\n{} test pixels counted, {} left out as saturated in their test image (** = beats every \
-                 baseline). Error maps: [{figures}/er-k{k}-errors.png]({figures}/er-k{k}-errors.png).\n",
+                 baseline). {maps}.\n",
                 first.eval.pixels, first.eval.saturated
             );
         }
     }
+    s.push_str(NOTES);
     s
 }
 
@@ -367,7 +418,7 @@ pub fn replace_section(text: &str, section: &str) -> String {
 pub fn write_results(r: &ErOutput, out: &Path, file: &Path, command: &str) -> Result<()> {
     let figures = file.parent().unwrap_or(Path::new(".")).join("figures");
     std::fs::create_dir_all(&figures).map_err(|e| Error::io(&figures, e))?;
-    for (k, _) in &r.inputs {
+    for (k, _) in r.inputs.iter().filter(|(k, _)| *k == FIGURE_K) {
         let from = out.join("ER").join(format!("k{k}-errors.png"));
         let to = figures.join(format!("er-k{k}-errors.png"));
         std::fs::copy(&from, &to).map_err(|e| Error::io(&from, e))?;
