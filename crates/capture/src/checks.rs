@@ -11,7 +11,7 @@
 //!
 //! Each error names the image's file and the problem.
 
-use crate::types::Capture;
+use crate::types::{Capture, LightKind};
 use refshare_core::{Error, Result, Vec3};
 use std::path::PathBuf;
 
@@ -54,11 +54,20 @@ pub fn check_images_usable(capture: &Capture) -> Result<()> {
             return Err(Error::format(
                 image_path(capture, index),
                 format!(
-                    "light {:?} is below the horizon of every normal inside the mask (n·l ≤ 0 everywhere)",
-                    im.light.kind
+                    "{} is below the horizon of every normal inside the mask (n·l ≤ 0 everywhere)",
+                    describe_light(&im.light.kind)
                 ),
             ));
         }
     }
     Ok(())
+}
+
+/// `directional light towards (0, 0, -1)` / `point light at (1, 2, 3)`, for messages.
+fn describe_light(kind: &LightKind) -> String {
+    let v = |v: Vec3| format!("({}, {}, {})", v.x, v.y, v.z);
+    match *kind {
+        LightKind::Directional { direction } => format!("directional light towards {}", v(direction)),
+        LightKind::Point { position } => format!("point light at {}", v(position)),
+    }
 }

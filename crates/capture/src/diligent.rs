@@ -75,8 +75,12 @@ pub fn read_normal_mat(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>)> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mat = matfile::MatFile::parse(std::io::BufReader::new(file))
         .map_err(|e| Error::format(path, format!("not a readable MATLAB v5 file: {e}")))?;
-    let array =
-        mat.find_by_name("Normal_gt").ok_or_else(|| Error::format(path, "no variable named Normal_gt"))?;
+    let array = mat.find_by_name("Normal_gt").ok_or_else(|| {
+        Error::format(
+            path,
+            "no variable named Normal_gt (is the file truncated, or the variable saved under another name?)",
+        )
+    })?;
     let size = array.size();
     if size.len() != 3 || size[2] != 3 {
         return Err(Error::format(path, format!("Normal_gt has size {size:?}, expected [rows, cols, 3]")));

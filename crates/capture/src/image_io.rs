@@ -81,6 +81,10 @@ pub fn linear_to_srgb(c: f32) -> f32 {
 
 fn decode(path: &Path) -> Result<DynamicImage> {
     let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
+    // Said plainly: the decoders' own words for an empty file ("reference to missing bytes") hide it.
+    if std::fs::metadata(path).is_ok_and(|m| m.len() == 0) {
+        return Err(Error::format(path, "the image file is empty (0 bytes)"));
+    }
     let reader = reader.with_guessed_format().map_err(|e| Error::io(path, e))?;
     reader.decode().map_err(|e| match e {
         image::ImageError::IoError(io) => Error::io(path, io),

@@ -207,7 +207,7 @@ fn missing_image_file() {
 fn empty_image_file() {
     let (dir, cap) = capture_copy("empty-image");
     std::fs::write(cap.join("input-02.exr"), b"").unwrap();
-    fit_fails(&dir, &cap, &["input-02.exr"]);
+    fit_fails(&dir, &cap, &["input-02.exr", "empty (0 bytes)"]);
 }
 
 #[test]
@@ -343,7 +343,7 @@ fn zero_light_direction() {
 fn light_below_the_horizon() {
     let (dir, cap) = capture_copy("light-below");
     edit_manifest(&cap, |m| m["images"][3]["light"]["direction"] = serde_json::json!([0.0, 0.0, -1.0]));
-    fit_fails(&dir, &cap, &["input-03.exr", "below the horizon"]);
+    fit_fails(&dir, &cap, &["input-03.exr", "directional light towards (0, 0, -1) is below the horizon"]);
 }
 
 #[test]
@@ -565,7 +565,7 @@ fn diligent_truncated_normal_mat() {
     let (dir, cap) = diligent_copy("dl-mat");
     let bytes = std::fs::read(cap.join("Normal_gt.mat")).unwrap();
     std::fs::write(cap.join("Normal_gt.mat"), &bytes[..bytes.len() / 3]).unwrap();
-    diligent_fit_fails(&dir, &cap, &["Normal_gt.mat"]);
+    diligent_fit_fails(&dir, &cap, &["Normal_gt.mat", "truncated"]);
 }
 
 #[test]
