@@ -31,6 +31,9 @@ pub struct Args {
     /// ER only: the DiLiGenT ball directory.
     #[arg(long, default_value = "../shared/data/diligent-ball")]
     pub data: PathBuf,
+    /// Run nothing: only rewrite --write-results from the CSVs already in --out (E2-E7).
+    #[arg(long = "report-only", requires = "write_results")]
+    pub report_only: bool,
 }
 
 /// Run `refshare experiment`.
@@ -47,7 +50,7 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| format!("--out: cannot create {}", args.out.display()))?;
     let opts = ExperimentOptions { quick: args.quick, seed: args.seed };
     let start = Instant::now();
-    for id in ids {
+    for id in ids.into_iter().filter(|_| !args.report_only) {
         let bar = util::progress_bar(1, id.name());
         let mut on = |p: &experiments::Progress| {
             bar.set_length(p.total as u64);
@@ -71,14 +74,14 @@ pub fn run(args: Args) -> Result<()> {
     println!("done in {:.1} s", start.elapsed().as_secs_f64());
     if let Some(file) = &args.write_results {
         let command = format!(
-            "refshare experiment {} --out {}{} --seed {} --write-results {}",
+            "cargo run --release -p refshare-cli -- experiment {} --out {}{} --seed {} --write-results {}",
             args.id,
             args.out.display(),
             if args.quick { " --quick" } else { "" },
             args.seed,
             file.display()
         );
-        results::write_results(&args.out, file, &command, opts.quick, start.elapsed().as_secs_f64())?;
+        results::write_results(&args.out, file, &command, opts.quick)?;
         println!("wrote the `## Paper experiments` section of {}", file.display());
     }
     Ok(())

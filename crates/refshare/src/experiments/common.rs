@@ -2,6 +2,8 @@
 //! held-out images, and draw the plot and the image strip.
 
 use super::table::Table;
+use crate::baselines::lafortune::LafortuneFamily;
+use crate::baselines::parametric::{Homogeneous, ParametricOptions};
 use crate::eval::{self, EvalReport};
 use crate::figures::{colormap, GridRow, LinePlot, PictureGrid};
 use crate::registry::{self, FitReport, FitSettings, ModelKind};
@@ -57,9 +59,29 @@ pub fn score(model: &dyn Reflectance, scene: &Scene, fit_seconds: f64) -> Result
     Ok(Scored { report, predicted, fit_seconds })
 }
 
+/// Samples a homogeneous Lafortune fit uses (a seeded subset; its cost is still reported on all),
+/// full and `--quick`. The baselines' default (50 000) makes one 6-lobe fit at S1's 12 inputs
+/// take minutes on this 2-core machine, and the experiments need 22 of them; a 6-lobe model has
+/// 27 parameters, well determined by a few thousand samples spread over the sphere.
+pub const LAFORTUNE_FIT_SAMPLES: [usize; 2] = [5_000, 2_000];
+
 /// Fit `settings` to already extracted samples of `scene` and score the model on its tests.
-pub fn fit_and_score(scene: &Scene, samples: &SampleSet, settings: &FitSettings) -> Result<Scored> {
+pub fn fit_and_score(
+    scene: &Scene,
+    samples: &SampleSet,
+    settings: &FitSettings,
+    quick: bool,
+) -> Result<Scored> {
     let start = Instant::now();
+    if settings.kind == ModelKind::Lafortune {
+        let opts = ParametricOptions {
+            seed: settings.seed,
+            max_fit_samples: LAFORTUNE_FIT_SAMPLES[quick as usize],
+            ..ParametricOptions::default()
+        };
+        let (model, _) = Homogeneous::fit(LafortuneFamily::new(settings.lobes)?, samples, &opts)?;
+        return score(&model, scene, start.elapsed().as_secs_f64());
+    }
     let mut report = FitReport::default();
     let model = registry::fit_samples(
         samples,
@@ -153,7 +175,16 @@ pub fn plot_table(table: &Table, title: &str, x_label: &str, flat: &[&str], path
         table.rows.iter().filter(|r| !flat.contains(&r.method.as_str())).map(|r| r.x).collect();
     let (x0, x1) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let mut plot = LinePlot::new(title, x_label, "relative RMS error");
-    plot.y_from_zero = true;
+    // A baseline that blows up (e.g. Lafortune extrapolating from 2 inputs) would flatten every
+    // other curve on a linear axis: switch to log10 when the errors span more than 20x.
+    let (lo, hi) = table
+        .rows
+        .iter()
+        .map(|r| r.relative_rms)
+        .filter(|e| e.is_finite() && *e > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(a, b), e| (a.min(e), b.max(e)));
+    plot.log_y = hi > 20.0 * lo;
+    plot.y_from_zero = !plot.log_y;
     for m in table.methods() {
         let pts = table.series(&m);
         let pts = if flat.contains(&m.as_str()) && x0.is_finite() {

@@ -188,5 +188,8 @@ pub fn run(
         ExperimentId::E7 => s2::e7(opts, &plot, &strip, on)?,
     };
     table.save(&csv)?;
-    Ok(ExperimentOutput { id, table, csv, plot, strip, seconds: start.elapsed().as_secs_f64() })
+    let seconds = start.elapsed().as_secs_f64();
+    let timing = sub.join("seconds.txt");
+    std::fs::write(&timing, format!("{seconds:.1}\n")).map_err(|e| Error::io(&timing, e))?;
+    Ok(ExperimentOutput { id, table, csv, plot, strip, seconds })
 }

@@ -37,7 +37,7 @@ pub(crate) fn e2_sweep(opts: &ExperimentOptions) -> (Vec<usize>, Vec<usize>) {
     if opts.quick {
         (vec![50, 100, 200, 400], vec![1, 2, 3])
     } else {
-        (vec![50, 100, 200, 300, 500, 750, 1000, 1500, 2000], (1..=10).collect())
+        (vec![50, 100, 200, 300, 500, 750, 1000, 1500, 2000], vec![1, 2, 3, 4, 6, 8, 10])
     }
 }
 
@@ -88,7 +88,7 @@ pub(crate) fn e2(opts: &ExperimentOptions, plot: &Path, strip: &Path, on: OnProg
         steps.start(format!("lafortune, {n} lobes"));
         let mut s = settings(ModelKind::Lafortune, opts.seed);
         s.lobes = n;
-        let scored = fit_and_score(&scene, &samples, &s)?;
+        let scored = fit_and_score(&scene, &samples, &s, opts.quick)?;
         table.push(
             &lafortune_name(n),
             n as f64,
@@ -167,7 +167,7 @@ fn vs_inputs(
             let mut s = settings(*kind, opts.seed);
             s.centres = rbf_centres(opts);
             s.lobes = LAFORTUNE_LOBES;
-            let r = fit_and_score(&scene, &samples, &s)?;
+            let r = fit_and_score(&scene, &samples, &s, opts.quick)?;
             table.push(name, n as f64, r.report.relative_rms, r.report.psnr, r.fit_seconds);
             scored.push(r);
             steps.finish();

@@ -117,7 +117,7 @@ pub(crate) fn e6(opts: &ExperimentOptions, plot: &Path, strip: &Path, on: OnProg
         let samples = scene.samples()?;
         let mut s = settings(kind, opts.seed);
         s.centres = sharing_centres(opts);
-        let scored = fit_and_score(&scene, &samples, &s)?;
+        let scored = fit_and_score(&scene, &samples, &s, opts.quick)?;
         table.push(method, n as f64, scored.report.relative_rms, scored.report.psnr, scored.fit_seconds);
         shown.push((format!("{method} {n}"), scored.predicted));
         reference.get_or_insert(scene);

@@ -64,7 +64,7 @@ impl Table {
     pub fn to_csv(&self) -> String {
         let mut s = format!("method,{},relative_rms,psnr_db,fit_seconds\n", self.x_name);
         for r in &self.rows {
-            s.push_str(&format!("{},{},{},{},{:.3}\n", r.method, r.x, r.relative_rms, r.psnr, r.fit_seconds));
+            s.push_str(&format!("{},{},{},{},{}\n", r.method, r.x, r.relative_rms, r.psnr, r.fit_seconds));
         }
         s
     }
