@@ -15,9 +15,14 @@ use std::sync::OnceLock;
 const SIZE: usize = 16;
 
 fn refshare(args: &[&str]) -> Output {
+    refshare_env(args, &[])
+}
+
+fn refshare_env(args: &[&str], env: &[(&str, &str)]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_refshare"))
         .args(args)
         .env("RAYON_NUM_THREADS", "1")
+        .envs(env.iter().copied())
         .output()
         .expect("the refshare binary runs")
 }
@@ -41,7 +46,12 @@ fn ok(args: &[&str]) -> String {
 /// `error: …` that contains every one of `expect` (the file or flag, and words of the problem).
 /// Returns the message.
 fn fails_with(args: &[&str], expect: &[&str]) -> String {
-    let out = refshare(args);
+    fails_with_env(args, &[], expect)
+}
+
+/// [`fails_with`] with extra environment variables.
+fn fails_with_env(args: &[&str], env: &[(&str, &str)], expect: &[&str]) -> String {
+    let out = refshare_env(args, env);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(!out.status.success(), "refshare {args:?} should have failed; stderr:\n{err}");
     assert!(!err.contains("panicked"), "refshare {args:?} panicked:\n{err}");
@@ -712,4 +722,26 @@ fn killed_fit_leaves_no_model_file() {
     assert!(!finished_early, "the fit finished in 0.4 s: make it larger so that it can be interrupted");
     assert!(!out.exists(), "an interrupted fit left {}", out.display());
     assert!(temporaries(&dir).is_empty(), "left {:?}", temporaries(&dir));
+}
+
+// ---------------------------------------------------------------- limits (issue 7, item 5)
+
+#[test]
+fn fit_too_large_for_memory_is_refused_naming_centres() {
+    // REFSHARE_MAX_MEMORY stands in for a small machine: 1 MiB cannot hold the dense system of
+    // the fixture's ~600 samples as centres (26 bytes per centre², ~9 MB).
+    let dir = scratch("memory");
+    let out = dir.join("m.rsm");
+    let cap = fixture().capture.clone();
+    let args = ["fit", "--capture", s(&cap), "--model", "spatial", "--centres", "5000", "--out", s(&out)];
+    fails_with_env(
+        &args,
+        &[("REFSHARE_MAX_MEMORY", "1M")],
+        &["--centres", "need about", "1.0 MiB of memory available", "lower --centres to at most"],
+    );
+    assert!(!out.exists());
+    fails_with_env(&args, &[("REFSHARE_MAX_MEMORY", "lots")], &["REFSHARE_MAX_MEMORY", "\"lots\""]);
+    // The same fit within its means runs, and its report gives the memory estimate.
+    let report = ok(&["fit", "--capture", s(&cap), "--model", "spatial", "--centres", "30", "--out", s(&out)]);
+    assert!(report.contains("memory estimate"), "{report}");
 }

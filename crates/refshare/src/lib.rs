@@ -9,6 +9,7 @@
 //! - [`baselines`]: Lambertian, parametric (Ward, Cook–Torrance, Lafortune) and no-sharing fits.
 //! - [`registry`]: every model kind by name, `fit`, `load_model`, `save_model`.
 //! - [`model_file`]: the versioned, Python-readable model file.
+//! - [`limits`]: memory estimate of a fit, and the refusal of one that cannot fit in memory.
 //! - [`eval`]: error metrics (relative RMS radiance error, PSNR) and error maps.
 //! - [`figures`]: picture grids, error maps and line plots as PNG, with an embedded font.
 
@@ -16,6 +17,7 @@ pub mod baselines;
 pub mod eval;
 pub mod experiments;
 pub mod figures;
+pub mod limits;
 pub mod model_file;
 pub mod real_bench;
 pub mod registry;

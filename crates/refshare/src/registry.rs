@@ -290,6 +290,9 @@ pub fn fit_samples(
     report: &mut FitReport,
     progress: &mut dyn FnMut(&FitProgress),
 ) -> Result<Box<dyn SavedModel>> {
+    // Refuse, naming --centres, a dense solve that cannot fit in the free memory (issue 7).
+    let dense_centres = if settings.kind.is_sharing() { settings.centres } else { 0 };
+    crate::limits::check_fit_memory_now(dense_centres, samples.len())?;
     let rbf = settings.rbf();
     let mut on_round = |part: &str, r: &GreedyRound| {
         progress(&FitProgress::Round {
