@@ -742,6 +742,7 @@ fn fit_too_large_for_memory_is_refused_naming_centres() {
     assert!(!out.exists());
     fails_with_env(&args, &[("REFSHARE_MAX_MEMORY", "lots")], &["REFSHARE_MAX_MEMORY", "\"lots\""]);
     // The same fit within its means runs, and its report gives the memory estimate.
-    let report = ok(&["fit", "--capture", s(&cap), "--model", "spatial", "--centres", "30", "--out", s(&out)]);
+    let report =
+        ok(&["fit", "--capture", s(&cap), "--model", "spatial", "--centres", "30", "--out", s(&out)]);
     assert!(report.contains("memory estimate"), "{report}");
 }
