@@ -415,6 +415,20 @@ fn too_few_samples_for_the_model() {
     assert!(!out.exists());
 }
 
+#[test]
+fn one_input_image_for_an_angular_model() {
+    // One directional light and a fixed camera: every sample has the same θd, so the 5-D samples
+    // lie in a hyperplane. The message must say what to change.
+    let dir = scratch("one-input");
+    let out = dir.join("m.rsm");
+    let cap = fixture().capture.clone();
+    fails_with(
+        &["fit", "--capture", s(&cap), "--inputs", "input-00.exr", "--model", "spatial", "--out", s(&out)],
+        &["spatial", "hyperplane", "use more input images (--inputs, --k) or --model single-image"],
+    );
+    assert!(!out.exists());
+}
+
 // ---------------------------------------------------------------- model files
 
 fn model_case(case: &str, bytes: &[u8]) -> (PathBuf, PathBuf) {

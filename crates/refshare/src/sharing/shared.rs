@@ -249,8 +249,21 @@ impl RbfPart {
             smoothing: settings.smoothing,
             ..GreedyOptions::default()
         };
-        let fit = fit_greedy(&points, dim, values, channels, weights, &metric, &options, on_round)
-            .map_err(|e| Error::numerical(what, e.to_string()))?;
+        let fit = fit_greedy(&points, dim, values, channels, weights, &metric, &options, on_round).map_err(
+            |e| match e {
+                // Say what a user can change: under one directional light and a fixed camera every
+                // sample has the same θd, so the samples span one dimension less than the domain.
+                refshare_rbf::RbfError::Hyperplane { .. } => Error::numerical(
+                    what,
+                    format!(
+                        "{e}: the samples do not vary in every coordinate (one light direction gives \
+                         every sample the same θd); use more input images (--inputs, --k) or \
+                         --model single-image"
+                    ),
+                ),
+                other => Error::numerical(what, other.to_string()),
+            },
+        )?;
         Ok((RbfPart::new(domain, fit.interpolant), fit.rounds))
     }
 
