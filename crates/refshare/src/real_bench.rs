@@ -40,6 +40,9 @@ pub struct ErOptions {
     pub smoothings: Vec<f64>,
     /// Outlier-threshold candidates for the validation (`None` = off).
     pub outlier_ks: Vec<Option<f32>>,
+    /// Larger centre budgets tried by the validation after smoothing and outliers (`centres` is
+    /// the first candidate).
+    pub more_centres: Vec<usize>,
 }
 
 impl ErOptions {
@@ -52,6 +55,7 @@ impl ErOptions {
             centres: crate::sharing::DEFAULT_CENTRES,
             smoothings: vec![0.0, 0.003, 0.01, 0.03],
             outlier_ks: vec![None, Some(3.0)],
+            more_centres: vec![3000],
         }
     }
 }
@@ -101,6 +105,19 @@ pub struct ErRow {
     pub centres: usize,
 }
 
+/// What the leave-one-out validation chose for one `k`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Validation {
+    /// Number of inputs.
+    pub k: usize,
+    /// Chosen sampling, outlier threshold and smoothing.
+    pub photo: PhotoSettings,
+    /// Chosen centre budget of the sharing models.
+    pub centres: usize,
+    /// Every candidate tried, in order.
+    pub tried: Vec<Candidate>,
+}
+
 /// What ER measured.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ErOutput {
@@ -108,8 +125,8 @@ pub struct ErOutput {
     pub levels: LevelReport,
     /// Per `k`: the input image names.
     pub inputs: Vec<(usize, Vec<String>)>,
-    /// Per `k`: the chosen photo settings and every candidate tried.
-    pub validation: Vec<(usize, PhotoSettings, Vec<Candidate>)>,
+    /// Per `k`: what the validation chose and every candidate tried.
+    pub validation: Vec<Validation>,
     /// Per `k`: the sample report of the fitting samples.
     pub samples: Vec<(usize, SampleReport)>,
     /// Every `(k, method)` row.
@@ -146,6 +163,11 @@ pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErO
             &opts.smoothings,
             &opts.outlier_ks,
         )?;
+        let (centres, tried) = choose_centres(&capture, &inputs, &methods[0].settings, &photo, tried, opts)?;
+        let methods: Vec<Method> = methods
+            .into_iter()
+            .map(|m| Method { settings: FitSettings { centres, ..m.settings }, ..m })
+            .collect();
         let set = robust::photo_samples(&capture, &inputs, &photo)?;
         result.samples.push((k, set.report));
         let mut predictions = Vec::new();
@@ -178,12 +200,37 @@ pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErO
                 centres: report.centres,
             });
         }
-        result.validation.push((k, photo, tried));
+        result.validation.push(Validation { k, photo, centres, tried });
         write_error_maps(&capture, tests[0], &methods, &predictions, &dir.join(format!("k{k}-errors.png")))?;
     }
     result.seconds = start.elapsed().as_secs_f64();
     write_csv(&result, &dir)?;
     Ok(result)
+}
+
+/// After the photo settings: keep `opts.centres` unless a budget of `opts.more_centres` gives a
+/// lower leave-one-out error (the candidates are appended to `tried`).
+fn choose_centres(
+    capture: &Capture,
+    inputs: &[usize],
+    settings: &FitSettings,
+    photo: &PhotoSettings,
+    mut tried: Vec<Candidate>,
+    opts: &ErOptions,
+) -> Result<(usize, Vec<Candidate>)> {
+    let chosen = |t: &[Candidate]| {
+        t.iter()
+            .filter(|c| c.photo == *photo)
+            .min_by(|a, b| a.held_back_rms.total_cmp(&b.held_back_rms))
+            .cloned()
+    };
+    for &c in &opts.more_centres {
+        let s = FitSettings { centres: c, ..settings.clone() };
+        let held_back_rms = robust::held_back_error(capture, inputs, &s, photo)?.relative_rms();
+        tried.push(Candidate { photo: photo.clone(), centres: c, held_back_rms });
+    }
+    let centres = chosen(&tried).map_or(opts.centres, |c| c.centres);
+    Ok((centres, tried))
 }
 
 /// The methods drawn in the error-map figures (all of them are in the table; the figure keeps
@@ -204,30 +251,39 @@ pub const FIGURE_K: usize = 5;
 /// Why the table looks as it does: the investigation behind it (numbers from
 /// `tests/real_ball_measure.rs`, k = 5, seed 0), appended to the generated section.
 pub const NOTES: &str = "\
-**Where the error is, and why Lafortune wins on the ball.** The ball is one glossy material with a
-small, sharp highlight. `cargo test --release -p refshare --test real_ball_measure -- --ignored
---nocapture` splits the k = 5 test error into the highlight zone (θh < 10°: 19 506 counted test
-pixels, 2.9 % of them) and the rest. The zone carries 76–82 % of the squared error of every method.
-Outside it reflectance sharing is best (relative RMS: spatial 0.0377, homogeneous 0.0381,
-Lafortune 0.0394, Ward 0.0542); inside it Lafortune's analytic lobe is best (0.2114 vs 0.2417
-spatial, 0.2280 homogeneous). The highlight's peak is clipped in the photographs (saturated
-samples are excluded from every fit), and with 3–10 lights the input half-angles near the peak are
-few, so the RBF must bridge the peak from its shoulders, where a cosine lobe extrapolates it; the
-error over the whole set follows the highlight zone. Ward and Cook–Torrance lose both inside and
-outside. So the goal \"sharing beats every baseline at k = 5 and 10\" holds against Lambertian,
-Ward, Cook–Torrance and no sharing, and over the 97 % of the pixels outside the highlight zone, but
-**not** against homogeneous Lafortune over the whole set. The geometry is not the cause: the
-brightest pixel of each image lies within one pixel of where n = h predicts it (checked on 7 images).
+**Reading the table (seed 0, code as committed at 22:05 on 2026-12-12).** Against the goal
+\"reflectance sharing beats every baseline at k = 5 and 10\": at k = 3 and k = 5 it does (k = 5:
+homogeneous 0.0798, spatial 0.0835; best baseline Lafortune 0.0858, then Ward and Cook–Torrance
+0.0906). At k = 10 spatial sharing (0.0765) and 3-lobe Lafortune (0.0766) tie: a 0.1 % margin is
+no win. With the pixels saturated in the test image included, the parametric lobes are better
+(k = 5: Lafortune 0.128, Ward 0.137 vs sharing 0.157–0.174): the clipped peak is unknown in every
+input too, a lobe extrapolates a peak, and the RBF, fitted to unsaturated samples only, flattens it.
 
-Other findings: the per-point Ward and Cook–Torrance fits match the homogeneous ones at k = 3 and 5
-(identical errors: the per-point fit seems to fall back to the shared parameters) and diverge at
-k = 10 (errors of 10^16–10^17: a bug in the per-point baselines, reported, not fixed here). The
-dichromatic model loses to the plain spatial one: the ball's diffuse colour is close to the light's
-after dividing by the light intensity, so colour-space separation has little to work with. At k = 3
-leave-one-out fits from 2 images and its error (0.56) mostly measures extrapolation; the choice it
-makes is still the smoothing that also helps at k = 5. The low-outlier rejection never won the
-validation on the ball (it is convex: no cast shadows), so it is off there; it stays available for
-captures with cast shadows.
+**Where the error is.** The ball is one glossy material with a small, sharp highlight.
+`cargo test --release -p refshare --test real_ball_measure -- --ignored --nocapture` splits the
+k = 5 test error into the highlight zone (θh < 10°: 19 506 counted test pixels, 2.9 %) and the
+rest: the zone carries 68–82 % of the squared error of every method. Outside it sharing is best
+(relative RMS: spatial 0.0377, homogeneous 0.0381, Lafortune 0.0394, Ward 0.0542); inside it the
+homogeneous RBF is best (0.2280; Ward 0.2391, spatial 0.2417, Lafortune 0.2476). With 3–10 lights
+few input half-angles fall near the peak, so every method bridges the peak from its shoulders;
+which one wins over the whole set is decided there. The geometry is not the cause: the brightest
+pixel of each image lies within one pixel of where n = h predicts it (checked on 7 images).
+
+**Sensitivity.** Lafortune depends on its optimizer: before the baselines began fitting Lafortune
+to a 15 000-sample seeded subset (commit 1149790), the same ER run gave Lafortune 0.0737 / 0.0759
+/ 0.0742 at k = 3 / 5 / 10 — better than every sharing variant at every k (then: spatial 0.0865 /
+0.0835 / 0.0819 with 1000 centres). The centre budget matters at k = 10 (145 000 samples):
+leave-one-out chose 3000 centres there (1000: spatial 0.0819 on the tests).
+
+**Other findings.** The per-point Ward and Cook–Torrance fits give exactly the homogeneous fits'
+errors at k = 3 and 5 (the per-point fit appears to keep the shared parameters) and diverge at
+k = 10 (relative errors of 10^16–10^17): a bug in the per-point baselines, reported, not fixed
+here. Homogeneous Ward and Cook–Torrance agree to four digits at every k, which also deserves a
+look. The dichromatic model loses to the plain spatial one: after dividing by the light intensity
+the ball's diffuse colour is near the light's, so colour-space separation has little to work with.
+At k = 3, leave-one-out fits from 2 images and its error (0.54–0.58) mostly measures
+extrapolation. Low-outlier rejection never won the validation on the ball (it is convex: no cast
+shadows), so it is off there; it stays available for captures with cast shadows.
 ";
 
 fn write_error_maps(
@@ -275,16 +331,18 @@ fn write_csv(r: &ErOutput, dir: &Path) -> Result<()> {
     }
     let path = dir.join("table.csv");
     std::fs::write(&path, t).map_err(|e| Error::io(&path, e))?;
-    let mut v = String::from("k,smoothing,outlier_k,held_back_relative_rms,chosen\n");
-    for (k, chosen, tried) in &r.validation {
-        for c in tried {
+    let mut v = String::from("k,smoothing,outlier_k,centres,held_back_relative_rms,chosen\n");
+    for val in &r.validation {
+        let k = val.k;
+        for c in &val.tried {
             let _ = writeln!(
                 v,
-                "{k},{},{},{:.6},{}",
+                "{k},{},{},{},{:.6},{}",
                 c.photo.smoothing,
                 c.photo.outlier_k.map_or("off".to_string(), |x| x.to_string()),
+                c.centres,
                 c.held_back_rms,
-                c.photo == *chosen
+                c.photo == val.photo && c.centres == val.centres
             );
         }
     }
@@ -318,27 +376,30 @@ pub fn markdown(r: &ErOutput, command: &str, figures: &str) -> String {
         lv.shadow_p99
     );
     for (k, names) in &r.inputs {
-        let (_, photo, tried) = r.validation.iter().find(|(kk, _, _)| kk == k).expect("validated k");
+        let val = r.validation.iter().find(|v| v.k == *k).expect("validated k");
+        let (photo, tried) = (&val.photo, &val.tried);
         let report = r.samples.iter().find(|(kk, _)| kk == k).map(|(_, s)| *s).unwrap_or_default();
         let _ = writeln!(s, "### k = {k}: inputs {}\n", names.join(", "));
         let tried: Vec<String> = tried
             .iter()
             .map(|c| {
                 format!(
-                    "ρ {} / outliers {} → {:.4}",
+                    "ρ {} / outliers {} / {} centres → {:.4}",
                     c.photo.smoothing,
                     c.photo.outlier_k.map_or("off".to_string(), |x| format!("{x}σ")),
+                    c.centres,
                     c.held_back_rms
                 )
             })
             .collect();
         let _ = writeln!(
             s,
-            "Leave-one-out on the inputs (spatial model): {}. Chosen: smoothing ρ = {}, outlier rejection {}. \
-             Samples: {}.\n",
+            "Leave-one-out on the inputs (spatial model): {}. Chosen for every sharing \
+             model: smoothing ρ = {}, outlier rejection {}, {} centres. Samples: {}.\n",
             tried.join("; "),
             photo.smoothing,
             photo.outlier_k.map_or("off".to_string(), |x| format!("{x}σ")),
+            val.centres,
             report
         );
         let _ = writeln!(

@@ -189,6 +189,8 @@ pub fn held_back_error(
 pub struct Candidate {
     /// The candidate.
     pub photo: PhotoSettings,
+    /// Its RBF centre budget.
+    pub centres: usize,
     /// Leave-one-out relative RMS error over the inputs.
     pub held_back_rms: f64,
 }
@@ -207,7 +209,7 @@ pub fn choose_settings(
     let mut tried: Vec<Candidate> = Vec::new();
     let score = |photo: PhotoSettings| -> Result<Candidate> {
         let held_back_rms = held_back_error(capture, inputs, settings, &photo)?.relative_rms();
-        Ok(Candidate { photo, held_back_rms })
+        Ok(Candidate { photo, centres: settings.centres, held_back_rms })
     };
     let best_of = |tried: &[Candidate]| {
         tried.iter().min_by(|a, b| a.held_back_rms.total_cmp(&b.held_back_rms)).map(|c| c.photo.clone())
