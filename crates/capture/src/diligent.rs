@@ -86,15 +86,19 @@ pub fn read_normal_mat(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>)> {
         return Err(Error::format(path, format!("Normal_gt has size {size:?}, expected [rows, cols, 3]")));
     }
     let (h, w) = (size[0], size[1]);
+    let expected = h
+        .checked_mul(w)
+        .and_then(|n| n.checked_mul(3))
+        .ok_or_else(|| Error::format(path, format!("Normal_gt has size {size:?}, too large for an image")))?;
     let real: Vec<f64> = match array.data() {
         matfile::NumericData::Double { real, .. } => real.clone(),
         matfile::NumericData::Single { real, .. } => real.iter().map(|&v| v as f64).collect(),
         _ => return Err(Error::format(path, "Normal_gt must hold double or single values")),
     };
-    if real.len() != h * w * 3 {
+    if real.len() != expected {
         return Err(Error::format(
             path,
-            format!("Normal_gt holds {} values, expected {}", real.len(), h * w * 3),
+            format!("Normal_gt holds {} values, expected {expected}", real.len()),
         ));
     }
     let at = |i: usize, j: usize, k: usize| real[i + h * (j + w * k)] as f32;

@@ -600,6 +600,47 @@ fn diligent_random_normal_mat() {
     diligent_fit_fails(&dir, &cap, &["Normal_gt.mat", "MATLAB"]);
 }
 
+/// A MATLAB v5 file with one double array `Normal_gt` of the given dimensions and values.
+fn mat_file(dims: &[i32], values: &[f64]) -> Vec<u8> {
+    fn element(kind: u32, payload: &[u8]) -> Vec<u8> {
+        let mut out = kind.to_le_bytes().to_vec();
+        out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+        out.extend_from_slice(payload);
+        out.resize(out.len() + (8 - payload.len() % 8) % 8, 0);
+        out
+    }
+    let mut header = b"MATLAB 5.0 MAT-file, refshare test".to_vec();
+    header.resize(116, b' ');
+    header.extend_from_slice(&[0; 8]);
+    header.extend_from_slice(&0x0100u16.to_le_bytes());
+    header.extend_from_slice(b"IM");
+    let dims: Vec<u8> = dims.iter().flat_map(|d| d.to_le_bytes()).collect();
+    let data: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let mut body = element(6, &[6, 0, 0, 0, 0, 0, 0, 0]); // array flags: double class
+    body.extend(element(5, &dims));
+    body.extend(element(1, b"Normal_gt"));
+    body.extend(element(9, &data));
+    header.extend(element(14, &body));
+    header
+}
+
+#[test]
+fn diligent_mat_with_overflowing_dimensions() {
+    // Found by the normal_mat fuzz target: matfile multiplies the declared dimensions in i32
+    // unchecked, which panicked in dev and test builds.
+    let (dir, cap) = diligent_copy("dl-mat-dims");
+    std::fs::write(cap.join("Normal_gt.mat"), mat_file(&[65_536, 65_536, 3], &[0.0; 12])).unwrap();
+    diligent_fit_fails(&dir, &cap, &["Normal_gt.mat", "not a readable MATLAB v5 file"]);
+}
+
+#[test]
+fn diligent_mat_of_the_wrong_size() {
+    let (dir, cap) = diligent_copy("dl-mat-size");
+    let normals: Vec<f64> = (0..2 * 2 * 3).map(|i| if i >= 8 { 1.0 } else { 0.0 }).collect();
+    std::fs::write(cap.join("Normal_gt.mat"), mat_file(&[2, 2, 3], &normals)).unwrap();
+    diligent_fit_fails(&dir, &cap, &["mask.png", "80x80", "Normal_gt.mat is 2x2"]);
+}
+
 #[test]
 fn diligent_bad_light_row() {
     let (dir, cap) = diligent_copy("dl-light-row");
