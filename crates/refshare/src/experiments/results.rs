@@ -244,12 +244,44 @@ fn tables(id: ExperimentId, t: &Table) -> String {
 /// What we found out about a claim beyond the numbers (investigations of the ones that fail).
 pub fn notes(id: ExperimentId) -> &'static str {
     match id {
-        ExperimentId::E2 => "",
-        ExperimentId::E3 => "",
-        ExperimentId::E4 => "",
-        ExperimentId::E5 => "",
-        ExperimentId::E6 => "",
-        ExperimentId::E7 => "",
+        ExperimentId::E2 => {
+            "Why only partly: the curve is still falling past 1000 centres: 4.61 % at 1000, 4.14 % at 1500, \
+             4.03 % at 2000 (the full run), so by our 10 % rule it levels off at 1500, not below ~1000. The bulk of \
+             the drop (80 % → 6.5 %) is over by 500 centres, which is the paper's shape; the last 15 % comes slowly. \
+             The Lafortune part holds by a wide margin (best 24 % vs RBF 4.6 %). More lobes do *worse* here \
+             (8 and 10 lobes: 42-44 %, and 100 s per fit): the models are nested, so this is the optimizer (random \
+             multi-lobe starts, a 5000-sample subset) finding a worse local minimum, not the model family; \
+             starting an N-lobe fit from the (N-1)-lobe optimum would make the curve monotone."
+        }
+        ExperimentId::E3 => {
+            "From 2 inputs (light = view and θd = π/4 only) every method fails: the test lights need θd up to \
+             ~π/2, so the RBF extrapolates in w (68 %, slightly worse than Ward's 64 %) and the 6-lobe Lafortune \
+             extrapolates its lobes without bound (relative error > 10, hence the log axis). From 4 inputs on the \
+             RBF wins; from 10 to 12 inputs it stays at 4.6 %, the floor of the 1000-centre budget (E2: 1000 \
+             centres give 4.6 % at 10 inputs), while Ward (45 %) and Lafortune (24 %) plateau far above it."
+        }
+        ExperimentId::E4 => {
+            "Why only partly: from 2 inputs (θd = 0 and π/4, i.e. w ∈ {0, 0.5}) the RBF's linear polynomial \
+             extrapolates to the test θd up to ~π/2 and loses to the per-point Lambertian (22 % vs 9.6 %); \
+             Oren-Nayar with σ = 0.35 is close to Lambertian, so one albedo per point generalizes to unseen θd \
+             where an interpolant cannot. From 4 inputs on the RBF beats both baselines at every count \
+             (7.7 % vs 9.3 % at 4, 2.0 % vs 9.1 % at 12); Lambertian and Lafortune (12.5 %) stay flat."
+        }
+        ExperimentId::E5 => {
+            "The spatially varying fit needs more centres than the homogeneous one (the 5-D domain), and keeps \
+             improving slowly to 3000; its error at 1000 centres is already under 0.5 %."
+        }
+        ExperimentId::E6 => {
+            "The paper's main claim: sharing from 5 images (0.58 %) matches no sharing from 150 (0.56 %), and is \
+             12× better than no sharing from the same 5 images; even 2 shared images beat no sharing from 50."
+        }
+        ExperimentId::E7 => {
+            "The paper shows pictures only; we measure each view under one light and compare with no sharing \
+             and Lambertian fitted from the same 5 images. The error grows for views rotated towards +x (0.9-1.1 % \
+             at +20°, +40°): those views see the surface at halfway/difference angles that the 5 fixed-view \
+             images never sampled, so the model most likely extrapolates there (we have not separated this from \
+             the change of visible surface); it still beats both baselines at every view."
+        }
     }
 }
 
@@ -289,12 +321,13 @@ pub fn markdown(dir: &Path, figures: &str, command: &str, quick: bool) -> Result
         body.push_str(&format!("*Paper:* {}.\n\n", v.paper));
         body.push_str(&tables(id, &t));
         body.push_str(&format!("\n![{id} plot]({figures}/paper-{id}.png)\n\n"));
-        if matches!(id, ExperimentId::E6 | ExperimentId::E7) {
-            body.push_str(&format!("![{id} image strip]({figures}/paper-{id}-strip.png)\n\n"));
-        }
+        body.push_str(&format!(
+            "Image strip (truth vs each method; not copied here, to keep docs small): `<out>/{id}/strip.png`.\n\n"
+        ));
         body.push_str(&format!("**{}.** {}.\n\n", capitalize(v.held.label()), v.ours));
         let n = notes(id);
         if !n.is_empty() {
+            body.push_str("*Notes (numbers of the full run):* ");
             body.push_str(n);
             body.push_str("\n\n");
         }
@@ -344,23 +377,17 @@ pub fn replace_section(text: &str, section: &str) -> String {
     out
 }
 
-/// Copy the plots (and the E6/E7 strips) from `dir` to `figures/` beside `file`, then rewrite
+/// Copy the plots from `dir` to `figures/` beside `file`, then rewrite
 /// `file`'s `## Paper experiments` section from the CSVs in `dir`.
 pub fn write_results(dir: &Path, file: &Path, command: &str, quick: bool) -> Result<()> {
     let parent = file.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let figures = parent.join("figures");
     std::fs::create_dir_all(&figures).map_err(|e| Error::io(&figures, e))?;
     for id in ExperimentId::ALL {
-        let (_, plot, strip) = paths(dir, id);
-        let mut copies = vec![(plot, format!("paper-{id}.png"))];
-        if matches!(id, ExperimentId::E6 | ExperimentId::E7) {
-            copies.push((strip, format!("paper-{id}-strip.png")));
-        }
-        for (from, name) in copies {
-            if from.exists() {
-                let to = figures.join(name);
-                std::fs::copy(&from, &to).map_err(|e| Error::io(&to, e))?;
-            }
+        let (_, plot, _) = paths(dir, id);
+        if plot.exists() {
+            let to = figures.join(format!("paper-{id}.png"));
+            std::fs::copy(&plot, &to).map_err(|e| Error::io(&to, e))?;
         }
     }
     let section = markdown(dir, "figures", command, quick)?;
