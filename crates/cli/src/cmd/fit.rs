@@ -129,16 +129,14 @@ pub fn report_text(report: &FitReport, settings: &FitSettings) -> String {
     if let Some(cost) = report.final_cost {
         out += &format!("final least-squares cost: {cost:.6e}\n");
     }
-    // Sample arrays (~116 bytes per sample: coordinates, value, weight, directions, indices) and
-    // the dense f64 saddle-point system of the final centres (+ polynomial terms).
-    let samples_bytes = s.kept as u64 * 116;
-    let n = report.centres as u64 + 6;
-    let system_bytes = if report.centres > 0 { n * n * 8 } else { 0 };
+    // The estimate the fit was checked against before it started (refshare::limits): samples and
+    // their work arrays, and the peak of the growing dense factor of the centres fitted.
+    let memory = refshare::limits::fit_memory(report.centres, s.kept);
     out += &format!(
         "time: {:.2} s; memory estimate: samples {} + dense system {}\n",
         report.seconds,
-        util::human_bytes(samples_bytes),
-        util::human_bytes(system_bytes)
+        util::human_bytes(memory.sample_bytes),
+        util::human_bytes(memory.dense_bytes)
     );
     for note in &report.notes {
         out += &format!("note: {note}\n");
