@@ -16,6 +16,7 @@ use crate::figures::{comparison_grid, Comparison};
 use crate::registry::{self, FitReport, FitSettings, ModelKind};
 use crate::robust::{self, Candidate, LevelReport, PhotoSettings};
 use crate::samples::SampleReport;
+use refshare_capture::fsutil::atomic_write;
 use refshare_capture::{load_capture, spread_lights, Capture};
 use refshare_core::{Error, Result};
 use std::fmt::Write as _;
@@ -330,7 +331,7 @@ fn write_csv(r: &ErOutput, dir: &Path) -> Result<()> {
         );
     }
     let path = dir.join("table.csv");
-    std::fs::write(&path, t).map_err(|e| Error::io(&path, e))?;
+    atomic_write(&path, |out| std::io::Write::write_all(out, t.as_bytes()))?;
     let mut v = String::from("k,smoothing,outlier_k,centres,held_back_relative_rms,chosen\n");
     for val in &r.validation {
         let k = val.k;
@@ -347,7 +348,7 @@ fn write_csv(r: &ErOutput, dir: &Path) -> Result<()> {
         }
     }
     let path = dir.join("validation.csv");
-    std::fs::write(&path, v).map_err(|e| Error::io(&path, e))
+    atomic_write(&path, |out| std::io::Write::write_all(out, v.as_bytes()))
 }
 
 /// The ER section for docs/RESULTS.md (heading [`SECTION`]), from a run's output; `command`
@@ -482,7 +483,8 @@ pub fn write_results(r: &ErOutput, out: &Path, file: &Path, command: &str) -> Re
     for (k, _) in r.inputs.iter().filter(|(k, _)| *k == FIGURE_K) {
         let from = out.join("ER").join(format!("k{k}-errors.png"));
         let to = figures.join(format!("er-k{k}-errors.png"));
-        std::fs::copy(&from, &to).map_err(|e| Error::io(&from, e))?;
+        let bytes = std::fs::read(&from).map_err(|e| Error::io(&from, e))?;
+        atomic_write(&to, |out| std::io::Write::write_all(out, &bytes))?;
     }
     let text = if file.exists() {
         std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?
@@ -490,7 +492,7 @@ pub fn write_results(r: &ErOutput, out: &Path, file: &Path, command: &str) -> Re
         String::new()
     };
     let updated = replace_section(&text, &markdown(r, command, "figures"));
-    std::fs::write(file, updated).map_err(|e| Error::io(file, e))
+    atomic_write(file, |out| std::io::Write::write_all(out, updated.as_bytes()))
 }
 
 #[cfg(test)]

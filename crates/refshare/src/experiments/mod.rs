@@ -190,6 +190,7 @@ pub fn run(
     table.save(&csv)?;
     let seconds = start.elapsed().as_secs_f64();
     let timing = sub.join("seconds.txt");
-    std::fs::write(&timing, format!("{seconds:.1}\n")).map_err(|e| Error::io(&timing, e))?;
+    let text = format!("{seconds:.1}\n");
+    refshare_capture::fsutil::atomic_write(&timing, |out| std::io::Write::write_all(out, text.as_bytes()))?;
     Ok(ExperimentOutput { id, table, csv, plot, strip, seconds })
 }

@@ -387,7 +387,9 @@ pub fn write_results(dir: &Path, file: &Path, command: &str, quick: bool) -> Res
         let (_, plot, _) = paths(dir, id);
         if plot.exists() {
             let to = figures.join(format!("paper-{id}.png"));
-            std::fs::copy(&plot, &to).map_err(|e| Error::io(&to, e))?;
+            // Read + atomic write, not fs::copy: an interrupted copy would leave half a PNG.
+            let bytes = std::fs::read(&plot).map_err(|e| Error::io(&plot, e))?;
+            refshare_capture::fsutil::atomic_write(&to, |out| std::io::Write::write_all(out, &bytes))?;
         }
     }
     let section = markdown(dir, "figures", command, quick)?;
