@@ -176,3 +176,58 @@ fn filter(set: &refshare::samples::SampleSet, keep: &[bool]) -> refshare::sample
         report: set.report,
     }
 }
+
+/// Per-point fits from ~10 noisy samples per point (one random normal per point, 11 shared
+/// random lights, 3 % multiplicative noise) stay finite and bounded at directions no sample saw:
+/// every point's model, at random directions and at the mirror directions of random views, stays
+/// below 6× the true BRDF's largest value there. Unregularized, a third of the points put a
+/// narrow lobe more than 8× too bright between their samples here.
+fn per_point_fit_is_bounded_at_unseen_directions<F: Family>(
+    family: F,
+    truth: impl Fn(Vec3, Vec3) -> [f64; 3],
+) {
+    let mut noise = Lcg::new(17);
+    let mut samples = scene(12, 11, 21, |_, l, v| truth(l, v));
+    for value in &mut samples.value {
+        for c in value.iter_mut() {
+            *c *= (1.0 + 0.03 * (2.0 * noise.next() - 1.0) * 3f64.sqrt()) as f32;
+        }
+    }
+    let per_pixel = samples.len() as f64 / 144.0;
+    assert!((6.0..=11.0).contains(&per_pixel), "about 10 samples per point, got {per_pixel}");
+    let (per_point, report) = PerPoint::fit(family.clone(), &samples, &options()).unwrap();
+    let fitted = per_point.fallback().iter().filter(|f| !**f).count();
+    assert!(fitted >= 100, "most points must be fitted, not fall back ({fitted}; {report:?})");
+    let mut rng = Lcg::new(5);
+    let directions: Vec<(Vec3, Vec3)> = (0..400)
+        .flat_map(|_| {
+            let (l, v) = (rng.cap(85f64.to_radians()), rng.cap(60f64.to_radians()));
+            [(l, v), (Vec3::new(-v.x, -v.y, v.z), v)]
+        })
+        .collect();
+    let brightest = |f: [f64; 3]| f.iter().copied().fold(0.0f64, f64::max);
+    let true_max = directions.iter().map(|&(l, v)| brightest(truth(l, v))).fold(0.0, f64::max);
+    let mut worst = 0.0f64;
+    for model in per_point.models() {
+        for &(l, v) in &directions {
+            let f = family.eval(model, l, v);
+            assert!(f.iter().all(|c| c.is_finite()), "{model:?} at l={l:?} v={v:?}: {f:?}");
+            worst = worst.max(brightest(f));
+        }
+    }
+    assert!(worst <= 6.0 * true_max, "largest prediction {worst} vs true max {true_max} ({report:?})");
+}
+
+#[test]
+fn per_point_ward_from_ten_noisy_samples_is_bounded() {
+    let truth = Ward { kd: [0.3, 0.25, 0.2], ks: [0.08, 0.08, 0.09], alpha: 0.1 };
+    per_point_fit_is_bounded_at_unseen_directions(WardFamily, |l, v| truth.eval_local(l, v));
+}
+
+#[test]
+fn per_point_cook_torrance_from_ten_noisy_samples_is_bounded() {
+    let truth = CookTorrance { kd: [0.3, 0.25, 0.2], ks: [0.4, 0.4, 0.45], roughness: 0.12, f0: 0.04 };
+    per_point_fit_is_bounded_at_unseen_directions(CookTorranceFamily::default(), |l, v| {
+        truth.eval_local(l, v)
+    });
+}

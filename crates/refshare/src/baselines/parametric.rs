@@ -12,6 +12,14 @@
 //! The residual is `(f_model − f_sample)·cos θi` per channel, the same weighting as the RBF fits.
 //! Homogeneous fits use at most `max_fit_samples` samples (a seeded random subset, see
 //! [`subsample`]); the reported cost is always over all samples.
+//!
+//! Per-point fits see ~10 samples each on real captures, which leaves a lobe far narrower and
+//! brighter than the data shows unconstrained (the samples only see its tail; it explodes at
+//! unseen directions). So they are regularized toward the homogeneous parameters by a
+//! [`Prior`] (a dead-zone penalty in the unconstrained parameters, worth `prior_samples` samples)
+//! and checked: a point whose fit is not finite, fits its own samples worse than the homogeneous
+//! parameters, or peaks far above both its samples and the homogeneous fit keeps the homogeneous
+//! parameters.
 
 use super::data::{radiance_cost, subsample, LocalSamples, SplitMix64};
 use super::lm::{cholesky_solve, minimize, LmOptions, LmResult, Problem, Stop};
@@ -78,6 +86,11 @@ pub struct ParametricOptions {
     pub max_fit_samples: usize,
     /// Per-point fits need at least this many samples at a point; fewer → the homogeneous fit.
     pub min_point_samples: usize,
+    /// Strength of the per-point fits' pull toward the homogeneous parameters, in samples: one
+    /// unconstrained unit beyond the prior's dead zone costs as much as this many samples
+    /// entirely wrong (mean squared radiance of the point's samples). Being a fixed number of
+    /// samples, its weight relative to the data falls as `1/n` with the point's sample count.
+    pub prior_samples: f64,
     /// The solver's settings.
     pub lm: LmOptions,
 }
@@ -90,6 +103,7 @@ impl Default for ParametricOptions {
             restarts: 4,
             max_fit_samples: 50_000,
             min_point_samples: 6,
+            prior_samples: 1.0,
             lm: LmOptions::default(),
         }
     }
@@ -99,6 +113,60 @@ impl Default for ParametricOptions {
 struct FitProblem<'a, F: Family> {
     family: &'a F,
     data: &'a LocalSamples,
+    prior: Option<&'a Prior>,
+}
+
+/// A pull toward reference parameters (the homogeneous fit) in the unconstrained
+/// parametrization, as extra residuals `√λ·excess(x − x_ref)`. Coefficients (log scale) are
+/// only penalized for growing more than `COEFFICIENT_MARGIN` above the reference (shrinking a
+/// lobe cannot explode); shape parameters on either side beyond `SHAPE_MARGIN`. Inside those
+/// margins the per-point fit is free, so informative samples are fitted without bias.
+#[derive(Clone, Debug)]
+pub struct Prior {
+    /// Reference unconstrained parameters.
+    pub centre: Vec<f64>,
+    /// `√λ`.
+    pub sqrt_weight: f64,
+    /// Number of leading coefficient parameters (`3·bases`).
+    pub coefficients: usize,
+}
+
+/// Growth of a log coefficient above the reference left unpenalized: a factor of 2.
+const COEFFICIENT_MARGIN: f64 = std::f64::consts::LN_2;
+/// Change of an unconstrained shape parameter left unpenalized (for the roughness logistic,
+/// about a factor 3 in roughness around mid-range).
+const SHAPE_MARGIN: f64 = 1.0;
+
+impl Prior {
+    /// The pull toward `centre` worth `samples` samples of `data` entirely wrong.
+    pub fn new(centre: Vec<f64>, coefficients: usize, samples: f64, data: &LocalSamples) -> Prior {
+        let mean_square = data
+            .value
+            .iter()
+            .zip(&data.weight)
+            .map(|(v, w)| v.iter().map(|c| (c * w) * (c * w)).sum::<f64>())
+            .sum::<f64>()
+            / data.len().max(1) as f64;
+        Prior { centre, sqrt_weight: (samples.max(0.0) * mean_square).sqrt(), coefficients }
+    }
+
+    /// The excess of parameter `j` beyond the dead zone, and its derivative (0 or 1).
+    fn excess(&self, j: usize, x: f64) -> (f64, f64) {
+        let d = x - self.centre[j];
+        if j < self.coefficients {
+            if d > COEFFICIENT_MARGIN {
+                (d - COEFFICIENT_MARGIN, 1.0)
+            } else {
+                (0.0, 0.0)
+            }
+        } else if d > SHAPE_MARGIN {
+            (d - SHAPE_MARGIN, 1.0)
+        } else if d < -SHAPE_MARGIN {
+            (d + SHAPE_MARGIN, 1.0)
+        } else {
+            (0.0, 0.0)
+        }
+    }
 }
 
 /// Largest `|x|` passed to `exp`: keeps coefficients finite whatever LM tries.
@@ -118,7 +186,7 @@ impl<F: Family> Problem for FitProblem<'_, F> {
         3 * self.family.bases() + self.family.shape_params()
     }
     fn residual_count(&self) -> usize {
-        3 * self.data.len()
+        3 * self.data.len() + self.prior.map_or(0, |p| p.centre.len())
     }
     fn jacobian(&self, x: &[f64], r: &[f64], jac: &mut [f64]) -> bool {
         self.jacobian_columns(x, r, jac);
@@ -128,6 +196,12 @@ impl<F: Family> Problem for FitProblem<'_, F> {
         use rayon::prelude::*;
         let model = self.decode(x);
         let d = self.data;
+        let (out, prior_rows) = out.split_at_mut(3 * d.len());
+        if let Some(prior) = self.prior {
+            for (j, o) in prior_rows.iter_mut().enumerate() {
+                *o = prior.sqrt_weight * prior.excess(j, x[j]).0;
+            }
+        }
         let one = |i: usize, o: &mut [f64]| {
             let f = self.family.eval(&model, d.l[i], d.v[i]);
             for k in 0..3 {
@@ -161,6 +235,9 @@ impl<F: Family> FitProblem<'_, F> {
                 let j = 3 * b + k;
                 let column = &mut jac[j * m..(j + 1) * m];
                 column.fill(0.0);
+                if let Some(prior) = self.prior {
+                    column[3 * self.data.len() + j] = prior.sqrt_weight * prior.excess(j, x[j]).1;
+                }
                 // Beyond the clamp the parameter has no effect.
                 if x[j].abs() >= MAX_LOG {
                     continue;
@@ -271,10 +348,26 @@ pub fn fit_family<F: Family>(
     seed: u64,
     lm: &LmOptions,
 ) -> Option<FitOutcome<F::Model>> {
+    fit_family_with_prior(family, data, extra_starts, random_starts, restarts, seed, lm, None)
+}
+
+/// [`fit_family`] with an optional [`Prior`] (its residuals are part of the minimized and the
+/// reported `fit_cost`).
+#[allow(clippy::too_many_arguments)]
+pub fn fit_family_with_prior<F: Family>(
+    family: &F,
+    data: &LocalSamples,
+    extra_starts: &[Vec<f64>],
+    random_starts: usize,
+    restarts: usize,
+    seed: u64,
+    lm: &LmOptions,
+    prior: Option<&Prior>,
+) -> Option<FitOutcome<F::Model>> {
     if data.is_empty() {
         return None;
     }
-    let problem = FitProblem { family, data };
+    let problem = FitProblem { family, data, prior };
     let floor = coefficient_floor(data);
     let mut rng = SplitMix64::new(seed);
     let mut candidates: Vec<Vec<f64>> = extra_starts.to_vec();
@@ -296,7 +389,7 @@ pub fn fit_family<F: Family>(
     let mut best: Option<LmResult> = None;
     for &(_, i) in scored.iter().take(restarts.max(1)) {
         let run = minimize(&problem, &candidates[i], lm);
-        if best.as_ref().is_none_or(|b| run.cost < b.cost) {
+        if best.as_ref().is_none_or(|b| run.cost < b.cost || !b.cost.is_finite()) {
             best = Some(run);
         }
     }
@@ -399,7 +492,8 @@ pub struct PerPoint<F: Family> {
     pub family: F,
     points: PointMap,
     models: Vec<F::Model>,
-    /// True where the point had too few samples and carries the homogeneous parameters.
+    /// True where the point carries the homogeneous parameters (too few samples, or its own fit
+    /// was rejected).
     fallback: Vec<bool>,
 }
 
@@ -427,48 +521,55 @@ impl<F: Family> PerPoint<F> {
 
     /// Fits the homogeneous model first, then each surface point (source pixel) from its own
     /// samples, in parallel, starting from the homogeneous parameters and from the family's
-    /// grid. Points with fewer than `min_point_samples` samples keep the homogeneous fit.
+    /// grid, pulled toward the homogeneous parameters by a [`Prior`] of
+    /// `prior_samples` samples. Points with fewer than `min_point_samples` samples keep the
+    /// homogeneous fit, and so do points whose fit is rejected by [`point_fit_verdict`].
     pub fn fit(family: F, samples: &SampleSet, opts: &ParametricOptions) -> Result<(Self, CostReport)> {
         use rayon::prelude::*;
         let (homogeneous, _) = Homogeneous::fit(family.clone(), samples, opts)?;
         let (coeffs, shape) = family.split(&homogeneous.model);
         let groups = super::data::group_by_pixel(samples);
-        let fitted: Vec<(F::Model, bool, f64, usize)> = groups
+        let fitted: Vec<(F::Model, Verdict, f64, usize)> = groups
             .par_iter()
             .map(|(pixel, members)| {
                 let data = LocalSamples::from_indices(samples, members.iter().copied());
+                let hom_cost = radiance_cost(&data, |l, v| family.eval(&homogeneous.model, l, v));
+                let homogeneous_point = |verdict| (homogeneous.model.clone(), verdict, hom_cost, data.len());
+                if data.len() < opts.min_point_samples {
+                    return homogeneous_point(Verdict::TooFewSamples);
+                }
                 let start = encode(&coeffs, &shape, coefficient_floor(&data));
-                let outcome = (data.len() >= opts.min_point_samples)
-                    .then(|| {
-                        let seed = opts.seed ^ (*pixel as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-                        fit_family(&family, &data, &[start], 0, 2, seed, &opts.lm)
-                    })
-                    .flatten();
-                match outcome {
-                    Some(o) => {
-                        let cost = radiance_cost(&data, |l, v| family.eval(&o.model, l, v));
-                        (o.model, false, cost, data.len())
-                    }
-                    None => (
-                        homogeneous.model.clone(),
-                        true,
-                        radiance_cost(&data, |l, v| family.eval(&homogeneous.model, l, v)),
-                        data.len(),
-                    ),
+                let prior = Prior::new(start.clone(), 3 * coeffs.len(), opts.prior_samples, &data);
+                let seed = opts.seed ^ (*pixel as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+                let outcome =
+                    fit_family_with_prior(&family, &data, &[start], 0, 2, seed, &opts.lm, Some(&prior));
+                let Some(o) = outcome else { return homogeneous_point(Verdict::NotFinite) };
+                let cost = radiance_cost(&data, |l, v| family.eval(&o.model, l, v));
+                match point_fit_verdict(&family, &o.model, cost, &homogeneous.model, hom_cost, &data) {
+                    Verdict::Fitted => (o.model, Verdict::Fitted, cost, data.len()),
+                    rejected => homogeneous_point(rejected),
                 }
             })
             .collect();
         let xy = groups.iter().map(|(_, m)| samples.xy[m[0]]).collect();
         let cost: f64 = fitted.iter().map(|f| f.2).sum();
         let n: usize = fitted.iter().map(|f| f.3).sum();
-        let fallbacks = fitted.iter().filter(|f| f.1).count();
+        let count = |v: Verdict| fitted.iter().filter(|f| f.1 == v).count();
         let notes = vec![format!(
-            "{} points, {} with fewer than {} samples use the homogeneous fit",
+            "{} points: {} fitted (prior {} samples); homogeneous fit kept at {} with fewer than {} samples, \
+             {} not finite, {} worse than homogeneous at their samples, {} peaking above {}× their samples",
             fitted.len(),
-            fallbacks,
-            opts.min_point_samples
+            count(Verdict::Fitted),
+            opts.prior_samples,
+            count(Verdict::TooFewSamples),
+            opts.min_point_samples,
+            count(Verdict::NotFinite),
+            count(Verdict::WorseThanHomogeneous),
+            count(Verdict::PeakTooHigh),
+            PEAK_FACTOR,
         )];
-        let (models, fallback): (Vec<_>, Vec<_>) = fitted.into_iter().map(|f| (f.0, f.1)).unzip();
+        let (models, fallback): (Vec<_>, Vec<_>) =
+            fitted.into_iter().map(|f| (f.0, f.1 != Verdict::Fitted)).unzip();
         Ok((PerPoint::from_parts(family, xy, models, fallback)?, CostReport::from_cost(cost, n, notes)))
     }
 
@@ -480,7 +581,7 @@ impl<F: Family> PerPoint<F> {
     pub fn models(&self) -> &[F::Model] {
         &self.models
     }
-    /// Which points fell back to the homogeneous fit.
+    /// Which points carry the homogeneous fit (too few samples, or their fit was rejected).
     pub fn fallback(&self) -> &[bool] {
         &self.fallback
     }
@@ -497,5 +598,72 @@ impl<F: Family> Reflectance for PerPoint<F> {
                 None => [0.0; 3],
             };
         }
+    }
+}
+
+/// A per-point fit may exceed the larger of its samples' largest value and the homogeneous
+/// fit's value at most this many times at the lobe peaks (mirror and retro directions) of its
+/// own views and of a fixed fan of views.
+pub const PEAK_FACTOR: f64 = 8.0;
+
+/// What became of one point's fit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Its own parameters are kept.
+    Fitted,
+    /// Fewer than `min_point_samples` samples: not fitted.
+    TooFewSamples,
+    /// The fit or its cost is not finite.
+    NotFinite,
+    /// Its radiance cost at its own samples exceeds the homogeneous fit's.
+    WorseThanHomogeneous,
+    /// At a lobe peak (see [`PEAK_FACTOR`]) it exceeds [`PEAK_FACTOR`] times the larger of its
+    /// largest sample and the homogeneous fit's value there: a lobe the samples do not show.
+    PeakTooHigh,
+}
+
+/// Judges a per-point fit (`model`, radiance cost `cost` at `data`) against the homogeneous one.
+pub fn point_fit_verdict<F: Family>(
+    family: &F,
+    model: &F::Model,
+    cost: f64,
+    homogeneous: &F::Model,
+    homogeneous_cost: f64,
+    data: &LocalSamples,
+) -> Verdict {
+    if !cost.is_finite() || !family.natural(model).iter().all(|p| p.is_finite()) {
+        return Verdict::NotFinite;
+    }
+    // A small tolerance: the homogeneous start is among the LM starts, so only rounding can
+    // make a kept fit worse.
+    if cost > homogeneous_cost * (1.0 + 1e-9) + 1e-300 {
+        return Verdict::WorseThanHomogeneous;
+    }
+    let brightest = |f: [f64; 3]| f.iter().copied().fold(0.0f64, f64::max);
+    let largest_sample = data.value.iter().map(|v| brightest(*v)).fold(0.0f64, f64::max);
+    // The point's own views and a fixed fan of views up to 60° from the normal (unseen views are
+    // where a lobe the samples do not constrain shows); at each, the mirror direction and the view
+    // itself as the light: where the lobes of these families peak.
+    let fan = (0..3).flat_map(|t| {
+        (0..4).map(move |a| {
+            let (theta, phi) = (t as f64 * 30f64.to_radians(), a as f64 * std::f64::consts::FRAC_PI_2);
+            Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+        })
+    });
+    let mut peak_ratio = 0.0f64;
+    for v in data.v.iter().copied().chain(fan) {
+        for l in [Vec3::new(-v.x, -v.y, v.z), v] {
+            let f = brightest(family.eval(model, l, v));
+            if !f.is_finite() {
+                return Verdict::NotFinite;
+            }
+            let allowed = brightest(family.eval(homogeneous, l, v)).max(largest_sample);
+            peak_ratio = peak_ratio.max(f / allowed.max(f64::MIN_POSITIVE));
+        }
+    }
+    if peak_ratio > PEAK_FACTOR {
+        Verdict::PeakTooHigh
+    } else {
+        Verdict::Fitted
     }
 }
