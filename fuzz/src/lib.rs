@@ -154,6 +154,9 @@ pub fn image(data: &[u8]) {
     }
 }
 
+/// A harness: feeds one input to one reader, panics only on a bug.
+pub type Harness = fn(&[u8]);
+
 /// The harnesses by name, for drivers.
-pub const TARGETS: [(&str, fn(&[u8])); 4] =
+pub const TARGETS: [(&str, Harness); 4] =
     [("model_file", model_file), ("manifest", manifest), ("normal_mat", normal_mat), ("image", image)];

@@ -115,7 +115,7 @@ fn read_corpus(dir: &Path) -> Vec<Vec<u8>> {
     files.iter().filter_map(|p| std::fs::read(p).ok()).collect()
 }
 
-fn run_one(harness: fn(&[u8]), data: &[u8]) -> bool {
+fn run_one(harness: refshare_fuzz::Harness, data: &[u8]) -> bool {
     catch_unwind(AssertUnwindSafe(|| harness(data))).is_err()
 }
 
