@@ -276,10 +276,11 @@ to a 15 000-sample seeded subset (commit 1149790), the same ER run gave Lafortun
 0.0835 / 0.0819 with 1000 centres). The centre budget matters at k = 10 (145 000 samples):
 leave-one-out chose 3000 centres there (1000: spatial 0.0819 on the tests).
 
-**Other findings.** The per-point Ward and Cook–Torrance fits give exactly the homogeneous fits'
-errors at k = 3 and 5 (the per-point fit appears to keep the shared parameters) and diverge at
-k = 10 (relative errors of 10^16–10^17): a bug in the per-point baselines, reported, not fixed
-here. Homogeneous Ward and Cook–Torrance agree to four digits at every k, which also deserves a
+**Other findings.** At k = 3 and 5 every point has fewer than 6 samples (one per input image),
+so the per-point Ward and Cook–Torrance fits fall back to the homogeneous parameters and score the
+same. At k = 10 the per-point fits are pulled toward the homogeneous solution by a prior (before
+that fix they diverged to relative errors of 10^16–10^17) and still lose to the homogeneous fits:
+about 10 samples per point overfit a ball made of one material. Homogeneous Ward and Cook–Torrance agree to four digits at every k, which also deserves a
 look. The dichromatic model loses to the plain spatial one: after dividing by the light intensity
 the ball's diffuse colour is near the light's, so colour-space separation has little to work with.
 At k = 3, leave-one-out fits from 2 images and its error (0.54–0.58) mostly measures
