@@ -450,30 +450,7 @@ pub fn markdown(r: &ErOutput, command: &str, figures: &str) -> String {
 /// Replace (or append) the [`SECTION`] of the markdown `text` with `section`, keeping every other
 /// section as it is.
 pub fn replace_section(text: &str, section: &str) -> String {
-    let lines: Vec<&str> = text.lines().collect();
-    let Some(start) = lines.iter().position(|l| l.trim_end() == SECTION) else {
-        let mut out = text.trim_end().to_string();
-        if !out.is_empty() {
-            out.push_str("\n\n");
-        }
-        out.push_str(section.trim_end());
-        out.push('\n');
-        return out;
-    };
-    let end =
-        lines[start + 1..].iter().position(|l| l.starts_with("## ")).map_or(lines.len(), |p| start + 1 + p);
-    let mut out = lines[..start].join("\n");
-    if !out.is_empty() {
-        out.push('\n');
-    }
-    out.push_str(section.trim_end());
-    out.push('\n');
-    if end < lines.len() {
-        out.push('\n');
-        out.push_str(&lines[end..].join("\n"));
-        out.push('\n');
-    }
-    out
+    crate::experiments::results::replace_markdown_section(text, SECTION, section)
 }
 
 /// Write ER's section into `file` (other sections kept) and copy the error maps from `out/ER/`

@@ -351,8 +351,15 @@ fn capitalize(s: &str) -> String {
 /// Replace the `## Paper experiments` section of `text` (up to the next `## ` heading) with
 /// `section`, or append it; every other line is kept.
 pub fn replace_section(text: &str, section: &str) -> String {
+    replace_markdown_section(text, "## Paper experiments", section)
+}
+
+/// Replace the section of markdown `text` that starts at the line `heading` (up to the next `## `
+/// heading) with `section`, or append `section` when there is no such heading; every other line
+/// is kept. Shared by every generator of a docs/RESULTS.md section.
+pub fn replace_markdown_section(text: &str, heading: &str, section: &str) -> String {
     let lines: Vec<&str> = text.lines().collect();
-    let Some(start) = lines.iter().position(|l| l.trim_end() == "## Paper experiments") else {
+    let Some(start) = lines.iter().position(|l| l.trim_end() == heading) else {
         let mut out = text.trim_end().to_string();
         if !out.is_empty() {
             out.push_str("\n\n");
