@@ -13,7 +13,36 @@
 
 use crate::types::{Capture, LightKind};
 use refshare_core::{Error, Result, Vec3};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// The geometry rules every reader shares: the mask selects at least one pixel (`mask_path` is
+/// named otherwise) and every normal inside it is finite and of unit length within 1e-3
+/// (`normal_path` is named otherwise, with the pixel). Planes are row-major, `width` wide.
+pub fn check_mask_and_normals(
+    mask: &[bool],
+    normal: &[[f32; 3]],
+    width: usize,
+    mask_path: &Path,
+    normal_path: &Path,
+) -> Result<()> {
+    if !mask.iter().any(|&m| m) {
+        return Err(Error::format(mask_path, "the mask is empty: no pixel is inside"));
+    }
+    for (i, (&m, n)) in mask.iter().zip(normal).enumerate() {
+        let len = Vec3::from_f32(*n).length();
+        if m && !(len.is_finite() && (len - 1.0).abs() < 1e-3) {
+            return Err(Error::format(
+                normal_path,
+                format!(
+                    "normal at (row {}, column {}) has length {len:.4}, expected unit length inside the mask",
+                    i / width,
+                    i % width
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// Where an image of `capture` came from, for messages.
 pub(crate) fn image_path(capture: &Capture, index: usize) -> PathBuf {

@@ -151,22 +151,7 @@ pub fn read(dir: &Path) -> Result<Capture> {
     if (mw, mh) != (w, h) {
         return Err(Error::format(&mask_path, format!("mask is {mw}x{mh} but Normal_gt.mat is {w}x{h}")));
     }
-    if !mask.iter().any(|&m| m) {
-        return Err(Error::format(&mask_path, "the mask is empty: no pixel is inside"));
-    }
-    for (i, (&m, n)) in mask.iter().zip(&normal).enumerate() {
-        let len = Vec3::from_f32(*n).length();
-        if m && !(len.is_finite() && (len - 1.0).abs() < 1e-3) {
-            return Err(Error::format(
-                &normal_path,
-                format!(
-                    "normal at (row {}, column {}) has length {len:.4}, expected unit length",
-                    i / w,
-                    i % w
-                ),
-            ));
-        }
-    }
+    crate::checks::check_mask_and_normals(&mask, &normal, w, &mask_path, &normal_path)?;
 
     let mut images = Vec::with_capacity(names.len());
     for (i, name) in names.iter().enumerate() {

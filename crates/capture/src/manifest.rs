@@ -294,22 +294,7 @@ fn read_geometry(dir: &Path, manifest: &ManifestFile, manifest_path: &Path) -> R
     if (mw, mh) != (w, h) {
         return Err(size_error(&mask_path, (mw, mh), (w, h), &gj.normal));
     }
-    if !mask.iter().any(|&m| m) {
-        return Err(Error::format(&mask_path, "the mask is empty: no pixel is inside"));
-    }
-    for (i, (&m, n)) in mask.iter().zip(&normal).enumerate() {
-        let len = Vec3::from_f32(*n).length();
-        if m && !(len.is_finite() && (len - 1.0).abs() < 1e-3) {
-            return Err(Error::format(
-                &normal_path,
-                format!(
-                    "normal at (row {}, column {}) has length {len:.4}, expected unit length inside the mask",
-                    i / w,
-                    i % w
-                ),
-            ));
-        }
-    }
+    crate::checks::check_mask_and_normals(&mask, &normal, w, &mask_path, &normal_path)?;
     let needs_position = matches!(manifest.camera, CameraJson::Perspective { .. })
         || manifest.images.iter().any(|im| matches!(im.light, LightJson::Point { .. }));
     let position = match &gj.position {
