@@ -220,14 +220,7 @@ impl AlbedoModel {
     pub fn from_file(file: &ModelFile) -> Result<AlbedoModel> {
         let albedo = AlbedoMap::from_file(file, "albedo")?;
         let rbf = RbfPart::from_file(file, "rbf.", Domain::Spatial, 3)?;
-        let settings = RbfSettings {
-            centres: rbf.interpolant.len(),
-            m_xy: file.meta_f64("m_xy").unwrap_or(super::DEFAULT_M_XY),
-            m_w: file.meta_f64("m_w").unwrap_or(super::DEFAULT_M_W),
-            smoothing: file.meta_f64("smoothing").unwrap_or(0.0),
-            seed: file.meta.get("seed").and_then(|s| s.as_u64()).unwrap_or(0),
-            target_rms: None,
-        };
+        let settings = RbfSettings::from_file_meta(file, rbf.interpolant.len());
         Ok(AlbedoModel { albedo, rbf, settings })
     }
 }

@@ -263,14 +263,8 @@ impl DichromaticModel {
         let albedo = AlbedoMap::from_file(file, "albedo")?;
         let diffuse = RbfPart::from_file(file, "diffuse.", Domain::Spatial, 3)?;
         let specular = RbfPart::from_file(file, "specular.", Domain::Spatial, 1)?;
-        let settings = RbfSettings {
-            centres: diffuse.interpolant.len().max(specular.interpolant.len()),
-            m_xy: file.meta_f64("m_xy").unwrap_or(super::DEFAULT_M_XY),
-            m_w: file.meta_f64("m_w").unwrap_or(super::DEFAULT_M_W),
-            smoothing: file.meta_f64("smoothing").unwrap_or(0.0),
-            seed: file.meta.get("seed").and_then(|s| s.as_u64()).unwrap_or(0),
-            target_rms: None,
-        };
+        let settings =
+            RbfSettings::from_file_meta(file, diffuse.interpolant.len().max(specular.interpolant.len()));
         Ok(DichromaticModel { albedo, diffuse, specular, settings })
     }
 }

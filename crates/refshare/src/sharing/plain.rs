@@ -72,14 +72,7 @@ impl RbfModel {
             .filter(|d| matches!(d, Domain::Homogeneous | Domain::Spatial))
             .ok_or_else(|| Error::format(&file.path, format!("unknown RBF domain `{domain_name}`")))?;
         let rbf = RbfPart::from_file(file, "rbf.", domain, 3)?;
-        let settings = RbfSettings {
-            centres: rbf.interpolant.len(),
-            m_xy: file.meta_f64("m_xy").unwrap_or(super::DEFAULT_M_XY),
-            m_w: file.meta_f64("m_w").unwrap_or(super::DEFAULT_M_W),
-            smoothing: file.meta_f64("smoothing").unwrap_or(0.0),
-            seed: file.meta.get("seed").and_then(|s| s.as_u64()).unwrap_or(0),
-            target_rms: None,
-        };
+        let settings = RbfSettings::from_file_meta(file, rbf.interpolant.len());
         Ok(RbfModel { rbf, settings })
     }
 }

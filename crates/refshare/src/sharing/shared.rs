@@ -176,6 +176,19 @@ impl Default for RbfSettings {
 }
 
 impl RbfSettings {
+    /// The settings recorded in a model file's metadata (`m_xy`, `m_w`, `smoothing`, `seed`;
+    /// defaults where a kind does not record one), for a model with `centres` centres.
+    pub fn from_file_meta(file: &ModelFile, centres: usize) -> RbfSettings {
+        RbfSettings {
+            centres,
+            m_xy: file.meta_f64("m_xy").unwrap_or(DEFAULT_M_XY),
+            m_w: file.meta_f64("m_w").unwrap_or(DEFAULT_M_W),
+            smoothing: file.meta_f64("smoothing").unwrap_or(0.0),
+            seed: file.meta.get("seed").and_then(|s| s.as_u64()).unwrap_or(0),
+            target_rms: None,
+        }
+    }
+
     /// Reject settings that cannot give a model (errors name the command-line flag).
     pub fn validate(&self) -> Result<()> {
         if self.centres < 8 {

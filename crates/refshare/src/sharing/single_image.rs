@@ -137,14 +137,7 @@ impl SingleImageModel {
     pub fn from_file(file: &ModelFile) -> Result<SingleImageModel> {
         let albedo = AlbedoMap::from_file(file, "albedo")?;
         let specular = RbfPart::from_file(file, "specular.", Domain::SingleImage, 1)?;
-        let settings = RbfSettings {
-            centres: specular.interpolant.len(),
-            m_xy: file.meta_f64("m_xy").unwrap_or(super::DEFAULT_M_XY),
-            m_w: super::DEFAULT_M_W,
-            smoothing: file.meta_f64("smoothing").unwrap_or(0.0),
-            seed: file.meta.get("seed").and_then(|s| s.as_u64()).unwrap_or(0),
-            target_rms: None,
-        };
+        let settings = RbfSettings::from_file_meta(file, specular.interpolant.len());
         Ok(SingleImageModel { albedo, specular, settings })
     }
 }
