@@ -15,11 +15,8 @@
 
 pub mod baselines;
 pub mod eval;
-pub mod experiments;
-pub mod figures;
 pub mod limits;
 pub mod model_file;
-pub mod real_bench;
 pub mod registry;
 pub mod render;
 pub mod robust;

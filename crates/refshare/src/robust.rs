@@ -19,11 +19,8 @@
 //!   any Lambertian fit and must be kept; interreflections (too bright) look like highlights to a
 //!   per-point test and are left in.
 //! - **Noise**: spline smoothing `ρ` of the RBF fits, and the rejection threshold, are chosen by
-//!   [`choose_settings`]: leave-one-out over the fitting inputs (fit on all inputs but one,
-//!   score on the one held back), never on test lights.
+//!   validation on held-back input images (leave-one-out), never on test lights.
 
-use crate::eval::{self, ErrorSums};
-use crate::registry::{self, FitReport, FitSettings};
 use crate::samples::{self, SampleOptions, SampleSet};
 use refshare_capture::Capture;
 use refshare_core::{Error, Result, Vec3};
@@ -149,84 +146,6 @@ pub fn photo_samples(capture: &Capture, images: &[usize], photo: &PhotoSettings)
         Some(k) => reject_low_outliers(set, k),
         None => Ok(set),
     }
-}
-
-/// Leave-one-out error over the fitting inputs: for each input, fit `settings` (with `photo`'s
-/// sampling and smoothing) to the other inputs and score the held-back image (saturated pixels
-/// left out). Needs at least 2 inputs.
-pub fn held_back_error(
-    capture: &Capture,
-    inputs: &[usize],
-    settings: &FitSettings,
-    photo: &PhotoSettings,
-) -> Result<ErrorSums> {
-    if inputs.len() < 2 {
-        return Err(Error::invalid("validation", "leave-one-out needs at least 2 input images"));
-    }
-    let settings = FitSettings { smoothing: photo.smoothing, ..settings.clone() };
-    let mut total = ErrorSums::default();
-    for (j, &held) in inputs.iter().enumerate() {
-        let rest: Vec<usize> = inputs.iter().enumerate().filter(|(i, _)| *i != j).map(|(_, &x)| x).collect();
-        let set = photo_samples(capture, &rest, photo)?;
-        let mut report = FitReport::default();
-        let model = registry::fit_samples(
-            &set,
-            capture.width(),
-            capture.height(),
-            &settings,
-            &mut report,
-            &mut |_| {},
-        )?;
-        let predicted = eval::predict(model.as_ref(), capture, &[held])?;
-        let (valid, _) = eval::valid_pixels(capture, held);
-        total.add_image(&predicted[0], &capture.images[held].pixels, &valid);
-    }
-    Ok(total)
-}
-
-/// One candidate of [`choose_settings`] and its held-back relative RMS error.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Candidate {
-    /// The candidate.
-    pub photo: PhotoSettings,
-    /// Its RBF centre budget.
-    pub centres: usize,
-    /// Leave-one-out relative RMS error over the inputs.
-    pub held_back_rms: f64,
-}
-
-/// Choose smoothing (from `smoothings`) and then the outlier threshold (from `outlier_ks`, `None`
-/// = off) by [`held_back_error`] of `settings` on `inputs`, one after the other (smoothing first,
-/// with rejection off). Returns the best and every candidate tried, in order.
-pub fn choose_settings(
-    capture: &Capture,
-    inputs: &[usize],
-    settings: &FitSettings,
-    samples: &SampleOptions,
-    smoothings: &[f64],
-    outlier_ks: &[Option<f32>],
-) -> Result<(PhotoSettings, Vec<Candidate>)> {
-    let mut tried: Vec<Candidate> = Vec::new();
-    let score = |photo: PhotoSettings| -> Result<Candidate> {
-        let held_back_rms = held_back_error(capture, inputs, settings, &photo)?.relative_rms();
-        Ok(Candidate { photo, centres: settings.centres, held_back_rms })
-    };
-    let best_of = |tried: &[Candidate]| {
-        tried.iter().min_by(|a, b| a.held_back_rms.total_cmp(&b.held_back_rms)).map(|c| c.photo.clone())
-    };
-    for &s in smoothings {
-        tried.push(score(PhotoSettings { samples: samples.clone(), outlier_k: None, smoothing: s })?);
-    }
-    let smoothing = best_of(&tried).map_or(0.0, |p| p.smoothing);
-    for &k in outlier_ks.iter().filter(|k| k.is_some()) {
-        tried.push(score(PhotoSettings { samples: samples.clone(), outlier_k: k, smoothing })?);
-    }
-    let best = best_of(&tried).unwrap_or(PhotoSettings {
-        samples: samples.clone(),
-        outlier_k: None,
-        smoothing: 0.0,
-    });
-    Ok((best, tried))
 }
 
 #[cfg(test)]

@@ -8,10 +8,10 @@ use crate::util;
 use anyhow::{Context, Result};
 use refshare::capture::{Capture, ImageRole};
 use refshare::eval;
-use refshare::figures;
 use refshare::model_file::Provenance;
 use refshare::registry::{self, FitSettings, ModelKind};
 use refshare::synth::{self, SynthSpec};
+use refshare_lab::figures;
 use std::path::PathBuf;
 use std::time::Instant;
 

@@ -5,9 +5,9 @@ use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::{Capture, ImageRole};
 use refshare::eval::{self, EvalReport};
-use refshare::figures::{self, colormap};
 use refshare::model_file::ModelFile;
 use refshare::registry;
+use refshare_lab::figures::{self, colormap};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `refshare eval`.

@@ -6,7 +6,7 @@
 
 use crate::util;
 use anyhow::{Context, Result};
-use refshare::experiments::{self, results, ExperimentId, ExperimentOptions};
+use refshare_lab::experiments::{self, results, ExperimentId, ExperimentOptions};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -88,9 +88,9 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 /// `refshare experiment ER --out DIR [--data DIR] [--seed S] [--write-results FILE]`: the
-/// real-photograph benchmark (refshare::real_bench) on the DiLiGenT ball.
+/// real-photograph benchmark (refshare_lab::real_bench) on the DiLiGenT ball.
 fn run_er(args: &Args) -> Result<()> {
-    use refshare::real_bench::{self, ErOptions};
+    use refshare_lab::real_bench::{self, ErOptions};
     let opts = ErOptions { seed: args.seed, ..ErOptions::new(args.data.clone()) };
     let bar = util::progress_bar(0, "ER");
     let out = real_bench::run(&opts, &args.out, &mut |line| bar.set_message(line.to_string()))?;

@@ -6,9 +6,9 @@ use super::common::{
 };
 use super::{ExperimentOptions, OnProgress, Steps, Table};
 use crate::figures::LinePlot;
-use crate::registry::ModelKind;
-use crate::sharing::{Domain, RbfSettings};
-use crate::synth::{SynthSpec, S1_DEFAULT_MATERIAL};
+use refshare::registry::ModelKind;
+use refshare::sharing::{Domain, RbfSettings};
+use refshare::synth::{SynthSpec, S1_DEFAULT_MATERIAL};
 use refshare_core::Result;
 use std::path::Path;
 use std::time::Instant;

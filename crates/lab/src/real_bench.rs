@@ -1,21 +1,22 @@
 //! ER, the real-photograph benchmark of PROTOCOL.md: the DiLiGenT `ball` (48 images), `k` input
 //! lights picked by farthest-point sampling ([`spread_lights`], seeded), every other image a test
 //! image, error over the mask. Every method — the reflectance-sharing variants and every
-//! baseline — is fitted to the *same* samples (robust photo handling of [`crate::robust`]) and
+//! baseline — is fitted to the *same* samples (robust photo handling of [`refshare::robust`]) and
 //! scored on the same pixels, with and without the pixels saturated in the test image.
 //!
 //! The sharing models' smoothing and outlier threshold are chosen per `k` by leave-one-out on the
-//! inputs ([`robust::choose_settings`] with the spatial model), never on the test lights.
+//! inputs ([`validation::choose_settings`] with the spatial model), never on the test lights.
 //!
 //! Writes `DIR/ER/`: `table.csv` (one row per `k` and method), `validation.csv` (the candidates
 //! tried), `k<K>-errors.png` (true / predicted / error of one test image, one row per method, one
 //! error scale) and `results.md` (the section for docs/RESULTS.md).
 
-use crate::eval::{self, EvalReport};
 use crate::figures::{comparison_grid, Comparison};
-use crate::registry::{self, FitReport, FitSettings, ModelKind};
-use crate::robust::{self, Candidate, LevelReport, PhotoSettings};
-use crate::samples::SampleReport;
+use crate::validation::{self, Candidate};
+use refshare::eval::{self, EvalReport};
+use refshare::registry::{self, FitReport, FitSettings, ModelKind};
+use refshare::robust::{self, LevelReport, PhotoSettings};
+use refshare::samples::SampleReport;
 use refshare_capture::fsutil::atomic_write;
 use refshare_capture::{load_capture, spread_lights, Capture};
 use refshare_core::{Error, Result};
@@ -53,7 +54,7 @@ impl ErOptions {
             data,
             ks: vec![3, 5, 10],
             seed: 0,
-            centres: crate::sharing::DEFAULT_CENTRES,
+            centres: refshare::sharing::DEFAULT_CENTRES,
             smoothings: vec![0.0, 0.003, 0.01, 0.03],
             outlier_ks: vec![None, Some(3.0)],
             more_centres: vec![3000],
@@ -156,7 +157,7 @@ pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErO
         result.inputs.push((k, inputs.iter().map(|&i| capture.images[i].name.clone()).collect()));
         on(&format!("k = {k}: validating smoothing and outlier threshold on the inputs"));
         let methods = methods(opts.seed, opts.centres);
-        let (photo, tried) = robust::choose_settings(
+        let (photo, tried) = validation::choose_settings(
             &capture,
             &inputs,
             &methods[0].settings,
@@ -227,7 +228,7 @@ fn choose_centres(
     };
     for &c in &opts.more_centres {
         let s = FitSettings { centres: c, ..settings.clone() };
-        let held_back_rms = robust::held_back_error(capture, inputs, &s, photo)?.relative_rms();
+        let held_back_rms = validation::held_back_error(capture, inputs, &s, photo)?.relative_rms();
         tried.push(Candidate { photo: photo.clone(), centres: c, held_back_rms });
     }
     let centres = chosen(&tried).map_or(opts.centres, |c| c.centres);

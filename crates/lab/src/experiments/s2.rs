@@ -5,11 +5,11 @@ use super::common::{
     fit_and_score, image_strip, plot_table, score, settings, spread, GreedyPath, Scene, StripRow,
 };
 use super::{ExperimentOptions, OnProgress, Steps, Table};
-use crate::eval::ErrorSums;
-use crate::registry::{self, FitReport, ModelKind};
-use crate::render::render;
-use crate::sharing::{Domain, RbfSettings};
-use crate::synth::{s2_novel_views, SynthSpec};
+use refshare::eval::ErrorSums;
+use refshare::registry::{self, FitReport, ModelKind};
+use refshare::render::render;
+use refshare::sharing::{Domain, RbfSettings};
+use refshare::synth::{s2_novel_views, SynthSpec};
 use refshare_capture::Light;
 use refshare_core::{Result, Vec3};
 use std::path::Path;

@@ -2,15 +2,15 @@
 //! held-out images, and draw the plot and the image strip.
 
 use super::table::Table;
-use crate::baselines::lafortune::LafortuneFamily;
-use crate::baselines::parametric::{Homogeneous, ParametricOptions};
-use crate::eval::{self, EvalReport};
 use crate::figures::{colormap, GridRow, LinePlot, PictureGrid};
-use crate::registry::{self, FitReport, FitSettings, ModelKind};
-use crate::samples::{self, SampleOptions, SampleSet};
-use crate::sharing::plain::RbfModel;
-use crate::sharing::{Domain, RbfPart, RbfSettings};
-use crate::synth::{self, SynthSpec};
+use refshare::baselines::lafortune::LafortuneFamily;
+use refshare::baselines::parametric::{Homogeneous, ParametricOptions};
+use refshare::eval::{self, EvalReport};
+use refshare::registry::{self, FitReport, FitSettings, ModelKind};
+use refshare::samples::{self, SampleOptions, SampleSet};
+use refshare::sharing::plain::RbfModel;
+use refshare::sharing::{Domain, RbfPart, RbfSettings};
+use refshare::synth::{self, SynthSpec};
 use refshare_capture::{Capture, ImageRole};
 use refshare_core::{Error, Reflectance, Result};
 use refshare_rbf::{fit_greedy, GreedyOptions, Interpolant};
