@@ -2,7 +2,7 @@
 //!
 //! Readers turn any supported file into linear `f32` RGB, row-major, row 0 at the top:
 //! - PNG 8/16-bit and TGA: code value / 255 or / 65535, then sRGB-decoded if asked
-//!   ([`Encoding::Srgb`]); 16-bit PNG is linear by default (DESIGN.md §4);
+//!   ([`Encoding::Srgb`]); 16-bit PNG is linear by default (docs/method.md §4);
 //! - OpenEXR half or f32: values as stored (EXR is linear by definition, so [`Encoding`] is
 //!   ignored);
 //! - grey images are replicated to RGB; an alpha channel is dropped.
@@ -178,6 +178,38 @@ pub fn read_mask(path: &Path) -> Result<(usize, usize, Vec<bool>)> {
     let img = read_image(path, Encoding::Linear)?;
     let mask = img.pixels.iter().map(|p| p.iter().any(|&c| c > 0.0)).collect();
     Ok((img.width, img.height, mask))
+}
+
+/// Read a label map (region labels): an 8-bit grey (or grey-valued RGB) PNG or TGA whose code
+/// value is the label, `0..=255`. Returns `(width, height, labels)`; other bit depths and
+/// coloured pixels are format errors naming the file.
+pub fn read_labels(path: &Path) -> Result<(usize, usize, Vec<u8>)> {
+    let img = read_image(path, Encoding::Linear)?;
+    if img.bit_depth != BitDepth::U8 {
+        return Err(Error::format(path, format!("a label map must be 8-bit (found {:?})", img.bit_depth)));
+    }
+    let code = |c: f32| (c * 255.0).round() as u8;
+    let mut labels = Vec::with_capacity(img.pixels.len());
+    for (i, p) in img.pixels.iter().enumerate() {
+        let l = code(p[0]);
+        if code(p[1]) != l || code(p[2]) != l {
+            let (row, col) = (i / img.width, i % img.width);
+            return Err(Error::format(
+                path,
+                format!("a label map must be grey: pixel (row {row}, column {col}) is coloured"),
+            ));
+        }
+        labels.push(l);
+    }
+    Ok((img.width, img.height, labels))
+}
+
+/// Write a label map as an 8-bit grey PNG (code value = label), atomically.
+pub fn write_labels_png(path: &Path, width: usize, height: usize, labels: &[u8]) -> Result<()> {
+    check_size(path, width, height, labels.len())?;
+    let buf = ImageBuffer::<Luma<u8>, _>::from_raw(width as u32, height as u32, labels.to_vec())
+        .expect("length checked above");
+    encode_to(path, DynamicImage::ImageLuma8(buf), ImageFormat::Png)
 }
 
 /// Read a normal map: OpenEXR (values are the normal's components), 16-bit PNG (each component

@@ -1,4 +1,4 @@
-//! Choosing which images of a capture are fitting inputs (issue 6, item 2).
+//! Choosing which images of a capture are fitting inputs.
 //!
 //! [`spread_lights`] picks `k` images whose lights are spread over the set: farthest-point
 //! sampling on the light directions (angle between unit directions), the first pick drawn from

@@ -16,7 +16,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Generate a synthetic capture (PROTOCOL.md scenes S1, S2).
+    /// Generate a synthetic capture (docs/protocol.md scenes S1, S2).
     Synth(cmd::synth::Args),
     /// Fit a reflectance model to a capture.
     Fit(cmd::fit::Args),

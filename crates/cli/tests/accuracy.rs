@@ -1,4 +1,4 @@
-//! Accuracy at small sizes (issue 4 item 6), through the library the CLI calls:
+//! Accuracy at small sizes, through the library the CLI calls:
 //! - on S2 (64×64, 10 inputs, 40 test lights) the spatial model beats the homogeneous model and
 //!   the per-pixel Lambertian baseline;
 //! - on a homogeneous S1 sphere (Oren–Nayar, 64×64) the homogeneous model is within a bound
@@ -14,7 +14,9 @@ fn fit_and_eval(capture: &Capture, kind: ModelKind, centres: usize) -> (f64, f64
     let inputs = capture.with_role(ImageRole::Input);
     let tests = capture.with_role(ImageRole::Test);
     let mut settings = FitSettings::new(kind);
-    settings.centres = centres;
+    if centres > 0 {
+        settings = settings.with("centres", centres);
+    }
     let (model, _) = registry::fit(capture, &inputs, &settings, &mut |_| {}).expect("fit");
     let on_tests = eval::evaluate(model.as_ref(), capture, &tests).expect("eval tests").relative_rms;
     let on_inputs = eval::evaluate(model.as_ref(), capture, &inputs).expect("eval inputs").relative_rms;

@@ -1,4 +1,4 @@
-//! The bad-input suite (issue 7, item 1): the malformed files users really produce, fed to the
+//! The bad-input suite: the malformed files users really produce, fed to the
 //! `refshare` binary. Every case must exit non-zero with ONE line `error: …` that names the file
 //! (or flag) and the problem, and must not panic. The cases and their messages are tabled in
 //! docs/errors.md; keep the two in step.
@@ -694,7 +694,7 @@ fn diligent_empty_filenames() {
     diligent_fit_fails(&dir, &cap, &["filenames.txt", "lists no images"]);
 }
 
-// ---------------------------------------------------------------- nothing lost (issue 7, item 3)
+// ---------------------------------------------------------------- nothing lost
 
 /// Names in `dir` that look like a writer's temporary file (`*.tmp-<pid>`).
 fn temporaries(dir: &Path) -> Vec<String> {
@@ -779,7 +779,7 @@ fn killed_fit_leaves_no_model_file() {
     assert!(temporaries(&dir).is_empty(), "left {:?}", temporaries(&dir));
 }
 
-// ---------------------------------------------------------------- limits (issue 7, item 5)
+// ---------------------------------------------------------------- limits
 
 #[test]
 fn fit_too_large_for_memory_is_refused_naming_centres() {

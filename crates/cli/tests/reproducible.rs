@@ -1,4 +1,4 @@
-//! Reproducibility through the command line (issue 7, item 4): `refshare fit` run twice with the
+//! Reproducibility through the command line: `refshare fit` run twice with the
 //! same capture, inputs, settings and seed writes byte-identical model files, with
 //! `RAYON_NUM_THREADS=1` and `=2` alike. The library-level check over every kind (explicit rayon
 //! pools) is `crates/refshare/tests/reproducible.rs`.

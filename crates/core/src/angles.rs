@@ -1,6 +1,6 @@
 //! Rusinkiewicz halfway/difference angles, their isotropic reduction, and the paper's `(u, v, w)` map.
 //!
-//! Conventions (DESIGN.md §1, §4): `l` (towards the light) and `v` (towards the camera) point away
+//! Conventions (docs/method.md §1, §4): `l` (towards the light) and `v` (towards the camera) point away
 //! from the surface; in the local frame the normal is `+z`. With `h = normalize(l + v)`:
 //!
 //! - `θh` is the angle between `n` and `h`, `φh` the azimuth of `h` about `n`;

@@ -6,7 +6,7 @@
 use crate::math::Vec3;
 
 /// One BRDF query: where on the surface, and the three unit directions in world space, all
-/// pointing *away* from the surface (DESIGN.md §4).
+/// pointing *away* from the surface (docs/method.md §4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadingPoint {
     /// Surface coordinates `(x, y)` in `[0, 1]²` (image-plane position for a height field seen

@@ -1,4 +1,4 @@
-//! ER, the real-photograph benchmark of PROTOCOL.md: the DiLiGenT `ball` (48 images), `k` input
+//! ER, the real-photograph benchmark of docs/protocol.md: the DiLiGenT `ball` (48 images), `k` input
 //! lights picked by farthest-point sampling ([`spread_lights`], seeded), every other image a test
 //! image, error over the mask. Every method — the reflectance-sharing variants and every
 //! baseline — is fitted to the *same* samples (robust photo handling of [`refshare::robust`]) and
@@ -11,11 +11,12 @@
 //! tried), `k<K>-errors.png` (true / predicted / error of one test image, one row per method, one
 //! error scale) and `results.md` (the section for docs/RESULTS.md).
 
+use crate::experiments::where_accepted;
 use crate::figures::{comparison_grid, Comparison};
-use crate::validation::{self, Candidate};
+use crate::validation::{self, Candidate, PhotoSettings};
 use refshare::eval::{self, EvalReport};
 use refshare::registry::{self, FitReport, FitSettings, ModelKind};
-use refshare::robust::{self, LevelReport, PhotoSettings};
+use refshare::robust::{self, LevelReport};
 use refshare::samples::SampleReport;
 use refshare_capture::fsutil::atomic_write;
 use refshare_capture::{load_capture, spread_lights, Capture};
@@ -32,7 +33,7 @@ pub const SECTION: &str = "## Real photographs (ER)";
 pub struct ErOptions {
     /// The DiLiGenT ball directory (`../shared/data/diligent-ball`).
     pub data: PathBuf,
-    /// Numbers of inputs (PROTOCOL.md: 3, 5, 10).
+    /// Numbers of inputs (docs/protocol.md: 3, 5, 10).
     pub ks: Vec<usize>,
     /// Seed of the first light pick, the greedy centres and the baselines' restarts.
     pub seed: u64,
@@ -48,7 +49,7 @@ pub struct ErOptions {
 }
 
 impl ErOptions {
-    /// PROTOCOL.md's protocol on `data`: k ∈ {3, 5, 10}, 1000 centres, seed 0.
+    /// docs/protocol.md's protocol on `data`: k ∈ {3, 5, 10}, 1000 centres, seed 0.
     pub fn new(data: PathBuf) -> ErOptions {
         ErOptions {
             data,
@@ -73,7 +74,7 @@ pub struct Method {
 
 /// The methods ER compares: sharing first, then every baseline.
 pub fn methods(seed: u64, centres: usize) -> Vec<Method> {
-    let s = |kind: ModelKind| FitSettings { seed, centres, ..FitSettings::new(kind) };
+    let s = |kind: ModelKind| where_accepted(FitSettings::new(kind).seeded(seed), "centres", centres);
     vec![
         Method { label: "sharing: spatial", settings: s(ModelKind::Spatial) },
         Method { label: "sharing: homogeneous", settings: s(ModelKind::Homogeneous) },
@@ -81,11 +82,11 @@ pub fn methods(seed: u64, centres: usize) -> Vec<Method> {
         Method { label: "sharing: dichromatic", settings: s(ModelKind::Dichromatic) },
         Method { label: "lambertian (per point)", settings: s(ModelKind::Lambertian) },
         Method { label: "ward", settings: s(ModelKind::Ward) },
-        Method { label: "ward (per point)", settings: FitSettings { per_point: true, ..s(ModelKind::Ward) } },
+        Method { label: "ward (per point)", settings: s(ModelKind::Ward).with("per_point", true) },
         Method { label: "cook-torrance", settings: s(ModelKind::CookTorrance) },
         Method {
             label: "cook-torrance (per point)",
-            settings: FitSettings { per_point: true, ..s(ModelKind::CookTorrance) },
+            settings: s(ModelKind::CookTorrance).with("per_point", true),
         },
         Method { label: "lafortune (3 lobes)", settings: s(ModelKind::Lafortune) },
         Method { label: "no sharing", settings: s(ModelKind::NoSharing) },
@@ -168,30 +169,19 @@ pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErO
         let (centres, tried) = choose_centres(&capture, &inputs, &methods[0].settings, &photo, tried, opts)?;
         let methods: Vec<Method> = methods
             .into_iter()
-            .map(|m| Method { settings: FitSettings { centres, ..m.settings }, ..m })
+            .map(|m| Method { settings: where_accepted(m.settings.clone(), "centres", centres), ..m })
             .collect();
-        let set = robust::photo_samples(&capture, &inputs, &photo)?;
+        let set = photo.samples(&capture, &inputs)?;
         result.samples.push((k, set.report));
         let mut predictions = Vec::new();
         for m in &methods {
             on(&format!("k = {k}: fitting {}", m.label));
-            let settings = FitSettings {
-                smoothing: if m.settings.kind.is_sharing() { photo.smoothing } else { 0.0 },
-                ..m.settings.clone()
-            };
+            let settings = photo.apply(&m.settings);
             let t = Instant::now();
             let mut report = FitReport::default();
-            let model = registry::fit_samples(
-                &set,
-                capture.width(),
-                capture.height(),
-                &settings,
-                &mut report,
-                &mut |_| {},
-            )?;
+            let model = registry::fit_samples(&set, &settings, &mut report, &mut |_| {})?;
             let fit_seconds = t.elapsed().as_secs_f64();
-            let predicted = eval::predict(model.as_ref(), &capture, &tests)?;
-            let ev = eval::score(&capture, &tests, &predicted)?;
+            let (ev, predicted) = eval::evaluate_keeping(model.as_ref(), &capture, &tests)?;
             // Keep one test image per method for the error-map figure.
             predictions.push(predicted.into_iter().next().unwrap_or_default());
             result.rows.push(ErRow {
@@ -227,7 +217,7 @@ fn choose_centres(
             .cloned()
     };
     for &c in &opts.more_centres {
-        let s = FitSettings { centres: c, ..settings.clone() };
+        let s = settings.clone().with("centres", c);
         let held_back_rms = validation::held_back_error(capture, inputs, &s, photo)?.relative_rms();
         tried.push(Candidate { photo: photo.clone(), centres: c, held_back_rms });
     }
@@ -342,7 +332,7 @@ fn write_csv(r: &ErOutput, dir: &Path) -> Result<()> {
                 v,
                 "{k},{},{},{},{:.6},{}",
                 c.photo.smoothing,
-                c.photo.outlier_k.map_or("off".to_string(), |x| x.to_string()),
+                c.photo.samples.outlier_k.map_or("off".to_string(), |x| x.to_string()),
                 c.centres,
                 c.held_back_rms,
                 c.photo == val.photo && c.centres == val.centres
@@ -361,7 +351,7 @@ pub fn markdown(r: &ErOutput, command: &str, figures: &str) -> String {
         s,
         "DiLiGenT `ball`, 48 images (160×160 crop), inputs by farthest-point sampling on the light \
          directions (seed in the command), test on all other images, error over the mask. Relative RMS \
-         radiance error (DESIGN.md §4) and PSNR (peak: brightest counted true value), first without the \
+         radiance error (docs/method.md §4) and PSNR (peak: brightest counted true value), first without the \
          pixels saturated in their test image (their true value is unknown), then with them. Every method \
          is fitted to the same samples and scored on the same pixels. Regenerate with:\n\n    {command}\n"
     );
@@ -389,7 +379,7 @@ pub fn markdown(r: &ErOutput, command: &str, figures: &str) -> String {
                 format!(
                     "ρ {} / outliers {} / {} centres → {:.4}",
                     c.photo.smoothing,
-                    c.photo.outlier_k.map_or("off".to_string(), |x| format!("{x}σ")),
+                    c.photo.samples.outlier_k.map_or("off".to_string(), |x| format!("{x}σ")),
                     c.centres,
                     c.held_back_rms
                 )
@@ -401,7 +391,7 @@ pub fn markdown(r: &ErOutput, command: &str, figures: &str) -> String {
              model: smoothing ρ = {}, outlier rejection {}, {} centres. Samples: {}.\n",
             tried.join("; "),
             photo.smoothing,
-            photo.outlier_k.map_or("off".to_string(), |x| format!("{x}σ")),
+            photo.samples.outlier_k.map_or("off".to_string(), |x| format!("{x}σ")),
             val.centres,
             report
         );

@@ -1,4 +1,4 @@
-//! The paper's claims at quick sizes (issue 5's CI tests): sharing from 5 images beats no sharing
+//! The paper's claims at quick sizes: sharing from 5 images beats no sharing
 //! from 5 images on S2, and on S1 metallic blue with 12 inputs the RBF model beats Ward and the
 //! 6-lobe Lafortune. Each runs a whole experiment through `refshare_lab::experiments::run`, so the
 //! CSV, plot and strip it writes are checked too.

@@ -1,9 +1,9 @@
 //! Error metrics: the paper's relative RMS radiance error and PSNR over a set of images, with
-//! per-image rows, and the exclusion of pixels saturated in a *test* image (PROTOCOL.md, "Real
+//! per-image rows, and the exclusion of pixels saturated in a *test* image (docs/protocol.md, "Real
 //! captures": their true value is unknown, so they are left out and counted, and the error is
 //! also reported with them).
 //!
-//! Definitions (DESIGN.md §4), all sums in `f64` over every valid pixel and every channel of
+//! Definitions (docs/method.md §4), all sums in `f64` over every valid pixel and every channel of
 //! every image of the set:
 //! - relative RMS = `sqrt(Σ (Î − I)²) / sqrt(Σ I²)`; when `Σ I² = 0` it is 0 for a perfect
 //!   prediction and `+∞` otherwise (never NaN);
@@ -78,7 +78,7 @@ impl ErrorSums {
     }
 }
 
-/// Relative RMS radiance error over a set of images (DESIGN.md §4): `predicted[i]`, `truth[i]`
+/// Relative RMS radiance error over a set of images (docs/method.md §4): `predicted[i]`, `truth[i]`
 /// and `valid[i]` are the pixels of image `i`; only pixels with `valid` true count.
 pub fn relative_rms(predicted: &[Vec<[f32; 3]>], truth: &[Vec<[f32; 3]>], valid: &[Vec<bool>]) -> f64 {
     sums(predicted, truth, valid).relative_rms()
@@ -241,8 +241,17 @@ pub fn predict(model: &dyn Reflectance, capture: &Capture, images: &[usize]) -> 
 
 /// Render the model under each listed image's light and score it against that image.
 pub fn evaluate(model: &dyn Reflectance, capture: &Capture, images: &[usize]) -> Result<EvalReport> {
+    Ok(evaluate_keeping(model, capture, images)?.0)
+}
+
+/// [`evaluate`], also returning the predicted images (in the order of `images`).
+pub fn evaluate_keeping(
+    model: &dyn Reflectance,
+    capture: &Capture,
+    images: &[usize],
+) -> Result<(EvalReport, Vec<Vec<[f32; 3]>>)> {
     let predicted = predict(model, capture, images)?;
-    score(capture, images, &predicted)
+    Ok((score(capture, images, &predicted)?, predicted))
 }
 
 #[cfg(test)]

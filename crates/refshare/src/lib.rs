@@ -2,7 +2,7 @@
 //!
 //! Layers (each knows only those below it; see ARCHITECTURE.md):
 //! - [`render`]: any [`Reflectance`] + camera + geometry + lights → radiance images.
-//! - [`synth`]: the synthetic scenes S1 and S2 of PROTOCOL.md.
+//! - [`synth`]: the synthetic scenes S1 and S2 of docs/protocol.md.
 //! - [`samples`]: reflectance samples `(x, y, u, v, w) → f` from a capture.
 //! - [`sharing`]: the reflectance-sharing estimators (homogeneous, spatial, albedo, dichromatic,
 //!   single image, regions) on top of `refshare-rbf`.
@@ -15,6 +15,8 @@
 
 pub mod baselines;
 pub mod eval;
+pub mod fitting;
+mod kinds;
 pub mod limits;
 pub mod model_file;
 pub mod registry;
@@ -22,7 +24,9 @@ pub mod render;
 pub mod robust;
 pub mod samples;
 pub mod sharing;
+pub mod stats;
 pub mod synth;
+pub mod texture;
 
 pub use refshare_capture as capture;
 pub use refshare_core as core;

@@ -325,17 +325,15 @@ impl ModelFile {
         }
     }
 
-    /// A field of [`ModelFile::meta`] as f64; error names the file and the field.
-    pub fn meta_f64(&self, field: &str) -> Result<f64> {
-        self.meta.get(field).and_then(Value::as_f64).ok_or_else(|| {
-            Error::format(self.shown_path(), format!("model metadata has no number `meta.{field}`"))
-        })
+    /// A file of `kind` whose metadata is the serde struct `meta`.
+    pub fn with_meta(kind: impl Into<String>, meta: &impl Serialize) -> ModelFile {
+        ModelFile::new(kind, serde_json::to_value(meta).unwrap_or(Value::Null))
     }
 
-    /// A field of [`ModelFile::meta`] as a string; error names the file and the field.
-    pub fn meta_str(&self, field: &str) -> Result<&str> {
-        self.meta.get(field).and_then(Value::as_str).ok_or_else(|| {
-            Error::format(self.shown_path(), format!("model metadata has no string `meta.{field}`"))
+    /// [`ModelFile::meta`] as the kind's typed metadata; errors name the file and the field.
+    pub fn meta_as<T: serde::de::DeserializeOwned>(&self) -> Result<T> {
+        T::deserialize(&self.meta).map_err(|e| {
+            Error::format(self.shown_path(), format!("model metadata (`meta`) of kind `{}`: {e}", self.kind))
         })
     }
 
@@ -456,27 +454,9 @@ impl ModelFile {
     }
 }
 
-/// Write `bytes` to `path` atomically (temporary file beside it, fsync, rename).
+/// Write `bytes` to `path` atomically (the one writer of every refshare file).
 pub(crate) fn atomic_write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::invalid("output path", format!("{} has no file name", path.display())))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
-    }
-    Ok(())
+    refshare_capture::fsutil::atomic_write(path, |out| out.write_all(bytes))
 }
 
 /// The current UTC time as `YYYY-MM-DDTHH:MM:SSZ` (civil-from-days, no time-zone crate needed).

@@ -10,7 +10,7 @@
 //! Only *attached* shadows are modelled (`n·l ≤ 0`): the scenes this crate renders are convex (the
 //! synthetic sphere and hemisphere, a height field seen from the light's side), where no point
 //! shadows another. Unmasked pixels are 0. Negative BRDF values (an interpolant can undershoot)
-//! are unphysical and are clamped to 0 by default (PROTOCOL.md, pitfalls).
+//! are unphysical and are clamped to 0 by default (docs/protocol.md, pitfalls).
 //!
 //! The hot path is the model: pixels are grouped into tiles of [`RenderSettings::tile`] pixels,
 //! each tile calls [`Reflectance::eval_batch`] once (the RBF models evaluate a batch with SIMD),

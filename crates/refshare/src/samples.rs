@@ -7,12 +7,15 @@
 //! 3. in attached shadow: `n·l ≤ shadow_cos`, or facing away from the camera: `n·v ≤ 0` (`shadowed`);
 //! 4. at or above the image's saturation level in any channel (`saturated`);
 //! 5. below the dark-noise floor in every channel (`dark`);
-//! 6. with [`SampleOptions::outlier_low`] set: darker than that fraction of the median of its
-//!    point's samples (`outliers`: cast shadows, which the geometry does not predict).
+//! 6. with [`SampleOptions::outlier_k`] set: darker than its point's median by more than that
+//!    many robust standard deviations (`outliers`: cast shadows, which the geometry does not
+//!    predict; see [`reject_low_outliers`]).
 //!
 //! So `kept + masked + non_finite + shadowed + saturated + dark + outliers == considered`, where
 //! `considered` is every pixel of every listed image.
 
+use crate::stats::median;
+use crate::texture::Grid;
 use rayon::prelude::*;
 use refshare_capture::Capture;
 use refshare_core::{angles, Error, Result, Vec3};
@@ -82,17 +85,17 @@ pub struct SampleOptions {
     pub dark_floor: Option<f32>,
     /// Honour each image's `saturation` level (default true).
     pub use_saturation: bool,
-    /// Cast-shadow rejection for real photographs: a sample whose mean BRDF value is below
-    /// `outlier_low ×` the median over its point's samples is excluded as an outlier (points with
-    /// fewer than 3 samples are left alone). A highlight only ever raises values, so a low test
-    /// does not remove specular samples; interreflections (too bright) are not detected.
-    /// `None` (default): keep everything (synthetic scenes have no cast shadows).
-    pub outlier_low: Option<f32>,
+    /// Cast-shadow rejection for real photographs ([`reject_low_outliers`]): a sample darker
+    /// than its point's median by more than `outlier_k` robust standard deviations is excluded.
+    /// A highlight only ever raises values, so a low test does not remove specular samples;
+    /// interreflections (too bright) are not detected. `None` (default): keep everything
+    /// (synthetic scenes have no cast shadows).
+    pub outlier_k: Option<f32>,
 }
 
 impl Default for SampleOptions {
     fn default() -> Self {
-        SampleOptions { shadow_cos: 0.02, dark_floor: None, use_saturation: true, outlier_low: None }
+        SampleOptions { shadow_cos: 0.02, dark_floor: None, use_saturation: true, outlier_k: None }
     }
 }
 
@@ -115,8 +118,10 @@ pub struct SampleSet {
     pub view: Vec<Vec3>,
     /// Index of the source image in the capture.
     pub image: Vec<u32>,
-    /// Index of the source pixel (`row · width + column`).
+    /// Index of the source pixel in [`SampleSet::grid`] (`row · width + column`).
     pub pixel: Vec<u32>,
+    /// The pixel grid of the capture the samples came from (the size of per-point maps).
+    pub grid: Grid,
     /// Counts of what was excluded.
     pub report: SampleReport,
 }
@@ -158,7 +163,7 @@ impl SampleSet {
 
     /// The samples whose index satisfies `keep`, in order (the report is copied unchanged).
     pub fn select(&self, keep: impl Fn(usize) -> bool) -> SampleSet {
-        let mut out = SampleSet { report: self.report, ..SampleSet::default() };
+        let mut out = SampleSet { report: self.report, grid: self.grid, ..SampleSet::default() };
         for i in (0..self.len()).filter(|&i| keep(i)) {
             out.xy.push(self.xy[i]);
             out.uvw.push(self.uvw[i]);
@@ -211,15 +216,13 @@ pub fn extract(capture: &Capture, images: &[usize], opts: &SampleOptions) -> Res
         ));
     }
     let parts: Vec<SampleSet> = images.par_iter().map(|&i| extract_image(capture, i, opts)).collect();
-    let mut set = SampleSet::default();
+    let mut set =
+        SampleSet { grid: Grid { width: capture.width(), height: capture.height() }, ..SampleSet::default() };
     for p in parts {
         set.append(p);
     }
-    if let Some(ratio) = opts.outlier_low {
-        if !(ratio.is_finite() && (0.0..1.0).contains(&ratio)) {
-            return Err(Error::invalid("outlier threshold", format!("{ratio} must be in [0, 1)")));
-        }
-        set = reject_dark_outliers(set, capture.geometry.len(), ratio);
+    if let Some(k) = opts.outlier_k {
+        set = reject_low_outliers(set, k)?;
     }
     if set.is_empty() {
         return Err(Error::numerical(
@@ -230,33 +233,48 @@ pub fn extract(capture: &Capture, images: &[usize], opts: &SampleOptions) -> Res
     Ok(set)
 }
 
-/// Drop samples darker than `ratio ×` their point's median (module docs, item 6).
-fn reject_dark_outliers(set: SampleSet, pixels: usize, ratio: f32) -> SampleSet {
+/// Smallest robust spread (relative residual) [`reject_low_outliers`] assumes: 2 %.
+pub const OUTLIER_SIGMA_FLOOR: f32 = 0.02;
+
+/// Drop the samples darker than their point's robust Lambertian fit by more than `k` robust
+/// standard deviations (module docs, item 6); points with fewer than 3 samples are left alone. Returns
+/// the kept samples with `report.outliers` and `report.kept` updated.
+pub fn reject_low_outliers(set: SampleSet, k: f32) -> Result<SampleSet> {
+    if !(k.is_finite() && k > 0.0) {
+        return Err(Error::invalid("outlier threshold", format!("{k} must be finite and > 0")));
+    }
     let level = |v: &[f32; 3]| (v[0] + v[1] + v[2]) / 3.0;
+    let pixels = set.grid.len().max(set.pixel.iter().map(|&p| p as usize + 1).max().unwrap_or(0));
     let mut by_pixel: Vec<Vec<f32>> = vec![Vec::new(); pixels];
     for (p, v) in set.pixel.iter().zip(&set.value) {
         by_pixel[*p as usize].push(level(v));
     }
-    let median: Vec<Option<f32>> = by_pixel
+    let albedo: Vec<Option<f32>> = by_pixel
         .into_iter()
-        .map(|mut v| {
-            (v.len() >= 3).then(|| {
-                let mid = (v.len() - 1) / 2;
-                *v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
-            })
-        })
+        .map(|mut v| (v.len() >= 3).then(|| median(&mut v)).filter(|m| *m > 0.0))
         .collect();
-    let keep: Vec<bool> = set
+    // Relative residual of every testable sample against its point's median.
+    let residual: Vec<Option<f32>> = set
         .pixel
         .iter()
         .zip(&set.value)
-        .map(|(p, v)| median[*p as usize].is_none_or(|m| level(v) >= ratio * m))
+        .map(|(p, v)| albedo[*p as usize].map(|a| (level(v) - a) / a))
         .collect();
+    let mut r: Vec<f32> = residual.iter().flatten().copied().filter(|x| x.is_finite()).collect();
+    if r.is_empty() {
+        return Ok(set);
+    }
+    let centre = median(&mut r);
+    let mut dev: Vec<f32> = r.iter().map(|x| (x - centre).abs()).collect();
+    // Floored: on noise-free data the spread is 0 and rounding alone would make outliers.
+    let sigma = (1.4826 * median(&mut dev)).max(OUTLIER_SIGMA_FLOOR);
+    let cut = centre - k * sigma;
+    let keep: Vec<bool> = residual.iter().map(|r| r.is_none_or(|r| r >= cut)).collect();
     let dropped = keep.iter().filter(|k| !**k).count();
     let mut out = set.select(|i| keep[i]);
     out.report.outliers += dropped;
     out.report.kept -= dropped;
-    out
+    Ok(out)
 }
 
 fn extract_image(capture: &Capture, index: usize, opts: &SampleOptions) -> SampleSet {
@@ -324,4 +342,51 @@ fn extract_image(capture: &Capture, index: usize, opts: &SampleOptions) -> Sampl
         set.push(s);
     }
     set
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two points with five samples each; point 0's sample 4 is a cast shadow (value 0.1 of its
+    /// albedo), point 1's sample 4 a highlight (5× its albedo).
+    fn set() -> SampleSet {
+        let mut s = SampleSet::default();
+        let values = [[0.50, 0.52, 0.49, 0.51, 0.05], [0.30, 0.31, 0.29, 0.30, 1.5]];
+        for (p, vals) in values.iter().enumerate() {
+            for (i, &v) in vals.iter().enumerate() {
+                s.xy.push([p as f32, 0.0]);
+                s.uvw.push([0.0; 3]);
+                s.value.push([v; 3]);
+                s.weight.push(1.0);
+                s.normal.push(Vec3::Z);
+                s.light.push(Vec3::Z);
+                s.view.push(Vec3::Z);
+                s.image.push(i as u32);
+                s.pixel.push(p as u32);
+            }
+        }
+        s.report = SampleReport { considered: 10, kept: 10, ..SampleReport::default() };
+        s
+    }
+
+    #[test]
+    fn cast_shadow_dropped_and_counted_highlight_kept() {
+        let out = reject_low_outliers(set(), 3.0).unwrap();
+        assert_eq!(out.len(), 9);
+        assert_eq!((out.report.outliers, out.report.kept), (1, 9));
+        assert!(out.value.iter().all(|v| v[0] > 0.1), "the shadowed sample went");
+        assert!(out.value.iter().any(|v| v[0] > 1.0), "the highlight stayed");
+        assert!(reject_low_outliers(set(), 0.0).is_err());
+        assert!(reject_low_outliers(set(), f32::NAN).is_err());
+    }
+
+    #[test]
+    fn points_with_too_few_samples_are_left_alone() {
+        let s = set();
+        let two = s.select(|i| i % 5 >= 3); // samples 3 and 4 of each point
+        let out = reject_low_outliers(two, 3.0).unwrap();
+        assert_eq!(out.len(), 4);
+        assert_eq!(out.report.outliers, 0);
+    }
 }

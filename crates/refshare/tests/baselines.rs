@@ -120,9 +120,15 @@ fn every_baseline_round_trips_through_its_model_file() {
     }
     let all: Vec<_> = q.iter().chain(&extra).copied().collect();
     for (kind, per_point) in cases {
-        let settings = FitSettings { per_point, lobes: 2, seed: 5, ..FitSettings::new(kind) };
+        let mut settings = FitSettings::new(kind).seeded(5);
+        if per_point {
+            settings = settings.with("per_point", true);
+        }
+        if kind == ModelKind::Lafortune {
+            settings = settings.with("lobes", 2);
+        }
         let mut report = registry::FitReport::default();
-        let model = registry::fit_samples(&samples, 8, 8, &settings, &mut report, &mut |_| {}).unwrap();
+        let model = registry::fit_samples(&samples, &settings, &mut report, &mut |_| {}).unwrap();
         assert_eq!(model.kind(), kind);
         let path = dir.join(format!("{}-{per_point}.safetensors", kind.name()));
         registry::save_model(model.as_ref(), &Default::default(), &path).unwrap();
@@ -155,9 +161,12 @@ fn bad_baseline_files_and_settings_are_clear_errors() {
     file.put_f32("albedo", &[2, 3], vec![0.5; 6], "wrong number of points");
     let err = registry::model_from_file(&file).err().unwrap().to_string();
     assert!(err.contains("albedo"), "{err}");
-    let no_lobes = FitSettings { lobes: 0, ..FitSettings::new(ModelKind::Lafortune) };
-    let err = refshare::baselines::fit(&samples, &no_lobes, &mut |_| {}).err().unwrap().to_string();
+    let no_lobes = FitSettings::new(ModelKind::Lafortune).with("lobes", 0);
+    let fit = |set: &refshare::samples::SampleSet, s: &FitSettings| {
+        registry::fit_samples(set, s, &mut registry::FitReport::default(), &mut |_| {})
+    };
+    let err = fit(&samples, &no_lobes).err().unwrap().to_string();
     assert!(err.contains("lobe"), "{err}");
     let empty = refshare::samples::SampleSet::default();
-    assert!(refshare::baselines::fit(&empty, &FitSettings::new(ModelKind::Ward), &mut |_| {}).is_err());
+    assert!(fit(&empty, &FitSettings::new(ModelKind::Ward)).is_err());
 }

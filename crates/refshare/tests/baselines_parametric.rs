@@ -161,20 +161,7 @@ fn per_point_fits_beat_homogeneous_and_fall_back_where_samples_are_few() {
 }
 
 fn filter(set: &refshare::samples::SampleSet, keep: &[bool]) -> refshare::samples::SampleSet {
-    let pick = |i: usize| keep[i];
-    let idx: Vec<usize> = (0..set.len()).filter(|&i| pick(i)).collect();
-    refshare::samples::SampleSet {
-        xy: idx.iter().map(|&i| set.xy[i]).collect(),
-        uvw: idx.iter().map(|&i| set.uvw[i]).collect(),
-        value: idx.iter().map(|&i| set.value[i]).collect(),
-        weight: idx.iter().map(|&i| set.weight[i]).collect(),
-        normal: idx.iter().map(|&i| set.normal[i]).collect(),
-        light: idx.iter().map(|&i| set.light[i]).collect(),
-        view: idx.iter().map(|&i| set.view[i]).collect(),
-        image: idx.iter().map(|&i| set.image[i]).collect(),
-        pixel: idx.iter().map(|&i| set.pixel[i]).collect(),
-        report: set.report,
-    }
+    set.select(|i| keep[i])
 }
 
 /// Per-point fits from ~10 noisy samples per point (one random normal per point, 11 shared

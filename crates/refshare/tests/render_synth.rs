@@ -1,4 +1,4 @@
-//! The renderer against closed forms, and the synthetic scenes against PROTOCOL.md.
+//! The renderer against closed forms, and the synthetic scenes against docs/protocol.md.
 
 // Pixel loops index several parallel planes (mask, normal, image) by the same pixel index.
 #![allow(clippy::needless_range_loop)]
@@ -415,33 +415,4 @@ fn s2_novel_views_match_the_canonical_view_and_keep_its_symmetry() {
         }
     }
     assert!(s2_novel_views(8, &light, &[95.0]).is_err(), "the base is not modelled");
-}
-
-/// Timing, not a check (PROTOCOL.md: benchmarks are never timed tests). Run with
-/// `cargo test --release -p refshare --test render_synth -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn timing_render_512() {
-    let g = hemisphere_geometry(512).unwrap();
-    let light = Light::directional(direction(30.0, 40.0), [1.0; 3]);
-    let constant = FnModel::new(|_: &ShadingPoint| [0.1f32; 3]);
-    let s2 = s2_model();
-    for (name, model) in
-        [("constant (renderer overhead)", &constant as &dyn Reflectance), ("S2 ground truth", s2.as_ref())]
-    {
-        let mut times: Vec<f64> = (0..5)
-            .map(|_| {
-                let t = std::time::Instant::now();
-                std::hint::black_box(render(model, &Camera::CANONICAL, &g, &light, None));
-                t.elapsed().as_secs_f64()
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        println!(
-            "render 512x512 ({} mask pixels), {name}: median {:.4} s, min {:.4} s",
-            g.mask_count(),
-            times[2],
-            times[0]
-        );
-    }
 }

@@ -1,5 +1,5 @@
 //! Reproducibility: the same capture, inputs, settings and seed give a bit-identical model file
-//! whatever the number of threads (issue 7, item 4).
+//! whatever the number of threads.
 //!
 //! Every parallel loop in the fit must split its work independent of the thread count (fixed
 //! chunks, partial sums added in a fixed order); a `par_iter().sum()` over floats, or a dense
@@ -22,11 +22,14 @@ fn capture() -> Capture {
 fn fit_bytes(capture: &Capture, kind: ModelKind, seed: u64, threads: usize) -> Vec<u8> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
     let inputs = capture.with_role(ImageRole::Input);
-    let mut settings = FitSettings::new(kind);
-    settings.centres = 40;
-    settings.seed = seed;
+    let mut settings = FitSettings::new(kind).seeded(seed);
+    if registry::accepts(kind, "centres") {
+        settings = settings.with("centres", 40);
+    }
     // One Lafortune lobe: the same code paths as three, a tenth of the test time.
-    settings.lobes = 1;
+    if kind == ModelKind::Lafortune {
+        settings = settings.with("lobes", 1);
+    }
     let (model, _) = pool
         .install(|| registry::fit(capture, &inputs, &settings, &mut |_| {}))
         .unwrap_or_else(|e| panic!("{kind} fit: {e}"));

@@ -134,7 +134,7 @@ fn model_files_round_trip_to_identical_evaluation() {
     let dir = temp_dir("roundtrip");
     let queries = sample_queries(257);
     for kind in [ModelKind::Homogeneous, ModelKind::Spatial, ModelKind::Albedo] {
-        let settings = FitSettings { centres: 60, seed: 3, ..FitSettings::new(kind) };
+        let settings = FitSettings::new(kind).seeded(3).with("centres", 60);
         let (fitted, report) = registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap();
         assert_eq!(fitted.kind(), kind);
         assert!(report.centres > 0 && report.centres <= 60, "{kind}: {} centres", report.centres);
@@ -163,7 +163,7 @@ fn damaged_foreign_and_newer_files_are_clear_errors() {
     let (fitted, _) = registry::fit(
         &cap,
         &inputs(&cap),
-        &FitSettings { centres: 20, ..FitSettings::new(ModelKind::Homogeneous) },
+        &FitSettings::new(ModelKind::Homogeneous).with("centres", 20),
         &mut |_| {},
     )
     .unwrap();
@@ -212,7 +212,7 @@ fn damaged_foreign_and_newer_files_are_clear_errors() {
 fn homogeneous_fit_reproduces_a_homogeneous_sphere() {
     let model = support::VaryingGloss { kd: 0.5, ks: 0.3, exponent: [20.0, 20.0] };
     let cap = support::capture(&model, 32, 8, 6);
-    let settings = FitSettings { centres: 300, seed: 1, ..FitSettings::new(ModelKind::Homogeneous) };
+    let settings = FitSettings::new(ModelKind::Homogeneous).seeded(1).with("centres", 300);
     let (fitted, report) = registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap();
     let at_inputs = support::relative_rms(fitted.as_ref(), &cap, &inputs(&cap));
     let at_tests = support::relative_rms(fitted.as_ref(), &cap, &tests(&cap));
@@ -229,7 +229,7 @@ fn spatial_beats_homogeneous_on_varying_gloss() {
     let model = support::VaryingGloss { kd: 0.4, ks: 0.5, exponent: [8.0, 120.0] };
     let cap = support::capture(&model, 40, 10, 10);
     let fit = |kind| {
-        let settings = FitSettings { centres: 500, seed: 2, ..FitSettings::new(kind) };
+        let settings = FitSettings::new(kind).seeded(2).with("centres", 500);
         registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap().0
     };
     let homogeneous = support::relative_rms(fit(ModelKind::Homogeneous).as_ref(), &cap, &tests(&cap));
@@ -247,13 +247,13 @@ fn albedo_model_is_nearly_exact_on_a_textured_lambertian() {
     };
     let model = support::TexturedLambertian(texture);
     let cap = support::capture(&model, 32, 5, 5);
-    let settings = FitSettings { centres: 50, seed: 4, ..FitSettings::new(ModelKind::Albedo) };
+    let settings = FitSettings::new(ModelKind::Albedo).seeded(4).with("centres", 50);
     let (fitted, _) = registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap();
     let err = support::relative_rms(fitted.as_ref(), &cap, &tests(&cap));
     eprintln!("albedo model on a textured Lambertian: test error {err:.2e}");
     assert!(err < 1e-3, "{err}");
     // The plain spatial model with the same budget cannot follow the texture.
-    let settings = FitSettings { centres: 50, seed: 4, ..FitSettings::new(ModelKind::Spatial) };
+    let settings = FitSettings::new(ModelKind::Spatial).seeded(4).with("centres", 50);
     let (spatial, _) = registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap();
     let spatial_err = support::relative_rms(spatial.as_ref(), &cap, &tests(&cap));
     assert!(spatial_err > 10.0 * err, "spatial {spatial_err} vs albedo {err}");
@@ -261,14 +261,14 @@ fn albedo_model_is_nearly_exact_on_a_textured_lambertian() {
 
 #[test]
 fn kinds_parse_and_settings_are_checked() {
-    for k in ModelKind::ALL {
+    for &k in ModelKind::ALL {
         assert_eq!(ModelKind::from_name(k.name()).unwrap(), k);
     }
     let e = ModelKind::from_name("phong").unwrap_err().to_string();
     assert!(e.contains("phong") && e.contains("spatial"), "{e}");
     let model = grey_lambertian(0.5);
     let cap = support::capture(&model, 12, 2, 0);
-    let bad = FitSettings { m_w: Some(-1.0), ..FitSettings::new(ModelKind::Homogeneous) };
+    let bad = FitSettings::new(ModelKind::Homogeneous).with("m_w", -1.0);
     let e = registry::fit(&cap, &[0, 1], &bad, &mut |_| {}).err().unwrap().to_string();
     assert!(e.contains("--m-w"), "{e}");
 }
@@ -289,8 +289,7 @@ fn cast_shadows_are_rejected_as_outliers_when_asked() {
     let plain = extract(&cap, &inputs(&cap), &SampleOptions::default()).unwrap();
     assert_eq!(plain.report.outliers, 0);
     let robust =
-        extract(&cap, &inputs(&cap), &SampleOptions { outlier_low: Some(0.3), ..Default::default() })
-            .unwrap();
+        extract(&cap, &inputs(&cap), &SampleOptions { outlier_k: Some(3.0), ..Default::default() }).unwrap();
     let r = robust.report;
     assert_eq!(r.outliers, shadowed.len(), "exactly the cast-shadow pixels go");
     assert_eq!(
@@ -298,6 +297,6 @@ fn cast_shadows_are_rejected_as_outliers_when_asked() {
         r.considered
     );
     assert!(robust.value.iter().flatten().all(|c| (c - 0.5 / std::f32::consts::PI).abs() < 1e-5));
-    let e = extract(&cap, &[0], &SampleOptions { outlier_low: Some(1.5), ..Default::default() }).unwrap_err();
+    let e = extract(&cap, &[0], &SampleOptions { outlier_k: Some(-1.0), ..Default::default() }).unwrap_err();
     assert!(e.to_string().contains("outlier"), "{e}");
 }

@@ -8,6 +8,7 @@ use refshare::model_file::Provenance;
 use refshare::registry::{self, FitSettings, ModelKind};
 use refshare::samples::{extract, SampleOptions};
 use refshare::sharing::dichromatic::separate_by_colour;
+use refshare::sharing::regions::LabelMap;
 use refshare::sharing::regions::RegionsModel;
 use sharing_support as support;
 use std::f64::consts::PI;
@@ -90,7 +91,7 @@ fn colour_separation_recovers_the_specular_part() {
     let truth = orange(true, true);
     let cap = support::capture(&truth, 32, 8, 0);
     let set = extract(&cap, &inputs(&cap), &SampleOptions::default()).unwrap();
-    let sep = separate_by_colour(&set, 32, 32).unwrap();
+    let sep = separate_by_colour(&set).unwrap();
     assert_eq!(sep.grey_samples, 0);
     let (mut err, mut max_spec) = (0.0f64, 0.0f64);
     for i in 0..set.len() {
@@ -119,7 +120,7 @@ fn colour_separation_recovers_the_specular_part() {
 fn dichromatic_models_predict_new_lights() {
     let truth = orange(true, true);
     let cap = support::capture(&truth, 32, 10, 8);
-    let settings = FitSettings { centres: 400, seed: 5, ..FitSettings::new(ModelKind::Dichromatic) };
+    let settings = FitSettings::new(ModelKind::Dichromatic).seeded(5).with("centres", 400);
     let (by_colour, report) = registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap();
     let colour_err = support::relative_rms(by_colour.as_ref(), &cap, &tests(&cap));
     assert!(report.centres > 400, "both RBFs count: {}", report.centres);
@@ -130,7 +131,7 @@ fn dichromatic_models_predict_new_lights() {
         registry::fit_dichromatic_pair(&diffuse, &specular, &inputs(&diffuse), &settings, &mut |_| {})
             .unwrap();
     let pair_err = support::relative_rms(paired.as_ref(), &cap, &tests(&cap));
-    let albedo = FitSettings { centres: 400, seed: 5, ..FitSettings::new(ModelKind::Albedo) };
+    let albedo = FitSettings::new(ModelKind::Albedo).seeded(5).with("centres", 400);
     let (albedo, _) = registry::fit(&cap, &inputs(&cap), &albedo, &mut |_| {}).unwrap();
     let albedo_err = support::relative_rms(albedo.as_ref(), &cap, &tests(&cap));
     eprintln!("test error: dichromatic by colour {colour_err:.4}, from the pair {pair_err:.4}, albedo {albedo_err:.4}");
@@ -142,7 +143,7 @@ fn dichromatic_models_predict_new_lights() {
 fn single_image_model_reproduces_its_image() {
     let truth = orange(true, true);
     let cap = support::capture(&truth, 40, 1, 2);
-    let settings = FitSettings { centres: 300, seed: 1, ..FitSettings::new(ModelKind::SingleImage) };
+    let settings = FitSettings::new(ModelKind::SingleImage).seeded(1).with("centres", 300);
     let (model, report) = registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap();
     let at_input = support::relative_rms(model.as_ref(), &cap, &inputs(&cap));
     let at_tests = support::relative_rms(model.as_ref(), &cap, &tests(&cap));
@@ -174,9 +175,11 @@ fn regions_separate_two_materials() {
     let size = 32;
     let cap = support::capture(&truth, size, 10, 8);
     let labels: Vec<u8> = (0..size * size).map(|i| u8::from(i % size >= size / 2)).collect();
-    let settings = FitSettings { centres: 300, seed: 2, ..FitSettings::new(ModelKind::Homogeneous) };
+    let settings = FitSettings::new(ModelKind::Homogeneous).seeded(2).with("centres", 300);
     let set = extract(&cap, &inputs(&cap), &settings.samples).unwrap();
-    let (regions, report) = RegionsModel::fit(&set, size, size, &labels, &settings, 50, &mut |_| {}).unwrap();
+    let labels = LabelMap { grid: set.grid, texels: labels };
+    let (regions, report) =
+        RegionsModel::fit(&set, &labels, &settings, 50, &registry::fit_samples, &mut |_| {}).unwrap();
     assert_eq!(regions.regions.len(), 2);
     assert!(report.centres > 300);
     let (single, _) = registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap();

@@ -1,5 +1,5 @@
 //! `refshare demo`: the main job on the built-in default scene. Synthesize S2 (the spatially
-//! varying hemisphere of PROTOCOL.md) with 5 input and 40 test lights, fit the spatial
+//! varying hemisphere of docs/protocol.md) with 5 input and 40 test lights, fit the spatial
 //! reflectance-sharing model from the 5 inputs, predict the 40 test images, print the error
 //! (with homogeneous and Lambertian fits for comparison), and write the picture grid, the model
 //! file and the capture into one folder.
@@ -58,8 +58,7 @@ fn fit_and_score(
     let start = Instant::now();
     let (model, _report) = super::fit::fit_with_progress(capture, inputs, settings)?;
     let fit_seconds = start.elapsed().as_secs_f64();
-    let predicted = eval::predict(model.as_ref(), capture, tests)?;
-    let report = eval::score(capture, tests, &predicted)?;
+    let (report, predicted) = eval::evaluate_keeping(model.as_ref(), capture, tests)?;
     Ok(Scored { model, report, predicted, fit_seconds })
 }
 
@@ -91,16 +90,14 @@ pub fn run(args: Args) -> Result<()> {
     let inputs = capture.with_role(ImageRole::Input);
     let tests = capture.with_role(ImageRole::Test);
 
-    let mut settings = FitSettings::new(ModelKind::Spatial);
-    settings.centres = args.centres;
-    settings.seed = args.seed;
+    let settings = FitSettings::new(ModelKind::Spatial).seeded(args.seed).with("centres", args.centres);
     let Scored { model, report, predicted, fit_seconds } =
         fit_and_score(&capture, &inputs, &tests, &settings)?;
     let names: Vec<String> = inputs.iter().map(|&i| capture.images[i].name.clone()).collect();
     let provenance = Provenance::now(
         capture_dir.display().to_string(),
         names,
-        serde_json::to_value(&settings).context("settings to JSON")?,
+        super::fit::provenance_settings(&settings)?,
         settings.seed,
     );
     let model_path = args.out.join("spatial.rsm");
@@ -117,10 +114,9 @@ pub fn run(args: Args) -> Result<()> {
     row(&model.name(), &report, fit_seconds);
     if !args.no_compare {
         for (kind, centres) in [(ModelKind::Homogeneous, 300), (ModelKind::Lambertian, 0)] {
-            let mut s = FitSettings::new(kind);
-            s.seed = args.seed;
+            let mut s = FitSettings::new(kind).seeded(args.seed);
             if centres > 0 {
-                s.centres = centres;
+                s = s.with("centres", centres);
             }
             match fit_and_score(&capture, &inputs, &tests, &s) {
                 Ok(sc) => row(&sc.model.name(), &sc.report, sc.fit_seconds),

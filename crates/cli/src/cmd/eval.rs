@@ -1,5 +1,5 @@
 //! `refshare eval`: render a model under the lights of a capture's test images and print the
-//! relative RMS radiance error (PROTOCOL.md), PSNR and a per-image table; error maps on request.
+//! relative RMS radiance error (docs/protocol.md), PSNR and a per-image table; error maps on request.
 
 use crate::util;
 use anyhow::{bail, Context, Result};

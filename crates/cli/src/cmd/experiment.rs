@@ -1,5 +1,5 @@
 //! `refshare experiment E2|E3|E4|E5|E6|E7|all --out DIR [--quick] [--seed S] [--write-results FILE]`:
-//! run the paper's experiments (PROTOCOL.md E2–E7), one progress bar each; every experiment writes
+//! run the paper's experiments (docs/protocol.md E2–E7), one progress bar each; every experiment writes
 //! `DIR/<id>/series.csv`, `plot.png` and `strip.png`. `--write-results` then judges every claim
 //! from the CSVs found in DIR and rewrites the `## Paper experiments` section of FILE (other
 //! sections are kept), copying the plots next to it under `figures/`.

@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 use refshare::capture::Capture;
 use refshare::model_file::Provenance;
 use refshare::registry::{self, FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
+use serde_json::{Map, Value};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -25,28 +26,38 @@ pub struct Args {
     /// Seed of every random choice (first light of --k, initial centres).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Model kind: homogeneous, spatial, albedo, dichromatic, single-image, lambertian, ward,
-    /// cook-torrance, lafortune, no-sharing.
-    #[arg(long)]
-    pub model: String,
-    /// Greedy centre budget (RBF models).
+    /// The model kind.
+    #[arg(long, value_enum, ignore_case = true)]
+    pub model: ModelKind,
+    /// Greedy centre budget (RBF kinds) [default: 1000].
     #[arg(long)]
     pub centres: Option<usize>,
-    /// Metric weight of the surface coordinates (x, y) (spatial models).
+    /// Metric weight of the surface coordinates (x, y) (spatial RBF kinds) [default: 0.3].
     #[arg(long = "m-xy", allow_hyphen_values = true)]
     pub m_xy: Option<f64>,
-    /// Metric weight of the angular coordinate w.
+    /// Metric weight of the angular coordinate w (RBF kinds with w, no-sharing) [default: 0.5].
     #[arg(long = "m-w", allow_hyphen_values = true)]
     pub m_w: Option<f64>,
-    /// Spline smoothing ρ ≥ 0 (noisy photographs).
+    /// Spline smoothing ρ ≥ 0 of the RBF kinds (noisy photographs) [default: 0].
     #[arg(long, allow_hyphen_values = true)]
     pub smoothing: Option<f64>,
-    /// Stop adding centres once the weighted RMS radiance residual is below this.
+    /// Stop adding centres once the weighted RMS radiance residual is below this (RBF kinds)
+    /// [default: none, use the whole budget].
     #[arg(long = "target-rms", allow_hyphen_values = true)]
     pub target_rms: Option<f64>,
-    /// Number of lobes (lafortune).
+    /// Number of lobes (lafortune) [default: 3].
     #[arg(long)]
     pub lobes: Option<usize>,
+    /// One parameter set per surface point (ward, cook-torrance) [default: off].
+    #[arg(long = "per-point")]
+    pub per_point: bool,
+    /// Region labels for --model regions: an 8-bit grey PNG, one label per capture pixel.
+    #[arg(long)]
+    pub regions: Option<PathBuf>,
+    /// The kind fitted in each region (--model regions) [default: spatial]; the kind-specific
+    /// flags above then apply to it.
+    #[arg(long = "region-model", value_enum, ignore_case = true)]
+    pub region_model: Option<ModelKind>,
     /// Output model file (conventionally `.rsm`).
     #[arg(long)]
     pub out: PathBuf,
@@ -55,35 +66,58 @@ pub struct Args {
     pub force: bool,
 }
 
-/// The fit settings from the flags (library defaults where a flag is absent).
-pub fn settings_from(args: &Args) -> Result<FitSettings> {
-    let kind = ModelKind::from_name(&args.model)?;
-    let mut s = FitSettings::new(kind);
-    if let Some(c) = args.centres {
-        if c == 0 {
-            bail!("--centres: must be at least 1");
-        }
-        s.centres = c;
+/// The kind-specific flags that were given, by setting name.
+fn given_params(args: &Args) -> Result<Map<String, Value>> {
+    if args.centres == Some(0) {
+        bail!("--centres: must be at least 1");
     }
     for (flag, v) in [("--m-xy", args.m_xy), ("--m-w", args.m_w), ("--smoothing", args.smoothing)] {
-        if let Some(v) = v {
-            if !(v.is_finite() && v >= 0.0) {
-                bail!("{flag}: {v} must be a finite number ≥ 0");
-            }
+        if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+            bail!("{flag}: {v} must be a finite number ≥ 0");
         }
     }
-    s.m_xy = args.m_xy.or(s.m_xy);
-    s.m_w = args.m_w.or(s.m_w);
-    s.smoothing = args.smoothing.unwrap_or(s.smoothing);
-    if let Some(t) = args.target_rms {
-        if !(t.is_finite() && t > 0.0) {
-            bail!("--target-rms: {t} must be a finite number > 0");
-        }
+    if let Some(t) = args.target_rms.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        bail!("--target-rms: {t} must be a finite number > 0");
     }
-    s.target_rms = args.target_rms.or(s.target_rms);
-    s.lobes = args.lobes.unwrap_or(s.lobes);
-    s.seed = args.seed;
-    Ok(s)
+    let mut given = Map::new();
+    let mut put = |name: &str, value: Option<Value>| {
+        if let Some(v) = value {
+            given.insert(name.to_string(), v);
+        }
+    };
+    put("centres", args.centres.map(Value::from));
+    put("m_xy", args.m_xy.map(Value::from));
+    put("m_w", args.m_w.map(Value::from));
+    put("smoothing", args.smoothing.map(Value::from));
+    put("target_rms", args.target_rms.map(Value::from));
+    put("lobes", args.lobes.map(Value::from));
+    put("per_point", args.per_point.then_some(Value::Bool(true)));
+    Ok(given)
+}
+
+/// The fit settings from the flags (the kind's defaults where a flag is absent). A flag the kind
+/// does not take is an error naming it.
+pub fn settings_from(args: &Args) -> Result<FitSettings> {
+    let given = given_params(args)?;
+    let mut settings = FitSettings::new(args.model).seeded(args.seed);
+    if args.model == ModelKind::Regions {
+        let region_model = args.region_model.unwrap_or(ModelKind::Spatial);
+        registry::resolved_settings(&FitSettings {
+            params: given.clone(),
+            ..FitSettings::new(region_model)
+        })?;
+        let labels = args.regions.as_ref().map(|p| Value::from(p.display().to_string()));
+        settings.params.insert("labels".into(), labels.unwrap_or(Value::Null));
+        settings.params.insert("region_model".into(), Value::from(region_model.name()));
+        settings.params.insert("region_settings".into(), Value::Object(given));
+    } else {
+        if args.regions.is_some() || args.region_model.is_some() {
+            bail!("--regions and --region-model apply to --model regions only");
+        }
+        settings.params = given;
+    }
+    registry::resolved_settings(&settings)?;
+    Ok(settings)
 }
 
 /// Fit with a progress bar (hidden when stderr is not a terminal) and return the model and report.
@@ -92,7 +126,8 @@ pub fn fit_with_progress(
     inputs: &[usize],
     settings: &FitSettings,
 ) -> Result<(Box<dyn SavedModel>, FitReport)> {
-    let bar = util::progress_bar(settings.centres as u64, settings.kind.name());
+    let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
+    let bar = util::progress_bar(budget as u64, settings.kind.name());
     let mut on_progress = |p: &FitProgress| match p {
         FitProgress::Stage(s) => bar.set_message(s.clone()),
         FitProgress::Round { part, round, centres, weighted_rms, .. } => {
@@ -118,10 +153,10 @@ pub fn report_text(report: &FitReport, settings: &FitSettings) -> String {
         s.kept, s.considered, s.masked, s.shadowed, s.saturated, s.dark, s.non_finite, s.outliers
     );
     if settings.kind.is_sharing() {
+        let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
         out += &format!(
-            "centres: {} (budget {}), greedy rounds: {}, weighted RMS radiance residual: {:.4e}\n",
+            "centres: {} (budget {budget}), greedy rounds: {}, weighted RMS radiance residual: {:.4e}\n",
             report.centres,
-            settings.centres,
             report.rounds.len(),
             report.weighted_rms
         );
@@ -144,6 +179,14 @@ pub fn report_text(report: &FitReport, settings: &FitSettings) -> String {
     out
 }
 
+/// The settings as recorded in the model file: the kind, every setting with defaults filled in,
+/// the seed and the sample options.
+pub fn provenance_settings(settings: &FitSettings) -> Result<Value> {
+    let mut v = serde_json::to_value(settings).context("settings to JSON")?;
+    v["params"] = registry::resolved_settings(settings)?;
+    Ok(v)
+}
+
 /// Run `refshare fit`.
 pub fn run(args: Args) -> Result<()> {
     let settings = settings_from(&args)?;
@@ -163,7 +206,7 @@ pub fn run(args: Args) -> Result<()> {
     let provenance = Provenance::now(
         args.capture.display().to_string(),
         names,
-        serde_json::to_value(&settings).context("settings to JSON")?,
+        provenance_settings(&settings)?,
         settings.seed,
     );
     registry::save_model(model.as_ref(), &provenance, &args.out)?;

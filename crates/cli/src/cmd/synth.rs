@@ -1,4 +1,4 @@
-//! `refshare synth`: render a synthetic scene of PROTOCOL.md (S1 sphere, S2 hemisphere) and write
+//! `refshare synth`: render a synthetic scene of docs/protocol.md (S1 sphere, S2 hemisphere) and write
 //! it as a capture directory (capture.json, f32 EXR radiance, PNG previews).
 
 use anyhow::{bail, Context};
@@ -54,7 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         SceneArg::S2 => {
             if let Some(material) = &args.material {
                 bail!(
-                    "--material {material}: S2's material is fixed (PROTOCOL.md); --material applies to s1"
+                    "--material {material}: S2's material is fixed (docs/protocol.md); --material applies to s1"
                 );
             }
             SynthSpec::s2()

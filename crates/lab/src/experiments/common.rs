@@ -3,8 +3,6 @@
 
 use super::table::Table;
 use crate::figures::{colormap, GridRow, LinePlot, PictureGrid};
-use refshare::baselines::lafortune::LafortuneFamily;
-use refshare::baselines::parametric::{Homogeneous, ParametricOptions};
 use refshare::eval::{self, EvalReport};
 use refshare::registry::{self, FitReport, FitSettings, ModelKind};
 use refshare::samples::{self, SampleOptions, SampleSet};
@@ -54,8 +52,7 @@ pub struct Scored {
 
 /// Score a fitted model on the scene's test images.
 pub fn score(model: &dyn Reflectance, scene: &Scene, fit_seconds: f64) -> Result<Scored> {
-    let predicted = eval::predict(model, &scene.capture, &scene.tests)?;
-    let report = eval::score(&scene.capture, &scene.tests, &predicted)?;
+    let (report, predicted) = eval::evaluate_keeping(model, &scene.capture, &scene.tests)?;
     Ok(Scored { report, predicted, fit_seconds })
 }
 
@@ -73,30 +70,29 @@ pub fn fit_and_score(
     quick: bool,
 ) -> Result<Scored> {
     let start = Instant::now();
-    if settings.kind == ModelKind::Lafortune {
-        let opts = ParametricOptions {
-            seed: settings.seed,
-            max_fit_samples: LAFORTUNE_FIT_SAMPLES[quick as usize],
-            ..ParametricOptions::default()
-        };
-        let (model, _) = Homogeneous::fit(LafortuneFamily::new(settings.lobes)?, samples, &opts)?;
-        return score(&model, scene, start.elapsed().as_secs_f64());
-    }
+    let settings = if settings.kind == ModelKind::Lafortune {
+        settings.clone().with("fit_samples", LAFORTUNE_FIT_SAMPLES[quick as usize])
+    } else {
+        settings.clone()
+    };
     let mut report = FitReport::default();
-    let model = registry::fit_samples(
-        samples,
-        scene.capture.width(),
-        scene.capture.height(),
-        settings,
-        &mut report,
-        &mut |_| {},
-    )?;
+    let model = registry::fit_samples(samples, &settings, &mut report, &mut |_| {})?;
     score(model.as_ref(), scene, start.elapsed().as_secs_f64())
 }
 
 /// Settings of a baseline or sharing fit with the experiment's seed.
 pub fn settings(kind: ModelKind, seed: u64) -> FitSettings {
-    FitSettings { seed, ..FitSettings::new(kind) }
+    FitSettings::new(kind).seeded(seed)
+}
+
+/// `settings` with `key` set to `value` if its kind has that setting (a sweep sets, say, the
+/// centre budget of every RBF method and leaves the baselines alone).
+pub fn where_accepted(settings: FitSettings, key: &str, value: impl serde::Serialize) -> FitSettings {
+    if registry::accepts(settings.kind, key) {
+        settings.with(key, value)
+    } else {
+        settings
+    }
 }
 
 /// A greedy RBF run to the largest budget, from which the model at any smaller centre count is

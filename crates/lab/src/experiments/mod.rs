@@ -1,4 +1,4 @@
-//! The paper's experiments E2–E7 (PROTOCOL.md, "The paper's claims to reproduce"), each one
+//! The paper's experiments E2–E7 (docs/protocol.md, "The paper's claims to reproduce"), each one
 //! function that synthesizes its scene, fits every method from the same samples, scores them on
 //! held-out images, and writes `DIR/<id>/`: `series.csv` (the measured series, [`Table`]),
 //! `plot.png` (like the paper's figure) and `strip.png` (truth vs each method at a few test
@@ -15,7 +15,7 @@
 //! | E7 | S2, 5 inputs, one light | error per novel view (±20°, ±40°) |
 //!
 //! `quick` shrinks the images (48 px) and the sweeps so that all six run in about a minute; the
-//! full sizes are PROTOCOL.md's (S1 100², S2 128²).
+//! full sizes are docs/protocol.md's (S1 100², S2 128²).
 //!
 //! Error-vs-centres curves come from one greedy run to the largest budget ([`GreedyPath`]): its
 //! first `k` centres are those a run with budget `k` would choose, so each point is refitted
@@ -27,7 +27,7 @@ mod s1;
 mod s2;
 pub mod table;
 
-pub use common::{GreedyPath, Scene};
+pub use common::{where_accepted, GreedyPath, Scene};
 pub use table::{Row, Table};
 
 use refshare_core::{Error, Result};

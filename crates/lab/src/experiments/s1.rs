@@ -2,7 +2,8 @@
 //! E3 and E4 error vs number of inputs on the metallic blue and on Oren–Nayar.
 
 use super::common::{
-    fit_and_score, image_strip, plot_table, score, settings, spread, GreedyPath, Scene, Scored, StripRow,
+    fit_and_score, image_strip, plot_table, score, settings, spread, where_accepted, GreedyPath, Scene,
+    Scored, StripRow,
 };
 use super::{ExperimentOptions, OnProgress, Steps, Table};
 use crate::figures::LinePlot;
@@ -13,7 +14,7 @@ use refshare_core::Result;
 use std::path::Path;
 use std::time::Instant;
 
-/// Test lights of every S1 experiment (PROTOCOL.md).
+/// Test lights of every S1 experiment (docs/protocol.md).
 const TESTS: usize = 21;
 
 /// S1 Oren–Nayar material name (σ = 0.35, albedo 0.8).
@@ -50,7 +51,7 @@ pub(crate) fn input_counts(opts: &ExperimentOptions) -> Vec<usize> {
     }
 }
 
-/// Centre budget of the RBF in E3 and E4 (PROTOCOL.md: 1000).
+/// Centre budget of the RBF in E3 and E4 (docs/protocol.md: 1000).
 fn rbf_centres(opts: &ExperimentOptions) -> usize {
     if opts.quick {
         300
@@ -86,8 +87,7 @@ pub(crate) fn e2(opts: &ExperimentOptions, plot: &Path, strip: &Path, on: OnProg
     let mut best_laf: Option<(usize, Scored)> = None;
     for &n in &lobes {
         steps.start(format!("lafortune, {n} lobes"));
-        let mut s = settings(ModelKind::Lafortune, opts.seed);
-        s.lobes = n;
+        let s = settings(ModelKind::Lafortune, opts.seed).with("lobes", n);
         let scored = fit_and_score(&scene, &samples, &s, opts.quick)?;
         table.push(
             &lafortune_name(n),
@@ -164,9 +164,8 @@ fn vs_inputs(
         let mut scored = Vec::new();
         for (name, kind) in &methods {
             steps.start(format!("{name} from {n} inputs"));
-            let mut s = settings(*kind, opts.seed);
-            s.centres = rbf_centres(opts);
-            s.lobes = LAFORTUNE_LOBES;
+            let s = settings(*kind, opts.seed);
+            let s = where_accepted(where_accepted(s, "centres", rbf_centres(opts)), "lobes", LAFORTUNE_LOBES);
             let r = fit_and_score(&scene, &samples, &s, opts.quick)?;
             table.push(name, n as f64, r.report.relative_rms, r.report.psnr, r.fit_seconds);
             scored.push(r);

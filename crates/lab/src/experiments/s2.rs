@@ -2,7 +2,8 @@
 //! sharing, E7 novel views.
 
 use super::common::{
-    fit_and_score, image_strip, plot_table, score, settings, spread, GreedyPath, Scene, StripRow,
+    fit_and_score, image_strip, plot_table, score, settings, spread, where_accepted, GreedyPath, Scene,
+    StripRow,
 };
 use super::{ExperimentOptions, OnProgress, Steps, Table};
 use refshare::eval::ErrorSums;
@@ -15,10 +16,10 @@ use refshare_core::{Result, Vec3};
 use std::path::Path;
 use std::time::Instant;
 
-/// Test lights of every S2 experiment (PROTOCOL.md).
+/// Test lights of every S2 experiment (docs/protocol.md).
 const TESTS: usize = 40;
 
-/// Image side: PROTOCOL.md's 128, or 48 for `--quick`.
+/// Image side: docs/protocol.md's 128, or 48 for `--quick`.
 fn size(opts: &ExperimentOptions) -> usize {
     if opts.quick {
         48
@@ -115,8 +116,7 @@ pub(crate) fn e6(opts: &ExperimentOptions, plot: &Path, strip: &Path, on: OnProg
         steps.start(format!("{method} from {n} images"));
         let scene = scene(opts, n)?;
         let samples = scene.samples()?;
-        let mut s = settings(kind, opts.seed);
-        s.centres = sharing_centres(opts);
+        let s = where_accepted(settings(kind, opts.seed), "centres", sharing_centres(opts));
         let scored = fit_and_score(&scene, &samples, &s, opts.quick)?;
         table.push(method, n as f64, scored.report.relative_rms, scored.report.psnr, scored.fit_seconds);
         shown.push((format!("{method} {n}"), scored.predicted));
@@ -159,17 +159,9 @@ pub(crate) fn e7(opts: &ExperimentOptions, plot: &Path, strip: &Path, on: OnProg
     for (method, kind) in methods {
         steps.start(format!("fitting {method}"));
         let start = Instant::now();
-        let mut s = settings(kind, opts.seed);
-        s.centres = sharing_centres(opts);
+        let s = where_accepted(settings(kind, opts.seed), "centres", sharing_centres(opts));
         let mut report = FitReport::default();
-        let model = registry::fit_samples(
-            &samples,
-            scene.capture.width(),
-            scene.capture.height(),
-            &s,
-            &mut report,
-            &mut |_| {},
-        )?;
+        let model = registry::fit_samples(&samples, &s, &mut report, &mut |_| {})?;
         let fit_seconds = start.elapsed().as_secs_f64();
         let mut images = Vec::new();
         for view in &views {

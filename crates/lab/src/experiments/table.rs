@@ -11,7 +11,7 @@ pub struct Row {
     pub method: String,
     /// The swept setting.
     pub x: f64,
-    /// Relative RMS radiance error over the test images (DESIGN.md §4).
+    /// Relative RMS radiance error over the test images (docs/method.md §4).
     pub relative_rms: f64,
     /// PSNR in dB over the same pixels.
     pub psnr: f64,

@@ -7,11 +7,16 @@
 //!
 //! `ks` is per channel (coloured highlights, e.g. metals), the roughness is one scalar. The
 //! Cook–Torrance `f0` is not fitted: away from grazing angles it only rescales `ks`, so fitting
-//! both is ill-conditioned; PROTOCOL.md's S2 uses 0.04, and the value is settable.
+//! both is ill-conditioned; docs/protocol.md's S2 uses 0.04, and the value is settable.
 //! The roughness is bounded through a logistic in log space: `α = lo·(hi/lo)^σ(t)`.
 
 use super::data::SplitMix64;
-use super::parametric::Family;
+use super::files::parametric_from_file;
+use super::parametric::{Family, ParametricOptions};
+use super::{fit_parametric, ParametricParams};
+use crate::fitting::{FitContext, Kind, ModelKind, SavedModel, SubLoader};
+use crate::model_file::ModelFile;
+use crate::samples::SampleSet;
 use refshare_core::models::{CookTorrance, Ward};
 use refshare_core::{Error, Result, Vec3};
 
@@ -175,5 +180,45 @@ impl Family for CookTorranceFamily {
             ));
         }
         Ok(CookTorrance { kd: [p[0], p[1], p[2]], ks: [p[3], p[4], p[5]], roughness: p[6], f0: p[7] })
+    }
+}
+
+/// The kind `ward`.
+pub struct WardKind;
+
+impl Kind for WardKind {
+    const KIND: ModelKind = ModelKind::Ward;
+    type Settings = ParametricParams;
+
+    fn fit(
+        samples: &SampleSet,
+        settings: &ParametricParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        let opts = ParametricOptions { seed: ctx.seed, ..ParametricOptions::default() };
+        fit_parametric(WardFamily, samples, settings.per_point, &opts, ctx)
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        parametric_from_file::<WardFamily>(file)
+    }
+}
+
+/// The kind `cook-torrance` (Schlick `f0` fixed at 0.04).
+pub struct CookTorranceKind;
+
+impl Kind for CookTorranceKind {
+    const KIND: ModelKind = ModelKind::CookTorrance;
+    type Settings = ParametricParams;
+
+    fn fit(
+        samples: &SampleSet,
+        settings: &ParametricParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        let opts = ParametricOptions { seed: ctx.seed, ..ParametricOptions::default() };
+        fit_parametric(CookTorranceFamily::default(), samples, settings.per_point, &opts, ctx)
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        parametric_from_file::<CookTorranceFamily>(file)
     }
 }

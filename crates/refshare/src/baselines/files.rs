@@ -14,33 +14,55 @@
 
 use super::analytic::{CookTorranceFamily, WardFamily};
 use super::lafortune::LafortuneFamily;
-use super::lambertian::LambertianMap;
-use super::no_sharing::NoSharing;
 use super::parametric::{Family, Homogeneous, PerPoint};
+use crate::fitting::{ModelKind, SavedModel};
 use crate::model_file::ModelFile;
-use crate::registry::{ModelKind, SavedModel};
 use refshare_core::{Error, Result};
-use refshare_rbf::Interpolant;
-use serde_json::json;
+use serde::{Deserialize, Serialize};
+
+/// The `meta` of a Ward, Cook–Torrance or Lafortune model file.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ParametricMeta {
+    /// The family (`ward`, `cook-torrance`, `lafortune`).
+    pub family: String,
+    /// One parameter set per point (`points`, `params [n, P]`, `fallback`) or one in all.
+    pub per_point: bool,
+    /// The natural parameter layout `P`.
+    pub params: String,
+    /// Lafortune: the number of lobes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lobes: Option<usize>,
+    /// Cook–Torrance: the fixed Fresnel reflectance at normal incidence.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub f0: Option<f64>,
+    /// How the value is formed.
+    pub value: String,
+}
 
 /// A family that knows how to describe itself in a model file.
 pub trait StoredFamily: Family + Sized {
     /// The model kind it is saved under.
     fn kind(&self) -> ModelKind;
-    /// Family settings for `meta` (lobes, fixed `f0`).
-    fn meta(&self) -> serde_json::Value;
-    /// The family described by `file.meta`.
-    fn from_meta(file: &ModelFile) -> Result<Self>;
+    /// Its `meta` (family, layout, lobes, fixed `f0`); `per_point` and `value` are filled in by
+    /// the caller.
+    fn meta(&self) -> ParametricMeta;
+    /// The family described by `meta` (errors name the file).
+    fn from_meta(meta: &ParametricMeta, file: &ModelFile) -> Result<Self>;
 }
 
 impl StoredFamily for WardFamily {
     fn kind(&self) -> ModelKind {
         ModelKind::Ward
     }
-    fn meta(&self) -> serde_json::Value {
-        json!({ "family": "ward", "params": "kd0 kd1 kd2 ks0 ks1 ks2 alpha" })
+    fn meta(&self) -> ParametricMeta {
+        ParametricMeta {
+            family: "ward".into(),
+            params: "kd0 kd1 kd2 ks0 ks1 ks2 alpha".into(),
+            ..Default::default()
+        }
     }
-    fn from_meta(_: &ModelFile) -> Result<Self> {
+    fn from_meta(_: &ParametricMeta, _: &ModelFile) -> Result<Self> {
         Ok(WardFamily)
     }
 }
@@ -49,11 +71,18 @@ impl StoredFamily for CookTorranceFamily {
     fn kind(&self) -> ModelKind {
         ModelKind::CookTorrance
     }
-    fn meta(&self) -> serde_json::Value {
-        json!({ "family": "cook-torrance", "f0": self.f0, "params": "kd0 kd1 kd2 ks0 ks1 ks2 m f0" })
+    fn meta(&self) -> ParametricMeta {
+        ParametricMeta {
+            family: "cook-torrance".into(),
+            f0: Some(self.f0),
+            params: "kd0 kd1 kd2 ks0 ks1 ks2 m f0".into(),
+            ..Default::default()
+        }
     }
-    fn from_meta(file: &ModelFile) -> Result<Self> {
-        Ok(CookTorranceFamily { f0: file.meta_f64("f0")? })
+    fn from_meta(meta: &ParametricMeta, file: &ModelFile) -> Result<Self> {
+        let f0 =
+            meta.f0.ok_or_else(|| Error::format(&file.path, "model metadata has no number `meta.f0`"))?;
+        Ok(CookTorranceFamily { f0 })
     }
 }
 
@@ -61,29 +90,31 @@ impl StoredFamily for LafortuneFamily {
     fn kind(&self) -> ModelKind {
         ModelKind::Lafortune
     }
-    fn meta(&self) -> serde_json::Value {
-        json!({ "family": "lafortune", "lobes": self.lobes, "params": "kd0 kd1 kd2, per lobe: cxy cz n rho0 rho1 rho2" })
-    }
-    fn from_meta(file: &ModelFile) -> Result<Self> {
-        let lobes = file.meta_f64("lobes")?;
-        if !(lobes >= 1.0 && lobes.fract() == 0.0 && lobes <= 1000.0) {
-            return Err(Error::format(
-                &file.path,
-                format!("meta.lobes must be a positive integer, got {lobes}"),
-            ));
+    fn meta(&self) -> ParametricMeta {
+        ParametricMeta {
+            family: "lafortune".into(),
+            lobes: Some(self.lobes),
+            params: "kd0 kd1 kd2, per lobe: cxy cz n rho0 rho1 rho2".into(),
+            ..Default::default()
         }
-        LafortuneFamily::new(lobes as usize)
+    }
+    fn from_meta(meta: &ParametricMeta, file: &ModelFile) -> Result<Self> {
+        match meta.lobes {
+            Some(lobes) if (1..=1000).contains(&lobes) => LafortuneFamily::new(lobes),
+            other => Err(Error::format(
+                &file.path,
+                format!("meta.lobes must be a positive integer up to 1000, got {other:?}"),
+            )),
+        }
     }
 }
 
-fn with_meta(mut base: serde_json::Value, per_point: bool) -> serde_json::Value {
-    base["per_point"] = json!(per_point);
-    base["value"] = json!("RGB BRDF (1/sr); 0 below the horizon");
-    base
+fn with_meta(family: ParametricMeta, per_point: bool) -> ParametricMeta {
+    ParametricMeta { per_point, value: "RGB BRDF (1/sr); 0 below the horizon".into(), ..family }
 }
 
 /// `points` `[n, 2]` as the per-point models store it.
-fn put_points(f: &mut ModelFile, points: &[[f32; 2]]) {
+pub(crate) fn put_points(f: &mut ModelFile, points: &[[f32; 2]]) {
     f.put_f32(
         "points",
         &[points.len(), 2],
@@ -92,36 +123,19 @@ fn put_points(f: &mut ModelFile, points: &[[f32; 2]]) {
     );
 }
 
-fn get_points(f: &ModelFile) -> Result<Vec<[f32; 2]>> {
+pub(crate) fn get_points(f: &ModelFile) -> Result<Vec<[f32; 2]>> {
     let (_, d) = f.get_f32("points", &[None, Some(2)])?;
     Ok(d.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
 }
 
-fn get_flags(f: &ModelFile, n: usize) -> Result<Vec<bool>> {
+pub(crate) fn get_flags(f: &ModelFile, n: usize) -> Result<Vec<bool>> {
     let (_, d) = f.get_u8("fallback", &[Some(n)])?;
     Ok(d.into_iter().map(|b| b != 0).collect())
 }
 
 /// A bad model in a file → a format error naming the file.
-fn in_file(file: &ModelFile, e: Error) -> Error {
+pub(crate) fn in_file(file: &ModelFile, e: Error) -> Error {
     Error::format(&file.path, e.to_string())
-}
-
-impl SavedModel for LambertianMap {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Lambertian
-    }
-    fn to_file(&self) -> ModelFile {
-        let mut f = ModelFile::new(ModelKind::Lambertian.name(), json!({ "value": "f = albedo / pi" }));
-        put_points(&mut f, self.points());
-        f.put_f32(
-            "albedo",
-            &[self.albedo().len(), 3],
-            self.albedo().as_flattened().to_vec(),
-            "albedo rho per point, RGB",
-        );
-        f
-    }
 }
 
 impl<F: StoredFamily> SavedModel for Homogeneous<F> {
@@ -129,7 +143,7 @@ impl<F: StoredFamily> SavedModel for Homogeneous<F> {
         self.family.kind()
     }
     fn to_file(&self) -> ModelFile {
-        let mut f = ModelFile::new(self.family.kind().name(), with_meta(self.family.meta(), false));
+        let mut f = ModelFile::with_meta(self.family.kind().name(), &with_meta(self.family.meta(), false));
         let p = self.family.natural(&self.model);
         f.put_f64("params", &[p.len()], p, "natural parameters, layout in meta.params");
         f
@@ -141,7 +155,7 @@ impl<F: StoredFamily> SavedModel for PerPoint<F> {
         self.family.kind()
     }
     fn to_file(&self) -> ModelFile {
-        let mut f = ModelFile::new(self.family.kind().name(), with_meta(self.family.meta(), true));
+        let mut f = ModelFile::with_meta(self.family.kind().name(), &with_meta(self.family.meta(), true));
         put_points(&mut f, self.points());
         let n = self.models().len();
         let params: Vec<f64> = self.models().iter().flat_map(|m| self.family.natural(m)).collect();
@@ -162,43 +176,11 @@ impl<F: StoredFamily> SavedModel for PerPoint<F> {
     }
 }
 
-impl SavedModel for NoSharing {
-    fn kind(&self) -> ModelKind {
-        ModelKind::NoSharing
-    }
-    fn to_file(&self) -> ModelFile {
-        let mut f = ModelFile::new(
-            ModelKind::NoSharing.name(),
-            json!({ "m_w": self.m_w(), "metric": [1.0, 1.0, self.m_w()], "value": "RGB BRDF (1/sr), clamped at 0" }),
-        );
-        put_points(&mut f, self.points());
-        let n = self.interpolants().len();
-        let mut offsets = vec![0u32];
-        let (mut centres, mut lambda, mut poly) = (Vec::new(), Vec::new(), Vec::new());
-        for r in self.interpolants() {
-            centres.extend_from_slice(r.centres());
-            lambda.extend_from_slice(r.lambda());
-            poly.extend_from_slice(r.poly());
-            offsets.push((centres.len() / 3) as u32);
-        }
-        let m = centres.len() / 3;
-        f.put_u32("offsets", &[n + 1], offsets, "point i's centres are rows offsets[i]..offsets[i+1]");
-        f.put_f64("centres", &[m, 3], centres, "RBF centres (u, v, w), all points concatenated");
-        f.put_f64("lambda", &[m, 3], lambda, "RBF weights per centre, RGB");
-        f.put_f64("poly", &[n, 4, 3], poly, "per point: constant row, then one row per u, v, w; RGB");
-        let flags = self.fallback().iter().map(|&b| b as u8).collect();
-        f.put_u8("fallback", &[n], flags, "1 where the point had too few samples: constant (Lambertian) fit");
-        f
-    }
-}
-
-fn homogeneous_from_file<F: StoredFamily>(file: &ModelFile) -> Result<Box<dyn SavedModel>>
-where
-    Homogeneous<F>: SavedModel,
-    PerPoint<F>: SavedModel,
-{
-    let family = F::from_meta(file)?;
-    let per_point = file.meta.get("per_point").and_then(|v| v.as_bool()).unwrap_or(false);
+/// Rebuild a Ward, Cook–Torrance or Lafortune model (homogeneous or per point) from its file.
+pub fn parametric_from_file<F: StoredFamily>(file: &ModelFile) -> Result<Box<dyn SavedModel>> {
+    let meta: ParametricMeta = file.meta_as()?;
+    let family = F::from_meta(&meta, file)?;
+    let per_point = meta.per_point;
     let len = family.natural_len();
     if per_point {
         let points = get_points(file)?;
@@ -216,57 +198,4 @@ where
         let model = family.model_from_natural(&p).map_err(|e| in_file(file, e))?;
         Ok(Box::new(Homogeneous { family, model }))
     }
-}
-
-/// Rebuilds a baseline model from its file; `None` when the kind is not a baseline.
-pub fn from_file(file: &ModelFile) -> Result<Option<Box<dyn SavedModel>>> {
-    let kind = ModelKind::from_name(&file.kind).map_err(|e| in_file(file, e))?;
-    Ok(Some(match kind {
-        ModelKind::Lambertian => {
-            let points = get_points(file)?;
-            let (_, a) = file.get_f32("albedo", &[Some(points.len()), Some(3)])?;
-            let albedo = a.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-            Box::new(LambertianMap::from_parts(points, albedo).map_err(|e| in_file(file, e))?)
-        }
-        ModelKind::Ward => homogeneous_from_file::<WardFamily>(file)?,
-        ModelKind::CookTorrance => homogeneous_from_file::<CookTorranceFamily>(file)?,
-        ModelKind::Lafortune => homogeneous_from_file::<LafortuneFamily>(file)?,
-        ModelKind::NoSharing => Box::new(no_sharing_from_file(file)?),
-        _ => return Ok(None),
-    }))
-}
-
-fn no_sharing_from_file(file: &ModelFile) -> Result<NoSharing> {
-    let m_w = file.meta_f64("m_w")?;
-    let points = get_points(file)?;
-    let n = points.len();
-    let (_, offsets) = file.get_u32("offsets", &[Some(n + 1)])?;
-    let (_, centres) = file.get_f64("centres", &[None, Some(3)])?;
-    let (_, lambda) = file.get_f64("lambda", &[Some(centres.len() / 3), Some(3)])?;
-    let (_, poly) = file.get_f64("poly", &[Some(n), Some(4), Some(3)])?;
-    let m = centres.len() / 3;
-    let ok = offsets[0] == 0 && offsets.windows(2).all(|w| w[0] <= w[1]) && offsets[n] as usize == m;
-    if !ok {
-        return Err(Error::format(
-            &file.path,
-            format!("tensor `offsets` is not a non-decreasing 0..{m} partition"),
-        ));
-    }
-    let metric = vec![1.0, 1.0, m_w];
-    let mut interpolants = Vec::with_capacity(n);
-    for i in 0..n {
-        let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
-        let r = Interpolant::from_parts(
-            3,
-            3,
-            metric.clone(),
-            centres[3 * a..3 * b].to_vec(),
-            lambda[3 * a..3 * b].to_vec(),
-            poly[12 * i..12 * (i + 1)].to_vec(),
-        )
-        .map_err(|e| Error::format(&file.path, format!("no-sharing point {i}: {e}")))?;
-        interpolants.push(r);
-    }
-    let fallback = get_flags(file, n)?;
-    NoSharing::from_parts(points, interpolants, fallback, m_w).map_err(|e| in_file(file, e))
 }

@@ -14,9 +14,15 @@
 
 use super::analytic::{bounded_from_unconstrained, unconstrained_from_bounded};
 use super::data::{LocalSamples, SplitMix64};
-use super::parametric::Family;
+use super::files::parametric_from_file;
+use super::parametric::{Family, ParametricOptions};
+use super::{fit_parametric, LAFORTUNE_FIT_SAMPLES};
+use crate::fitting::{FitContext, Kind, ModelKind, SavedModel, SubLoader};
+use crate::model_file::ModelFile;
+use crate::samples::SampleSet;
 use refshare_core::models::{Lafortune, LafortuneLobe};
 use refshare_core::{Error, Result, Vec3};
+use serde::{Deserialize, Serialize};
 
 /// Bounds of a lobe's exponent.
 pub const EXPONENT_BOUNDS: (f64, f64) = (0.5, 5000.0);
@@ -141,5 +147,45 @@ impl Family for LafortuneFamily {
             lobes.push(LafortuneLobe { cxy: c[0], cz: c[1], exponent: c[2], rho });
         }
         Ok(Lafortune { kd, lobes })
+    }
+}
+
+/// The settings of the kind `lafortune`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LafortuneParams {
+    /// Number of lobes.
+    pub lobes: usize,
+    /// Samples the fit uses at most (a seeded subset; the cost is reported on all).
+    pub fit_samples: usize,
+}
+
+impl Default for LafortuneParams {
+    fn default() -> Self {
+        LafortuneParams { lobes: 3, fit_samples: LAFORTUNE_FIT_SAMPLES }
+    }
+}
+
+/// The kind `lafortune` (homogeneous only).
+pub struct LafortuneKind;
+
+impl Kind for LafortuneKind {
+    const KIND: ModelKind = ModelKind::Lafortune;
+    type Settings = LafortuneParams;
+
+    fn fit(
+        samples: &SampleSet,
+        settings: &LafortuneParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        let opts = ParametricOptions {
+            seed: ctx.seed,
+            max_fit_samples: settings.fit_samples,
+            ..ParametricOptions::default()
+        };
+        fit_parametric(LafortuneFamily::new(settings.lobes)?, samples, false, &opts, ctx)
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        parametric_from_file::<LafortuneFamily>(file)
     }
 }

@@ -12,9 +12,15 @@
 //! nearest fitted point in `(x, y)` ([`PointMap`]).
 
 use super::data::group_by_pixel;
+use super::files::{get_points, in_file, put_points};
+use super::parametric::CostReport;
 use super::point_map::PointMap;
+use super::{check_samples, model_cost, record_cost};
+use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// A per-point Lambertian model: albedo `ρ` (so `f = ρ/π`) at each fitted surface point.
@@ -101,5 +107,69 @@ impl Reflectance for LambertianMap {
                 *o = self.albedo[i].map(|a| a / PI as f32);
             }
         }
+    }
+}
+
+impl SavedModel for LambertianMap {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Lambertian
+    }
+    /// Tensors `points` f32 `[n, 2]` (surface `(x, y)`) and `albedo` f32 `[n, 3]` (`f = ρ/π`).
+    fn to_file(&self) -> ModelFile {
+        let mut f = ModelFile::with_meta(ModelKind::Lambertian.name(), &LambertianMeta::default());
+        put_points(&mut f, self.points());
+        f.put_f32(
+            "albedo",
+            &[self.albedo().len(), 3],
+            self.albedo().as_flattened().to_vec(),
+            "albedo rho per point, RGB",
+        );
+        f
+    }
+}
+
+/// The `meta` of a Lambertian model file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+struct LambertianMeta {
+    value: String,
+}
+
+impl Default for LambertianMeta {
+    fn default() -> Self {
+        LambertianMeta { value: "f = albedo / pi".into() }
+    }
+}
+
+/// The settings of the kind `lambertian`: none.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LambertianParams {}
+
+/// The kind `lambertian`.
+pub struct LambertianKind;
+
+impl Kind for LambertianKind {
+    const KIND: ModelKind = ModelKind::Lambertian;
+    type Settings = LambertianParams;
+
+    fn fit(
+        samples: &SampleSet,
+        _: &LambertianParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        check_samples(samples, "lambertian")?;
+        (ctx.progress)(&FitProgress::Stage("fitting lambertian".into()));
+        let m = LambertianMap::fit(samples)?;
+        let notes = vec![format!("{} points", m.albedo().len())];
+        record_cost(ctx, CostReport::from_cost(model_cost(&m, samples), samples.len(), notes));
+        Ok(Box::new(m))
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        let _: LambertianMeta = file.meta_as()?;
+        let points = get_points(file)?;
+        let (_, a) = file.get_f32("albedo", &[Some(points.len()), Some(3)])?;
+        let albedo = a.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        Ok(Box::new(LambertianMap::from_parts(points, albedo).map_err(|e| in_file(file, e))?))
     }
 }

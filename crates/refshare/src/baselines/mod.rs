@@ -1,4 +1,4 @@
-//! The baselines that reflectance sharing is judged against (DESIGN.md §2), fitted from the same
+//! The baselines that reflectance sharing is judged against (docs/method.md §2), fitted from the same
 //! samples as the RBF models and usable by the same renderer and evaluator.
 //!
 //! | kind | what | fit |
@@ -32,100 +32,63 @@ pub mod no_sharing;
 pub mod parametric;
 pub mod point_map;
 
-use crate::registry::{FitProgress, FitSettings, ModelKind, SavedModel};
+use crate::fitting::{FitContext, FitProgress, SavedModel};
 use crate::samples::SampleSet;
-use analytic::{CookTorranceFamily, WardFamily};
-use lafortune::LafortuneFamily;
-use lambertian::LambertianMap;
-use no_sharing::{NoSharing, NoSharingOptions};
 use parametric::{CostReport, Homogeneous, ParametricOptions, PerPoint};
 use refshare_core::{Error, Result};
-
-pub use files::from_file;
+use serde::{Deserialize, Serialize};
 
 /// Samples the Lafortune fit uses at most (a seeded subset; the cost is still reported on all):
 /// with `N` lobes each LM iteration costs `~(2N + 1)·N` lobe evaluations per sample, so the
-/// 50 000 of the other families made 6–10 lobes take minutes at PROTOCOL.md's S1 size.
+/// 50 000 of the other families made 6–10 lobes take minutes at docs/protocol.md's S1 size.
 pub const LAFORTUNE_FIT_SAMPLES: usize = 15_000;
 
-/// A fitted baseline and what its fit reports.
-pub struct BaselineFit {
-    /// The model, ready to render, evaluate or save.
-    pub model: Box<dyn SavedModel>,
-    /// Final cost over all samples, weighted RMS, notes.
-    pub report: CostReport,
+/// The settings of the Ward and Cook–Torrance kinds.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ParametricParams {
+    /// One parameter set per surface point instead of one for the whole surface.
+    pub per_point: bool,
 }
 
-/// Fits the baseline `settings.kind` to `samples`. Uses `settings.seed`, `settings.lobes`
-/// (Lafortune), `settings.per_point` (Ward, Cook–Torrance) and `settings.m_w` (no sharing;
-/// default the sharing models' [`crate::sharing::DEFAULT_M_W`]).
-pub fn fit(
-    samples: &SampleSet,
-    settings: &FitSettings,
-    progress: &mut dyn FnMut(&FitProgress),
-) -> Result<BaselineFit> {
-    if samples.is_empty() {
-        return Err(Error::numerical(format!("{} fit", settings.kind), "no samples"));
-    }
-    let opts = ParametricOptions { seed: settings.seed, ..ParametricOptions::default() };
-    progress(&FitProgress::Stage(format!("fitting {}", settings.kind)));
-    let fit = match settings.kind {
-        ModelKind::Lambertian => {
-            let m = LambertianMap::fit(samples)?;
-            let report = lambertian_cost(&m, samples);
-            BaselineFit { model: Box::new(m), report }
-        }
-        ModelKind::Ward => parametric(WardFamily, samples, settings.per_point, &opts)?,
-        ModelKind::CookTorrance => {
-            parametric(CookTorranceFamily::default(), samples, settings.per_point, &opts)?
-        }
-        ModelKind::Lafortune => {
-            if settings.per_point {
-                return Err(Error::invalid("--per-point", "Lafortune is fitted homogeneous only"));
-            }
-            let opts = ParametricOptions { max_fit_samples: LAFORTUNE_FIT_SAMPLES, ..opts };
-            parametric(LafortuneFamily::new(settings.lobes)?, samples, false, &opts)?
-        }
-        ModelKind::NoSharing => {
-            let m_w = settings.m_w.unwrap_or(crate::sharing::DEFAULT_M_W);
-            let m = NoSharing::fit(samples, &NoSharingOptions { m_w, ..NoSharingOptions::default() })?;
-            let own = m.fallback().iter().filter(|f| !**f).count();
-            let notes = vec![format!(
-                "{} points: {own} with their own RBF, {} with too few samples use a constant (Lambertian) fit",
-                m.fallback().len(),
-                m.fallback().len() - own
-            )];
-            let report = CostReport::from_cost(model_cost(&m, samples), samples.len(), notes);
-            BaselineFit { model: Box::new(m), report }
-        }
-        other => return Err(Error::invalid("--model", format!("`{other}` is not a baseline"))),
-    };
-    Ok(fit)
-}
-
-fn parametric<F>(
+/// Fit `family` (homogeneous, or per point) to the samples and record its cost in the report.
+pub fn fit_parametric<F>(
     family: F,
     samples: &SampleSet,
     per_point: bool,
     opts: &ParametricOptions,
-) -> Result<BaselineFit>
+    ctx: &mut FitContext<'_>,
+) -> Result<Box<dyn SavedModel>>
 where
     F: files::StoredFamily,
-    Homogeneous<F>: SavedModel,
-    PerPoint<F>: SavedModel,
 {
-    Ok(if per_point {
+    let kind = family.kind();
+    check_samples(samples, &kind.to_string())?;
+    (ctx.progress)(&FitProgress::Stage(format!("fitting {kind}")));
+    let (model, report): (Box<dyn SavedModel>, CostReport) = if per_point {
         let (m, report) = PerPoint::fit(family, samples, opts)?;
-        BaselineFit { model: Box::new(m), report }
+        (Box::new(m), report)
     } else {
         let (m, report) = Homogeneous::fit(family, samples, opts)?;
-        BaselineFit { model: Box::new(m), report }
-    })
+        (Box::new(m), report)
+    };
+    record_cost(ctx, report);
+    Ok(model)
 }
 
-fn lambertian_cost(m: &LambertianMap, samples: &SampleSet) -> CostReport {
-    let notes = vec![format!("{} points", m.albedo().len())];
-    CostReport::from_cost(model_cost(m, samples), samples.len(), notes)
+/// A baseline fit needs samples.
+pub(crate) fn check_samples(samples: &SampleSet, what: &str) -> Result<()> {
+    if samples.is_empty() {
+        return Err(Error::numerical(format!("{what} fit"), "no samples"));
+    }
+    Ok(())
+}
+
+/// Put a baseline's cost into the fit report.
+pub(crate) fn record_cost(ctx: &mut FitContext<'_>, report: CostReport) {
+    ctx.report.final_cost = Some(report.cost);
+    ctx.report.weighted_rms = report.weighted_rms;
+    ctx.report.notes.extend(report.notes);
 }
 
 /// Sum of squared radiance residuals of any model at the samples, evaluated through

@@ -14,11 +14,18 @@
 //! at as many directions as there are images.
 
 use super::data::group_by_pixel;
+use super::files::{get_flags, get_points, in_file, put_points};
+use super::parametric::CostReport;
 use super::point_map::PointMap;
+use super::{check_samples, model_cost, record_cost};
+use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
+use crate::sharing::DEFAULT_M_W;
 use refshare_core::angles::uvw_from_directions;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
 use refshare_rbf::Interpolant;
+use serde::{Deserialize, Serialize};
 
 /// Settings of the no-sharing fit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,7 +38,7 @@ pub struct NoSharingOptions {
 
 impl Default for NoSharingOptions {
     fn default() -> Self {
-        NoSharingOptions { m_w: 0.3, min_rbf_samples: 5 }
+        NoSharingOptions { m_w: DEFAULT_M_W, min_rbf_samples: 5 }
     }
 }
 
@@ -187,5 +194,125 @@ impl Reflectance for NoSharing {
             self.interpolants[i].eval_f64(&uvw, &mut f);
             *o = f.map(|c| if c.is_finite() { c.max(0.0) as f32 } else { 0.0 });
         }
+    }
+}
+
+impl SavedModel for NoSharing {
+    fn kind(&self) -> ModelKind {
+        ModelKind::NoSharing
+    }
+    fn to_file(&self) -> ModelFile {
+        let meta = NoSharingMeta {
+            m_w: self.m_w(),
+            metric: vec![1.0, 1.0, self.m_w()],
+            value: "RGB BRDF (1/sr), clamped at 0".into(),
+        };
+        let mut f = ModelFile::with_meta(ModelKind::NoSharing.name(), &meta);
+        put_points(&mut f, self.points());
+        let n = self.interpolants().len();
+        let mut offsets = vec![0u32];
+        let (mut centres, mut lambda, mut poly) = (Vec::new(), Vec::new(), Vec::new());
+        for r in self.interpolants() {
+            centres.extend_from_slice(r.centres());
+            lambda.extend_from_slice(r.lambda());
+            poly.extend_from_slice(r.poly());
+            offsets.push((centres.len() / 3) as u32);
+        }
+        let m = centres.len() / 3;
+        f.put_u32("offsets", &[n + 1], offsets, "point i's centres are rows offsets[i]..offsets[i+1]");
+        f.put_f64("centres", &[m, 3], centres, "RBF centres (u, v, w), all points concatenated");
+        f.put_f64("lambda", &[m, 3], lambda, "RBF weights per centre, RGB");
+        f.put_f64("poly", &[n, 4, 3], poly, "per point: constant row, then one row per u, v, w; RGB");
+        let flags = self.fallback().iter().map(|&b| b as u8).collect();
+        f.put_u8("fallback", &[n], flags, "1 where the point had too few samples: constant (Lambertian) fit");
+        f
+    }
+}
+
+fn no_sharing_from_file(file: &ModelFile) -> Result<NoSharing> {
+    let NoSharingMeta { m_w, .. } = file.meta_as()?;
+    let points = get_points(file)?;
+    let n = points.len();
+    let (_, offsets) = file.get_u32("offsets", &[Some(n + 1)])?;
+    let (_, centres) = file.get_f64("centres", &[None, Some(3)])?;
+    let (_, lambda) = file.get_f64("lambda", &[Some(centres.len() / 3), Some(3)])?;
+    let (_, poly) = file.get_f64("poly", &[Some(n), Some(4), Some(3)])?;
+    let m = centres.len() / 3;
+    let ok = offsets[0] == 0 && offsets.windows(2).all(|w| w[0] <= w[1]) && offsets[n] as usize == m;
+    if !ok {
+        return Err(Error::format(
+            &file.path,
+            format!("tensor `offsets` is not a non-decreasing 0..{m} partition"),
+        ));
+    }
+    let metric = vec![1.0, 1.0, m_w];
+    let mut interpolants = Vec::with_capacity(n);
+    for i in 0..n {
+        let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
+        let r = Interpolant::from_parts(
+            3,
+            3,
+            metric.clone(),
+            centres[3 * a..3 * b].to_vec(),
+            lambda[3 * a..3 * b].to_vec(),
+            poly[12 * i..12 * (i + 1)].to_vec(),
+        )
+        .map_err(|e| Error::format(&file.path, format!("no-sharing point {i}: {e}")))?;
+        interpolants.push(r);
+    }
+    let fallback = get_flags(file, n)?;
+    NoSharing::from_parts(points, interpolants, fallback, m_w).map_err(|e| in_file(file, e))
+}
+
+/// The `meta` of a no-sharing model file.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+struct NoSharingMeta {
+    m_w: f64,
+    metric: Vec<f64>,
+    value: String,
+}
+
+/// The settings of the kind `no-sharing`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NoSharingParams {
+    /// Metric weight of `w` (as the homogeneous sharing model's `m_w`).
+    pub m_w: f64,
+}
+
+impl Default for NoSharingParams {
+    fn default() -> Self {
+        NoSharingParams { m_w: DEFAULT_M_W }
+    }
+}
+
+/// The kind `no-sharing`.
+pub struct NoSharingKind;
+
+impl Kind for NoSharingKind {
+    const KIND: ModelKind = ModelKind::NoSharing;
+    type Settings = NoSharingParams;
+
+    fn fit(
+        samples: &SampleSet,
+        settings: &NoSharingParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        check_samples(samples, "no-sharing")?;
+        (ctx.progress)(&FitProgress::Stage("fitting no-sharing".into()));
+        let m =
+            NoSharing::fit(samples, &NoSharingOptions { m_w: settings.m_w, ..NoSharingOptions::default() })?;
+        let own = m.fallback().iter().filter(|f| !**f).count();
+        let notes = vec![format!(
+            "{} points: {own} with their own RBF, {} with too few samples use a constant (Lambertian) fit",
+            m.fallback().len(),
+            m.fallback().len() - own
+        )];
+        record_cost(ctx, CostReport::from_cost(model_cost(&m, samples), samples.len(), notes));
+        Ok(Box::new(m))
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        Ok(Box::new(no_sharing_from_file(file)?))
     }
 }

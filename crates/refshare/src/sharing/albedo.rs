@@ -1,5 +1,5 @@
 //! The albedo-modulated model: `f_k(x, θ) = a_k(x) · d_k(x, θ)`, a per-point albedo map times a
-//! smooth spatial RBF (DESIGN.md §1, "Texture and colour").
+//! smooth spatial RBF (docs/method.md §1, "Texture and colour").
 //!
 //! Rapid spatial change (texture) goes into the albedo; the RBF then only has to share the smooth
 //! remainder, which it does far better than raw textured values.
@@ -11,59 +11,34 @@
 //!
 //! For a Lambertian surface `d ≡ 1/π`, which the RBF's polynomial reproduces exactly: a textured
 //! Lambertian object is modelled without error. Without a diffuse/specular split the albedo also
-//! scales the specular part, which hurts metals (PROTOCOL.md pitfalls): choose by validation.
+//! scales the specular part, which hurts metals (docs/protocol.md pitfalls): choose by validation.
 
-use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
+use super::shared::{clamp_brdf, Domain, RbfMeta, RbfPart, RbfSettings, SpatialParams};
 use super::GreedyRound;
+use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
+use crate::stats::median;
+use crate::texture::{Grid, TexelMap};
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
 
-/// A per-texel RGB map over surface coordinates `[0, 1]²`, looked up by nearest texel.
-///
-/// Texel `(row, col)` covers `x ∈ [col/W, (col+1)/W)`, `y ∈ (1 − (row+1)/H, 1 − row/H]`: row 0
-/// is at the top (`y = 1`), like the capture's pixel grid, so for an image-plane capture texel
-/// `i` is pixel `i`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct AlbedoMap {
-    /// Width in texels.
-    pub width: usize,
-    /// Height in texels.
-    pub height: usize,
-    /// RGB per texel, row-major.
-    pub texels: Vec<[f32; 3]>,
-}
+/// A per-texel RGB map over surface coordinates (the convention of [`crate::texture`]).
+pub type AlbedoMap = TexelMap<[f32; 3]>;
 
-impl AlbedoMap {
-    /// The texel index of surface coordinates `xy` (clamped into the map).
-    #[inline]
-    pub fn texel_of(&self, xy: [f64; 2]) -> usize {
-        let col = ((xy[0] * self.width as f64).floor().max(0.0) as usize).min(self.width - 1);
-        let row = (((1.0 - xy[1]) * self.height as f64).floor().max(0.0) as usize).min(self.height - 1);
-        row * self.width + col
-    }
-
-    /// Nearest-texel lookup; NaN coordinates land in texel 0.
-    #[inline]
-    pub fn lookup(&self, xy: [f64; 2]) -> [f32; 3] {
-        self.texels[self.texel_of(xy)]
-    }
-
-    /// Per-texel, per-channel median of `value(i)` over the samples `i` that fall in each texel;
+impl TexelMap<[f32; 3]> {
+    /// Per-texel, per-channel median of `value(i)` over the samples `i` that fall in each texel
+    /// of the samples' grid;
     /// texels without samples get the median over filled texels. Returns the map and, per sample,
     /// its texel index.
     pub fn median_of_samples(
-        width: usize,
-        height: usize,
         samples: &SampleSet,
         value: impl Fn(usize) -> [f32; 3],
     ) -> Result<(AlbedoMap, Vec<u32>)> {
-        if width == 0 || height == 0 {
-            return Err(Error::invalid("albedo map", format!("size {width}x{height} is empty")));
-        }
-        let mut map = AlbedoMap { width, height, texels: vec![[0.0; 3]; width * height] };
+        let grid = Grid::new(samples.grid.width, samples.grid.height, "albedo map")?;
+        let (width, height) = (grid.width, grid.height);
+        let mut map = AlbedoMap::filled(grid, [0.0; 3]);
         let texel: Vec<u32> =
-            samples.xy.iter().map(|xy| map.texel_of([xy[0] as f64, xy[1] as f64]) as u32).collect();
+            samples.xy.iter().map(|xy| grid.texel_of([xy[0] as f64, xy[1] as f64]) as u32).collect();
         // Group sample indices by texel (counting sort keeps it O(n) and deterministic).
         let mut start = vec![0usize; width * height + 1];
         for &t in &texel {
@@ -122,7 +97,8 @@ impl AlbedoMap {
 
     /// Store as an f32 tensor `[height, width, 3]`.
     pub fn to_file(&self, file: &mut ModelFile, name: &str, meaning: &str) {
-        file.put_f32(name, &[self.height, self.width, 3], self.texels.as_flattened().to_vec(), meaning);
+        let Grid { width, height } = self.grid;
+        file.put_f32(name, &[height, width, 3], self.texels.as_flattened().to_vec(), meaning);
     }
 
     /// Read what [`AlbedoMap::to_file`] wrote.
@@ -132,18 +108,8 @@ impl AlbedoMap {
             return Err(Error::format(&file.path, format!("tensor `{name}` is an empty map")));
         }
         let texels = data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        Ok(AlbedoMap { width: shape[1], height: shape[0], texels })
+        Ok(AlbedoMap { grid: Grid { width: shape[1], height: shape[0] }, texels })
     }
-}
-
-/// Median of finite values (NaN-free input assumed); the lower middle for an even count.
-pub(crate) fn median(v: &mut [f32]) -> f32 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mid = (v.len() - 1) / 2;
-    let (_, m, _) = v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    *m
 }
 
 /// `f_k = a_k(x) · d_k(x, θ)`: an albedo map times a smooth 5-D RBF.
@@ -157,17 +123,15 @@ pub struct AlbedoModel {
 }
 
 impl AlbedoModel {
-    /// Fit to the samples. The albedo map has `width × height` texels (use the capture's size).
+    /// Fit to the samples. The albedo map has a texel per pixel of the samples' grid.
     pub fn fit(
         samples: &SampleSet,
-        width: usize,
-        height: usize,
         settings: &RbfSettings,
         on_round: &mut dyn FnMut(&GreedyRound),
     ) -> Result<(AlbedoModel, Vec<GreedyRound>)> {
         let pi = std::f32::consts::PI;
         let (mut albedo, texel) =
-            AlbedoMap::median_of_samples(width, height, samples, |i| samples.value[i].map(|f| pi * f))?;
+            AlbedoMap::median_of_samples(samples, |i| samples.value[i].map(|f| pi * f))?;
         let g = albedo.global_median();
         for t in albedo.texels.iter_mut() {
             for (a, g) in t.iter_mut().zip(&g) {
@@ -193,20 +157,18 @@ impl AlbedoModel {
 
     /// The model file: kind `albedo`, tensors `albedo [H, W, 3]` and `rbf.*`.
     pub fn to_file(&self) -> ModelFile {
-        let mut f = ModelFile::new(
-            "albedo",
-            serde_json::json!({
-                "domain": "spatial",
-                "channels": 3,
-                "metric": self.rbf.interpolant.metric(),
-                "m_xy": self.settings.m_xy,
-                "m_w": self.settings.m_w,
-                "smoothing": self.settings.smoothing,
-                "centres": self.centres(),
-                "seed": self.settings.seed,
-                "value": "BRDF_k = albedo_k(x) * rbf_k(x, y, u, v, w), clamped at 0",
-            }),
-        );
+        let value = "BRDF_k = albedo_k(x) * rbf_k(x, y, u, v, w), clamped at 0";
+        let meta = RbfMeta {
+            channels: Some(3),
+            ..RbfMeta::new(
+                Domain::Spatial,
+                self.rbf.interpolant.metric(),
+                &self.settings,
+                self.centres(),
+                value,
+            )
+        };
+        let mut f = ModelFile::with_meta("albedo", &meta);
         self.albedo.to_file(
             &mut f,
             "albedo",
@@ -218,16 +180,58 @@ impl AlbedoModel {
 
     /// Read a model file written by [`AlbedoModel::to_file`].
     pub fn from_file(file: &ModelFile) -> Result<AlbedoModel> {
+        let meta: RbfMeta = file.meta_as()?;
         let albedo = AlbedoMap::from_file(file, "albedo")?;
         let rbf = RbfPart::from_file(file, "rbf.", Domain::Spatial, 3)?;
-        let settings = RbfSettings::from_file_meta(file, rbf.interpolant.len());
+        let settings = RbfSettings::from_meta(&meta, rbf.interpolant.len());
         Ok(AlbedoModel { albedo, rbf, settings })
+    }
+}
+
+impl SavedModel for AlbedoModel {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Albedo
+    }
+    fn to_file(&self) -> ModelFile {
+        AlbedoModel::to_file(self)
+    }
+}
+
+/// The kind `albedo`.
+pub struct AlbedoKind;
+
+impl Kind for AlbedoKind {
+    const KIND: ModelKind = ModelKind::Albedo;
+    type Settings = SpatialParams;
+
+    fn dense_centres(settings: &SpatialParams) -> usize {
+        settings.centres
+    }
+    fn fit(
+        samples: &SampleSet,
+        settings: &SpatialParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        let progress = &mut *ctx.progress;
+        let (m, rounds) = AlbedoModel::fit(samples, &settings.rbf(ctx.seed), &mut |r| {
+            progress(&FitProgress::round("rbf", r))
+        })?;
+        ctx.report.set_rounds(rounds, m.centres());
+        Ok(Box::new(m))
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        Ok(Box::new(AlbedoModel::from_file(file)?))
     }
 }
 
 impl Reflectance for AlbedoModel {
     fn name(&self) -> String {
-        format!("rbf-albedo({} centres, {}x{} albedo)", self.centres(), self.albedo.width, self.albedo.height)
+        format!(
+            "rbf-albedo({} centres, {}x{} albedo)",
+            self.centres(),
+            self.albedo.grid.width,
+            self.albedo.grid.height
+        )
     }
 
     fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {

@@ -1,4 +1,4 @@
-//! The dichromatic model (DESIGN.md §1, "Texture and colour"):
+//! The dichromatic model (docs/method.md §1, "Texture and colour"):
 //! `f_k(x, θ) = a_k(x) · d_k(x, θ) + g(x, θ)`, so radiance `I_k = s_k (a_k d_k + g) cos θi`.
 //!
 //! | part | what |
@@ -24,10 +24,12 @@
 //!    separated by colour: its samples stay wholly diffuse (counted in the fit notes).
 
 use super::albedo::AlbedoMap;
-use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
+use super::shared::{clamp_brdf, Domain, RbfMeta, RbfPart, RbfSettings, SpatialParams};
 use super::GreedyRound;
+use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
+use crate::texture::Grid;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
 
 /// `|UV| / |f|` below which a sample's colour says nothing about its diffuse hue.
@@ -47,23 +49,17 @@ pub struct Separation {
 }
 
 /// SUV-style colour separation of samples whose light colour is divided out (module docs).
-/// Points are the texels of a `width × height` map over surface coordinates.
-pub fn separate_by_colour(samples: &SampleSet, width: usize, height: usize) -> Result<Separation> {
-    separate_by_colour_windowed(samples, width, height, 0)
+/// Points are the texels of the samples' grid.
+pub fn separate_by_colour(samples: &SampleSet) -> Result<Separation> {
+    separate_by_colour_windowed(samples, 0)
 }
 
 /// As [`separate_by_colour`], but the diffuse ratio `ρ` of a texel is the minimum over the
 /// `(2·radius + 1)²` texels around it: with one sample per point (one image) the point itself
 /// cannot tell diffuse from specular, its neighbours (same diffuse chroma, other `θh`) can.
-pub fn separate_by_colour_windowed(
-    samples: &SampleSet,
-    width: usize,
-    height: usize,
-    radius: usize,
-) -> Result<Separation> {
-    if width == 0 || height == 0 {
-        return Err(Error::invalid("dichromatic separation", format!("map size {width}x{height} is empty")));
-    }
+pub fn separate_by_colour_windowed(samples: &SampleSet, radius: usize) -> Result<Separation> {
+    let probe = Grid::new(samples.grid.width, samples.grid.height, "dichromatic separation")?;
+    let Grid { width, height } = probe;
     let inv_sqrt3 = 1.0 / 3f32.sqrt();
     let s_and_uv = |f: [f32; 3]| {
         let s = (f[0] + f[1] + f[2]) * inv_sqrt3;
@@ -71,7 +67,6 @@ pub fn separate_by_colour_windowed(
         (s, (uv[0] * uv[0] + uv[1] * uv[1] + uv[2] * uv[2]).sqrt())
     };
     // Per texel: the minimum of S/|UV| over coloured samples (grey samples skipped).
-    let probe = AlbedoMap { width, height, texels: Vec::new() };
     let mut own = vec![f32::INFINITY; width * height];
     let texel: Vec<usize> =
         samples.xy.iter().map(|xy| probe.texel_of([xy[0] as f64, xy[1] as f64])).collect();
@@ -141,8 +136,6 @@ impl DichromaticModel {
     pub fn fit_separation(
         samples: &SampleSet,
         separation: &Separation,
-        width: usize,
-        height: usize,
         settings: &RbfSettings,
         on_round: &mut dyn FnMut(&str, &GreedyRound),
     ) -> Result<(DichromaticModel, Vec<GreedyRound>)> {
@@ -151,7 +144,7 @@ impl DichromaticModel {
         }
         let pi = std::f32::consts::PI;
         let (mut albedo, texel) =
-            AlbedoMap::median_of_samples(width, height, samples, |i| separation.diffuse[i].map(|f| pi * f))?;
+            AlbedoMap::median_of_samples(samples, |i| separation.diffuse[i].map(|f| pi * f))?;
         let g = albedo.global_median();
         for t in albedo.texels.iter_mut() {
             for (a, g) in t.iter_mut().zip(&g) {
@@ -194,13 +187,11 @@ impl DichromaticModel {
     /// number of samples that could not be separated too.
     pub fn fit_by_colour(
         samples: &SampleSet,
-        width: usize,
-        height: usize,
         settings: &RbfSettings,
         on_round: &mut dyn FnMut(&str, &GreedyRound),
     ) -> Result<(DichromaticModel, Vec<GreedyRound>, usize)> {
-        let sep = separate_by_colour(samples, width, height)?;
-        let (m, rounds) = DichromaticModel::fit_separation(samples, &sep, width, height, settings, on_round)?;
+        let sep = separate_by_colour(samples)?;
+        let (m, rounds) = DichromaticModel::fit_separation(samples, &sep, settings, on_round)?;
         Ok((m, rounds, sep.grey_samples))
     }
 
@@ -210,8 +201,6 @@ impl DichromaticModel {
     pub fn fit_separated(
         diffuse: &SampleSet,
         specular: &SampleSet,
-        width: usize,
-        height: usize,
         settings: &RbfSettings,
         on_round: &mut dyn FnMut(&str, &GreedyRound),
     ) -> Result<(DichromaticModel, Vec<GreedyRound>)> {
@@ -228,7 +217,7 @@ impl DichromaticModel {
             grey: vec![false; diffuse.len()],
             grey_samples: 0,
         };
-        DichromaticModel::fit_separation(diffuse, &sep, width, height, settings, on_round)
+        DichromaticModel::fit_separation(diffuse, &sep, settings, on_round)
     }
 
     /// Total centres of both RBFs.
@@ -239,19 +228,10 @@ impl DichromaticModel {
     /// The model file: kind `dichromatic`, tensors `albedo`, `diffuse.*` (3 channels) and
     /// `specular.*` (1 channel).
     pub fn to_file(&self) -> ModelFile {
-        let mut f = ModelFile::new(
-            "dichromatic",
-            serde_json::json!({
-                "domain": "spatial",
-                "metric": self.diffuse.interpolant.metric(),
-                "m_xy": self.settings.m_xy,
-                "m_w": self.settings.m_w,
-                "smoothing": self.settings.smoothing,
-                "centres": self.centres(),
-                "seed": self.settings.seed,
-                "value": "BRDF_k = albedo_k(x) * diffuse_k(x,y,u,v,w) + specular(x,y,u,v,w), clamped at 0",
-            }),
-        );
+        let value = "BRDF_k = albedo_k(x) * diffuse_k(x,y,u,v,w) + specular(x,y,u,v,w), clamped at 0";
+        let metric = self.diffuse.interpolant.metric();
+        let meta = RbfMeta::new(Domain::Spatial, metric, &self.settings, self.centres(), value);
+        let mut f = ModelFile::with_meta("dichromatic", &meta);
         self.albedo.to_file(&mut f, "albedo", "per-texel diffuse albedo a_k, row 0 at y = 1, nearest texel");
         self.diffuse.to_file(&mut f, "diffuse.");
         self.specular.to_file(&mut f, "specular.");
@@ -260,12 +240,58 @@ impl DichromaticModel {
 
     /// Read a model file written by [`DichromaticModel::to_file`].
     pub fn from_file(file: &ModelFile) -> Result<DichromaticModel> {
+        let meta: RbfMeta = file.meta_as()?;
         let albedo = AlbedoMap::from_file(file, "albedo")?;
         let diffuse = RbfPart::from_file(file, "diffuse.", Domain::Spatial, 3)?;
         let specular = RbfPart::from_file(file, "specular.", Domain::Spatial, 1)?;
-        let settings =
-            RbfSettings::from_file_meta(file, diffuse.interpolant.len().max(specular.interpolant.len()));
+        let centres = diffuse.interpolant.len().max(specular.interpolant.len());
+        let settings = RbfSettings::from_meta(&meta, centres);
         Ok(DichromaticModel { albedo, diffuse, specular, settings })
+    }
+}
+
+impl SavedModel for DichromaticModel {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Dichromatic
+    }
+    fn to_file(&self) -> ModelFile {
+        DichromaticModel::to_file(self)
+    }
+}
+
+/// The kind `dichromatic`, separated by colour from one capture (for a separate diffuse and
+/// specular capture see the registry's `fit_dichromatic_pair`).
+pub struct DichromaticKind;
+
+impl Kind for DichromaticKind {
+    const KIND: ModelKind = ModelKind::Dichromatic;
+    type Settings = SpatialParams;
+
+    fn dense_centres(settings: &SpatialParams) -> usize {
+        settings.centres
+    }
+    fn fit(
+        samples: &SampleSet,
+        settings: &SpatialParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        let progress = &mut *ctx.progress;
+        let (m, rounds, grey) =
+            DichromaticModel::fit_by_colour(samples, &settings.rbf(ctx.seed), &mut |p, r| {
+                progress(&FitProgress::round(p, r))
+            })?;
+        if grey > 0 {
+            ctx.report.notes.push(format!(
+                "{grey} of {} samples lie at grey points whose colour cannot separate diffuse from \
+                 specular (light colour = diffuse colour); they were kept wholly diffuse",
+                samples.len()
+            ));
+        }
+        ctx.report.set_rounds(rounds, m.centres());
+        Ok(Box::new(m))
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        Ok(Box::new(DichromaticModel::from_file(file)?))
     }
 }
 

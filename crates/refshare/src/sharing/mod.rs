@@ -1,4 +1,4 @@
-//! The reflectance-sharing estimators (DESIGN.md §1): RBF interpolants over a joint spatial and
+//! The reflectance-sharing estimators (docs/method.md §1): RBF interpolants over a joint spatial and
 //! angular domain, each one a [`Reflectance`](refshare_core::Reflectance) model.
 //! The shared pieces (domains, settings, one fitted RBF part) are documented in `shared.rs`,
 //! re-exported here.

@@ -1,5 +1,5 @@
 //! The plain reflectance-sharing models: one RGB interpolant of the BRDF value over the
-//! homogeneous domain `(u, v, w)` or the spatial domain `(x, y, u, v, w)` (DESIGN.md §1).
+//! homogeneous domain `(u, v, w)` or the spatial domain `(x, y, u, v, w)` (docs/method.md §1).
 //!
 //! | parameter | meaning | default |
 //! |---|---|---|
@@ -11,8 +11,9 @@
 //! The fit weights each sample by `cos θi`, so the greedy residual is a radiance residual; the
 //! three channels share centres. Predicted values are clamped at 0.
 
-use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
+use super::shared::{clamp_brdf, Domain, HomogeneousParams, RbfMeta, RbfPart, RbfSettings, SpatialParams};
 use super::GreedyRound;
+use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
@@ -47,33 +48,99 @@ impl RbfModel {
 
     /// The model file: kind = the domain name, tensors `rbf.*` (see [`RbfPart::to_file`]).
     pub fn to_file(&self) -> ModelFile {
-        let mut f = ModelFile::new(
-            self.rbf.domain.name(),
-            serde_json::json!({
-                "domain": self.rbf.domain.name(),
-                "channels": 3,
-                "metric": self.rbf.interpolant.metric(),
-                "m_xy": self.settings.m_xy,
-                "m_w": self.settings.m_w,
-                "smoothing": self.settings.smoothing,
-                "centres": self.centres(),
-                "seed": self.settings.seed,
-                "value": "RGB BRDF (1/sr), clamped at 0 when evaluated",
-            }),
-        );
+        let ip = &self.rbf.interpolant;
+        let value = "RGB BRDF (1/sr), clamped at 0 when evaluated";
+        let meta = RbfMeta {
+            channels: Some(3),
+            ..RbfMeta::new(self.rbf.domain, ip.metric(), &self.settings, self.centres(), value)
+        };
+        let mut f = ModelFile::with_meta(self.rbf.domain.name(), &meta);
         self.rbf.to_file(&mut f, "rbf.");
         f
     }
 
-    /// Read a model file written by [`RbfModel::to_file`].
-    pub fn from_file(file: &ModelFile) -> Result<RbfModel> {
-        let domain_name = file.meta_str("domain")?;
-        let domain = Domain::from_name(domain_name)
-            .filter(|d| matches!(d, Domain::Homogeneous | Domain::Spatial))
-            .ok_or_else(|| Error::format(&file.path, format!("unknown RBF domain `{domain_name}`")))?;
+    /// Read a model file written by [`RbfModel::to_file`] over `domain`.
+    pub fn from_file(file: &ModelFile, domain: Domain) -> Result<RbfModel> {
+        let meta: RbfMeta = file.meta_as()?;
+        if meta.domain != domain.name() {
+            return Err(Error::format(
+                &file.path,
+                format!("model of kind `{}` has RBF domain `{}`", file.kind, meta.domain),
+            ));
+        }
         let rbf = RbfPart::from_file(file, "rbf.", domain, 3)?;
-        let settings = RbfSettings::from_file_meta(file, rbf.interpolant.len());
+        let settings = RbfSettings::from_meta(&meta, rbf.interpolant.len());
         Ok(RbfModel { rbf, settings })
+    }
+}
+
+impl SavedModel for RbfModel {
+    fn kind(&self) -> ModelKind {
+        match self.rbf.domain {
+            Domain::Homogeneous => ModelKind::Homogeneous,
+            _ => ModelKind::Spatial,
+        }
+    }
+    fn to_file(&self) -> ModelFile {
+        RbfModel::to_file(self)
+    }
+}
+
+/// Fit an [`RbfModel`] over `domain`, reporting greedy rounds as part `rbf`.
+fn fit_kind(
+    domain: Domain,
+    samples: &SampleSet,
+    settings: &RbfSettings,
+    ctx: &mut FitContext<'_>,
+) -> Result<Box<dyn SavedModel>> {
+    let progress = &mut *ctx.progress;
+    let (m, rounds) =
+        RbfModel::fit(domain, samples, settings, &mut |r| progress(&FitProgress::round("rbf", r)))?;
+    ctx.report.set_rounds(rounds, m.centres());
+    Ok(Box::new(m))
+}
+
+/// The kind `homogeneous`: one RGB RBF over `(u, v, w)`.
+pub struct HomogeneousKind;
+
+impl Kind for HomogeneousKind {
+    const KIND: ModelKind = ModelKind::Homogeneous;
+    type Settings = HomogeneousParams;
+
+    fn dense_centres(settings: &HomogeneousParams) -> usize {
+        settings.centres
+    }
+    fn fit(
+        samples: &SampleSet,
+        settings: &HomogeneousParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        fit_kind(Domain::Homogeneous, samples, &settings.rbf(ctx.seed), ctx)
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        Ok(Box::new(RbfModel::from_file(file, Domain::Homogeneous)?))
+    }
+}
+
+/// The kind `spatial`: one RGB RBF over `(x, y, u, v, w)`.
+pub struct SpatialKind;
+
+impl Kind for SpatialKind {
+    const KIND: ModelKind = ModelKind::Spatial;
+    type Settings = SpatialParams;
+
+    fn dense_centres(settings: &SpatialParams) -> usize {
+        settings.centres
+    }
+    fn fit(
+        samples: &SampleSet,
+        settings: &SpatialParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        fit_kind(Domain::Spatial, samples, &settings.rbf(ctx.seed), ctx)
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        Ok(Box::new(RbfModel::from_file(file, Domain::Spatial)?))
     }
 }
 

@@ -1,4 +1,4 @@
-//! Regions: a label map over surface coordinates and one model per label (DESIGN.md §1: "sharp
+//! Regions: a label map over surface coordinates and one model per label (docs/method.md §1: "sharp
 //! changes in the shape of the BRDF (two materials) are handled by a region map").
 //!
 //! Each region is fitted from its own samples only, with any model kind (the sub-models are
@@ -9,79 +9,94 @@
 //! File layout: kind `regions`; tensor `labels` (u8 `[H, W]`); every sub-model's tensors under
 //! the prefix `region<L>/`; `meta.regions` lists `{label, kind, meta, samples}` per region.
 
+use crate::fitting::{
+    FitContext, FitProgress, FitReport, FitSettings, Kind, ModelKind, SavedModel, SubFitter, SubLoader,
+};
 use crate::model_file::{ModelFile, Provenance};
-use crate::registry::{self, FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
 use crate::samples::SampleSet;
+use crate::texture::{Grid, TexelMap};
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+use std::path::PathBuf;
+
+/// A region label per texel.
+pub type LabelMap = TexelMap<u8>;
 
 /// A label map and one model per label.
 pub struct RegionsModel {
-    /// Map width in texels.
-    pub width: usize,
-    /// Map height in texels.
-    pub height: usize,
-    /// Label per texel, row-major, row 0 at `y = 1`.
-    pub labels: Vec<u8>,
+    /// Label per texel.
+    pub labels: LabelMap,
     /// `(label, model, samples it was fitted to)`.
     pub regions: Vec<(u8, Box<dyn SavedModel>, usize)>,
     /// Index into `regions` per label value (fallback: the largest region).
     lookup: [usize; 256],
 }
 
-fn texel_of(width: usize, height: usize, xy: [f64; 2]) -> usize {
-    let col = ((xy[0] * width as f64).floor().max(0.0) as usize).min(width - 1);
-    let row = (((1.0 - xy[1]) * height as f64).floor().max(0.0) as usize).min(height - 1);
-    row * width + col
+/// The settings of the kind `regions`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RegionsParams {
+    /// The label map: an 8-bit grey PNG with one label per pixel of the capture.
+    pub labels: Option<PathBuf>,
+    /// The kind fitted in each region.
+    pub region_model: ModelKind,
+    /// That kind's settings (as [`FitSettings::params`]).
+    pub region_settings: Map<String, Value>,
+    /// Regions with fewer samples get no model of their own (they use the largest region's).
+    pub min_samples: usize,
+}
+
+impl Default for RegionsParams {
+    fn default() -> Self {
+        RegionsParams {
+            labels: None,
+            region_model: ModelKind::Spatial,
+            region_settings: Map::new(),
+            min_samples: 200,
+        }
+    }
 }
 
 impl RegionsModel {
-    fn new(
-        width: usize,
-        height: usize,
-        labels: Vec<u8>,
-        regions: Vec<(u8, Box<dyn SavedModel>, usize)>,
-    ) -> Self {
+    fn new(labels: LabelMap, regions: Vec<(u8, Box<dyn SavedModel>, usize)>) -> Self {
         let largest = (0..regions.len()).max_by_key(|&i| (regions[i].2, std::cmp::Reverse(i))).unwrap_or(0);
         let mut lookup = [largest; 256];
         for (i, (label, _, _)) in regions.iter().enumerate() {
             lookup[*label as usize] = i;
         }
-        RegionsModel { width, height, labels, regions, lookup }
+        RegionsModel { labels, regions, lookup }
     }
 
-    /// Fit one model of `settings.kind` per label. `labels` is `width × height` (the capture's
-    /// pixel grid); regions with fewer than `min_samples` samples get no model of their own.
+    /// Fit one model of `settings.kind` per label with `fit_one`; `labels` must have the
+    /// samples' grid. Regions with fewer than `min_samples` samples get no model of their own.
     pub fn fit(
         samples: &SampleSet,
-        width: usize,
-        height: usize,
-        labels: &[u8],
+        labels: &LabelMap,
         settings: &FitSettings,
         min_samples: usize,
+        fit_one: SubFitter<'_>,
         progress: &mut dyn FnMut(&FitProgress),
     ) -> Result<(RegionsModel, FitReport)> {
-        if labels.len() != width * height || width == 0 {
+        if labels.grid != samples.grid {
             return Err(Error::invalid(
                 "region labels",
-                format!("{} labels for a {width}x{height} map", labels.len()),
+                format!(
+                    "the label map is {}x{}, the capture {}x{}",
+                    labels.grid.width, labels.grid.height, samples.grid.width, samples.grid.height
+                ),
             ));
         }
-        let texel: Vec<u8> = samples
-            .xy
-            .iter()
-            .map(|xy| labels[texel_of(width, height, [xy[0] as f64, xy[1] as f64])])
-            .collect();
+        let texel: Vec<u8> =
+            samples.xy.iter().map(|xy| labels.lookup([xy[0] as f64, xy[1] as f64])).collect();
         let mut present = [0usize; 256];
         for &l in &texel {
             present[l as usize] += 1;
         }
         let mut report = FitReport { samples: samples.report, ..FitReport::default() };
         let mut regions = Vec::new();
-        for label in 0..=255u8 {
+        for label in (0..=255u8).filter(|&l| present[l as usize] > 0) {
             let count = present[label as usize];
-            if count == 0 {
-                continue;
-            }
             if count < min_samples {
                 report
                     .notes
@@ -91,7 +106,7 @@ impl RegionsModel {
             progress(&FitProgress::Stage(format!("region {label}: {count} samples")));
             let sub = samples.select(|i| texel[i] == label);
             let mut sub_report = FitReport::default();
-            let model = registry::fit_samples(&sub, width, height, settings, &mut sub_report, progress)?;
+            let model = fit_one(&sub, settings, &mut sub_report, progress)?;
             report.centres += sub_report.centres;
             report.rounds = sub_report.rounds;
             report.weighted_rms = sub_report.weighted_rms;
@@ -101,17 +116,18 @@ impl RegionsModel {
         if regions.is_empty() {
             return Err(Error::numerical("regions fit", format!("no region has {min_samples} samples")));
         }
-        Ok((RegionsModel::new(width, height, labels.to_vec(), regions), report))
+        Ok((RegionsModel::new(labels.clone(), regions), report))
     }
 
     /// The model file (module docs).
     pub fn to_file(&self) -> ModelFile {
         let mut list = Vec::new();
         let mut f = ModelFile::new("regions", serde_json::Value::Null);
+        let Grid { width, height } = self.labels.grid;
         f.put_u8(
             "labels",
-            &[self.height, self.width],
-            self.labels.clone(),
+            &[height, width],
+            self.labels.texels.clone(),
             "region label per texel, row 0 at y = 1",
         );
         for (label, model, count) in &self.regions {
@@ -127,8 +143,8 @@ impl RegionsModel {
         f
     }
 
-    /// Read a model file written by [`RegionsModel::to_file`].
-    pub fn from_file(file: &ModelFile) -> Result<RegionsModel> {
+    /// Read a model file written by [`RegionsModel::to_file`], each region's model by `load_one`.
+    pub fn from_file(file: &ModelFile, load_one: SubLoader<'_>) -> Result<RegionsModel> {
         let (shape, labels) = file.get_u8("labels", &[None, None])?;
         let bad = |what: &str| Error::format(&file.path, format!("regions model: {what}"));
         let list =
@@ -154,12 +170,13 @@ impl RegionsModel {
             if ModelKind::from_name(kind).is_err() {
                 return Err(bad(&format!("region {label} has unknown kind `{kind}`")));
             }
-            regions.push((label, registry::model_from_file(&sub)?, count));
+            regions.push((label, load_one(&sub)?, count));
         }
         if regions.is_empty() || shape[0] == 0 || shape[1] == 0 {
             return Err(bad("no regions"));
         }
-        Ok(RegionsModel::new(shape[1], shape[0], labels, regions))
+        let grid = Grid { width: shape[1], height: shape[0] };
+        Ok(RegionsModel::new(LabelMap { grid, texels: labels }, regions))
     }
 }
 
@@ -170,10 +187,8 @@ impl Reflectance for RegionsModel {
     }
 
     fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
-        let which: Vec<usize> = queries
-            .iter()
-            .map(|q| self.lookup[self.labels[texel_of(self.width, self.height, q.xy)] as usize])
-            .collect();
+        let which: Vec<usize> =
+            queries.iter().map(|q| self.lookup[self.labels.lookup(q.xy) as usize]).collect();
         let mut sub_q = Vec::new();
         let mut sub_out = Vec::new();
         for (r, (_, model, _)) in self.regions.iter().enumerate() {
@@ -190,5 +205,64 @@ impl Reflectance for RegionsModel {
                 *o = *it.next().expect("one output per selected query");
             }
         }
+    }
+}
+
+impl SavedModel for RegionsModel {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Regions
+    }
+    fn to_file(&self) -> ModelFile {
+        RegionsModel::to_file(self)
+    }
+}
+
+/// The kind `regions`: a combinator over the kind `region_model`.
+pub struct RegionsKind;
+
+impl Kind for RegionsKind {
+    const KIND: ModelKind = ModelKind::Regions;
+    type Settings = RegionsParams;
+
+    fn fit(
+        samples: &SampleSet,
+        settings: &RegionsParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        if settings.region_model == ModelKind::Regions {
+            return Err(Error::invalid(
+                "--region-model",
+                "regions cannot nest: choose the kind fitted in each region",
+            ));
+        }
+        let path = settings.labels.as_ref().ok_or_else(|| {
+            Error::invalid("--regions", "the regions model needs a label map: pass --regions LABELS.png")
+        })?;
+        let (width, height, texels) = refshare_capture::image_io::read_labels(path)?;
+        let labels = LabelMap { grid: Grid::new(width, height, "region labels")?, texels };
+        if labels.grid != samples.grid {
+            return Err(Error::invalid(
+                path.display().to_string(),
+                format!(
+                    "the label map is {width}x{height}, the capture {}x{}",
+                    samples.grid.width, samples.grid.height
+                ),
+            ));
+        }
+        let sub = FitSettings {
+            kind: settings.region_model,
+            params: settings.region_settings.clone(),
+            ..FitSettings::new(settings.region_model).seeded(ctx.seed)
+        };
+        let (m, report) =
+            RegionsModel::fit(samples, &labels, &sub, settings.min_samples, ctx.sub_fit, &mut *ctx.progress)?;
+        ctx.report.centres = report.centres;
+        ctx.report.rounds = report.rounds;
+        ctx.report.weighted_rms = report.weighted_rms;
+        ctx.report.notes.extend(report.notes);
+        Ok(Box::new(m))
+    }
+    fn load(file: &ModelFile, load_sub: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        Ok(Box::new(RegionsModel::from_file(file, load_sub)?))
     }
 }

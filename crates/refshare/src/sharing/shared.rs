@@ -1,4 +1,4 @@
-//! The reflectance-sharing estimators (DESIGN.md §1): RBF interpolants over a joint spatial and
+//! The reflectance-sharing estimators (docs/method.md §1): RBF interpolants over a joint spatial and
 //! angular domain, each one a [`Reflectance`](refshare_core::Reflectance) model.
 //!
 //! | model | domain `q` | metric `M` | file |
@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 /// Default `m_w` (weight of `w = 2θd/π` in the metric); the paper's range is `[0.1, 0.5]`.
 ///
-/// Measured (test error, relative RMS; 1000 centres, seed 0; `tests/sharing_measure.rs`):
+/// Measured (test error, relative RMS; 1000 centres, seed 0; `cargo run --release -p refshare-lab --example sharing_measure`):
 ///
 /// | scene | m_w = 0.1 | 0.25 | **0.5** | 1.0 | 2.0 |
 /// |---|---|---|---|---|---|
@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 /// | S1 blue-metallic-paint, same | 0.1960 | 0.0753 | 0.0461 | 0.0420 | 0.0966 |
 /// | S2 spatial (m_xy 0.3), 128², 10 in / 40 test | — | 0.0037 | 0.0033 | 0.0040 | — |
 ///
-/// Small `m_w` squeezes the per-image sheets of samples together and hurts the metal (PROTOCOL.md
+/// Small `m_w` squeezes the per-image sheets of samples together and hurts the metal (docs/protocol.md
 /// pitfalls); large `m_w` hurts everything. 0.5 is within 25 % of the best on each scene.
 pub const DEFAULT_M_W: f64 = 0.5;
 /// Default `m_xy` (weight of the surface coordinates in the spatial metric); paper `[0.2, 0.4]`.
@@ -175,16 +175,177 @@ impl Default for RbfSettings {
     }
 }
 
+/// The settings of the spatial RBF kinds (`spatial`, `albedo`, `dichromatic`), as flags give them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SpatialParams {
+    /// Greedy centre budget.
+    pub centres: usize,
+    /// Metric weight of the surface coordinates `(x, y)`.
+    pub m_xy: f64,
+    /// Metric weight of `w = 2θd/π`.
+    pub m_w: f64,
+    /// Spline smoothing `ρ ≥ 0`.
+    pub smoothing: f64,
+    /// Stop adding centres once the weighted RMS radiance residual is below this.
+    pub target_rms: Option<f64>,
+}
+
+impl Default for SpatialParams {
+    fn default() -> Self {
+        SpatialParams {
+            centres: DEFAULT_CENTRES,
+            m_xy: DEFAULT_M_XY,
+            m_w: DEFAULT_M_W,
+            smoothing: 0.0,
+            target_rms: None,
+        }
+    }
+}
+
+impl SpatialParams {
+    /// The RBF settings with `seed`.
+    pub fn rbf(&self, seed: u64) -> RbfSettings {
+        RbfSettings {
+            centres: self.centres,
+            m_xy: self.m_xy,
+            m_w: self.m_w,
+            smoothing: self.smoothing,
+            seed,
+            target_rms: self.target_rms,
+        }
+    }
+}
+
+/// The settings of the homogeneous RBF kind (no surface coordinates, so no `m_xy`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HomogeneousParams {
+    /// Greedy centre budget.
+    pub centres: usize,
+    /// Metric weight of `w = 2θd/π`.
+    pub m_w: f64,
+    /// Spline smoothing `ρ ≥ 0`.
+    pub smoothing: f64,
+    /// Stop adding centres once the weighted RMS radiance residual is below this.
+    pub target_rms: Option<f64>,
+}
+
+impl Default for HomogeneousParams {
+    fn default() -> Self {
+        HomogeneousParams { centres: DEFAULT_CENTRES, m_w: DEFAULT_M_W, smoothing: 0.0, target_rms: None }
+    }
+}
+
+impl HomogeneousParams {
+    /// The RBF settings with `seed`.
+    pub fn rbf(&self, seed: u64) -> RbfSettings {
+        let SpatialParams { m_xy, .. } = SpatialParams::default();
+        RbfSettings {
+            centres: self.centres,
+            m_xy,
+            m_w: self.m_w,
+            smoothing: self.smoothing,
+            seed,
+            target_rms: self.target_rms,
+        }
+    }
+}
+
+/// The settings of the single-image kind (every sample has the same `θd`, so no `m_w`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SingleImageParams {
+    /// Greedy centre budget.
+    pub centres: usize,
+    /// Metric weight of the surface coordinates `(x, y)`.
+    pub m_xy: f64,
+    /// Spline smoothing `ρ ≥ 0`.
+    pub smoothing: f64,
+    /// Stop adding centres once the weighted RMS radiance residual is below this.
+    pub target_rms: Option<f64>,
+}
+
+impl Default for SingleImageParams {
+    fn default() -> Self {
+        SingleImageParams { centres: DEFAULT_CENTRES, m_xy: DEFAULT_M_XY, smoothing: 0.0, target_rms: None }
+    }
+}
+
+impl SingleImageParams {
+    /// The RBF settings with `seed`.
+    pub fn rbf(&self, seed: u64) -> RbfSettings {
+        RbfSettings {
+            centres: self.centres,
+            m_xy: self.m_xy,
+            m_w: DEFAULT_M_W,
+            smoothing: self.smoothing,
+            seed,
+            target_rms: self.target_rms,
+        }
+    }
+}
+
+/// What every RBF kind records in its model file's `meta` (fields a kind does not have are
+/// absent; files from before a field existed read with its default).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RbfMeta {
+    /// The domain of the (first) RBF: `homogeneous`, `spatial` or `single-image`.
+    pub domain: String,
+    /// Channels of the (first) RBF, where it is not implied.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub channels: Option<usize>,
+    /// The diagonal of the metric `M`.
+    pub metric: Vec<f64>,
+    /// Metric weight of `(x, y)` (spatial domains).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub m_xy: Option<f64>,
+    /// Metric weight of `w` (domains with `w`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub m_w: Option<f64>,
+    /// Spline smoothing `ρ`.
+    pub smoothing: f64,
+    /// Total centres.
+    pub centres: usize,
+    /// Seed of the fit.
+    pub seed: u64,
+    /// How the model's value is formed from its tensors.
+    pub value: String,
+}
+
+impl RbfMeta {
+    /// The meta of a model in `domain` fitted with `settings`, `centres` centres in all.
+    pub fn new(
+        domain: Domain,
+        metric: &[f64],
+        settings: &RbfSettings,
+        centres: usize,
+        value: &str,
+    ) -> RbfMeta {
+        RbfMeta {
+            domain: domain.name().to_string(),
+            channels: None,
+            metric: metric.to_vec(),
+            m_xy: (domain != Domain::Homogeneous).then_some(settings.m_xy),
+            m_w: (domain != Domain::SingleImage).then_some(settings.m_w),
+            smoothing: settings.smoothing,
+            centres,
+            seed: settings.seed,
+            value: value.to_string(),
+        }
+    }
+}
+
 impl RbfSettings {
-    /// The settings recorded in a model file's metadata (`m_xy`, `m_w`, `smoothing`, `seed`;
-    /// defaults where a kind does not record one), for a model with `centres` centres.
-    pub fn from_file_meta(file: &ModelFile, centres: usize) -> RbfSettings {
+    /// The settings recorded in a model file's metadata, for a model with `centres` centres.
+    pub fn from_meta(meta: &RbfMeta, centres: usize) -> RbfSettings {
         RbfSettings {
             centres,
-            m_xy: file.meta_f64("m_xy").unwrap_or(DEFAULT_M_XY),
-            m_w: file.meta_f64("m_w").unwrap_or(DEFAULT_M_W),
-            smoothing: file.meta_f64("smoothing").unwrap_or(0.0),
-            seed: file.meta.get("seed").and_then(|s| s.as_u64()).unwrap_or(0),
+            m_xy: meta.m_xy.unwrap_or(DEFAULT_M_XY),
+            m_w: meta.m_w.unwrap_or(DEFAULT_M_W),
+            smoothing: meta.smoothing,
+            seed: meta.seed,
             target_rms: None,
         }
     }
@@ -340,7 +501,7 @@ impl RbfPart {
     }
 }
 
-/// Clamp a predicted BRDF value: negative values are unphysical (PROTOCOL.md pitfalls), NaN
+/// Clamp a predicted BRDF value: negative values are unphysical (docs/protocol.md pitfalls), NaN
 /// never leaves a model.
 #[inline]
 pub(crate) fn clamp_brdf(x: f32) -> f32 {

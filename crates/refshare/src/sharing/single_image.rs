@@ -1,4 +1,4 @@
-//! The single-image model (DESIGN.md §1): from one orthographic image under one directional
+//! The single-image model (docs/method.md §1): from one orthographic image under one directional
 //! light every sample has the same `θd`, so the domain is `(x, y, u, v)`:
 //! `f_k(x, θ) = a_k(x)/π + g(x, y, u, v)`, a Lambertian diffuse albedo plus a 4-D specular RBF.
 //!
@@ -11,10 +11,12 @@
 
 use super::albedo::AlbedoMap;
 use super::dichromatic::separate_by_colour_windowed;
-use super::shared::{clamp_brdf, Domain, RbfPart, RbfSettings};
+use super::shared::{clamp_brdf, Domain, RbfMeta, RbfPart, RbfSettings, SingleImageParams};
 use super::GreedyRound;
+use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
+use crate::texture::Grid;
 use refshare_core::{Reflectance, Result, ShadingPoint};
 
 /// Half-width of the neighbourhood for grey points, texels.
@@ -33,22 +35,19 @@ pub struct SingleImageModel {
 }
 
 impl SingleImageModel {
-    /// Fit to the samples (normally of one image); the albedo map is `width × height`.
+    /// Fit to the samples (normally of one image); the albedo map is the samples' grid.
     /// Returns the number of samples at grey points (albedo from the neighbourhood) too.
     pub fn fit(
         samples: &SampleSet,
-        width: usize,
-        height: usize,
         settings: &RbfSettings,
         on_round: &mut dyn FnMut(&GreedyRound),
     ) -> Result<(SingleImageModel, Vec<GreedyRound>, usize)> {
         let pi = std::f32::consts::PI;
-        let sep = separate_by_colour_windowed(samples, width, height, WINDOW_RADIUS)?;
-        let (mut albedo, texel) =
-            AlbedoMap::median_of_samples(width, height, samples, |i| sep.diffuse[i].map(|f| pi * f))?;
+        let sep = separate_by_colour_windowed(samples, WINDOW_RADIUS)?;
+        let Grid { width, height } = samples.grid;
+        let (mut albedo, texel) = AlbedoMap::median_of_samples(samples, |i| sep.diffuse[i].map(|f| pi * f))?;
         // Texels whose samples are all grey: a low percentile of the raw π·f around them.
-        let (raw, _) =
-            AlbedoMap::median_of_samples(width, height, samples, |i| samples.value[i].map(|f| pi * f))?;
+        let (raw, _) = AlbedoMap::median_of_samples(samples, |i| samples.value[i].map(|f| pi * f))?;
         let mut grey = vec![false; width * height];
         let mut has = vec![false; width * height];
         for (i, &t) in texel.iter().enumerate() {
@@ -112,18 +111,10 @@ impl SingleImageModel {
 
     /// The model file: kind `single-image`, tensors `albedo` and `specular.*` (d = 4, 1 channel).
     pub fn to_file(&self) -> ModelFile {
-        let mut f = ModelFile::new(
-            "single-image",
-            serde_json::json!({
-                "domain": "single-image",
-                "metric": self.specular.interpolant.metric(),
-                "m_xy": self.settings.m_xy,
-                "smoothing": self.settings.smoothing,
-                "centres": self.centres(),
-                "seed": self.settings.seed,
-                "value": "BRDF_k = albedo_k(x) / pi + specular(x, y, u, v), clamped at 0",
-            }),
-        );
+        let value = "BRDF_k = albedo_k(x) / pi + specular(x, y, u, v), clamped at 0";
+        let metric = self.specular.interpolant.metric();
+        let meta = RbfMeta::new(Domain::SingleImage, metric, &self.settings, self.centres(), value);
+        let mut f = ModelFile::with_meta("single-image", &meta);
         self.albedo.to_file(
             &mut f,
             "albedo",
@@ -135,10 +126,63 @@ impl SingleImageModel {
 
     /// Read a model file written by [`SingleImageModel::to_file`].
     pub fn from_file(file: &ModelFile) -> Result<SingleImageModel> {
+        let meta: RbfMeta = file.meta_as()?;
         let albedo = AlbedoMap::from_file(file, "albedo")?;
         let specular = RbfPart::from_file(file, "specular.", Domain::SingleImage, 1)?;
-        let settings = RbfSettings::from_file_meta(file, specular.interpolant.len());
+        let settings = RbfSettings::from_meta(&meta, specular.interpolant.len());
         Ok(SingleImageModel { albedo, specular, settings })
+    }
+}
+
+impl SavedModel for SingleImageModel {
+    fn kind(&self) -> ModelKind {
+        ModelKind::SingleImage
+    }
+    fn to_file(&self) -> ModelFile {
+        SingleImageModel::to_file(self)
+    }
+}
+
+/// The kind `single-image`.
+pub struct SingleImageKind;
+
+impl Kind for SingleImageKind {
+    const KIND: ModelKind = ModelKind::SingleImage;
+    type Settings = SingleImageParams;
+
+    fn dense_centres(settings: &SingleImageParams) -> usize {
+        settings.centres
+    }
+    fn fit(
+        samples: &SampleSet,
+        settings: &SingleImageParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        let images = {
+            let mut v = samples.image.clone();
+            v.sort_unstable();
+            v.dedup();
+            v.len()
+        };
+        if images > 1 {
+            ctx.report.notes.push(format!(
+                "single-image model fitted from {images} images: it ignores w = 2 theta_d / pi"
+            ));
+        }
+        let progress = &mut *ctx.progress;
+        let (m, rounds, grey) = SingleImageModel::fit(samples, &settings.rbf(ctx.seed), &mut |r| {
+            progress(&FitProgress::round("specular", r))
+        })?;
+        if grey > 0 {
+            ctx.report.notes.push(format!(
+                "{grey} samples at grey points: diffuse albedo from the 20th percentile of their 9x9 neighbourhood"
+            ));
+        }
+        ctx.report.set_rounds(rounds, m.centres());
+        Ok(Box::new(m))
+    }
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        Ok(Box::new(SingleImageModel::from_file(file)?))
     }
 }
 

@@ -1,4 +1,4 @@
-//! The light sets of the synthetic scenes (PROTOCOL.md, "Synthetic scenes"); all directional,
+//! The light sets of the synthetic scenes (docs/protocol.md, "Synthetic scenes"); all directional,
 //! irradiance 1 (intensity `[1, 1, 1]`).
 //!
 //! **S1** (lights in the x–z plane, `l = (sin α, 0, cos α)`, `α = 2θd` from the `+z` view):

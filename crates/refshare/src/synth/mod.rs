@@ -1,4 +1,4 @@
-//! The synthetic scenes S1 and S2 of PROTOCOL.md: analytic geometry, known lights, a ground-truth
+//! The synthetic scenes S1 and S2 of docs/protocol.md: analytic geometry, known lights, a ground-truth
 //! reflectance model, and the images the renderer makes of them.
 //!
 //! - **S1**: a homogeneous unit sphere filling the image (default 100×100), orthographic from `+z`,

@@ -54,7 +54,7 @@ pub struct SynthSpec {
 }
 
 impl SynthSpec {
-    /// S1 with PROTOCOL.md's defaults: 100×100, 10 inputs, 21 tests, seed 0.
+    /// S1 with docs/protocol.md's defaults: 100×100, 10 inputs, 21 tests, seed 0.
     pub fn s1(material: &str) -> SynthSpec {
         SynthSpec {
             scene: Scene::S1 { material: material.to_string() },
@@ -65,7 +65,7 @@ impl SynthSpec {
         }
     }
 
-    /// S2 with PROTOCOL.md's defaults: 128×128, 10 inputs, 40 tests, seed 0.
+    /// S2 with docs/protocol.md's defaults: 128×128, 10 inputs, 40 tests, seed 0.
     pub fn s2() -> SynthSpec {
         SynthSpec { scene: Scene::S2, size: 128, input_lights: 10, test_lights: 40, seed: 0 }
     }
@@ -131,7 +131,7 @@ pub fn synthesize(spec: &SynthSpec) -> Result<(Capture, Box<dyn Reflectance>)> {
     Ok((capture, model))
 }
 
-/// PROTOCOL.md's S2 ground truth: Cook–Torrance with roughness linear in `x`
+/// docs/protocol.md's S2 ground truth: Cook–Torrance with roughness linear in `x`
 /// (`refshare_core::models::s2_cook_torrance`).
 pub fn s2_model() -> Box<dyn Reflectance> {
     Box::new(s2_cook_torrance())

@@ -92,7 +92,7 @@ pub fn capture(model: &dyn Reflectance, size: usize, inputs: usize, tests: usize
     Capture { source: "in-memory-sphere".into(), camera: Camera::CANONICAL, geometry: g, images }
 }
 
-/// Relative RMS radiance error of `model` against the listed images (DESIGN.md §4).
+/// Relative RMS radiance error of `model` against the listed images (docs/method.md §4).
 pub fn relative_rms(model: &dyn Reflectance, cap: &Capture, images: &[usize]) -> f64 {
     let (mut num, mut den) = (0.0f64, 0.0f64);
     for &i in images {

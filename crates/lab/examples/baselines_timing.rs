@@ -1,15 +1,13 @@
-//! Fit times of the baselines at PROTOCOL.md sizes (S1 100×100 metallic blue, 10 inputs; S2
-//! 128×128, 10 inputs). Not a timed test: it prints, and only runs on request:
-//! `cargo test --release -p refshare --test baselines_timing -- --ignored --nocapture`.
+//! Fit times of the baselines at docs/protocol.md sizes (S1 100×100 metallic blue, 10 inputs; S2
+//! 128×128, 10 inputs). Prints a table:
+//! `cargo run --release -p refshare-lab --example baselines_timing`.
 
 use refshare::registry::{self, FitSettings, ModelKind};
 use refshare::samples::{extract, SampleOptions};
 use refshare::synth::{synthesize, SynthSpec};
 use std::time::Instant;
 
-#[test]
-#[ignore]
-fn print_fit_times_at_protocol_sizes() {
+fn main() {
     for spec in [SynthSpec::s1("blue-metallic-paint"), SynthSpec::s2()] {
         let (capture, _) = synthesize(&spec).unwrap();
         let inputs: Vec<usize> = (0..spec.input_lights).collect();
@@ -27,12 +25,16 @@ fn print_fit_times_at_protocol_sizes() {
             (ModelKind::NoSharing, false, 0),
         ];
         for (kind, per_point, lobes) in cases {
-            let settings = FitSettings { per_point, lobes: lobes.max(1), ..FitSettings::new(kind) };
+            let mut settings = FitSettings::new(kind);
+            if per_point {
+                settings = settings.with("per_point", true);
+            }
+            if lobes > 0 {
+                settings = settings.with("lobes", lobes);
+            }
             let mut report = registry::FitReport::default();
             let t = Instant::now();
-            let model =
-                registry::fit_samples(&samples, spec.size, spec.size, &settings, &mut report, &mut |_| {})
-                    .unwrap();
+            let model = registry::fit_samples(&samples, &settings, &mut report, &mut |_| {}).unwrap();
             println!(
                 "  {:<34} {:>7.2} s  weighted RMS {:.5}  {}",
                 model.name(),

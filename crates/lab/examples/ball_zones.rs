@@ -1,19 +1,20 @@
-//! Measurement (ignored; needs ../shared/data/diligent-ball): where on the ball each method's ER
-//! error comes from. Splits the k = 5 test error into the highlight zone (θh < 10°, where the
-//! half vector is within 10° of the normal) and the rest. Run with
-//! `cargo test --release -p refshare --test real_ball_measure -- --ignored --nocapture`.
+//! Where on the DiLiGenT ball each method's ER error comes from: splits the k = 5 test error into
+//! the highlight zone (θh < 10°, where the half vector is within 10° of the normal) and the rest.
+//! `cargo run --release -p refshare-lab --example ball_zones [DIR]` (default
+//! `../shared/data/diligent-ball`).
 
 use refshare::capture::{load_capture, spread_lights};
 use refshare::core::Vec3;
 use refshare::eval::{self, ErrorSums};
 use refshare::registry::{self, FitReport, FitSettings, ModelKind};
-use refshare::robust::{self, PhotoSettings};
+use refshare::robust;
+use refshare::samples::extract;
 use std::path::PathBuf;
 
-#[test]
-#[ignore = "measurement on ../shared/data/diligent-ball"]
-fn ball_error_split_by_highlight_zone() {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/diligent-ball");
+fn main() {
+    let dir = std::env::args().nth(1).map(PathBuf::from).unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/diligent-ball")
+    });
     if !dir.exists() {
         eprintln!("skipped: {} not found", dir.display());
         return;
@@ -23,18 +24,12 @@ fn ball_error_split_by_highlight_zone() {
     let inputs = spread_lights(&cap, &all, 5, 0);
     let tests: Vec<usize> = all.iter().copied().filter(|i| !inputs.contains(i)).collect();
     let levels = robust::measure_levels(&cap, &all);
-    let photo =
-        PhotoSettings { samples: robust::photo_sample_options(&levels), outlier_k: None, smoothing: 0.03 };
-    let set = robust::photo_samples(&cap, &inputs, &photo).unwrap();
+    let set = extract(&cap, &inputs, &robust::photo_sample_options(&levels)).unwrap();
     let cos10 = 10f64.to_radians().cos();
     for kind in [ModelKind::Spatial, ModelKind::Homogeneous, ModelKind::Lafortune, ModelKind::Ward] {
-        let s = FitSettings {
-            smoothing: if kind.is_sharing() { photo.smoothing } else { 0.0 },
-            ..FitSettings::new(kind)
-        };
+        let s = refshare_lab::experiments::where_accepted(FitSettings::new(kind), "smoothing", 0.03);
         let mut report = FitReport::default();
-        let model =
-            registry::fit_samples(&set, cap.width(), cap.height(), &s, &mut report, &mut |_| {}).unwrap();
+        let model = registry::fit_samples(&set, &s, &mut report, &mut |_| {}).unwrap();
         let predicted = eval::predict(model.as_ref(), &cap, &tests).unwrap();
         let (mut near, mut far) = (ErrorSums::default(), ErrorSums::default());
         for (&t, pred) in tests.iter().zip(&predicted) {

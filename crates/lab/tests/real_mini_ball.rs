@@ -5,7 +5,9 @@
 use refshare::capture::{load_capture, spread_lights, Capture};
 use refshare::eval;
 use refshare::registry::{self, FitReport, FitSettings, ModelKind};
-use refshare::robust::{self, PhotoSettings};
+use refshare::robust;
+use refshare::samples::SampleOptions;
+use refshare_lab::validation::PhotoSettings;
 use std::path::PathBuf;
 
 fn mini_ball() -> Capture {
@@ -21,11 +23,11 @@ fn test_error(
     kind: ModelKind,
     photo: &PhotoSettings,
 ) -> f64 {
-    let set = robust::photo_samples(cap, inputs, photo).unwrap();
-    let settings = FitSettings { centres: 400, smoothing: photo.smoothing, ..FitSettings::new(kind) };
+    let set = photo.samples(cap, inputs).unwrap();
+    let settings =
+        photo.apply(&refshare_lab::experiments::where_accepted(FitSettings::new(kind), "centres", 400));
     let mut report = FitReport::default();
-    let model =
-        registry::fit_samples(&set, cap.width(), cap.height(), &settings, &mut report, &mut |_| {}).unwrap();
+    let model = registry::fit_samples(&set, &settings, &mut report, &mut |_| {}).unwrap();
     let rep = eval::evaluate(model.as_ref(), cap, tests).unwrap();
     assert!(rep.relative_rms.is_finite() && rep.relative_rms_with_saturated >= rep.relative_rms * 0.999);
     rep.relative_rms
@@ -44,8 +46,7 @@ fn spatial_sharing_from_five_lights_beats_per_point_lambertian_on_the_mini_ball(
     assert!(levels.shadow_pixels > 0);
     assert!(levels.shadow_p99 > 0.0 && levels.shadow_p99 < 0.05, "{levels:?}");
     let photo = PhotoSettings {
-        samples: robust::photo_sample_options(&levels),
-        outlier_k: Some(3.0),
+        samples: SampleOptions { outlier_k: Some(3.0), ..robust::photo_sample_options(&levels) },
         smoothing: 0.01,
     };
     let sharing = test_error(&cap, &inputs, &tests, ModelKind::Spatial, &photo);

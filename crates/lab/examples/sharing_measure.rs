@@ -1,6 +1,7 @@
-//! Measurements behind the sharing defaults (`m_w`, `m_xy`, centres): ignored by default, run with
-//! `cargo test -p refshare --test sharing_measure -- --ignored --nocapture` (add `--release` for
-//! PROTOCOL.md sizes). Prints tables; asserts nothing beyond "the fit worked".
+//! Measurements behind the sharing defaults (`m_w`, `m_xy`, centres) and the render and
+//! evaluation timings: `cargo run --release -p refshare-lab --example sharing_measure [NAME]`,
+//! NAME one of `s1-m-w`, `s2-metric`, `render-512`, `eval-breakdown` (default: all). Prints
+//! tables (set `REFSHARE_MEASURE_SIZE` for smaller images).
 
 use refshare::capture::{Capture, ImageRole, Light};
 use refshare::registry::{self, FitSettings, ModelKind};
@@ -32,7 +33,10 @@ fn sweep(cap: &Capture, kind: ModelKind, centres: usize, m_xy: &[f64], m_w: &[f6
     let tests = cap.with_role(ImageRole::Test);
     for &mxy in m_xy {
         for &mw in m_w {
-            let settings = FitSettings { centres, m_xy: Some(mxy), m_w: Some(mw), ..FitSettings::new(kind) };
+            let mut settings = FitSettings::new(kind).with("centres", centres).with("m_w", mw);
+            if kind != ModelKind::Homogeneous {
+                settings = settings.with("m_xy", mxy);
+            }
             let t = std::time::Instant::now();
             match registry::fit(cap, &inputs, &settings, &mut |_| {}) {
                 Ok((model, report)) => println!(
@@ -51,8 +55,6 @@ fn sweep(cap: &Capture, kind: ModelKind, centres: usize, m_xy: &[f64], m_w: &[f6
     }
 }
 
-#[test]
-#[ignore]
 fn measure_s1_m_w() {
     let size = size_from_env(100);
     for material in ["oren-nayar", "blue-metallic-paint"] {
@@ -62,8 +64,6 @@ fn measure_s1_m_w() {
     }
 }
 
-#[test]
-#[ignore]
 fn measure_s2_metric() {
     let size = size_from_env(128);
     let spec = SynthSpec { size, ..SynthSpec::s2() };
@@ -75,12 +75,10 @@ fn measure_s2_metric() {
 }
 
 /// The renderer's hot path through a fitted model's `eval_batch`: a 512×512 image of a
-/// 2000-centre spatial model (PROTOCOL.md target ≤ 0.1 s; benchmark it in release).
-#[test]
-#[ignore]
+/// 2000-centre spatial model (docs/protocol.md target ≤ 0.1 s; benchmark it in release).
 fn measure_render_512_spatial_2000() {
     let (cap, _) = synthesize(&SynthSpec { size: 128, ..SynthSpec::s2() }).unwrap();
-    let settings = FitSettings { centres: 2000, ..FitSettings::new(ModelKind::Spatial) };
+    let settings = FitSettings::new(ModelKind::Spatial).with("centres", 2000);
     let t = std::time::Instant::now();
     let (model, report) =
         registry::fit(&cap, &cap.with_role(ImageRole::Input), &settings, &mut |_| {}).unwrap();
@@ -109,8 +107,6 @@ fn measure_render_512_spatial_2000() {
 }
 
 /// Where the render time goes: query coordinates, the evaluator alone, one big `eval_batch`.
-#[test]
-#[ignore]
 fn measure_eval_batch_breakdown() {
     use refshare::core::{ShadingPoint, Vec3};
     use refshare::sharing::{plain::RbfModel, Domain};
@@ -158,4 +154,20 @@ fn measure_eval_batch_breakdown() {
         queries.len(),
         pairs / t_eval
     );
+}
+
+fn main() {
+    let which = std::env::args().nth(1).unwrap_or_else(|| "all".into());
+    let runs: [(&str, fn()); 4] = [
+        ("s1-m-w", measure_s1_m_w),
+        ("s2-metric", measure_s2_metric),
+        ("render-512", measure_render_512_spatial_2000),
+        ("eval-breakdown", measure_eval_batch_breakdown),
+    ];
+    for (name, run) in runs {
+        if which == "all" || which == name {
+            println!("== {name}");
+            run();
+        }
+    }
 }
