@@ -163,19 +163,7 @@ pub fn db(v: f64) -> String {
     }
 }
 
-/// Bytes in a human unit.
-pub fn human_bytes(n: u64) -> String {
-    let n = n as f64;
-    if n < 1024.0 {
-        format!("{n} B")
-    } else if n < 1024.0 * 1024.0 {
-        format!("{:.1} KiB", n / 1024.0)
-    } else if n < 1024.0 * 1024.0 * 1024.0 {
-        format!("{:.1} MiB", n / (1024.0 * 1024.0))
-    } else {
-        format!("{:.2} GiB", n / (1024.0 * 1024.0 * 1024.0))
-    }
-}
+pub use refshare::limits::human_bytes;
 
 /// This process's peak resident memory so far (Linux `VmHWM`), or `None` where unavailable.
 pub fn peak_rss_bytes() -> Option<u64> {

@@ -5,8 +5,10 @@
 //! - [`experiments`]: E2–E7 (CSV, plot and image strip each) and the docs/RESULTS.md writer.
 //! - [`real_bench`]: ER, the DiLiGenT benchmark.
 //! - [`validation`]: leave-one-out over the input images.
+//! - [`csv_file`]: CSV written with the `csv` crate, atomically.
 //! - [`figures`]: PNG canvases with an embedded 5×7 font, colour maps, picture grids, line plots.
 
+pub mod csv_file;
 pub mod experiments;
 pub mod figures;
 pub mod real_bench;

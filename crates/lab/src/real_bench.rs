@@ -301,46 +301,48 @@ fn write_error_maps(
 }
 
 fn write_csv(r: &ErOutput, dir: &Path) -> Result<()> {
-    let mut t = String::from(
-        "k,method,relative_rms,psnr_db,relative_rms_with_saturated,psnr_with_saturated_db,pixels,saturated,\
-         fit_seconds,centres\n",
-    );
-    for row in &r.rows {
+    let header = [
+        "k",
+        "method",
+        "relative_rms",
+        "psnr_db",
+        "relative_rms_with_saturated",
+        "psnr_with_saturated_db",
+        "pixels",
+        "saturated",
+        "fit_seconds",
+        "centres",
+    ];
+    let rows = r.rows.iter().map(|row| {
         let e = &row.eval;
-        let _ = writeln!(
-            t,
-            "{},{},{:.6},{:.3},{:.6},{:.3},{},{},{:.3},{}",
-            row.k,
-            row.method,
-            e.relative_rms,
-            e.psnr,
-            e.relative_rms_with_saturated,
-            e.psnr_with_saturated,
-            e.pixels,
-            e.saturated,
-            row.fit_seconds,
-            row.centres
-        );
-    }
-    let path = dir.join("table.csv");
-    atomic_write(&path, |out| std::io::Write::write_all(out, t.as_bytes()))?;
-    let mut v = String::from("k,smoothing,outlier_k,centres,held_back_relative_rms,chosen\n");
-    for val in &r.validation {
-        let k = val.k;
-        for c in &val.tried {
-            let _ = writeln!(
-                v,
-                "{k},{},{},{},{:.6},{}",
-                c.photo.smoothing,
+        vec![
+            row.k.to_string(),
+            row.method.clone(),
+            format!("{:.6}", e.relative_rms),
+            format!("{:.3}", e.psnr),
+            format!("{:.6}", e.relative_rms_with_saturated),
+            format!("{:.3}", e.psnr_with_saturated),
+            e.pixels.to_string(),
+            e.saturated.to_string(),
+            format!("{:.3}", row.fit_seconds),
+            row.centres.to_string(),
+        ]
+    });
+    crate::csv_file::write(&dir.join("table.csv"), &header, rows)?;
+    let header = ["k", "smoothing", "outlier_k", "centres", "held_back_relative_rms", "chosen"];
+    let rows = r.validation.iter().flat_map(|val| {
+        val.tried.iter().map(move |c| {
+            vec![
+                val.k.to_string(),
+                c.photo.smoothing.to_string(),
                 c.photo.samples.outlier_k.map_or("off".to_string(), |x| x.to_string()),
-                c.centres,
-                c.held_back_rms,
-                c.photo == val.photo && c.centres == val.centres
-            );
-        }
-    }
-    let path = dir.join("validation.csv");
-    atomic_write(&path, |out| std::io::Write::write_all(out, v.as_bytes()))
+                c.centres.to_string(),
+                format!("{:.6}", c.held_back_rms),
+                (c.photo == val.photo && c.centres == val.centres).to_string(),
+            ]
+        })
+    });
+    crate::csv_file::write(&dir.join("validation.csv"), &header, rows)
 }
 
 /// The ER section for docs/RESULTS.md (heading [`SECTION`]), from a run's output; `command`

@@ -60,35 +60,46 @@ impl Table {
         self.rows.iter().find(|r| r.method == method && r.x == x).map(|r| r.relative_rms)
     }
 
-    /// CSV text: header `method,<x_name>,relative_rms,psnr_db,fit_seconds`, one line per row.
+    /// CSV text: header `method,<x_name>,relative_rms,psnr_db,fit_seconds`, one record per row.
     pub fn to_csv(&self) -> String {
-        let mut s = format!("method,{},relative_rms,psnr_db,fit_seconds\n", self.x_name);
-        for r in &self.rows {
-            s.push_str(&format!("{},{},{},{},{}\n", r.method, r.x, r.relative_rms, r.psnr, r.fit_seconds));
-        }
-        s
+        let header = ["method", self.x_name.as_str(), "relative_rms", "psnr_db", "fit_seconds"];
+        let records = self.rows.iter().map(|r| {
+            [
+                r.method.clone(),
+                r.x.to_string(),
+                r.relative_rms.to_string(),
+                r.psnr.to_string(),
+                r.fit_seconds.to_string(),
+            ]
+        });
+        let bytes = crate::csv_file::to_bytes(&header, records).unwrap_or_default();
+        String::from_utf8(bytes).unwrap_or_default()
     }
 
     /// Parse [`Table::to_csv`]'s format; `path` names the source in errors.
     pub fn from_csv(text: &str, path: &Path) -> Result<Table> {
-        let mut lines = text.lines();
-        let header = lines.next().ok_or_else(|| Error::format(path, "empty CSV"))?;
-        let cols: Vec<&str> = header.split(',').collect();
-        if cols.len() != 5 || cols[0] != "method" || cols[2] != "relative_rms" {
-            return Err(Error::format(path, format!("unexpected CSV header `{header}`")));
+        let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(text.as_bytes());
+        let bad = |what: String| Error::format(path, what);
+        let header = reader.headers().map_err(|e| bad(format!("CSV header: {e}")))?.clone();
+        if header.len() != 5 || &header[0] != "method" || &header[2] != "relative_rms" {
+            return Err(bad(format!(
+                "unexpected CSV header `{}`",
+                header.iter().collect::<Vec<_>>().join(",")
+            )));
         }
-        let mut table = Table::new(cols[1]);
-        for (i, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-            let f: Vec<&str> = line.split(',').collect();
+        let mut table = Table::new(&header[1]);
+        for (i, record) in reader.records().enumerate() {
+            let line = i + 2;
+            let record = record.map_err(|e| bad(format!("line {line}: {e}")))?;
+            if record.len() != 5 {
+                return Err(bad(format!("line {line}: expected 5 fields")));
+            }
             let num = |k: usize| -> Result<f64> {
-                f.get(k).and_then(|t| t.trim().parse::<f64>().ok()).ok_or_else(|| {
-                    Error::format(path, format!("line {}: field {} is not a number: `{line}`", i + 2, k + 1))
+                record[k].trim().parse::<f64>().map_err(|_| {
+                    bad(format!("line {line}: field {} is not a number: `{}`", k + 1, &record[k]))
                 })
             };
-            if f.len() != 5 {
-                return Err(Error::format(path, format!("line {}: expected 5 fields: `{line}`", i + 2)));
-            }
-            table.push(f[0], num(1)?, num(2)?, num(3)?, num(4)?);
+            table.push(&record[0], num(1)?, num(2)?, num(3)?, num(4)?);
         }
         Ok(table)
     }

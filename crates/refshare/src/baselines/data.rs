@@ -53,31 +53,12 @@ impl LocalSamples {
     }
 }
 
-/// A seeded SplitMix64 generator: tiny, deterministic on every platform.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(u64);
+pub use refshare_rbf::SplitMix64;
 
-impl SplitMix64 {
-    /// A generator from `seed`.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64(seed ^ 0x5851_f42d_4c95_7f2d)
-    }
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in `[0, 1)`.
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in `[lo, hi)`.
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
+/// The generator of a baseline's random choices from `seed`: salted, so that a baseline's
+/// subsets and starts do not repeat the greedy RBF fit's choices under the same seed.
+pub fn baseline_rng(seed: u64) -> SplitMix64 {
+    SplitMix64::new(seed ^ 0x5851_f42d_4c95_7f2d)
 }
 
 /// `max` of the indices `0..n`, chosen by a seeded partial shuffle and returned sorted (all of
@@ -87,7 +68,7 @@ pub fn subsample(n: usize, max: usize, seed: u64) -> Vec<usize> {
         return (0..n).collect();
     }
     let mut idx: Vec<usize> = (0..n).collect();
-    let mut rng = SplitMix64::new(seed);
+    let mut rng = baseline_rng(seed);
     for i in 0..max {
         let j = i + (rng.next_u64() % (n - i) as u64) as usize;
         idx.swap(i, j);

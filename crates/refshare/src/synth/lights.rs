@@ -85,13 +85,10 @@ pub fn s2_lights(inputs: usize, tests: usize, seed: u64) -> (Vec<Light>, Vec<Lig
     )
 }
 
-/// A number in `[0, 1)` from `seed` (SplitMix64), so that the seed is the only source of randomness.
+/// A number in `[0, 1)` from `seed` (the first draw of SplitMix64), so that the seed is the only
+/// source of randomness.
 fn unit_interval(seed: u64) -> f64 {
-    let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64
+    refshare_rbf::SplitMix64::new(seed).unit_f64()
 }
 
 #[cfg(test)]
