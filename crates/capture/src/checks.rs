@@ -1,7 +1,8 @@
-//! Checks every capture reader runs after [`Capture::validate`]: the images must be usable for
-//! fitting, not only well-formed.
+//! Checks every capture reader runs after [`Capture::validate`]: the images marked `input` must
+//! be usable for fitting, not only well-formed (a fit checks the images it is given the same way).
+//! Other images are measurements too: a dark or unlit *test* image is a valid (if easy) one.
 //!
-//! Rules (documented in docs/capture-format.md):
+//! Rules for an input (documented in docs/capture-format.md):
 //! - *all-dark*: an image in which no pixel inside the mask has any channel > 0 is an error;
 //! - *all-saturated*: an image with a saturation level in which every pixel inside the mask has a
 //!   channel at or above it is an error;
@@ -11,7 +12,7 @@
 //!
 //! Each error names the image's file and the problem.
 
-use crate::types::{Capture, LightKind};
+use crate::types::{Capture, Geometry, ImageRole, Light, LightKind};
 use refshare_core::{Error, Result, Vec3};
 use std::path::{Path, PathBuf};
 
@@ -54,46 +55,57 @@ pub(crate) fn image_path(capture: &Capture, index: usize) -> PathBuf {
     }
 }
 
-/// Run the usability checks listed in the module documentation on every image.
+/// Run the usability checks of the module documentation on every image marked `input`.
 pub fn check_images_usable(capture: &Capture) -> Result<()> {
-    let g = &capture.geometry;
-    for (index, im) in capture.images.iter().enumerate() {
-        let inside = || g.mask.iter().zip(&im.pixels).filter(|(&m, _)| m).map(|(_, p)| p);
-        if !inside().any(|p| p.iter().any(|&c| c > 0.0)) {
-            return Err(Error::format(
-                image_path(capture, index),
-                "image is all dark: no pixel inside the mask is brighter than 0",
-            ));
-        }
-        if let Some(level) = im.saturation {
-            if inside().all(|p| (0..3).any(|c| p[c] >= level[c])) {
-                return Err(Error::format(
-                    image_path(capture, index),
-                    format!("image is saturated at every pixel inside the mask (saturation level {level:?})"),
-                ));
-            }
-        }
-        let lit = g.mask.iter().zip(&g.normal).zip(&g.position).any(|((&m, n), p)| {
-            m && {
-                let (l, _) = im.light.towards(Vec3::from_f32(*p));
-                Vec3::from_f32(*n).dot(l) > 0.0
-            }
-        });
-        if !lit {
-            return Err(Error::format(
-                image_path(capture, index),
-                format!(
-                    "{} is below the horizon of every normal inside the mask (n·l ≤ 0 everywhere)",
-                    describe_light(&im.light.kind)
-                ),
-            ));
-        }
+    for index in capture.with_role(ImageRole::Input) {
+        check_input_usable(capture, index)?;
     }
     Ok(())
 }
 
+/// Run the usability checks of the module documentation on image `index`, as a fitting input.
+pub fn check_input_usable(capture: &Capture, index: usize) -> Result<()> {
+    let g = &capture.geometry;
+    let im = &capture.images[index];
+    let inside = || g.mask.iter().zip(&im.pixels).filter(|(&m, _)| m).map(|(_, p)| p);
+    if !inside().any(|p| p.iter().any(|&c| c > 0.0)) {
+        return Err(Error::format(
+            image_path(capture, index),
+            "image is all dark: no pixel inside the mask is brighter than 0 (an input needs light)",
+        ));
+    }
+    if let Some(level) = im.saturation {
+        if inside().all(|p| (0..3).any(|c| p[c] >= level[c])) {
+            return Err(Error::format(
+                image_path(capture, index),
+                format!("image is saturated at every pixel inside the mask (saturation level {level:?})"),
+            ));
+        }
+    }
+    if !lights_any_pixel(g, &im.light) {
+        return Err(Error::format(
+            image_path(capture, index),
+            format!(
+                "{} is below the horizon of every normal inside the mask (n·l ≤ 0 everywhere)",
+                describe_light(&im.light.kind)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// True when `light` is above the horizon (`n·l > 0`) of at least one normal inside the mask.
+pub fn lights_any_pixel(g: &Geometry, light: &Light) -> bool {
+    g.mask.iter().zip(&g.normal).zip(&g.position).any(|((&m, n), p)| {
+        m && {
+            let (l, _) = light.towards(Vec3::from_f32(*p));
+            Vec3::from_f32(*n).dot(l) > 0.0
+        }
+    })
+}
+
 /// `directional light towards (0, 0, -1)` / `point light at (1, 2, 3)`, for messages.
-fn describe_light(kind: &LightKind) -> String {
+pub fn describe_light(kind: &LightKind) -> String {
     let v = |v: Vec3| format!("({}, {}, {})", v.x, v.y, v.z);
     match *kind {
         LightKind::Directional { direction } => format!("directional light towards {}", v(direction)),

@@ -32,7 +32,18 @@ enum Command {
     Experiment(cmd::experiment::Args),
 }
 
+/// Die quietly when stdout's reader goes away (`refshare info M | head`), as Unix tools do,
+/// instead of panicking in `println!` on the broken pipe (Rust ignores SIGPIPE by default).
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default at start-up, before any thread runs.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Synth(a) => cmd::synth::run(a),

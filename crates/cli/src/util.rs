@@ -5,6 +5,7 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use refshare::capture::{Capture, ImageRole};
 use refshare_core::Vec3;
+use std::io::IsTerminal;
 use std::path::Path;
 
 /// Load a capture directory (refshare manifest or DiLiGenT layout), with the path in the error.
@@ -34,11 +35,22 @@ pub fn images_by_name(capture: &Capture, names: &[String], flag: &str) -> Result
         match capture.find_image(name) {
             Some(i) if out.contains(&i) => bail!("{flag}: image `{name}` is listed twice"),
             Some(i) => out.push(i),
-            None => bail!(
-                "{flag}: no image `{name}` in capture {}; its images are: {}",
-                capture.source.display(),
-                some_names(capture)
-            ),
+            None => {
+                let names: Vec<&str> = capture.images.iter().map(|im| im.name.as_str()).collect();
+                let stem = |n: &str| Path::new(n).file_stem().map(|s| s.to_string_lossy().into_owned());
+                // A name given without its extension is the likeliest slip; then a typo.
+                let by_stem: Vec<&str> =
+                    names.iter().copied().filter(|n| stem(n).as_deref() == Some(name)).collect();
+                let hint = match by_stem.as_slice() {
+                    [one] => format!(" (did you mean `{one}`?)"),
+                    _ => refshare::fitting::did_you_mean(name, &names),
+                };
+                bail!(
+                    "{flag}: no image `{name}` in capture {}{hint}; its images are: {}",
+                    capture.source.display(),
+                    some_names(capture)
+                )
+            }
         }
     }
     if out.is_empty() {
@@ -135,14 +147,89 @@ pub fn write_image_pair(
     Ok((exr, png))
 }
 
-/// A progress bar on stderr (hidden when stderr is not a terminal, e.g. in tests and pipes).
-pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(len);
-    let style = ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}")
-        .unwrap_or_else(|_| ProgressStyle::default_bar());
-    bar.set_style(style);
-    bar.set_prefix(what.to_string());
-    bar
+/// Progress on stderr: a bar on a terminal; otherwise (logs, pipes, CI) one line per stage.
+pub struct Progress {
+    bar: ProgressBar,
+    prefix: String,
+    lines: bool,
+}
+
+impl Progress {
+    /// Progress over `len` steps of the job called `what`.
+    pub fn new(len: u64, what: &str) -> Progress {
+        let lines = !std::io::stderr().is_terminal();
+        let bar = if lines { ProgressBar::hidden() } else { ProgressBar::new(len) };
+        let style = ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar());
+        bar.set_style(style);
+        bar.set_prefix(what.to_string());
+        Progress { bar, prefix: what.to_string(), lines }
+    }
+
+    /// A new stage: the bar's message, or a line of its own.
+    pub fn stage(&self, message: &str) {
+        if self.lines {
+            eprintln!("[{}] {message}", self.prefix);
+        }
+        self.bar.set_message(message.to_string());
+    }
+
+    /// Detail within a stage (the bar's message only: too frequent for lines).
+    pub fn detail(&self, message: String) {
+        self.bar.set_message(message);
+    }
+
+    /// Steps done.
+    pub fn set_position(&self, done: u64) {
+        self.bar.set_position(done);
+    }
+
+    /// Steps in all.
+    pub fn set_length(&self, len: u64) {
+        self.bar.set_length(len);
+    }
+
+    /// One more step done.
+    pub fn inc(&self) {
+        self.bar.inc(1);
+    }
+
+    /// Clear the bar.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// Warn when a model is used with a capture other than the one it was fitted to: of another
+/// size (its per-pixel maps would be stretched over the new pixels), or another directory.
+pub fn warn_if_other_capture(file: &refshare::model_file::ModelFile, capture: &Capture, dir: &Path) {
+    let p = &file.provenance;
+    if let Some([w, h]) = p.capture_size {
+        if (w, h) != (capture.width(), capture.height()) {
+            warn(&format!(
+                "the model was fitted on a {w}x{h} capture ({}); {} is {}x{}: its per-point maps do not \
+                 match these pixels",
+                p.capture,
+                dir.display(),
+                capture.width(),
+                capture.height()
+            ));
+            return;
+        }
+    }
+    // Only when both paths exist from here: the recorded one may be relative to another folder.
+    let differ = match (Path::new(&p.capture).canonicalize(), dir.canonicalize()) {
+        (Ok(a), Ok(b)) => a != b,
+        _ => false,
+    };
+    if !p.capture.is_empty() && differ {
+        warn(&format!("the model was fitted on capture {}, not {}", p.capture, dir.display()));
+    }
+}
+
+/// `warning: …` on stderr: something a user should know that does not stop the command.
+pub fn warn(message: &str) {
+    eprintln!("warning: {message}");
 }
 
 /// `0.0471` → `0.0471 (4.71 %)`.

@@ -55,7 +55,8 @@ fn fails_with_env(args: &[&str], env: &[(&str, &str)], expect: &[&str]) -> Strin
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(!out.status.success(), "refshare {args:?} should have failed; stderr:\n{err}");
     assert!(!err.contains("panicked"), "refshare {args:?} panicked:\n{err}");
-    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    // Progress lines (`[spatial] extracting samples`, printed when stderr is not a terminal) aside.
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('[')).collect();
     assert_eq!(lines.len(), 1, "refshare {args:?}: expected one error line, got:\n{err}");
     assert!(lines[0].starts_with("error: "), "refshare {args:?}: {err}");
     for e in expect {
@@ -784,7 +785,7 @@ fn killed_fit_leaves_no_model_file() {
 #[test]
 fn fit_too_large_for_memory_is_refused_naming_centres() {
     // REFSHARE_MAX_MEMORY stands in for a small machine: 1 MiB cannot hold the dense system of
-    // the fixture's ~600 samples as centres (26 bytes per centre², ~9 MB).
+    // the fixture's ~600 samples as centres (6 bytes per centre², ~2 MB).
     let dir = scratch("memory");
     let out = dir.join("m.rsm");
     let cap = fixture().capture.clone();

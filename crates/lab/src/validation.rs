@@ -50,8 +50,7 @@ pub fn held_back_error(
         let mut report = FitReport::default();
         let model = registry::fit_samples(&set, &settings, &mut report, &mut |_| {})?;
         let predicted = eval::predict(model.as_ref(), capture, &[held])?;
-        let (valid, _) = eval::valid_pixels(capture, held);
-        total.add_image(&predicted[0], &capture.images[held].pixels, &valid);
+        total.merge(&eval::image_sums(capture, held, &predicted[0]).counted);
     }
     Ok(total)
 }

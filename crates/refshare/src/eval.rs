@@ -1,7 +1,15 @@
 //! Error metrics: the paper's relative RMS radiance error and PSNR over a set of images, with
 //! per-image rows, and the exclusion of pixels saturated in a *test* image (docs/protocol.md, "Real
 //! captures": their true value is unknown, so they are left out and counted, and the error is
-//! also reported with them).
+//! also reported with them, scored as censored).
+//!
+//! Every image is compared in **radiance per unit light intensity**: truth and prediction are
+//! divided channel by channel by the image's light intensity first, so the numbers do not depend
+//! on whether a reader divided the photographs by the intensity (DiLiGenT) or kept it in the
+//! light (a manifest). A saturated pixel (some channel at or above the image's saturation level)
+//! is left out of the main sums; in the "with saturated" sums each clipped channel is
+//! *censored*: its true value is only known to be at least the clip level, so a prediction at or
+//! above it counts as exact and one below it errs by the shortfall.
 //!
 //! Definitions (docs/method.md §4), all sums in `f64` over every valid pixel and every channel of
 //! every image of the set:
@@ -159,6 +167,46 @@ pub fn valid_pixels(capture: &Capture, index: usize) -> (Vec<bool>, usize) {
     (valid, saturated)
 }
 
+/// The error sums of one predicted image against image `index` of the capture.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImageSums {
+    /// Over the pixels inside the mask and not saturated in the image.
+    pub counted: ErrorSums,
+    /// Over every pixel inside the mask, saturated channels scored as censored (module docs).
+    pub censored: ErrorSums,
+    /// Pixels inside the mask saturated (in some channel) in the image.
+    pub saturated: usize,
+}
+
+/// [`ImageSums`] of `predicted` against image `index`, both divided channel by channel by the
+/// image's light intensity (module docs).
+pub fn image_sums(capture: &Capture, index: usize, predicted: &[[f32; 3]]) -> ImageSums {
+    let im = &capture.images[index];
+    let per_unit = im.light.intensity.map(|c| if c > 0.0 { 1.0 / c } else { 1.0 });
+    let scale = |p: &[f32; 3]| std::array::from_fn::<f32, 3, _>(|k| p[k] * per_unit[k]);
+    let mut out = ImageSums::default();
+    for ((&inside, t), p) in capture.geometry.mask.iter().zip(&im.pixels).zip(predicted) {
+        if !inside {
+            continue;
+        }
+        let (t, p) = (scale(t), scale(p));
+        let level = im.saturation.map(|s| scale(&s));
+        let clipped: [bool; 3] = std::array::from_fn(|k| level.is_some_and(|l| t[k] >= l[k]));
+        if clipped.iter().any(|&c| c) {
+            out.saturated += 1;
+            // Censored: the true value is only known to be at least the clip level, so a
+            // prediction above it is no error and one below it errs by the shortfall.
+            let p_censored: [f32; 3] =
+                std::array::from_fn(|k| if clipped[k] { p[k].min(t[k]) } else { p[k] });
+            out.censored.add_pixel(&p_censored, &t);
+        } else {
+            out.counted.add_pixel(&p, &t);
+            out.censored.add_pixel(&p, &t);
+        }
+    }
+    out
+}
+
 /// Score predicted images against the capture's images `images` (same order as `predicted`).
 pub fn score(capture: &Capture, images: &[usize], predicted: &[Vec<[f32; 3]>]) -> Result<EvalReport> {
     check_images(capture, images)?;
@@ -169,7 +217,6 @@ pub fn score(capture: &Capture, images: &[usize], predicted: &[Vec<[f32; 3]>]) -
         ));
     }
     let n = capture.geometry.len();
-    let mask = &capture.geometry.mask;
     let mut rows = Vec::with_capacity(images.len());
     let mut per_image = Vec::with_capacity(images.len());
     let (mut total, mut total_all) = (ErrorSums::default(), ErrorSums::default());
@@ -180,12 +227,7 @@ pub fn score(capture: &Capture, images: &[usize], predicted: &[Vec<[f32; 3]>]) -
                 format!("prediction for {} has {} pixels, expected {n}", capture.images[i].name, pred.len()),
             ));
         }
-        let truth = &capture.images[i].pixels;
-        let (valid, saturated) = valid_pixels(capture, i);
-        let mut s = ErrorSums::default();
-        s.add_image(pred, truth, &valid);
-        let mut s_all = ErrorSums::default();
-        s_all.add_image(pred, truth, mask);
+        let ImageSums { counted: s, censored: s_all, saturated } = image_sums(capture, i, pred);
         total.merge(&s);
         total_all.merge(&s_all);
         per_image.push(s);
@@ -355,11 +397,40 @@ mod tests {
         assert_eq!(rep.pixels, 2 + 3);
         assert_eq!(rep.images[0].saturated, 1);
         assert_eq!(rep.images[0].pixels, 2);
-        // With it: error² = 2² = 4; truth² over the set = 0.75·2 + (1 + 0.08) + 0.75·3.
-        let want = (4.0f64 / (0.75 * 2.0 + 1.08 + 0.75 * 3.0)).sqrt();
-        assert!((rep.relative_rms_with_saturated - want).abs() < 1e-6, "{}", rep.relative_rms_with_saturated);
+        // With it, censored: 3.0 is above the clip level 1.0, so no error.
+        assert_eq!(rep.relative_rms_with_saturated, 0.0);
         assert_eq!(rep.images[1].relative_rms_with_saturated, 0.0);
         assert_eq!(rep.peak, 0.5);
+        // Below the clip level it errs by the shortfall: 1.0 − 0.4 in red; truth² over the set =
+        // 0.75·2 + (1 + 0.08) + 0.75·3.
+        let mut low = cap.images[0].pixels.clone();
+        low[1] = [0.4, 0.2, 0.2];
+        let rep = score(&cap, &[0, 1], &[low, cap.images[1].pixels.clone()]).unwrap();
+        let want = (0.36f64 / (0.75 * 2.0 + 1.08 + 0.75 * 3.0)).sqrt();
+        assert!((rep.relative_rms_with_saturated - want).abs() < 1e-6, "{}", rep.relative_rms_with_saturated);
+    }
+
+    #[test]
+    fn scores_are_per_unit_light_intensity() {
+        let cap = capture_with_saturation();
+        let mut brighter = cap.clone();
+        for im in &mut brighter.images {
+            im.light.intensity = [2.0, 4.0, 8.0];
+            im.pixels = im.pixels.iter().map(|p| [2.0 * p[0], 4.0 * p[1], 8.0 * p[2]]).collect();
+            im.saturation = im.saturation.map(|s| [2.0 * s[0], 4.0 * s[1], 8.0 * s[2]]);
+        }
+        let pred = |c: &Capture| {
+            c.images
+                .iter()
+                .map(|im| im.pixels.iter().map(|p| p.map(|x| 0.9 * x)).collect())
+                .collect::<Vec<Vec<_>>>()
+        };
+        let a = score(&cap, &[0, 1], &pred(&cap)).unwrap();
+        let b = score(&brighter, &[0, 1], &pred(&brighter)).unwrap();
+        assert!(
+            (a.relative_rms - b.relative_rms).abs() < 1e-6 && (a.psnr - b.psnr).abs() < 1e-4,
+            "{a:?} {b:?}"
+        );
     }
 
     #[test]

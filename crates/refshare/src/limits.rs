@@ -2,15 +2,16 @@
 //! flag to change, a fit whose dense solve cannot fit in the memory this machine has free.
 //!
 //! Why: the greedy RBF fit keeps the Cholesky factor of its reduced system dense. Its size grows
-//! with the square of the centre count (10 000 centres: ~2.6 GB at the peak), so a `--centres`
+//! with the square of the centre count (10 000 centres: ~0.6 GB at the peak), so a `--centres`
 //! typed with one zero too many would otherwise run for minutes and then be killed by the
 //! operating system, or push the machine into swap. Checking first costs nothing.
 //!
 //! The estimate (what [`fit_memory`] adds up):
-//! - the factor: `cap × cap` f64 with `cap ≥ centres`, grown by 1.5× and copied, so the peak while
-//!   it grows is at most `centres² + (1.5·centres)²` f64 = `26 · centres²` bytes
-//!   ([`DENSE_BYTES_PER_CENTRE_SQUARED`]);
-//! - the samples: [`SAMPLE_BYTES`] per sample (coordinates, values, weights, directions, indices,
+//! - the factor: `cap × cap` f64 with `cap ≥ centres`, allocated zeroed (so untouched pages are
+//!   never resident) and grown by 1.5×; only its upper triangle is written, so it holds about
+//!   `4 · centres²` bytes, and a little more while a grown copy is filled:
+//!   [`DENSE_BYTES_PER_CENTRE_SQUARED`] = 6;
+//! - the samples: [`SAMPLE_BYTES`] per sample (the capture's pixels they came from, their arrays,
 //!   and the greedy's scaled copy, predictions and scores);
 //! - centres never exceed the samples, so the budget is capped by the sample count.
 //!
@@ -22,10 +23,17 @@
 use refshare_core::{Error, Result};
 
 /// Peak bytes of the growing dense factor per centre² (see the module documentation).
-pub const DENSE_BYTES_PER_CENTRE_SQUARED: u64 = 26;
+///
+/// Measured (peak resident memory of `refshare fit --model spatial` on S2 at 160², 166 202
+/// samples): 80.6 MiB at 300 centres, 148.2 MiB at 3000, 283.5 MiB at 6000 — 5.25 bytes per
+/// centre² between the last two; at 80², 41 541 samples and 300 centres, 26.9 MiB. The estimate
+/// (these constants) gives 73, 124 and 258 MiB: within 1.2× of each.
+pub const DENSE_BYTES_PER_CENTRE_SQUARED: u64 = 6;
 
 /// Bytes held per sample during a fit (sample arrays plus the greedy's per-sample work arrays).
-pub const SAMPLE_BYTES: u64 = 200;
+///
+/// 451 bytes per sample measured between the two captures above (300 centres each).
+pub const SAMPLE_BYTES: u64 = 450;
 
 /// What a fit is expected to hold at its peak.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -173,21 +181,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn dense_estimate_bounds_the_factor_growth() {
-        // The factor grows cap -> max(n, 1.5 cap); at the last growth both copies are alive.
-        for n in [1usize, 7, 100, 1000, 4321] {
+    fn dense_estimate_is_within_1_5x_of_the_resident_factor() {
+        // The factor grows cap -> max(n, 1.5 cap) and is allocated zeroed; what is resident is
+        // the written upper triangle (8 bytes × c(c+1)/2 for c columns), twice at a growth.
+        for n in [100usize, 1000, 4321, 10_000] {
             let mut cap = 0usize;
             let mut peak = 0u64;
+            let triangle = |c: usize| 4 * (c * (c + 1)) as u64;
             for k in 1..=n {
                 if k > cap {
-                    let new_cap = k.max(cap + cap / 2);
-                    peak = peak.max(8 * ((cap * cap) as u64 + (new_cap * new_cap) as u64));
-                    cap = new_cap;
+                    peak = peak.max(2 * triangle(cap));
+                    cap = k.max(cap + cap / 2);
                 }
             }
+            peak = peak.max(triangle(n));
             let est = fit_memory(n, usize::MAX).dense_bytes;
-            assert!(peak <= est, "n = {n}: simulated peak {peak} above estimate {est}");
-            assert!(est <= 4 * peak.max(8), "n = {n}: estimate {est} far above the peak {peak}");
+            let ratio = est as f64 / peak as f64;
+            assert!((1.0 / 1.5..=1.5).contains(&ratio), "n = {n}: estimate {est} vs resident peak {peak}");
         }
     }
 

@@ -44,6 +44,9 @@ pub struct Provenance {
     pub capture: String,
     /// Names of the input images (the eval command treats every other image as a test image).
     pub inputs: Vec<String>,
+    /// `[width, height]` of the capture's pixel grid (a model's per-point maps are over it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capture_size: Option<[usize; 2]>,
     /// The fit settings, as JSON (kind, centres, metric, smoothing, sample options...).
     pub settings: Value,
     /// The random seed of the fit.
@@ -70,6 +73,7 @@ impl Provenance {
         Provenance {
             capture: capture.into(),
             inputs,
+            capture_size: None,
             settings,
             seed,
             refshare_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -80,6 +84,13 @@ impl Provenance {
                 String::new()
             },
         }
+    }
+}
+
+impl Provenance {
+    /// With the capture's pixel grid recorded.
+    pub fn of_size(self, width: usize, height: usize) -> Provenance {
+        Provenance { capture_size: Some([width, height]), ..self }
     }
 }
 

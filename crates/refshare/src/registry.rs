@@ -85,6 +85,9 @@ pub fn fit(
 ) -> Result<(Box<dyn SavedModel>, FitReport)> {
     let start = std::time::Instant::now();
     resolved_settings(settings)?;
+    for &i in inputs.iter().filter(|&&i| i < capture.images.len()) {
+        refshare_capture::checks::check_input_usable(capture, i)?;
+    }
     progress(&FitProgress::Stage("extracting samples".into()));
     let samples = samples::extract(capture, inputs, &settings.samples)?;
     let mut report = FitReport { samples: samples.report, ..FitReport::default() };

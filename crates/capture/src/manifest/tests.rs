@@ -227,6 +227,17 @@ fn all_dark_image_is_rejected() {
 }
 
 #[test]
+fn all_dark_test_image_is_a_valid_measurement() {
+    let (dir, cap) = written("dark-test");
+    assert_eq!(cap.images[1].role, crate::ImageRole::Test);
+    image_io::write_exr(&dir.join("img-01.exr"), 12, 10, &[[0.0; 3]; 120]).unwrap();
+    let back = read(&dir).expect("a dark test image is accepted");
+    assert!(back.images[1].pixels.iter().all(|p| *p == [0.0; 3]));
+    let e = crate::checks::check_input_usable(&back, 1).unwrap_err().to_string();
+    assert!(e.contains("img-01.exr") && e.contains("all dark"), "{e}");
+}
+
+#[test]
 fn all_saturated_image_is_rejected() {
     let (dir, _) = written("saturated");
     edit_manifest(&dir, |v| v["images"][0]["saturation"] = 0.0.into());
@@ -240,9 +251,13 @@ fn all_saturated_image_is_rejected() {
 #[test]
 fn light_below_every_normal_is_rejected() {
     let (dir, _) = written("horizon");
-    edit_manifest(&dir, |v| v["images"][1]["light"]["direction"] = serde_json::json!([0.0, 0.0, -1.0]));
+    let below = serde_json::json!([0.0, 0.0, -1.0]);
+    // A test image under such a light is a valid (black) measurement; an input is not.
+    edit_manifest(&dir, |v| v["images"][1]["light"]["direction"] = below.clone());
+    read(&dir).expect("an unlit test image is accepted");
+    edit_manifest(&dir, |v| v["images"][0]["light"]["direction"] = below.clone());
     let msg = read_err(&dir);
-    assert!(msg.contains("img-01.exr") && msg.contains("below the horizon"), "{msg}");
+    assert!(msg.contains("img-00.exr") && msg.contains("below the horizon"), "{msg}");
 }
 
 #[test]

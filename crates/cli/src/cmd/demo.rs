@@ -99,7 +99,8 @@ pub fn run(args: Args) -> Result<()> {
         names,
         super::fit::provenance_settings(&settings)?,
         settings.seed,
-    );
+    )
+    .of_size(capture.width(), capture.height());
     let model_path = args.out.join("spatial.rsm");
     registry::save_model(model.as_ref(), &provenance, &model_path)?;
 

@@ -152,13 +152,28 @@ pub fn run(args: Args) -> Result<()> {
     let model = registry::model_from_file(&file)?;
     let capture = util::load_capture(&args.capture)?;
     let images = select_images(&capture, &args.images, &file.provenance.inputs)?;
-    let bar = util::progress_bar(images.len() as u64, "rendering");
+    util::warn_if_other_capture(&file, &capture, &args.capture);
+    let inputs_named: Vec<&str> = images
+        .iter()
+        .map(|&i| capture.images[i].name.as_str())
+        .filter(|n| file.provenance.inputs.iter().any(|m| m == n))
+        .collect();
+    if !inputs_named.is_empty() {
+        util::warn(&format!(
+            "--images includes {} of the model's own inputs ({}): their error is how well the fit \
+             reproduces its data, not a prediction",
+            inputs_named.len(),
+            inputs_named.join(", ")
+        ));
+    }
+    let bar = util::Progress::new(images.len() as u64, "rendering");
+    bar.stage(&format!("{} images", images.len()));
     let mut predicted = Vec::with_capacity(images.len());
     for &i in &images {
         predicted.extend(eval::predict(model.as_ref(), &capture, &[i])?);
-        bar.inc(1);
+        bar.inc();
     }
-    bar.finish_and_clear();
+    bar.finish();
     let report = eval::score(&capture, &images, &predicted)?;
     if args.json {
         let doc = serde_json::json!({

@@ -6,15 +6,16 @@
 
 use crate::util;
 use anyhow::{Context, Result};
-use refshare_lab::experiments::{self, results, ExperimentId, ExperimentOptions};
+use refshare_lab::experiments::{self, results, ExperimentOptions, Target};
 use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `refshare experiment`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Which experiment: E2, E3, E4, E5, E6, E7, all, or ER (the DiLiGenT ball, see --data).
-    pub id: String,
+    /// Which experiment.
+    #[arg(value_enum, ignore_case = true)]
+    pub id: Target,
     /// Output folder (one subfolder per experiment).
     #[arg(long)]
     pub out: PathBuf,
@@ -38,29 +39,25 @@ pub struct Args {
 
 /// Run `refshare experiment`.
 pub fn run(args: Args) -> Result<()> {
-    if args.id.eq_ignore_ascii_case("ER") {
+    if args.id == Target::Er {
         return run_er(&args);
     }
-    let ids: Vec<ExperimentId> = if args.id.eq_ignore_ascii_case("all") {
-        ExperimentId::ALL.to_vec()
-    } else {
-        vec![ExperimentId::from_name(&args.id)?]
-    };
+    let ids = args.id.experiments();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("--out: cannot create {}", args.out.display()))?;
     let opts = ExperimentOptions { quick: args.quick, seed: args.seed };
     let start = Instant::now();
     for id in ids.into_iter().filter(|_| !args.report_only) {
-        let bar = util::progress_bar(1, id.name());
+        let bar = util::Progress::new(1, id.name());
         let mut on = |p: &experiments::Progress| {
             bar.set_length(p.total as u64);
             bar.set_position(p.done as u64);
             if !p.message.is_empty() {
-                bar.set_message(p.message.clone());
+                bar.stage(&p.message);
             }
         };
         let out = experiments::run(id, &opts, &args.out, &mut on)?;
-        bar.finish_and_clear();
+        bar.finish();
         let verdict = results::verdict(id, &out.table, opts.quick);
         println!(
             "{id} {:<52} {:>7.1} s  {}  -> {}",
@@ -75,7 +72,7 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(file) = &args.write_results {
         let command = format!(
             "cargo run --release -p refshare-cli -- experiment {} --out {}{} --seed {} --write-results {}",
-            args.id,
+            clap::ValueEnum::to_possible_value(&args.id).map_or(String::new(), |v| v.get_name().to_string()),
             args.out.display(),
             if args.quick { " --quick" } else { "" },
             args.seed,
@@ -92,9 +89,9 @@ pub fn run(args: Args) -> Result<()> {
 fn run_er(args: &Args) -> Result<()> {
     use refshare_lab::real_bench::{self, ErOptions};
     let opts = ErOptions { seed: args.seed, ..ErOptions::new(args.data.clone()) };
-    let bar = util::progress_bar(0, "ER");
-    let out = real_bench::run(&opts, &args.out, &mut |line| bar.set_message(line.to_string()))?;
-    bar.finish_and_clear();
+    let bar = util::Progress::new(0, "ER");
+    let out = real_bench::run(&opts, &args.out, &mut |line| bar.stage(line))?;
+    bar.finish();
     for row in &out.rows {
         println!(
             "ER k={:<2} {:<28} rel. RMS {:.4}  PSNR {:.2} dB  (with saturated: {:.4}, {:.2} dB)  fit {:.2} s",

@@ -127,19 +127,19 @@ pub fn fit_with_progress(
     settings: &FitSettings,
 ) -> Result<(Box<dyn SavedModel>, FitReport)> {
     let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
-    let bar = util::progress_bar(budget as u64, settings.kind.name());
+    let bar = util::Progress::new(budget as u64, settings.kind.name());
     let mut on_progress = |p: &FitProgress| match p {
-        FitProgress::Stage(s) => bar.set_message(s.clone()),
+        FitProgress::Stage(s) => bar.stage(s),
         FitProgress::Round { part, round, centres, weighted_rms, .. } => {
             bar.set_position(*centres as u64);
-            bar.set_message(format!("{part} round {round}: weighted RMS {weighted_rms:.3e}"));
+            bar.detail(format!("{part} round {round}: weighted RMS {weighted_rms:.3e}"));
         }
         FitProgress::Iteration { iteration, cost } => {
-            bar.set_message(format!("iteration {iteration}: cost {cost:.4e}"));
+            bar.detail(format!("iteration {iteration}: cost {cost:.4e}"));
         }
     };
     let result = registry::fit(capture, inputs, settings, &mut on_progress);
-    bar.finish_and_clear();
+    bar.finish();
     Ok(result?)
 }
 
@@ -208,7 +208,8 @@ pub fn run(args: Args) -> Result<()> {
         names,
         provenance_settings(&settings)?,
         settings.seed,
-    );
+    )
+    .of_size(capture.width(), capture.height());
     registry::save_model(model.as_ref(), &provenance, &args.out)?;
     print!("{}", report_text(&report, &settings));
     if let Some(peak) = util::peak_rss_bytes() {

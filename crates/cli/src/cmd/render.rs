@@ -83,24 +83,39 @@ pub fn run(args: Args) -> Result<()> {
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
     let capture = util::load_capture(&args.capture)?;
+    util::warn_if_other_capture(&file, &capture, &args.capture);
     let (light, light_from) = match &args.light {
         Some(text) => {
-            (Light::directional(util::parse_direction("--light", text)?, [1.0; 3]), "--light".to_string())
+            let light = Light::directional(util::parse_direction("--light", text)?, [1.0; 3]);
+            (light, refshare::capture::checks::describe_light(&light.kind))
         }
         None => {
             let tests = super::eval::select_images(&capture, "test", &file.provenance.inputs)?;
             let im = &capture.images[tests[0]];
-            (im.light, format!("the light of test image {}", im.name))
+            (
+                im.light,
+                format!(
+                    "{} (the light of test image {})",
+                    refshare::capture::checks::describe_light(&im.light.kind),
+                    im.name
+                ),
+            )
         }
     };
     let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
     let (camera, geometry, view_from) = view_geometry(&capture, &args.capture, view)?;
-    let bar = util::progress_bar(geometry.len() as u64, "rendering");
+    if !refshare::capture::checks::lights_any_pixel(&geometry, &light) {
+        bail!(
+            "--light: {} is below the horizon of every normal in view (n·l ≤ 0 everywhere): the image would be black",
+            refshare::capture::checks::describe_light(&light.kind)
+        );
+    }
+    let bar = util::Progress::new(geometry.len() as u64, "rendering");
     let progress = |done: usize, _total: usize| bar.set_position(done as u64);
     let start = std::time::Instant::now();
     let pixels = refshare::render::render(model.as_ref(), &camera, &geometry, &light, Some(&progress));
     let seconds = start.elapsed().as_secs_f64();
-    bar.finish_and_clear();
+    bar.finish();
     let (exr, png) =
         util::write_image_pair(&args.out, geometry.width, geometry.height, &pixels, args.exposure)?;
     let peak = pixels.iter().flatten().copied().fold(0.0f32, f32::max);

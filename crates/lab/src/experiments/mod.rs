@@ -94,6 +94,66 @@ impl ExperimentId {
     }
 }
 
+/// What `refshare experiment` runs: one of the paper's experiments, all of them, or ER (the
+/// real-photograph benchmark). The conversions both ways are exhaustive `match`es, so a new
+/// experiment cannot be forgotten on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Target {
+    /// Fig. 2: S1 metallic blue, error vs centres.
+    #[value(name = "E2")]
+    E2,
+    /// Fig. 3: S1 metallic blue, error vs inputs.
+    #[value(name = "E3")]
+    E3,
+    /// Fig. 4: S1 Oren–Nayar, error vs inputs.
+    #[value(name = "E4")]
+    E4,
+    /// Fig. 5: S2, error vs centres.
+    #[value(name = "E5")]
+    E5,
+    /// Fig. 6: S2, sharing vs no sharing.
+    #[value(name = "E6")]
+    E6,
+    /// Fig. 7: S2, novel views.
+    #[value(name = "E7")]
+    E7,
+    /// E2–E7.
+    #[value(name = "all")]
+    All,
+    /// The real-photograph benchmark (DiLiGenT objects, see --data).
+    #[value(name = "ER")]
+    Er,
+}
+
+impl Target {
+    /// The paper's experiments this target runs (none for ER).
+    pub fn experiments(self) -> Vec<ExperimentId> {
+        match self {
+            Target::E2 => vec![ExperimentId::E2],
+            Target::E3 => vec![ExperimentId::E3],
+            Target::E4 => vec![ExperimentId::E4],
+            Target::E5 => vec![ExperimentId::E5],
+            Target::E6 => vec![ExperimentId::E6],
+            Target::E7 => vec![ExperimentId::E7],
+            Target::All => ExperimentId::ALL.to_vec(),
+            Target::Er => Vec::new(),
+        }
+    }
+}
+
+impl From<ExperimentId> for Target {
+    fn from(id: ExperimentId) -> Target {
+        match id {
+            ExperimentId::E2 => Target::E2,
+            ExperimentId::E3 => Target::E3,
+            ExperimentId::E4 => Target::E4,
+            ExperimentId::E5 => Target::E5,
+            ExperimentId::E6 => Target::E6,
+            ExperimentId::E7 => Target::E7,
+        }
+    }
+}
+
 impl std::fmt::Display for ExperimentId {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())

@@ -495,7 +495,8 @@ impl RbfPart {
         let (_, lambda) = file.get_f64(&format!("{prefix}lambda"), &[Some(n), Some(channels)])?;
         let (_, poly) = file.get_f64(&format!("{prefix}poly"), &[Some(d + 1), Some(channels)])?;
         let ip = Interpolant::from_parts(d, channels, metric, centres, lambda, poly).map_err(|e| {
-            Error::format(&file.path, format!("RBF `{prefix}` in the model file is invalid: {e}"))
+            let part = prefix.trim_end_matches(['.', '/']);
+            Error::format(&file.path, format!("the RBF `{part}` (tensors {prefix}centres, {prefix}lambda, {prefix}poly, {prefix}metric) is invalid: {e}"))
         })?;
         Ok(RbfPart::new(domain, ip))
     }
