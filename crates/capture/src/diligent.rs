@@ -22,14 +22,12 @@
 //!   from the image plane ([`Geometry::image_plane_surface`], [`Geometry::image_plane_position`]).
 
 use crate::checks::check_images_usable;
-use crate::image_io::{self, BitDepth, Encoding};
+use crate::image_io::{self, Encoding};
 use crate::types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light};
 use refshare_core::{Error, Result, Vec3};
 use std::path::Path;
 
-/// 16-bit code value at or above which a channel counts as saturated (99.5 % of full scale:
-/// sensor response flattens just below the clip).
-pub const SATURATION_CODE: f32 = 65535.0 * 0.995;
+pub use crate::image_io::SATURATION_CODE_16 as SATURATION_CODE;
 
 /// Largest accepted deviation of a light direction's length from 1 before it is an error.
 pub const LIGHT_LENGTH_TOLERANCE: f64 = 1e-2;
@@ -70,46 +68,7 @@ fn read_rows3(path: &Path) -> Result<Vec<[f64; 3]>> {
     Ok(rows)
 }
 
-/// Read `Normal_gt.mat`: `(width, height, normals)` in refshare's frame, row-major.
-pub fn read_normal_mat(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>)> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mat = matfile::MatFile::parse(std::io::BufReader::new(file))
-        .map_err(|e| Error::format(path, format!("not a readable MATLAB v5 file: {e}")))?;
-    let array = mat.find_by_name("Normal_gt").ok_or_else(|| {
-        Error::format(
-            path,
-            "no variable named Normal_gt (is the file truncated, or the variable saved under another name?)",
-        )
-    })?;
-    let size = array.size();
-    if size.len() != 3 || size[2] != 3 {
-        return Err(Error::format(path, format!("Normal_gt has size {size:?}, expected [rows, cols, 3]")));
-    }
-    let (h, w) = (size[0], size[1]);
-    let expected = h
-        .checked_mul(w)
-        .and_then(|n| n.checked_mul(3))
-        .ok_or_else(|| Error::format(path, format!("Normal_gt has size {size:?}, too large for an image")))?;
-    let real: Vec<f64> = match array.data() {
-        matfile::NumericData::Double { real, .. } => real.clone(),
-        matfile::NumericData::Single { real, .. } => real.iter().map(|&v| v as f64).collect(),
-        _ => return Err(Error::format(path, "Normal_gt must hold double or single values")),
-    };
-    if real.len() != expected {
-        return Err(Error::format(
-            path,
-            format!("Normal_gt holds {} values, expected {expected}", real.len()),
-        ));
-    }
-    let at = |i: usize, j: usize, k: usize| real[i + h * (j + w * k)] as f32;
-    let mut normals = Vec::with_capacity(w * h);
-    for i in 0..h {
-        for j in 0..w {
-            normals.push([at(i, j, 0), at(i, j, 1), at(i, j, 2)]);
-        }
-    }
-    Ok((w, h, normals))
-}
+pub use crate::normal_mat::read_normal_mat;
 
 /// Read the DiLiGenT directory `dir` (see the module documentation), validate it and check that
 /// every image is usable. Errors name the file (and line or pixel) and the problem.
@@ -175,11 +134,7 @@ pub fn read(dir: &Path) -> Result<Capture> {
             ));
         }
         let intensity = intensities[i].map(|c| c as f32);
-        let saturation = match img.bit_depth {
-            BitDepth::U16 => Some(intensity.map(|c| SATURATION_CODE / 65535.0 / c)),
-            BitDepth::U8 => Some(intensity.map(|c| 1.0 / c)),
-            BitDepth::F16 | BitDepth::F32 => None,
-        };
+        let saturation = img.bit_depth.default_saturation().map(|s| intensity.map(|c| s / c));
         let pixels = img
             .pixels
             .iter()

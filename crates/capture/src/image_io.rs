@@ -45,7 +45,23 @@ impl BitDepth {
     pub fn is_integer(self) -> bool {
         matches!(self, BitDepth::U8 | BitDepth::U16)
     }
+
+    /// The saturation level of an image of this depth, after scaling to `[0, 1]` (every reader's
+    /// default): 16-bit at [`SATURATION_CODE_16`] / 65535 (a sensor's response flattens just
+    /// below the clip), 8-bit at its top code 1.0; float images never saturate.
+    pub fn default_saturation(self) -> Option<f32> {
+        match self {
+            BitDepth::U16 => Some(SATURATION_CODE_16 / 65535.0),
+            BitDepth::U8 => Some(1.0),
+            BitDepth::F16 | BitDepth::F32 => None,
+        }
+    }
 }
+
+/// 16-bit code value at or above which a channel counts as saturated: 99.5 % of full scale.
+/// On the DiLiGenT ball the sensor clips at 65535 and the codes just below step by 256, so this
+/// level catches the clipped highlights and nothing else.
+pub const SATURATION_CODE_16: f32 = 65535.0 * 0.995;
 
 /// A decoded image: linear RGB, row-major, row 0 at the top.
 #[derive(Clone, Debug, PartialEq)]
@@ -213,11 +229,14 @@ pub fn write_labels_png(path: &Path, width: usize, height: usize, labels: &[u8])
 }
 
 /// Read a normal map: OpenEXR (values are the normal's components), 16-bit PNG (each component
-/// encoded as `c = (n + 1) / 2`, so `n = 2c − 1`), or `.npy` of shape `H × W × 3`, `f32` or `f64`,
-/// C order. Returns `(width, height, normals)`; normals are not renormalized (the capture's
+/// encoded as `c = (n + 1) / 2`, so `n = 2c − 1`), `.npy` of shape `H × W × 3`, `f32` or `f64`,
+/// C or Fortran order, or a MATLAB v5 `.mat` ([`crate::normal_mat`]). Returns `(width, height, normals)`; normals are not renormalized (the capture's
 /// validation rejects non-unit normals inside the mask).
 pub fn read_normal_map(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>)> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext == "mat" {
+        return crate::normal_mat::read_normal_mat(path);
+    }
     if ext == "npy" {
         return read_npy_normals(path);
     }
@@ -247,9 +266,7 @@ fn read_npy_normals(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>)> {
             format!("normal map has shape {shape:?}, expected [height, width, 3]"),
         ));
     }
-    if npy.order() != npyz::Order::C {
-        return Err(Error::format(path, "normal map is in Fortran order; save it in C order"));
-    }
+    let fortran = npy.order() == npyz::Order::Fortran;
     let (height, width) = (shape[0] as usize, shape[1] as usize);
     let type_size = match npy.dtype() {
         npyz::DType::Plain(ts) if ts.type_char() == npyz::TypeChar::Float => ts.size_field(),
@@ -271,7 +288,11 @@ fn read_npy_normals(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>)> {
             format!("normal map holds {} values, expected {}", values.len(), width * height * 3),
         ));
     }
-    let normals = values.chunks_exact(3).map(|c| [c[0] as f32, c[1] as f32, c[2] as f32]).collect();
+    // C order: (i, j, k) at 3·(i·W + j) + k; Fortran order: at i + H·(j + W·k).
+    let at = |i: usize, j: usize, k: usize| {
+        values[if fortran { i + height * (j + width * k) } else { 3 * (i * width + j) + k }] as f32
+    };
+    let normals = (0..height * width).map(|p| std::array::from_fn(|k| at(p / width, p % width, k))).collect();
     Ok((width, height, normals))
 }
 

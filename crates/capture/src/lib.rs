@@ -18,6 +18,8 @@ pub mod diligent;
 pub mod fsutil;
 pub mod image_io;
 pub mod manifest;
+pub mod normal_mat;
+pub mod photos;
 pub mod select;
 pub mod types;
 

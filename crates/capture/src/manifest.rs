@@ -369,12 +369,12 @@ pub fn read(dir: &Path) -> Result<Capture> {
         if (img.width, img.height) != (w, h) {
             return Err(size_error(&path, (img.width, img.height), (w, h), &manifest.geometry.normal));
         }
-        // Integer images clip at their largest code value (1.0 after scaling) unless told otherwise.
+        // Integer images clip near their largest code value unless told otherwise.
         let saturation = ij
             .saturation
             .or(manifest.saturation)
             .map(SaturationJson::rgb)
-            .or(img.bit_depth.is_integer().then_some([1.0; 3]));
+            .or(img.bit_depth.default_saturation().map(|s| [s; 3]));
         let kind = match ij.light {
             LightJson::Directional { direction } => {
                 LightKind::Directional { direction: Vec3::from_array(direction) }

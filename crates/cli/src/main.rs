@@ -16,8 +16,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Generate a synthetic capture (docs/protocol.md scenes S1, S2).
+    /// Generate a synthetic capture (scenes S1, S2 of docs/protocol.md).
     Synth(cmd::synth::Args),
+    /// Make a capture directory from a DiLiGenT folder or one's own photos and a lights table.
+    #[command(subcommand)]
+    Capture(cmd::capture::Command),
     /// Fit a reflectance model to a capture.
     Fit(cmd::fit::Args),
     /// Render a model under new lights or views.
@@ -47,6 +50,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Synth(a) => cmd::synth::run(a),
+        Command::Capture(c) => cmd::capture::run(c),
         Command::Fit(a) => cmd::fit::run(a),
         Command::Render(a) => cmd::render::run(a),
         Command::Eval(a) => cmd::eval::run(a),

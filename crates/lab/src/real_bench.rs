@@ -142,8 +142,9 @@ pub struct ErOutput {
 pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErOutput> {
     let start = Instant::now();
     let dir = out.join("ER");
-    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    // Read first: a bad --data leaves no empty output folder behind.
     let capture = load_capture(&opts.data)?;
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let all: Vec<usize> = (0..capture.images.len()).collect();
     let levels = robust::measure_levels(&capture, &all);
     let sample_opts = robust::photo_sample_options(&levels);

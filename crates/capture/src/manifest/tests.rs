@@ -82,7 +82,7 @@ fn generic_route_png_images_png16_normals_defaults() {
     assert_eq!(back.geometry.surface, Geometry::image_plane_surface(w, h));
     assert_eq!(back.geometry.position, Geometry::image_plane_position(w, h));
     assert_eq!(back.images[0].role, ImageRole::Unmarked);
-    assert_eq!(back.images[0].saturation, Some([1.0; 3]), "integer images clip at full scale");
+    assert_eq!(back.images[0].saturation, Some([0.995; 3]), "16-bit images clip at 99.5 % of full scale");
     for (a, b) in back.geometry.normal.iter().flatten().zip(cap.geometry.normal.iter().flatten()) {
         assert!((a - b).abs() <= 1.0 / 65535.0 + 1e-6);
     }
@@ -290,20 +290,51 @@ fn declared_size_must_match_the_normal_map() {
     assert!(msg.contains("capture.json") && msg.contains("height") && msg.contains("11"), "{msg}");
 }
 
-#[test]
-fn npy_normal_map_is_accepted_through_the_manifest() {
-    let (dir, cap) = written("npy");
+/// A `.npy` file of `shape` holding `values` (f4) in the given order.
+fn npy_bytes(shape: (usize, usize, usize), fortran: bool, values: &[f32]) -> Vec<u8> {
     let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
-    let mut header = "{'descr': '<f4', 'fortran_order': False, 'shape': (10, 12, 3), }".to_string();
+    let (h, w, c) = shape;
+    let order = if fortran { "True" } else { "False" };
+    let mut header = format!("{{'descr': '<f4', 'fortran_order': {order}, 'shape': ({h}, {w}, {c}), }}");
     let pad = (64 - (10 + header.len() + 1) % 64) % 64; // magic + version + length + '\n'
     header.push_str(&" ".repeat(pad));
     header.push('\n');
     bytes.extend((header.len() as u16).to_le_bytes());
     bytes.extend(header.as_bytes());
-    for v in cap.geometry.normal.iter().flatten() {
+    for v in values {
         bytes.extend(v.to_le_bytes());
     }
-    std::fs::write(dir.join("normals.npy"), bytes).unwrap();
+    bytes
+}
+
+#[test]
+fn npy_normal_map_is_accepted_through_the_manifest_in_either_order() {
+    let (dir, cap) = written("npy");
+    let (h, w) = (10, 12);
+    let c_order: Vec<f32> = cap.geometry.normal.iter().flatten().copied().collect();
+    std::fs::write(dir.join("normals.npy"), npy_bytes((h, w, 3), false, &c_order)).unwrap();
     edit_manifest(&dir, |v| v["geometry"]["normal"] = "normals.npy".into());
     assert_eq!(read(&dir).unwrap().geometry.normal, cap.geometry.normal);
+    // Fortran order (numpy's `np.asfortranarray`, MATLAB exports): (i, j, k) at i + H·(j + W·k).
+    let mut f_order = vec![0.0f32; h * w * 3];
+    for (p, n) in cap.geometry.normal.iter().enumerate() {
+        for (k, &c) in n.iter().enumerate() {
+            f_order[p / w + h * (p % w + w * k)] = c;
+        }
+    }
+    std::fs::write(dir.join("normals.npy"), npy_bytes((h, w, 3), true, &f_order)).unwrap();
+    assert_eq!(read(&dir).unwrap().geometry.normal, cap.geometry.normal);
+}
+
+#[test]
+fn mat_normal_map_is_accepted_through_the_manifest() {
+    // The vendored mini ball, rewritten as a manifest whose normal map is its own Normal_gt.mat.
+    let mini = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/diligent-ball-mini");
+    let ball = crate::diligent::read(&mini).unwrap();
+    let dir = scratch("mat");
+    write(&ball, &dir, serde_json::Value::Null).unwrap();
+    std::fs::copy(mini.join("Normal_gt.mat"), dir.join("normals.mat")).unwrap();
+    edit_manifest(&dir, |v| v["geometry"]["normal"] = "normals.mat".into());
+    let back = read(&dir).unwrap();
+    assert_eq!(back.geometry.normal, ball.geometry.normal);
 }

@@ -5,7 +5,7 @@
 //! sections are kept), copying the plots next to it under `figures/`.
 
 use crate::util;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use refshare_lab::experiments::{self, results, ExperimentOptions, Target};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -88,6 +88,12 @@ pub fn run(args: Args) -> Result<()> {
 /// real-photograph benchmark (refshare_lab::real_bench) on the DiLiGenT ball.
 fn run_er(args: &Args) -> Result<()> {
     use refshare_lab::real_bench::{self, ErOptions};
+    if !args.data.is_dir() {
+        bail!(
+            "--data: {} is not a folder: ER needs a DiLiGenT object's photographs (pass --data DIR)",
+            args.data.display()
+        );
+    }
     let opts = ErOptions { seed: args.seed, ..ErOptions::new(args.data.clone()) };
     let bar = util::Progress::new(0, "ER");
     let out = real_bench::run(&opts, &args.out, &mut |line| bar.stage(line))?;

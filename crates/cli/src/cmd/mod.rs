@@ -1,5 +1,6 @@
 //! One module per subcommand: its clap arguments and its `run`.
 
+pub mod capture;
 pub mod demo;
 pub mod eval;
 pub mod experiment;

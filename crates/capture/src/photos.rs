@@ -1,0 +1,186 @@
+//! A folder of one's own photographs plus a lights table: the shortest route from photos taken
+//! with a fixed, far-away camera (orthographic, looking down `−z`) to a [`Capture`].
+//!
+//! The **lights table** is a text file with one row per photograph:
+//!
+//! ```text
+//! # file        x      y      z     [r     g     b]
+//! img_001.png   0.10  -0.20   0.97   1.00  0.98  1.02
+//! img_002.png  -0.35   0.05   0.94
+//! ```
+//!
+//! Fields are separated by spaces, tabs or commas; `#` starts a comment. `x y z` is the direction
+//! towards the light in refshare's frame (x right, y up, z towards the camera), unit length within
+//! 1 % (then normalized); `r g b` is the light's intensity per channel (default 1). File names
+//! are relative to the photo folder (absolute paths work too). As the DiLiGenT reader does, every
+//! photo is divided channel by channel by its intensity, and an integer photo saturates at the
+//! default level of its bit depth ([`BitDepth::default_saturation`]), divided likewise.
+//!
+//! The normal map is any format [`image_io::read_normal_map`] reads (EXR, 16-bit PNG, `.npy`,
+//! `.mat`); the mask is a PNG (any channel non-zero = inside) or, when absent, every pixel whose
+//! normal is finite and non-zero.
+
+use crate::checks::check_images_usable;
+use crate::image_io::{self, Encoding};
+use crate::types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light};
+use refshare_core::{Error, Result, Vec3};
+use std::path::{Path, PathBuf};
+
+/// Where a folder of photos and its geometry are.
+#[derive(Clone, Debug)]
+pub struct PhotoFolder {
+    /// The folder the table's file names are relative to.
+    pub dir: PathBuf,
+    /// The lights table (module docs).
+    pub lights: PathBuf,
+    /// The normal map.
+    pub normals: PathBuf,
+    /// The mask (`None`: where the normals are non-zero).
+    pub mask: Option<PathBuf>,
+    /// How the photos' code values map to linear radiance.
+    pub encoding: Encoding,
+}
+
+/// One row of the lights table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightRow {
+    /// The photo's file name, as written.
+    pub file: String,
+    /// Unit direction towards the light.
+    pub direction: Vec3,
+    /// Intensity per channel.
+    pub intensity: [f32; 3],
+}
+
+/// Parse a lights table (module docs); errors name the file and the line.
+pub fn parse_lights_table(text: &str, path: &Path) -> Result<Vec<LightRow>> {
+    let mut rows = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let bad = |what: String| Error::format(path, format!("line {}: {what}", i + 1));
+        let fields: Vec<&str> =
+            line.split(|c: char| c == ',' || c.is_whitespace()).filter(|f| !f.is_empty()).collect();
+        if fields.len() != 4 && fields.len() != 7 {
+            return Err(bad(format!(
+                "expected `file x y z [r g b]`, found {} fields in {line:?}",
+                fields.len()
+            )));
+        }
+        let num = |k: usize| -> Result<f64> {
+            fields[k]
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(format!("field {} `{}` is not a finite number", k + 1, fields[k])))
+        };
+        let d = Vec3::new(num(1)?, num(2)?, num(3)?);
+        let len = d.length();
+        if (len - 1.0).abs() > 1e-2 {
+            return Err(bad(format!("light direction has length {len:.4}, expected 1 (within 1 %)")));
+        }
+        let intensity = if fields.len() == 7 { [num(4)?, num(5)?, num(6)?] } else { [1.0; 3] };
+        if intensity.iter().any(|&c| c <= 0.0) {
+            return Err(bad(format!("light intensities must be > 0, found {intensity:?}")));
+        }
+        rows.push(LightRow {
+            file: fields[0].to_string(),
+            direction: d / len,
+            intensity: intensity.map(|c| c as f32),
+        });
+    }
+    if rows.is_empty() {
+        return Err(Error::format(path, "the lights table lists no photo"));
+    }
+    Ok(rows)
+}
+
+/// Read the photos of `folder` (module docs) into a capture with every image unmarked.
+pub fn read(folder: &PhotoFolder) -> Result<Capture> {
+    let text = std::fs::read_to_string(&folder.lights).map_err(|e| Error::io(&folder.lights, e))?;
+    let rows = parse_lights_table(&text, &folder.lights)?;
+    let (w, h, normal) = image_io::read_normal_map(&folder.normals)?;
+    let mask = match &folder.mask {
+        Some(path) => {
+            let (mw, mh, mask) = image_io::read_mask(path)?;
+            if (mw, mh) != (w, h) {
+                return Err(Error::format(path, format!("mask is {mw}x{mh}, the normal map {w}x{h}")));
+            }
+            mask
+        }
+        None => {
+            normal.iter().map(|n| n.iter().all(|c| c.is_finite()) && n.iter().any(|&c| c != 0.0)).collect()
+        }
+    };
+    let normal = normal.into_iter().zip(&mask).map(|(n, &m)| if m { n } else { [0.0; 3] }).collect();
+    let mut images: Vec<CaptureImage> = Vec::with_capacity(rows.len());
+    for row in &rows {
+        let path = folder.dir.join(&row.file);
+        let img = image_io::read_image(&path, folder.encoding)?;
+        if (img.width, img.height) != (w, h) {
+            return Err(Error::format(
+                &path,
+                format!(
+                    "photo is {}x{}, expected {w}x{h} (the size of {})",
+                    img.width,
+                    img.height,
+                    folder.normals.display()
+                ),
+            ));
+        }
+        let name =
+            Path::new(&row.file).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        if images.iter().any(|im| im.name == name) {
+            return Err(Error::format(&folder.lights, format!("two rows name a photo called {name}")));
+        }
+        let k = row.intensity;
+        images.push(CaptureImage {
+            name,
+            path,
+            role: ImageRole::Unmarked,
+            light: Light::directional(row.direction, [1.0; 3]),
+            pixels: img.pixels.iter().map(|p| [p[0] / k[0], p[1] / k[1], p[2] / k[2]]).collect(),
+            saturation: img.bit_depth.default_saturation().map(|s| k.map(|c| s / c)),
+        });
+    }
+    let geometry = Geometry {
+        width: w,
+        height: h,
+        mask,
+        normal,
+        position: Geometry::image_plane_position(w, h),
+        surface: Geometry::image_plane_surface(w, h),
+    };
+    let capture = Capture { source: folder.dir.clone(), camera: Camera::CANONICAL, geometry, images };
+    capture.validate()?;
+    check_images_usable(&capture)?;
+    Ok(capture)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lights_table_rows_comments_and_errors() {
+        let p = Path::new("lights.txt");
+        let rows =
+            parse_lights_table("# header\na.png 0 0 1\nb.png, 0.6, 0, 0.8, 2, 2, 2 # note\n\n", p).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].intensity, [1.0; 3]);
+        assert_eq!(rows[1].direction, Vec3::new(0.6, 0.0, 0.8));
+        assert_eq!(rows[1].intensity, [2.0; 3]);
+        for (text, expect) in [
+            ("a.png 0 0", "fields"),
+            ("a.png 0 0 2", "length"),
+            ("a.png 0 0 x", "not a finite number"),
+            ("a.png 0 0 1 1 0 1", "> 0"),
+            ("# nothing\n", "no photo"),
+        ] {
+            let e = parse_lights_table(text, p).unwrap_err().to_string();
+            assert!(e.contains("lights.txt") && e.contains(expect), "{text}: {e}");
+        }
+    }
+}
