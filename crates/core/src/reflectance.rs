@@ -38,22 +38,48 @@ pub trait Reflectance: Send + Sync {
         self.eval_batch(std::slice::from_ref(query), &mut out);
         out[0]
     }
+
+    /// True when the model has a light-independent term ([`Reflectance::ambient_at`]).
+    fn has_ambient(&self) -> bool {
+        false
+    }
+
+    /// Radiance per unit light intensity that the point at `xy` shows whatever the light's
+    /// direction — in attached and cast shadow too (light the surface receives indirectly, from
+    /// the rest of the object and the room). The renderer adds `E · ambient` to every pixel.
+    /// Physical BRDFs have none (the default, 0).
+    fn ambient_at(&self, _xy: [f64; 2]) -> [f32; 3] {
+        [0.0; 3]
+    }
+
+    /// True when the model was fitted with cast-shadowed samples left out, so that rendering it
+    /// faithfully needs the geometry's cast shadows (the evaluator then supplies them).
+    fn casts_shadows(&self) -> bool {
+        false
+    }
 }
 
-impl<R: Reflectance + ?Sized> Reflectance for Box<R> {
-    fn name(&self) -> String {
-        (**self).name()
-    }
-    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
-        (**self).eval_batch(queries, out)
-    }
+macro_rules! forward_reflectance {
+    ($($pointer:ident)::+) => {
+        impl<R: Reflectance + ?Sized> Reflectance for $($pointer)::+<R> {
+            fn name(&self) -> String {
+                (**self).name()
+            }
+            fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+                (**self).eval_batch(queries, out)
+            }
+            fn has_ambient(&self) -> bool {
+                (**self).has_ambient()
+            }
+            fn ambient_at(&self, xy: [f64; 2]) -> [f32; 3] {
+                (**self).ambient_at(xy)
+            }
+            fn casts_shadows(&self) -> bool {
+                (**self).casts_shadows()
+            }
+        }
+    };
 }
 
-impl<R: Reflectance + ?Sized> Reflectance for std::sync::Arc<R> {
-    fn name(&self) -> String {
-        (**self).name()
-    }
-    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
-        (**self).eval_batch(queries, out)
-    }
-}
+forward_reflectance!(Box);
+forward_reflectance!(std::sync::Arc);

@@ -20,6 +20,7 @@
 //!   rows use the *set's* peak too, so that their PSNRs compare. A perfect prediction gives `+∞`
 //!   (written as `null` in JSON).
 
+use crate::shadows::{HeightField, Occluder};
 use refshare_capture::Capture;
 use refshare_core::{Error, Reflectance, Result};
 
@@ -270,13 +271,33 @@ fn check_images(capture: &Capture, images: &[usize]) -> Result<()> {
     Ok(())
 }
 
-/// Render `model` under the light of each listed image, at the capture's camera and geometry.
+/// Render `model` under the light of each listed image, at the capture's camera and geometry,
+/// with the capture's cast shadows when the model asks for them ([`Reflectance::casts_shadows`]).
 pub fn predict(model: &dyn Reflectance, capture: &Capture, images: &[usize]) -> Result<Vec<Vec<[f32; 3]>>> {
+    let heights = shadows_for(model, capture)?;
+    predict_with(model, capture, images, heights.as_ref())
+}
+
+/// The height field `model` is rendered with on `capture` (`None` when it casts no shadows).
+pub fn shadows_for(model: &dyn Reflectance, capture: &Capture) -> Result<Option<HeightField>> {
+    model.casts_shadows().then(|| HeightField::from_geometry(&capture.geometry, &capture.camera)).transpose()
+}
+
+/// [`predict`] with a given height field for the cast shadows (computed once by the caller).
+pub fn predict_with(
+    model: &dyn Reflectance,
+    capture: &Capture,
+    images: &[usize],
+    heights: Option<&HeightField>,
+) -> Result<Vec<Vec<[f32; 3]>>> {
     check_images(capture, images)?;
+    let occluder = heights.map(|h| h as &dyn Occluder);
+    let settings = crate::render::RenderSettings::default();
     Ok(images
         .iter()
         .map(|&i| {
-            crate::render::render(model, &capture.camera, &capture.geometry, &capture.images[i].light, None)
+            let (camera, geometry, light) = (&capture.camera, &capture.geometry, &capture.images[i].light);
+            crate::render::render_with(model, camera, geometry, light, &settings, occluder, None)
         })
         .collect())
 }

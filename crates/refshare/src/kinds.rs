@@ -20,6 +20,9 @@ macro_rules! with_every_kind {
             Albedo "albedo" Sharing crate::sharing::albedo::AlbedoKind;
             /// Dichromatic: diffuse albedo × per-channel RBF + a scalar specular RBF.
             Dichromatic "dichromatic" Sharing crate::sharing::dichromatic::DichromaticKind;
+            /// Photographs of real objects: a per-point diffuse albedo, a shared RBF over `(u, v, w)`
+            /// for the rest, a light-independent term, cast shadows.
+            DiffuseBase "diffuse-base" Sharing crate::sharing::diffuse_base::DiffuseBaseKind;
             /// One input image: Lambertian albedo + a 4-D specular RBF over `(x, y, u, v)`.
             SingleImage "single-image" Sharing crate::sharing::single_image::SingleImageKind;
             /// A label map with one model per region.

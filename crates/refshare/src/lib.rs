@@ -13,6 +13,7 @@
 //! - [`eval`]: error metrics (relative RMS radiance error, PSNR) and error maps.
 //! - [`figures`]: picture grids, error maps and line plots as PNG, with an embedded font.
 
+pub mod auto;
 pub mod baselines;
 pub mod eval;
 pub mod fitting;
@@ -23,6 +24,7 @@ pub mod registry;
 pub mod render;
 pub mod robust;
 pub mod samples;
+pub mod shadows;
 pub mod sharing;
 pub mod stats;
 pub mod synth;

@@ -4,18 +4,20 @@
 //! light `(l, s) = light.towards(p)` (`s` the irradiance scale, `1/d²` for point lights):
 //!
 //! ```text
-//! I_k = E_k · s · max(f_k(x, n, l, v), 0) · (n·l)      if n·l > 0, else 0
+//! I_k = E_k · s · max(f_k(x, n, l, v), 0) · (n·l) + E_k · a_k(x)    if n·l > 0 and the light is seen,
+//! I_k = E_k · a_k(x)                                                  otherwise,
 //! ```
 //!
-//! Only *attached* shadows are modelled (`n·l ≤ 0`): the scenes this crate renders are convex (the
-//! synthetic sphere and hemisphere, a height field seen from the light's side), where no point
-//! shadows another. Unmasked pixels are 0. Negative BRDF values (an interpolant can undershoot)
+//! with `a_k(x)` the model's light-independent term ([`Reflectance::ambient_at`], 0 for physical
+//! BRDFs). Attached shadows (`n·l ≤ 0`) always; *cast* shadows only when an [`Occluder`] is given
+//! (a height field of the capture, [`crate::shadows`]). Unmasked pixels are 0. Negative BRDF values (an interpolant can undershoot)
 //! are unphysical and are clamped to 0 by default (docs/protocol.md, pitfalls).
 //!
 //! The hot path is the model: pixels are grouped into tiles of [`RenderSettings::tile`] pixels,
 //! each tile calls [`Reflectance::eval_batch`] once (the RBF models evaluate a batch with SIMD),
 //! and tiles run in parallel on rayon's pool.
 
+use crate::shadows::Occluder;
 use crate::{Reflectance, ShadingPoint};
 use rayon::prelude::*;
 use refshare_capture::{Camera, Geometry, Light};
@@ -49,18 +51,21 @@ pub fn render(
     light: &Light,
     progress: Option<Progress<'_>>,
 ) -> Vec<[f32; 3]> {
-    render_with(model, camera, geometry, light, &RenderSettings::default(), progress)
+    render_with(model, camera, geometry, light, &RenderSettings::default(), None, progress)
 }
 
-/// Render one image with explicit [`RenderSettings`]. See the module documentation for the formula.
+/// Render one image with explicit [`RenderSettings`] and cast shadows from `shadows` when given.
+/// See the module documentation for the formula.
 pub fn render_with(
     model: &dyn Reflectance,
     camera: &Camera,
     geometry: &Geometry,
     light: &Light,
     settings: &RenderSettings,
+    shadows: Option<&dyn Occluder>,
     progress: Option<Progress<'_>>,
 ) -> Vec<[f32; 3]> {
+    let scene = Scene { model, camera, geometry, light, clamp_negative: settings.clamp_negative, shadows };
     let total = geometry.len();
     let mut image = vec![[0.0f32; 3]; total];
     let tile = settings.tile.max(1);
@@ -69,7 +74,7 @@ pub fn render_with(
     // tile is a large allocation (fresh zeroed pages) every time.
     image.par_chunks_mut(tile).enumerate().for_each_init(Scratch::default, |scratch, (t, out)| {
         let start = t * tile;
-        shade_tile(model, camera, geometry, light, settings.clamp_negative, start, out, scratch);
+        shade_tile(&scene, start, out, scratch);
         if let Some(report) = progress {
             let now = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
             report(now, total);
@@ -97,18 +102,20 @@ struct Scratch {
     brdf: Vec<[f32; 3]>,
 }
 
-/// Shade the pixels `start .. start + out.len()` into `out` with one `eval_batch` call.
-#[allow(clippy::too_many_arguments)] // private; the scene description plus the tile and its buffers
-fn shade_tile(
-    model: &dyn Reflectance,
-    camera: &Camera,
-    geometry: &Geometry,
-    light: &Light,
+/// What one image is rendered from.
+struct Scene<'a> {
+    model: &'a dyn Reflectance,
+    camera: &'a Camera,
+    geometry: &'a Geometry,
+    light: &'a Light,
     clamp_negative: bool,
-    start: usize,
-    out: &mut [[f32; 3]],
-    scratch: &mut Scratch,
-) {
+    shadows: Option<&'a dyn Occluder>,
+}
+
+/// Shade the pixels `start .. start + out.len()` into `out` with one `eval_batch` call.
+fn shade_tile(scene: &Scene<'_>, start: usize, out: &mut [[f32; 3]], scratch: &mut Scratch) {
+    let Scene { model, camera, geometry, light, clamp_negative, shadows } = *scene;
+    let ambient = model.has_ambient();
     let Scratch { queries, lit, brdf } = scratch;
     queries.clear();
     lit.clear();
@@ -118,6 +125,15 @@ fn shade_tile(
         if !geometry.mask[i] {
             continue;
         }
+        let xy = geometry.surface[i];
+        let xy = [xy[0] as f64, xy[1] as f64];
+        if ambient {
+            let a = model.ambient_at(xy);
+            *pixel =
+                std::array::from_fn(
+                    |k| if a[k].is_finite() { light.intensity[k] * a[k].max(0.0) } else { 0.0 },
+                );
+        }
         let Some(n) = Vec3::from_f32(geometry.normal[i]).try_normalize() else { continue };
         let p = Vec3::from_f32(geometry.position[i]);
         let v = camera.towards(p);
@@ -126,8 +142,10 @@ fn shade_tile(
         if cos_i.is_nan() || cos_i <= 0.0 {
             continue; // attached shadow
         }
-        let xy = geometry.surface[i];
-        queries.push(ShadingPoint { xy: [xy[0] as f64, xy[1] as f64], n, l, v });
+        if shadows.is_some_and(|s| s.occluded(i, l)) {
+            continue; // cast shadow
+        }
+        queries.push(ShadingPoint { xy, n, l, v });
         lit.push((offset, (scale * cos_i) as f32));
     }
     if queries.is_empty() {
@@ -143,7 +161,9 @@ fn shade_tile(
             // A model must not return NaN; if one does, a black pixel is safer than a NaN image.
             radiance[k] = if value.is_finite() { light.intensity[k] * factor * value } else { 0.0 };
         }
-        out[offset] = radiance;
+        for k in 0..3 {
+            out[offset][k] += radiance[k];
+        }
     }
 }
 

@@ -5,13 +5,16 @@
 //! 1. outside the mask (`masked`);
 //! 2. not finite in some channel, or its BRDF value would not be (`non_finite`);
 //! 3. in attached shadow: `n·l ≤ shadow_cos`, or facing away from the camera: `n·v ≤ 0` (`shadowed`);
+//!    with [`SampleOptions::cast_shadows`] set, also in cast shadow by the capture's height field
+//!    (`cast_shadowed`);
 //! 4. at or above the image's saturation level in any channel (`saturated`);
 //! 5. below the dark-noise floor in every channel (`dark`);
 //! 6. with [`SampleOptions::outlier_k`] set: darker than its point's median by more than that
 //!    many robust standard deviations (`outliers`: cast shadows, which the geometry does not
 //!    predict; see [`reject_low_outliers`]).
 //!
-//! So `kept + masked + non_finite + shadowed + saturated + dark + outliers == considered`, where
+//! So `kept + masked + non_finite + shadowed + cast_shadowed + saturated + dark + outliers ==
+//! considered`, where
 //! `considered` is every pixel of every listed image.
 
 use crate::stats::median;
@@ -39,6 +42,9 @@ pub struct SampleReport {
     pub non_finite: usize,
     /// Excluded as outliers (cast shadows, interreflections) by a robust per-point test.
     pub outliers: usize,
+    /// In cast shadow by the capture's height field ([`SampleOptions::cast_shadows`]).
+    #[serde(default)]
+    pub cast_shadowed: usize,
 }
 
 impl SampleReport {
@@ -51,6 +57,7 @@ impl SampleReport {
         self.dark += o.dark;
         self.non_finite += o.non_finite;
         self.outliers += o.outliers;
+        self.cast_shadowed += o.cast_shadowed;
     }
 }
 
@@ -58,11 +65,13 @@ impl std::fmt::Display for SampleReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} samples kept of {} pixels (masked {}, shadowed {}, saturated {}, dark {}, non-finite {}, outliers {})",
+            "{} samples kept of {} pixels (masked {}, shadowed {}, cast shadow {}, saturated {}, dark {}, \
+             non-finite {}, outliers {})",
             self.kept,
             self.considered,
             self.masked,
             self.shadowed,
+            self.cast_shadowed,
             self.saturated,
             self.dark,
             self.non_finite,
@@ -91,11 +100,20 @@ pub struct SampleOptions {
     /// interreflections (too bright) are not detected. `None` (default): keep everything
     /// (synthetic scenes have no cast shadows).
     pub outlier_k: Option<f32>,
+    /// Leave out the pixels in cast shadow by the capture's height field ([`crate::shadows`];
+    /// orthographic captures along `+z` only). A model fitted so renders with the same shadows.
+    pub cast_shadows: bool,
 }
 
 impl Default for SampleOptions {
     fn default() -> Self {
-        SampleOptions { shadow_cos: 0.02, dark_floor: None, use_saturation: true, outlier_k: None }
+        SampleOptions {
+            shadow_cos: 0.02,
+            dark_floor: None,
+            use_saturation: true,
+            outlier_k: None,
+            cast_shadows: false,
+        }
     }
 }
 
@@ -124,6 +142,8 @@ pub struct SampleSet {
     pub grid: Grid,
     /// Counts of what was excluded.
     pub report: SampleReport,
+    /// True when cast-shadowed pixels were left out ([`SampleOptions::cast_shadows`]).
+    pub without_cast_shadows: bool,
 }
 
 impl SampleSet {
@@ -163,7 +183,12 @@ impl SampleSet {
 
     /// The samples whose index satisfies `keep`, in order (the report is copied unchanged).
     pub fn select(&self, keep: impl Fn(usize) -> bool) -> SampleSet {
-        let mut out = SampleSet { report: self.report, grid: self.grid, ..SampleSet::default() };
+        let mut out = SampleSet {
+            report: self.report,
+            grid: self.grid,
+            without_cast_shadows: self.without_cast_shadows,
+            ..SampleSet::default()
+        };
         for i in (0..self.len()).filter(|&i| keep(i)) {
             out.xy.push(self.xy[i]);
             out.uvw.push(self.uvw[i]);
@@ -196,6 +221,22 @@ struct OneSample {
 /// Errors: an image index out of range or an invalid option → [`Error::invalid`]; no sample left
 /// → [`Error::numerical`] naming the capture and the exclusion counts.
 pub fn extract(capture: &Capture, images: &[usize], opts: &SampleOptions) -> Result<SampleSet> {
+    let heights = opts
+        .cast_shadows
+        .then(|| crate::shadows::HeightField::from_geometry(&capture.geometry, &capture.camera))
+        .transpose()?;
+    extract_with(capture, images, opts, heights.as_ref())
+}
+
+/// [`extract`] with the capture's height field given (computed once by a caller that extracts
+/// many times); it is used when [`SampleOptions::cast_shadows`] is set.
+pub fn extract_with(
+    capture: &Capture,
+    images: &[usize],
+    opts: &SampleOptions,
+    heights: Option<&crate::shadows::HeightField>,
+) -> Result<SampleSet> {
+    let heights = heights.filter(|_| opts.cast_shadows);
     if !(opts.shadow_cos.is_finite() && (0.0..1.0).contains(&opts.shadow_cos)) {
         return Err(Error::invalid("shadow threshold", format!("{} must be in [0, 1)", opts.shadow_cos)));
     }
@@ -215,9 +256,13 @@ pub fn extract(capture: &Capture, images: &[usize], opts: &SampleOptions) -> Res
             format!("no input images chosen from {}", capture.source.display()),
         ));
     }
-    let parts: Vec<SampleSet> = images.par_iter().map(|&i| extract_image(capture, i, opts)).collect();
-    let mut set =
-        SampleSet { grid: Grid { width: capture.width(), height: capture.height() }, ..SampleSet::default() };
+    let parts: Vec<SampleSet> =
+        images.par_iter().map(|&i| extract_image(capture, i, opts, heights)).collect();
+    let mut set = SampleSet {
+        grid: Grid { width: capture.width(), height: capture.height() },
+        without_cast_shadows: heights.is_some(),
+        ..SampleSet::default()
+    };
     for p in parts {
         set.append(p);
     }
@@ -277,7 +322,13 @@ pub fn reject_low_outliers(set: SampleSet, k: f32) -> Result<SampleSet> {
     Ok(out)
 }
 
-fn extract_image(capture: &Capture, index: usize, opts: &SampleOptions) -> SampleSet {
+fn extract_image(
+    capture: &Capture,
+    index: usize,
+    opts: &SampleOptions,
+    heights: Option<&crate::shadows::HeightField>,
+) -> SampleSet {
+    use crate::shadows::Occluder;
     let g = &capture.geometry;
     let im = &capture.images[index];
     let mut set = SampleSet::default();
@@ -303,6 +354,10 @@ fn extract_image(capture: &Capture, index: usize, opts: &SampleOptions) -> Sampl
         let lit = cos_i > opts.shadow_cos && n.dot(v) > 0.0;
         if !lit {
             r.shadowed += 1;
+            continue;
+        }
+        if heights.is_some_and(|h| h.occluded(px, l)) {
+            r.cast_shadowed += 1;
             continue;
         }
         if saturation.is_some_and(|s| (0..3).any(|k| pixel[k] >= s[k])) {

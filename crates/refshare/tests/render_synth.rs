@@ -135,7 +135,7 @@ fn tiles_of_any_size_give_the_per_pixel_result() {
     for tile in [1, 7, 333, 4096, 1 << 20] {
         let batches_before = model.batches.load(Ordering::Relaxed);
         let settings = RenderSettings { tile, ..RenderSettings::default() };
-        let image = render_with(&model, &camera, &g, &light, &settings, None);
+        let image = render_with(&model, &camera, &g, &light, &settings, None, None);
         let batches = model.batches.load(Ordering::Relaxed) - batches_before;
         assert!(batches <= g.len().div_ceil(tile), "tile {tile}: {batches} eval_batch calls");
         for i in 0..g.len() {
@@ -172,7 +172,7 @@ fn negative_brdf_values_are_clamped_unless_asked_not_to() {
     let light = Light::directional(Vec3::Z, [1.0; 3]);
     let clamped = render(&model, &Camera::CANONICAL, &g, &light, None);
     let raw = RenderSettings { clamp_negative: false, ..RenderSettings::default() };
-    let unclamped = render_with(&model, &Camera::CANONICAL, &g, &light, &raw, None);
+    let unclamped = render_with(&model, &Camera::CANONICAL, &g, &light, &raw, None, None);
     for i in (0..g.len()).filter(|&i| g.mask[i]) {
         assert_eq!(clamped[i][0], 0.0);
         assert!(clamped[i][1] >= 0.0 && clamped[i][2] > 0.0);
@@ -199,7 +199,7 @@ fn render_many_is_render_per_light_and_progress_reaches_the_total() {
         last.fetch_max(done, Ordering::Relaxed);
     };
     let settings = RenderSettings { tile: 50, ..RenderSettings::default() };
-    render_with(&model, &Camera::CANONICAL, &g, &lights[0], &settings, Some(&progress));
+    render_with(&model, &Camera::CANONICAL, &g, &lights[0], &settings, None, Some(&progress));
     assert_eq!(last.load(Ordering::Relaxed), g.len());
 }
 

@@ -62,7 +62,7 @@ fn extraction_counts_every_exclusion_once() {
     assert!(expect_shadowed > 10);
     assert_eq!(r.kept, set.len());
     assert_eq!(
-        r.kept + r.masked + r.non_finite + r.shadowed + r.saturated + r.dark + r.outliers,
+        r.kept + r.masked + r.non_finite + r.shadowed + r.cast_shadowed + r.saturated + r.dark + r.outliers,
         r.considered
     );
     // Every sample of a Lambertian is albedo/π, whatever the angle.
@@ -293,7 +293,7 @@ fn cast_shadows_are_rejected_as_outliers_when_asked() {
     let r = robust.report;
     assert_eq!(r.outliers, shadowed.len(), "exactly the cast-shadow pixels go");
     assert_eq!(
-        r.kept + r.masked + r.non_finite + r.shadowed + r.saturated + r.dark + r.outliers,
+        r.kept + r.masked + r.non_finite + r.shadowed + r.cast_shadowed + r.saturated + r.dark + r.outliers,
         r.considered
     );
     assert!(robust.value.iter().flatten().all(|c| (c - 0.5 / std::f32::consts::PI).abs() < 1e-5));

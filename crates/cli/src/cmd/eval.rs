@@ -168,9 +168,10 @@ pub fn run(args: Args) -> Result<()> {
     }
     let bar = util::Progress::new(images.len() as u64, "rendering");
     bar.stage(&format!("{} images", images.len()));
+    let heights = eval::shadows_for(model.as_ref(), &capture)?;
     let mut predicted = Vec::with_capacity(images.len());
     for &i in &images {
-        predicted.extend(eval::predict(model.as_ref(), &capture, &[i])?);
+        predicted.extend(eval::predict_with(model.as_ref(), &capture, &[i], heights.as_ref())?);
         bar.inc();
     }
     bar.finish();

@@ -26,9 +26,9 @@ pub struct Args {
     /// Seed of every random choice (first light of --k, initial centres).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// The model kind.
-    #[arg(long, value_enum, ignore_case = true)]
-    pub model: ModelKind,
+    /// The model: `auto` (chosen by cross-validation over the inputs) or a kind.
+    #[arg(long, value_enum, ignore_case = true, default_value = "auto")]
+    pub model: ModelArg,
     /// Greedy centre budget (RBF kinds) [default: 1000].
     #[arg(long)]
     pub centres: Option<usize>,
@@ -58,12 +58,67 @@ pub struct Args {
     /// flags above then apply to it.
     #[arg(long = "region-model", value_enum, ignore_case = true)]
     pub region_model: Option<ModelKind>,
+    /// Any setting of the kind by name, `KEY=VALUE` (repeatable; VALUE as JSON, else a string):
+    /// e.g. `--set albedo=global` for diffuse-base. `refshare fit --model K --set help=1` lists
+    /// the kind's settings in the error.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Leave out pixels in cast shadow by the capture's height field, and render the model with
+    /// those shadows [default: on for diffuse-base, off otherwise].
+    #[arg(long = "cast-shadows", value_enum)]
+    pub cast_shadows: Option<Switch>,
     /// Output model file (conventionally `.rsm`).
     #[arg(long)]
     pub out: PathBuf,
     /// Replace --out if it exists.
     #[arg(long)]
     pub force: bool,
+}
+
+/// `--model`: `auto` or one kind (the kinds' names come from the kind list, so they cannot drift).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelArg {
+    /// Cross-validation over the input images chooses (refshare::auto).
+    Auto,
+    /// This kind.
+    Kind(ModelKind),
+}
+
+impl clap::ValueEnum for ModelArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        static ALL: std::sync::LazyLock<Vec<ModelArg>> = std::sync::LazyLock::new(|| {
+            std::iter::once(ModelArg::Auto).chain(ModelKind::ALL.iter().map(|&k| ModelArg::Kind(k))).collect()
+        });
+        &ALL
+    }
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        match self {
+            ModelArg::Auto => Some(
+                clap::builder::PossibleValue::new("auto")
+                    .help("Choose among diffuse-base (per-pixel or one albedo) and lambertian by cross-validation over the inputs"),
+            ),
+            ModelArg::Kind(k) => k.to_possible_value(),
+        }
+    }
+}
+
+impl ModelArg {
+    /// The kind, for `auto` the kind whose flags apply (diffuse-base).
+    pub fn kind(self) -> ModelKind {
+        match self {
+            ModelArg::Auto => ModelKind::DiffuseBase,
+            ModelArg::Kind(k) => k,
+        }
+    }
+}
+
+/// On or off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    /// Enabled.
+    On,
+    /// Disabled.
+    Off,
 }
 
 /// The kind-specific flags that were given, by setting name.
@@ -92,6 +147,14 @@ fn given_params(args: &Args) -> Result<Map<String, Value>> {
     put("target_rms", args.target_rms.map(Value::from));
     put("lobes", args.lobes.map(Value::from));
     put("per_point", args.per_point.then_some(Value::Bool(true)));
+    for pair in &args.set {
+        let Some((key, value)) = pair.split_once('=') else {
+            bail!("--set: `{pair}` is not KEY=VALUE");
+        };
+        let key = key.trim().replace('-', "_");
+        let value = serde_json::from_str(value.trim()).unwrap_or_else(|_| Value::from(value.trim()));
+        given.insert(key, value);
+    }
     Ok(given)
 }
 
@@ -99,8 +162,20 @@ fn given_params(args: &Args) -> Result<Map<String, Value>> {
 /// does not take is an error naming it.
 pub fn settings_from(args: &Args) -> Result<FitSettings> {
     let given = given_params(args)?;
-    let mut settings = FitSettings::new(args.model).seeded(args.seed);
-    if args.model == ModelKind::Regions {
+    let kind = args.model.kind();
+    if args.model == ModelArg::Auto && !given.is_empty() {
+        let flags: Vec<String> = given.keys().map(|k| refshare::fitting::flag_of(k)).collect();
+        bail!(
+            "{}: --model auto chooses its own settings; name a kind (--model diffuse-base ...) to set them",
+            flags.join(", ")
+        );
+    }
+    let mut settings = FitSettings::new(kind).seeded(args.seed);
+    settings.samples.cast_shadows = match args.cast_shadows {
+        Some(s) => s == Switch::On,
+        None => kind == ModelKind::DiffuseBase,
+    };
+    if kind == ModelKind::Regions {
         let region_model = args.region_model.unwrap_or(ModelKind::Spatial);
         registry::resolved_settings(&FitSettings {
             params: given.clone(),
@@ -128,7 +203,14 @@ pub fn fit_with_progress(
 ) -> Result<(Box<dyn SavedModel>, FitReport)> {
     let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
     let bar = util::Progress::new(budget as u64, settings.kind.name());
-    let mut on_progress = |p: &FitProgress| match p {
+    let result = registry::fit(capture, inputs, settings, &mut on_fit_progress(&bar));
+    bar.finish();
+    Ok(result?)
+}
+
+/// A fit's progress events shown on `bar`.
+fn on_fit_progress(bar: &util::Progress) -> impl FnMut(&FitProgress) + '_ {
+    move |p: &FitProgress| match p {
         FitProgress::Stage(s) => bar.stage(s),
         FitProgress::Round { part, round, centres, weighted_rms, .. } => {
             bar.set_position(*centres as u64);
@@ -137,10 +219,7 @@ pub fn fit_with_progress(
         FitProgress::Iteration { iteration, cost } => {
             bar.detail(format!("iteration {iteration}: cost {cost:.4e}"));
         }
-    };
-    let result = registry::fit(capture, inputs, settings, &mut on_progress);
-    bar.finish();
-    Ok(result?)
+    }
 }
 
 /// The fit report, as printed: samples kept and excluded by reason, centres, time, residual,
@@ -202,7 +281,20 @@ pub fn run(args: Args) -> Result<()> {
         names.join(", ")
     );
     let start = Instant::now();
-    let (model, report) = fit_with_progress(&capture, &inputs, &settings)?;
+    let (model, report, settings) = if args.model == ModelArg::Auto {
+        let bar = util::Progress::new(0, "auto");
+        let candidates = refshare::auto::default_candidates(args.seed);
+        let result = refshare::auto::fit(&capture, &inputs, &candidates, &mut on_fit_progress(&bar));
+        bar.finish();
+        let (model, report, auto) = result?;
+        for line in auto.lines() {
+            println!("{line}");
+        }
+        (model, report, auto.settings)
+    } else {
+        let (model, report) = fit_with_progress(&capture, &inputs, &settings)?;
+        (model, report, settings)
+    };
     let provenance = Provenance::now(
         args.capture.display().to_string(),
         names,

@@ -113,7 +113,20 @@ pub fn run(args: Args) -> Result<()> {
     let bar = util::Progress::new(geometry.len() as u64, "rendering");
     let progress = |done: usize, _total: usize| bar.set_position(done as u64);
     let start = std::time::Instant::now();
-    let pixels = refshare::render::render(model.as_ref(), &camera, &geometry, &light, Some(&progress));
+    // Cast shadows for a model fitted without them, on the capture's own view only (the height
+    // field is of that view).
+    let heights = if view.is_none() { refshare::eval::shadows_for(model.as_ref(), &capture)? } else { None };
+    let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
+    let settings = refshare::render::RenderSettings::default();
+    let pixels = refshare::render::render_with(
+        model.as_ref(),
+        &camera,
+        &geometry,
+        &light,
+        &settings,
+        occluder,
+        Some(&progress),
+    );
     let seconds = start.elapsed().as_secs_f64();
     bar.finish();
     let (exr, png) =

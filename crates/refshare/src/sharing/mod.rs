@@ -5,6 +5,7 @@
 
 pub mod albedo;
 pub mod dichromatic;
+pub mod diffuse_base;
 pub mod plain;
 pub mod regions;
 mod shared;

@@ -1,0 +1,167 @@
+//! `auto`: choose the model for a capture by cross-validation over its input images only — never
+//! the test images — among a few candidates, then fit the winner on every input.
+//!
+//! The candidates (see [`default_candidates`]) share one sample set: the inputs' samples with
+//! cast-shadowed pixels left out (the capture's height field, [`crate::shadows`]). The inputs are
+//! split into `min(K, 5)` folds by position (input `j` in fold `j mod folds`); each candidate is
+//! fitted to every fold's complement and predicts the fold's images, with the cast shadows its
+//! kind asks for. A candidate's score is the relative RMS error pooled over every held-back
+//! image (pixels saturated in the held-back image left out); the lowest wins, ties to the first.
+//! A candidate that fails on some fold scores `∞` and the note says why.
+//!
+//! With fewer than 2 inputs there is nothing to hold back: the first candidate is fitted.
+
+use crate::eval::{self, ErrorSums};
+use crate::fitting::{FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
+use crate::registry;
+use crate::samples::{self, SampleOptions, SampleSet};
+use crate::shadows::HeightField;
+use crate::sharing::diffuse_base::DiffuseBaseParams;
+use refshare_capture::Capture;
+use refshare_core::Result;
+
+/// Largest number of cross-validation folds.
+pub const MAX_FOLDS: usize = 5;
+
+/// One candidate of `auto`.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    /// Its label in the table.
+    pub label: String,
+    /// What it fits (sample options are `auto`'s own).
+    pub settings: FitSettings,
+}
+
+/// `auto`'s candidates: diffuse-base with a per-pixel albedo (textured, multi-material objects),
+/// diffuse-base with one albedo (a single glossy material) and per-pixel Lambertian.
+pub fn default_candidates(seed: u64) -> Vec<Candidate> {
+    let global = serde_json::to_value(DiffuseBaseParams::global()).ok();
+    let mut one_material = FitSettings::new(ModelKind::DiffuseBase).seeded(seed);
+    if let Some(serde_json::Value::Object(map)) = global {
+        one_material.params = map.into_iter().filter(|(_, v)| !v.is_null()).collect();
+    }
+    vec![
+        Candidate {
+            label: "diffuse-base, per-pixel albedo".into(),
+            settings: FitSettings::new(ModelKind::DiffuseBase).seeded(seed),
+        },
+        Candidate { label: "diffuse-base, one albedo".into(), settings: one_material },
+        Candidate {
+            label: "lambertian (per pixel)".into(),
+            settings: FitSettings::new(ModelKind::Lambertian).seeded(seed),
+        },
+    ]
+}
+
+/// The sample options of `auto`: the defaults with cast shadows left out.
+pub fn sample_options() -> SampleOptions {
+    SampleOptions { cast_shadows: true, ..SampleOptions::default() }
+}
+
+/// One row of `auto`'s table.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Scored {
+    /// The candidate's label.
+    pub label: String,
+    /// Cross-validated relative RMS error over the held-back input images (`∞`: a fold failed).
+    pub held_out_rms: f64,
+}
+
+/// What `auto` tried and chose.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct AutoReport {
+    /// Number of folds (0: too few inputs to validate).
+    pub folds: usize,
+    /// Every candidate, in order.
+    pub rows: Vec<Scored>,
+    /// Index of the chosen row.
+    pub chosen: usize,
+    /// The chosen candidate's settings.
+    #[serde(skip)]
+    pub settings: FitSettings,
+}
+
+impl AutoReport {
+    /// The table as text lines.
+    pub fn lines(&self) -> Vec<String> {
+        let mut out = vec![format!("auto: {}-fold cross-validation over the input images", self.folds)];
+        for (i, r) in self.rows.iter().enumerate() {
+            let mark = if i == self.chosen { "  <- chosen" } else { "" };
+            out.push(format!("  {:<34} held-out rel. RMS {:.4}{mark}", r.label, r.held_out_rms));
+        }
+        out
+    }
+}
+
+/// Fit `auto` to the listed inputs of `capture` (module docs).
+pub fn fit(
+    capture: &Capture,
+    inputs: &[usize],
+    candidates: &[Candidate],
+    progress: &mut dyn FnMut(&FitProgress),
+) -> Result<(Box<dyn SavedModel>, FitReport, AutoReport)> {
+    let start = std::time::Instant::now();
+    if candidates.is_empty() {
+        return Err(refshare_core::Error::invalid("--model auto", "no candidates"));
+    }
+    for &i in inputs.iter().filter(|&&i| i < capture.images.len()) {
+        refshare_capture::checks::check_input_usable(capture, i)?;
+    }
+    progress(&FitProgress::Stage("integrating the height field".into()));
+    let heights = HeightField::from_geometry(&capture.geometry, &capture.camera)?;
+    progress(&FitProgress::Stage("extracting samples".into()));
+    let all = samples::extract_with(capture, inputs, &sample_options(), Some(&heights))?;
+    let folds = inputs.len().min(MAX_FOLDS);
+    let mut rows = Vec::with_capacity(candidates.len());
+    let mut notes = Vec::new();
+    for c in candidates {
+        progress(&FitProgress::Stage(format!("validating {}", c.label)));
+        let score = if folds < 2 {
+            Ok(f64::NAN)
+        } else {
+            cross_validate(capture, inputs, &all, &c.settings, folds, &heights)
+        };
+        let held_out_rms = score.unwrap_or_else(|e| {
+            notes.push(format!("auto: {} failed in validation: {e}", c.label));
+            f64::INFINITY
+        });
+        rows.push(Scored { label: c.label.clone(), held_out_rms });
+    }
+    let chosen = (0..rows.len())
+        .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms).then(a.cmp(&b)))
+        .filter(|&i| rows[i].held_out_rms.is_finite())
+        .unwrap_or(0);
+    progress(&FitProgress::Stage(format!("fitting {} to every input", rows[chosen].label)));
+    let settings = FitSettings { samples: sample_options(), ..candidates[chosen].settings.clone() };
+    let mut report = FitReport { samples: all.report, ..FitReport::default() };
+    let model = registry::fit_samples(&all, &settings, &mut report, progress)?;
+    let auto = AutoReport { folds: if folds < 2 { 0 } else { folds }, rows, chosen, settings };
+    report.notes.extend(notes);
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok((model, report, auto))
+}
+
+/// The pooled held-back relative RMS error of `settings` over `folds` folds of the inputs.
+fn cross_validate(
+    capture: &Capture,
+    inputs: &[usize],
+    all: &SampleSet,
+    settings: &FitSettings,
+    folds: usize,
+    heights: &HeightField,
+) -> Result<f64> {
+    let mut total = ErrorSums::default();
+    for fold in 0..folds {
+        let held: Vec<usize> =
+            inputs.iter().enumerate().filter(|(j, _)| j % folds == fold).map(|(_, &i)| i).collect();
+        let train = all.select(|s| !held.contains(&(all.image[s] as usize)));
+        let mut report = FitReport::default();
+        let model = registry::fit_samples(&train, settings, &mut report, &mut |_| {})?;
+        let shadows = model.casts_shadows().then_some(heights);
+        let predicted = eval::predict_with(model.as_ref(), capture, &held, shadows)?;
+        for (&i, p) in held.iter().zip(&predicted) {
+            total.merge(&eval::image_sums(capture, i, p).counted);
+        }
+    }
+    Ok(total.relative_rms())
+}

@@ -1,0 +1,723 @@
+//! The diffuse-base model for real, spatially varying objects:
+//!
+//! ```text
+//! f_k(x, q) = max(a_k(x) + r_k(q), 0),       radiance_k = E_k · (cos θi · f_k + e_k(x))
+//! ```
+//!
+//! a robust per-point diffuse albedo `a(x)` (BRDF units, `ρ/π`) carries the texture, one RBF
+//! `r(q)` over the homogeneous angular domain `q = (u, v, w)` — shared by the whole surface —
+//! carries everything the albedo does not (highlights, retro-reflection, the departure from
+//! Lambert), and an optional per-point light-independent term `e(x)` (radiance per unit light)
+//! absorbs what the surface receives indirectly: interreflections in concavities. At worst the
+//! model is a per-pixel Lambertian fit; the shared residual is what a few images cannot give a
+//! point on its own.
+//!
+//! | setting | meaning | default |
+//! |---|---|---|
+//! | `albedo` | `per-pixel` (one `a` per texel) or `global` (one `a` for the surface: one material) | `per-pixel` |
+//! | `ambient` | fit `e(x) ≥ 0`, ridge `ambient_ridge · Σ cos²` toward 0 | on, 0.3 |
+//! | `centres` | RBF centres | 300 |
+//! | `centre_choice` | `farthest` (farthest-point over 20 000 samples of the subset) or `greedy` (50 farthest, then batches of the 50 worst residuals ≥ 0.02 apart) | `farthest` |
+//! | `m_w` | metric weight of `w` (`M = diag(1, 1, m_w)`) | 0.55 |
+//! | `ridge` | relative ridge of the RBF weights | 1e-6 |
+//! | `fit_samples` | random subset of samples the RBF is fitted on | 60 000 |
+//! | `keep_highlights_deg` | samples with `θh` below this always in the subset (the others importance-weighted) | 0 |
+//! | `rounds` | backfitting rounds | 4 |
+//!
+//! **Fit.** `a` starts as a trimmed per-point least-squares Lambertian fit (with ≥ 4 samples the
+//! brightest and the darkest go: a highlight and a shadow), `e = 0`. Each round: (1) `r` is the
+//! least-squares RBF regression ([`refshare_rbf::fit_least_squares`]) of `f − a − e/cos θi` with
+//! weights `cos² θi` (a radiance residual) on fixed centres, chosen in the first round;
+//! (2) per point and channel, `(a, e)` solve the 2×2 weighted least squares of the radiance
+//! residual `R − cos θi · r(q)` (with `e < 0` clamped to 0 and `a` refitted); `global` takes one
+//! `a` over all points and no `e`. Pixels without samples take the median albedo of the others.
+//!
+//! The settings were chosen on the DiLiGenT cat, reading and ball photographs by validation on
+//! the input images (docs/protocol.md); `--model auto` picks `per-pixel` or `global` per capture.
+
+use super::albedo::AlbedoMap;
+use super::shared::{clamp_brdf, Domain, RbfPart};
+use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::model_file::ModelFile;
+use crate::samples::SampleSet;
+use crate::texture::Grid;
+use refshare_core::{Error, Reflectance, Result, ShadingPoint};
+use refshare_rbf::{farthest_points, fit_least_squares, Interpolant, SplitMix64};
+use serde::{Deserialize, Serialize};
+
+/// Where the albedo varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AlbedoMode {
+    /// One albedo per texel (textured, multi-material objects).
+    PerPixel,
+    /// One albedo for the whole surface (a single material).
+    Global,
+}
+
+/// How the RBF centres are chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CentreChoice {
+    /// Farthest-point sampling of the angular domain.
+    Farthest,
+    /// Batches of the worst-fitted samples (sharp highlights get centres).
+    Greedy,
+}
+
+/// The settings of the kind `diffuse-base`: `albedo` picks a preset ([`Recipe::per_pixel`],
+/// [`Recipe::global`]) and any other field given overrides it (module docs).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DiffuseBaseParams {
+    /// Per-pixel (default) or global albedo, and with it the preset of the other settings.
+    pub albedo: Option<AlbedoMode>,
+    /// Fit the light-independent term `e(x)`.
+    pub ambient: Option<bool>,
+    /// Ridge of `e` relative to `Σ cos² θi`.
+    pub ambient_ridge: Option<f64>,
+    /// RBF centres.
+    pub centres: Option<usize>,
+    /// How the centres are chosen.
+    pub centre_choice: Option<CentreChoice>,
+    /// Metric weight of `w`.
+    pub m_w: Option<f64>,
+    /// Relative ridge of the RBF weights.
+    pub ridge: Option<f64>,
+    /// Samples in the RBF's fitting subset.
+    pub fit_samples: Option<usize>,
+    /// Samples with `θh` below this many degrees are always in the subset.
+    pub keep_highlights_deg: Option<f64>,
+    /// Backfitting rounds.
+    pub rounds: Option<usize>,
+}
+
+impl DiffuseBaseParams {
+    /// The preset of `albedo` with the given fields applied.
+    pub fn recipe(&self) -> Recipe {
+        let preset = match self.albedo.unwrap_or(AlbedoMode::PerPixel) {
+            AlbedoMode::PerPixel => Recipe::per_pixel(),
+            AlbedoMode::Global => Recipe::global(),
+        };
+        Recipe {
+            albedo: preset.albedo,
+            ambient: self.ambient.unwrap_or(preset.ambient),
+            ambient_ridge: self.ambient_ridge.unwrap_or(preset.ambient_ridge),
+            centres: self.centres.unwrap_or(preset.centres),
+            centre_choice: self.centre_choice.unwrap_or(preset.centre_choice),
+            m_w: self.m_w.unwrap_or(preset.m_w),
+            ridge: self.ridge.unwrap_or(preset.ridge),
+            fit_samples: self.fit_samples.unwrap_or(preset.fit_samples),
+            keep_highlights_deg: self.keep_highlights_deg.unwrap_or(preset.keep_highlights_deg),
+            rounds: self.rounds.unwrap_or(preset.rounds),
+        }
+    }
+
+    /// The one-material preset.
+    pub fn global() -> Self {
+        DiffuseBaseParams { albedo: Some(AlbedoMode::Global), ..Default::default() }
+    }
+}
+
+/// A complete diffuse-base recipe (what a fit uses and a model file records).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Recipe {
+    /// Per-pixel or global albedo.
+    pub albedo: AlbedoMode,
+    /// Fit the light-independent term `e(x)`.
+    pub ambient: bool,
+    /// Ridge of `e` relative to `Σ cos² θi`.
+    pub ambient_ridge: f64,
+    /// RBF centres.
+    pub centres: usize,
+    /// How the centres are chosen.
+    pub centre_choice: CentreChoice,
+    /// Metric weight of `w`.
+    pub m_w: f64,
+    /// Relative ridge of the RBF weights.
+    pub ridge: f64,
+    /// Samples in the RBF's fitting subset.
+    pub fit_samples: usize,
+    /// Samples with `θh` below this many degrees are always in the subset.
+    pub keep_highlights_deg: f64,
+    /// Backfitting rounds.
+    pub rounds: usize,
+}
+
+impl Default for Recipe {
+    fn default() -> Self {
+        Recipe::per_pixel()
+    }
+}
+
+impl Recipe {
+    /// The textured-object preset (the default).
+    pub fn per_pixel() -> Self {
+        Recipe {
+            albedo: AlbedoMode::PerPixel,
+            ambient: true,
+            ambient_ridge: 0.3,
+            centres: 300,
+            centre_choice: CentreChoice::Farthest,
+            m_w: 0.55,
+            ridge: 1e-6,
+            fit_samples: 60_000,
+            keep_highlights_deg: 0.0,
+            rounds: 4,
+        }
+    }
+
+    /// The one-material preset: one albedo, no ambient, greedy centres, sharp highlights kept.
+    pub fn global() -> Self {
+        Recipe {
+            albedo: AlbedoMode::Global,
+            ambient: false,
+            centre_choice: CentreChoice::Greedy,
+            ridge: 1e-12,
+            fit_samples: 30_000,
+            keep_highlights_deg: 15.0,
+            ..Recipe::per_pixel()
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let positive = |flag: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(flag, format!("{v} must be finite and > 0")))
+            }
+        };
+        positive("--m-w", self.m_w)?;
+        if !(self.ridge.is_finite()
+            && self.ridge >= 0.0
+            && self.ambient_ridge.is_finite()
+            && self.ambient_ridge >= 0.0)
+        {
+            return Err(Error::invalid("ridge", "must be finite and ≥ 0"));
+        }
+        if self.centres < 8 || self.fit_samples < self.centres || self.rounds == 0 {
+            return Err(Error::invalid(
+                "--centres",
+                format!(
+                    "{} centres, {} fit samples, {} rounds: need ≥ 8 centres, ≥ as many samples, ≥ 1 round",
+                    self.centres, self.fit_samples, self.rounds
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `f = max(a(x) + r(q), 0)` plus the light-independent `e(x)` (module docs).
+pub struct DiffuseBaseModel {
+    /// Diffuse albedo `a(x)`, BRDF units (`ρ/π`), per texel.
+    pub diffuse: AlbedoMap,
+    /// Light-independent radiance per unit light `e(x)`, per texel (`None`: none).
+    pub ambient: Option<AlbedoMap>,
+    /// The shared residual `r(u, v, w)`, 3 channels.
+    pub residual: RbfPart,
+    /// Fitted without cast-shadowed samples: render with the capture's cast shadows.
+    pub cast_shadows: bool,
+    /// The settings it was fitted with.
+    pub settings: Recipe,
+    /// The seed it was fitted with.
+    pub seed: u64,
+}
+
+/// Per-sample data the fit works on.
+struct Data {
+    /// Texel per sample.
+    texel: Vec<usize>,
+    /// `cos θi` per sample.
+    cos: Vec<f64>,
+    /// Radiance per unit light `R = f · cos θi`, per sample and channel.
+    radiance: Vec<[f64; 3]>,
+    /// `(u, v, w)` per sample, f64 row-major.
+    points: Vec<f64>,
+}
+
+impl DiffuseBaseModel {
+    /// Fit to the samples (module docs); the maps have a texel per cell of the samples' grid.
+    pub fn fit(
+        samples: &SampleSet,
+        settings: &Recipe,
+        seed: u64,
+        on_round: &mut dyn FnMut(usize),
+    ) -> Result<DiffuseBaseModel> {
+        settings.validate()?;
+        let grid = Grid::new(samples.grid.width, samples.grid.height, "diffuse-base maps")?;
+        if samples.len() < settings.centres + 4 {
+            return Err(Error::numerical(
+                "diffuse-base fit",
+                format!("{} samples are too few for {} centres", samples.len(), settings.centres),
+            ));
+        }
+        let data = Data {
+            texel: samples.xy.iter().map(|xy| grid.texel_of([xy[0] as f64, xy[1] as f64])).collect(),
+            cos: samples.weight.iter().map(|&c| c as f64).collect(),
+            radiance: samples
+                .value
+                .iter()
+                .zip(&samples.weight)
+                .map(|(f, &c)| f.map(|v| v as f64 * c as f64))
+                .collect(),
+            points: Domain::Homogeneous.sample_points(samples),
+        };
+        let metric = [1.0, 1.0, settings.m_w];
+        let (subset, importance) = fit_subset(samples, settings, seed);
+        let mut base = Base::initial(&data, grid, settings.albedo);
+        let mut centres: Vec<f64> = Vec::new();
+        let mut residual = None;
+        for round in 0..settings.rounds {
+            let (target, weight) = residual_targets(&data, &base, &subset, &importance);
+            let sub_points: Vec<f64> =
+                subset.iter().flat_map(|&i| data.points[3 * i..3 * i + 3].to_vec()).collect();
+            if round == 0 {
+                centres = choose_centres(&sub_points, &target, &weight, &metric, settings, seed)?;
+            }
+            let r = fit_least_squares(&sub_points, 3, &target, 3, &weight, &metric, &centres, settings.ridge)
+                .map_err(|e| Error::numerical("diffuse-base residual fit", e.to_string()))?;
+            let at_samples = eval_all(&r, &data.points);
+            base.refit(&data, &at_samples, settings);
+            residual = Some(r);
+            on_round(round);
+        }
+        let residual = residual.expect("at least one round");
+        Ok(DiffuseBaseModel {
+            diffuse: base.albedo_map(),
+            ambient: settings.ambient.then(|| base.ambient_map()),
+            residual: RbfPart::new(Domain::Homogeneous, residual),
+            cast_shadows: samples.without_cast_shadows,
+            settings: settings.clone(),
+            seed,
+        })
+    }
+
+    /// Number of RBF centres.
+    pub fn centres(&self) -> usize {
+        self.residual.interpolant.len()
+    }
+}
+
+/// The subset the RBF is fitted on and each member's importance weight (module docs).
+fn fit_subset(samples: &SampleSet, settings: &Recipe, seed: u64) -> (Vec<usize>, Vec<f64>) {
+    let sin_keep = settings.keep_highlights_deg.to_radians().sin();
+    let kept: Vec<usize> = if settings.keep_highlights_deg > 0.0 {
+        (0..samples.len())
+            .filter(|&i| (samples.uvw[i][0].hypot(samples.uvw[i][1]) as f64) < sin_keep)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut is_kept = vec![false; samples.len()];
+    kept.iter().for_each(|&i| is_kept[i] = true);
+    let others: Vec<usize> = (0..samples.len()).filter(|&i| !is_kept[i]).collect();
+    let room = settings.fit_samples.saturating_sub(kept.len());
+    let chosen = random_subset(others.len(), room, seed);
+    let weight = if chosen.is_empty() { 1.0 } else { others.len() as f64 / chosen.len() as f64 };
+    let mut subset = kept.clone();
+    subset.extend(chosen.iter().map(|&j| others[j]));
+    let mut importance = vec![1.0; kept.len()];
+    importance.resize(subset.len(), weight);
+    (subset, importance)
+}
+
+/// `count` of `0..n`, seeded, in increasing order (all when `n ≤ count`).
+fn random_subset(n: usize, count: usize, seed: u64) -> Vec<usize> {
+    if n <= count {
+        return (0..n).collect();
+    }
+    let mut idx: Vec<usize> = (0..n).collect();
+    let mut rng = SplitMix64::new(seed ^ 0xd1ff_05e0);
+    for i in 0..count {
+        let j = i + rng.below(n - i);
+        idx.swap(i, j);
+    }
+    idx.truncate(count);
+    idx.sort_unstable();
+    idx
+}
+
+/// The RBF's targets `f − a − e/cos θi` (BRDF units) and weights `cos² θi · importance`.
+fn residual_targets(data: &Data, base: &Base, subset: &[usize], importance: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut target = Vec::with_capacity(3 * subset.len());
+    let mut weight = Vec::with_capacity(subset.len());
+    for (&i, &iw) in subset.iter().zip(importance) {
+        let (a, e) = base.at(data.texel[i]);
+        let c = data.cos[i];
+        for k in 0..3 {
+            target.push((data.radiance[i][k] - e[k]) / c - a[k]);
+        }
+        weight.push(c * c * iw);
+    }
+    (target, weight)
+}
+
+/// The centres, raw `(u, v, w)` rows (module docs, `centre_choice`).
+fn choose_centres(
+    points: &[f64],
+    target: &[f64],
+    weight: &[f64],
+    metric: &[f64],
+    settings: &Recipe,
+    seed: u64,
+) -> Result<Vec<f64>> {
+    let n = weight.len();
+    let probe = random_subset(n, 20_000, seed ^ 1);
+    let probe_points: Vec<f64> = probe.iter().flat_map(|&i| points[3 * i..3 * i + 3].to_vec()).collect();
+    let rows = |idx: &[usize], from: &[f64]| -> Vec<f64> {
+        idx.iter().flat_map(|&i| from[3 * i..3 * i + 3].to_vec()).collect()
+    };
+    if settings.centre_choice == CentreChoice::Farthest {
+        return Ok(rows(&farthest_points(&probe_points, 3, metric, settings.centres, seed), &probe_points));
+    }
+    const BATCH: usize = 50;
+    const MIN_SEPARATION: f64 = 0.02;
+    let mut centres =
+        rows(&farthest_points(&probe_points, 3, metric, BATCH.min(settings.centres), seed), &probe_points);
+    while centres.len() / 3 < settings.centres {
+        let fit = fit_least_squares(points, 3, target, 3, weight, metric, &centres, settings.ridge)
+            .map_err(|e| Error::numerical("diffuse-base greedy centres", e.to_string()))?;
+        let predicted = eval_all(&fit, points);
+        let mut worst: Vec<(f64, usize)> = (0..n)
+            .map(|i| {
+                let e2: f64 = (0..3).map(|k| (target[3 * i + k] - predicted[i][k]).powi(2)).sum();
+                ((weight[i] * e2).sqrt(), i)
+            })
+            .collect();
+        worst.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let far_enough = |c: &[f64], p: &[f64]| {
+            c.chunks_exact(3).all(|q| {
+                (0..3).map(|k| ((q[k] - p[k]) * metric[k]).powi(2)).sum::<f64>()
+                    >= MIN_SEPARATION * MIN_SEPARATION
+            })
+        };
+        let before = centres.len();
+        let mut added = Vec::new();
+        for &(_, i) in &worst {
+            if added.len() / 3 >= BATCH || (centres.len() + added.len()) / 3 >= settings.centres {
+                break;
+            }
+            let p = &points[3 * i..3 * i + 3];
+            if far_enough(&centres, p) && far_enough(&added, p) {
+                added.extend_from_slice(p);
+            }
+        }
+        centres.extend(added);
+        if centres.len() == before {
+            break; // every candidate is within the separation of a centre
+        }
+    }
+    Ok(centres)
+}
+
+/// `r` at every row of `points`, RGB.
+fn eval_all(r: &Interpolant, points: &[f64]) -> Vec<[f64; 3]> {
+    let q: Vec<f32> = points.iter().map(|&v| v as f32).collect();
+    let mut out = vec![0.0f32; q.len()];
+    r.evaluator().eval(&q, &mut out);
+    out.chunks_exact(3).map(|c| [c[0] as f64, c[1] as f64, c[2] as f64]).collect()
+}
+
+/// The per-texel (or global) albedo and ambient being fitted.
+struct Base {
+    grid: Grid,
+    mode: AlbedoMode,
+    albedo: Vec<[f64; 3]>,
+    ambient: Vec<[f64; 3]>,
+    /// Texels that have samples.
+    seen: Vec<bool>,
+}
+
+impl Base {
+    /// The trimmed per-texel Lambertian start (module docs); global: one least-squares albedo.
+    fn initial(data: &Data, grid: Grid, mode: AlbedoMode) -> Base {
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); grid.len()];
+        for (i, &t) in data.texel.iter().enumerate() {
+            members[t].push(i);
+        }
+        let seen: Vec<bool> = members.iter().map(|m| !m.is_empty()).collect();
+        let lambert = |idx: &[usize]| -> [f64; 3] {
+            let scc: f64 = idx.iter().map(|&i| data.cos[i] * data.cos[i]).sum();
+            std::array::from_fn(|k| {
+                idx.iter().map(|&i| data.radiance[i][k] * data.cos[i]).sum::<f64>() / scc.max(1e-300)
+            })
+        };
+        let albedo = match mode {
+            AlbedoMode::Global => vec![lambert(&(0..data.cos.len()).collect::<Vec<_>>()); grid.len()],
+            AlbedoMode::PerPixel => members
+                .iter()
+                .map(|m| {
+                    if m.is_empty() {
+                        return [0.0; 3];
+                    }
+                    let mut sorted = m.clone();
+                    let luminance = |i: usize| (0..3).map(|k| data.radiance[i][k]).sum::<f64>() / data.cos[i];
+                    sorted.sort_by(|&a, &b| luminance(a).total_cmp(&luminance(b)).then(a.cmp(&b)));
+                    if sorted.len() >= 4 {
+                        lambert(&sorted[1..sorted.len() - 1])
+                    } else {
+                        lambert(&sorted)
+                    }
+                })
+                .collect(),
+        };
+        Base { grid, mode, albedo, ambient: vec![[0.0; 3]; grid.len()], seen }
+    }
+
+    fn at(&self, t: usize) -> ([f64; 3], [f64; 3]) {
+        (self.albedo[t], self.ambient[t])
+    }
+
+    /// Refit `a` (and `e`) to the radiance residual `R − cos θi · r(q)` (module docs).
+    fn refit(&mut self, data: &Data, r: &[[f64; 3]], settings: &Recipe) {
+        // Per texel and channel: S_cc, S_c, S_1, S_ct, S_t.
+        let mut sums = vec![[[0.0f64; 5]; 3]; self.grid.len()];
+        for (i, &t) in data.texel.iter().enumerate() {
+            let c = data.cos[i];
+            for k in 0..3 {
+                let target = data.radiance[i][k] - c * r[i][k];
+                let s = &mut sums[t][k];
+                s[0] += c * c;
+                s[1] += c;
+                s[2] += 1.0;
+                s[3] += c * target;
+                s[4] += target;
+            }
+        }
+        if self.mode == AlbedoMode::Global {
+            let a: [f64; 3] = std::array::from_fn(|k| {
+                let (scc, sct) = sums.iter().fold((0.0, 0.0), |acc, s| (acc.0 + s[k][0], acc.1 + s[k][3]));
+                sct / scc.max(1e-300)
+            });
+            self.albedo.iter_mut().for_each(|t| *t = a);
+            return;
+        }
+        for (t, s) in sums.iter().enumerate().filter(|(t, _)| self.seen[*t]) {
+            for (k, &[scc, sc, s1, sct, st]) in s.iter().enumerate() {
+                let (a, e) = if settings.ambient {
+                    solve_albedo_ambient(scc, sc, s1, sct, st, settings.ambient_ridge)
+                } else {
+                    (sct / scc.max(1e-300), 0.0)
+                };
+                self.albedo[t][k] = a;
+                self.ambient[t][k] = e;
+            }
+        }
+    }
+
+    /// The albedo map; texels without samples take the median of the others per channel.
+    fn albedo_map(&self) -> AlbedoMap {
+        self.map(&self.albedo, true)
+    }
+
+    fn ambient_map(&self) -> AlbedoMap {
+        self.map(&self.ambient, false)
+    }
+
+    fn map(&self, values: &[[f64; 3]], fill_median: bool) -> AlbedoMap {
+        let mut texels: Vec<[f32; 3]> = values.iter().map(|v| v.map(|c| c as f32)).collect();
+        let fill: [f32; 3] = std::array::from_fn(|k| {
+            let mut seen: Vec<f32> =
+                (0..texels.len()).filter(|&t| self.seen[t]).map(|t| texels[t][k]).collect();
+            if fill_median {
+                crate::stats::median(&mut seen)
+            } else {
+                0.0
+            }
+        });
+        for (t, v) in texels.iter_mut().enumerate() {
+            if !self.seen[t] {
+                *v = fill;
+            }
+        }
+        AlbedoMap { grid: self.grid, texels }
+    }
+}
+
+/// Minimize `Σ (t − c·a − e)² + λ·S_cc·e²` with `e ≥ 0`.
+fn solve_albedo_ambient(scc: f64, sc: f64, s1: f64, sct: f64, st: f64, lambda: f64) -> (f64, f64) {
+    let (a11, a12, a22) = (scc, sc, s1 + lambda * scc);
+    let det = a11 * a22 - a12 * a12;
+    if det > 1e-12 * a11 * a22 {
+        let a = (a22 * sct - a12 * st) / det;
+        let e = (a11 * st - a12 * sct) / det;
+        if e >= 0.0 {
+            return (a, e);
+        }
+    }
+    (sct / scc.max(1e-300), 0.0)
+}
+
+impl Reflectance for DiffuseBaseModel {
+    fn name(&self) -> String {
+        let mode = match self.settings.albedo {
+            AlbedoMode::PerPixel => "per-pixel",
+            AlbedoMode::Global => "global",
+        };
+        format!(
+            "diffuse-base({mode} albedo + {} centres{})",
+            self.centres(),
+            if self.ambient.is_some() { ", ambient" } else { "" }
+        )
+    }
+
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        self.residual.eval_points(queries, out.as_flattened_mut());
+        for (q, o) in queries.iter().zip(out.iter_mut()) {
+            let a = self.diffuse.lookup(q.xy);
+            let above = q.n.dot(q.l) > 0.0 && q.n.dot(q.v) > 0.0;
+            for (o, a) in o.iter_mut().zip(&a) {
+                *o = if above { clamp_brdf(*o + a) } else { 0.0 };
+            }
+        }
+    }
+
+    fn has_ambient(&self) -> bool {
+        self.ambient.is_some()
+    }
+
+    fn ambient_at(&self, xy: [f64; 2]) -> [f32; 3] {
+        self.ambient.as_ref().map_or([0.0; 3], |m| m.lookup(xy))
+    }
+
+    fn casts_shadows(&self) -> bool {
+        self.cast_shadows
+    }
+}
+
+/// The `meta` of a diffuse-base model file.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+struct DiffuseBaseMeta {
+    value: String,
+    settings: Option<Recipe>,
+    seed: u64,
+    cast_shadows: bool,
+    metric: Vec<f64>,
+    centres: usize,
+}
+
+impl SavedModel for DiffuseBaseModel {
+    fn kind(&self) -> ModelKind {
+        ModelKind::DiffuseBase
+    }
+
+    /// Tensors `diffuse [H, W, 3]` (`a`, 1/sr), `ambient [H, W, 3]` (when fitted; radiance per
+    /// unit light) and `residual.*` (homogeneous, 3 channels).
+    fn to_file(&self) -> ModelFile {
+        let meta = DiffuseBaseMeta {
+            value: "BRDF_k = max(diffuse_k(x) + residual_k(u, v, w), 0); radiance_k = E_k * (cos_i * BRDF_k + ambient_k(x)), \
+                    cast shadows from the capture's height field when cast_shadows"
+                .into(),
+            settings: Some(self.settings.clone()),
+            seed: self.seed,
+            cast_shadows: self.cast_shadows,
+            metric: self.residual.interpolant.metric().to_vec(),
+            centres: self.centres(),
+        };
+        let mut f = ModelFile::with_meta(ModelKind::DiffuseBase.name(), &meta);
+        self.diffuse.to_file(
+            &mut f,
+            "diffuse",
+            "diffuse albedo a_k(x) in BRDF units (rho/pi), row 0 at y = 1, nearest texel",
+        );
+        if let Some(ambient) = &self.ambient {
+            ambient.to_file(
+                &mut f,
+                "ambient",
+                "light-independent radiance per unit light e_k(x), row 0 at y = 1",
+            );
+        }
+        self.residual.to_file(&mut f, "residual.");
+        f
+    }
+}
+
+/// The kind `diffuse-base`.
+pub struct DiffuseBaseKind;
+
+impl Kind for DiffuseBaseKind {
+    const KIND: ModelKind = ModelKind::DiffuseBase;
+    type Settings = DiffuseBaseParams;
+
+    fn dense_centres(_: &DiffuseBaseParams) -> usize {
+        0 // normal equations of a few hundred coefficients only
+    }
+
+    fn fit(
+        samples: &SampleSet,
+        params: &DiffuseBaseParams,
+        ctx: &mut FitContext<'_>,
+    ) -> Result<Box<dyn SavedModel>> {
+        let settings = &params.recipe();
+        let progress = &mut *ctx.progress;
+        let m = DiffuseBaseModel::fit(samples, settings, ctx.seed, &mut |round| {
+            progress(&FitProgress::Stage(format!("diffuse-base round {} of {}", round + 1, settings.rounds)))
+        })?;
+        ctx.report.centres = m.centres();
+        if m.cast_shadows {
+            ctx.report.notes.push(format!(
+                "{} samples in cast shadow left out; renders cast shadows",
+                samples.report.cast_shadowed
+            ));
+        }
+        Ok(Box::new(m))
+    }
+
+    fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
+        let meta: DiffuseBaseMeta = file.meta_as()?;
+        let diffuse = AlbedoMap::from_file(file, "diffuse")?;
+        let ambient = if file.has("ambient") { Some(AlbedoMap::from_file(file, "ambient")?) } else { None };
+        if ambient.as_ref().is_some_and(|a| a.grid != diffuse.grid) {
+            return Err(Error::format(&file.path, "tensors `diffuse` and `ambient` differ in size"));
+        }
+        let residual = RbfPart::from_file(file, "residual.", Domain::Homogeneous, 3)?;
+        Ok(Box::new(DiffuseBaseModel {
+            diffuse,
+            ambient,
+            residual,
+            cast_shadows: meta.cast_shadows,
+            settings: meta.settings.unwrap_or_default(),
+            seed: meta.seed,
+        }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn albedo_and_ambient_solve_their_closed_form() {
+        // t = c·0.4 + 0.05 exactly, cos spread: the 2×2 system recovers both (tiny ridge).
+        let cs = [0.2, 0.5, 0.7, 0.9];
+        let (mut scc, mut sc, mut sct, mut st) = (0.0, 0.0, 0.0, 0.0);
+        for &c in &cs {
+            let t = 0.4 * c + 0.05;
+            scc += c * c;
+            sc += c;
+            sct += c * t;
+            st += t;
+        }
+        let (a, e) = solve_albedo_ambient(scc, sc, cs.len() as f64, sct, st, 1e-12);
+        assert!((a - 0.4).abs() < 1e-6 && (e - 0.05).abs() < 1e-6, "{a} {e}");
+        // A negative offset is clamped: e = 0 and a the plain least-squares albedo.
+        let (a, e) =
+            solve_albedo_ambient(scc, sc, cs.len() as f64, sct - 0.2 * sc, st - 0.2 * cs.len() as f64, 1e-12);
+        assert_eq!(e, 0.0);
+        assert!((a - (sct - 0.2 * sc) / scc).abs() < 1e-12);
+    }
+
+    #[test]
+    fn random_subsets_are_sorted_distinct_and_seeded() {
+        let a = random_subset(1000, 100, 3);
+        assert_eq!(a.len(), 100);
+        assert!(a.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(a, random_subset(1000, 100, 3));
+        assert_ne!(a, random_subset(1000, 100, 4));
+        assert_eq!(random_subset(5, 10, 0), vec![0, 1, 2, 3, 4]);
+    }
+}
