@@ -132,32 +132,6 @@ fn check_plain_name(name: &str) -> Result<()> {
     }
 }
 
-/// One exposure for every preview of a capture, so previews can be compared by eye: the 99th
-/// percentile of the brightest channel over the mask pixels of all images maps to 1.
-fn preview_exposure(capture: &Capture) -> f32 {
-    let mut peaks: Vec<f32> = capture
-        .images
-        .iter()
-        .flat_map(|im| {
-            im.pixels
-                .iter()
-                .zip(&capture.geometry.mask)
-                .filter(|(_, &m)| m)
-                .map(|(p, _)| p[0].max(p[1]).max(p[2]))
-        })
-        .collect();
-    if peaks.is_empty() {
-        return 1.0;
-    }
-    let k = ((peaks.len() - 1) as f64 * 0.99).round() as usize;
-    let (_, &mut p99, _) = peaks.select_nth_unstable_by(k, f32::total_cmp);
-    if p99 > 0.0 && p99.is_finite() {
-        1.0 / p99
-    } else {
-        1.0
-    }
-}
-
 /// Write `capture` as a capture directory `dir` (created if missing): `capture.json`,
 /// `normal.exr`, `mask.png`, `position.exr`, `surface.exr`, one f32 EXR per image (see
 /// [`exr_file_name`]) and 8-bit sRGB previews in `preview/` (one exposure for all images).
@@ -195,7 +169,7 @@ pub fn write(capture: &Capture, dir: &Path, provenance: serde_json::Value) -> Re
         .collect();
     image_io::write_png_rgb8(&preview_dir.join("normal.png"), w, h, &normal_preview)?;
 
-    let exposure = preview_exposure(capture);
+    let exposure = capture.preview_exposure();
     let mut images = Vec::with_capacity(capture.images.len());
     for (im, file) in capture.images.iter().zip(&files) {
         image_io::write_exr(&dir.join(file), w, h, &im.pixels)?;

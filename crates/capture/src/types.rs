@@ -205,6 +205,32 @@ impl Capture {
     pub fn find_image(&self, name: &str) -> Option<usize> {
         self.images.iter().position(|im| im.name == name)
     }
+    /// One exposure for every preview of a capture, so previews can be compared by eye: the 99th
+    /// percentile of the brightest channel over the mask pixels of all images maps to 1.
+    pub fn preview_exposure(&self) -> f32 {
+        let mut peaks: Vec<f32> = self
+            .images
+            .iter()
+            .flat_map(|im| {
+                im.pixels
+                    .iter()
+                    .zip(&self.geometry.mask)
+                    .filter(|(_, &m)| m)
+                    .map(|(p, _)| p[0].max(p[1]).max(p[2]))
+            })
+            .collect();
+        if peaks.is_empty() {
+            return 1.0;
+        }
+        let k = ((peaks.len() - 1) as f64 * 0.99).round() as usize;
+        let (_, &mut p99, _) = peaks.select_nth_unstable_by(k, f32::total_cmp);
+        if p99 > 0.0 && p99.is_finite() {
+            1.0 / p99
+        } else {
+            1.0
+        }
+    }
+
     /// Indices of the images with the given role.
     pub fn with_role(&self, role: ImageRole) -> Vec<usize> {
         (0..self.images.len()).filter(|&i| self.images[i].role == role).collect()

@@ -52,7 +52,7 @@ fn e3_rbf_beats_ward_and_lafortune_on_metallic_blue_from_12_inputs() {
     std::fs::write(&file, "# Results\n\n## Other\nkept\n").unwrap();
     results::write_results(&dir, &file, "refshare experiment E3 --quick", true).unwrap();
     let text = std::fs::read_to_string(&file).unwrap();
-    assert!(text.contains("## Other\nkept") && text.contains("## Paper experiments"));
+    assert!(text.contains("## Other\nkept") && text.contains("<!-- BEGIN GENERATED paper"), "{text}");
     assert!(text.contains(&format!("{:.2} %", 100.0 * rbf)), "{text}");
     assert!(dir.join("figures").join("paper-E3.png").exists());
     std::fs::remove_dir_all(&dir).unwrap();

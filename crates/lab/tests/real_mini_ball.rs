@@ -1,13 +1,13 @@
 //! End to end on real photographs without ../shared: the vendored 80×80 DiLiGenT mini ball
 //! (tests/data/diligent-ball-mini, 8 images). Fit from 5 spread lights with the robust photo
-//! handling of `refshare::robust`, evaluate on the other 3.
+//! handling of `refshare::robust`, evaluate on the other 3; and `auto` against Lambertian.
 
 use refshare::capture::{load_capture, spread_lights, Capture};
 use refshare::eval;
 use refshare::registry::{self, FitReport, FitSettings, ModelKind};
 use refshare::robust;
 use refshare::samples::SampleOptions;
-use refshare_lab::validation::PhotoSettings;
+use refshare_lab::experiments::where_accepted;
 use std::path::PathBuf;
 
 fn mini_ball() -> Capture {
@@ -15,17 +15,17 @@ fn mini_ball() -> Capture {
     load_capture(&dir).expect("the vendored mini ball loads")
 }
 
-/// Fit `kind` to `inputs` with the photo settings and return the test-set relative RMS error.
+/// Fit `kind` to `inputs` with these sample options (and, for RBF kinds, 400 centres and
+/// smoothing 0.01) and return the test-set relative RMS error.
 fn test_error(
     cap: &Capture,
     inputs: &[usize],
     tests: &[usize],
     kind: ModelKind,
-    photo: &PhotoSettings,
+    samples: &SampleOptions,
 ) -> f64 {
-    let set = photo.samples(cap, inputs).unwrap();
-    let settings =
-        photo.apply(&refshare_lab::experiments::where_accepted(FitSettings::new(kind), "centres", 400));
+    let set = refshare::samples::extract(cap, inputs, samples).unwrap();
+    let settings = where_accepted(where_accepted(FitSettings::new(kind), "centres", 400), "smoothing", 0.01);
     let mut report = FitReport::default();
     let model = registry::fit_samples(&set, &settings, &mut report, &mut |_| {}).unwrap();
     let rep = eval::evaluate(model.as_ref(), cap, tests).unwrap();
@@ -45,10 +45,7 @@ fn spatial_sharing_from_five_lights_beats_per_point_lambertian_on_the_mini_ball(
     let levels = robust::measure_levels(&cap, &all);
     assert!(levels.shadow_pixels > 0);
     assert!(levels.shadow_p99 > 0.0 && levels.shadow_p99 < 0.05, "{levels:?}");
-    let photo = PhotoSettings {
-        samples: SampleOptions { outlier_k: Some(3.0), ..robust::photo_sample_options(&levels) },
-        smoothing: 0.01,
-    };
+    let photo = SampleOptions { outlier_k: Some(3.0), ..robust::photo_sample_options(&levels) };
     let sharing = test_error(&cap, &inputs, &tests, ModelKind::Spatial, &photo);
     let lambertian = test_error(&cap, &inputs, &tests, ModelKind::Lambertian, &photo);
     eprintln!("mini ball, 5 inputs / 3 tests: spatial {sharing:.4}, per-point Lambertian {lambertian:.4}");

@@ -7,7 +7,8 @@
 //! fitted to every fold's complement and predicts the fold's images, with the cast shadows its
 //! kind asks for. A candidate's score is the relative RMS error pooled over every held-back
 //! image (pixels saturated in the held-back image left out); the lowest wins, ties to the first.
-//! A candidate that fails on some fold scores `∞` and the note says why.
+//! A candidate that fails on some fold scores `∞` and the note says why. A candidate that
+//! refines another ([`Candidate::refines`]) is validated only when that one leads so far.
 //!
 //! With fewer than 2 inputs there is nothing to hold back: the first candidate is fitted.
 
@@ -30,25 +31,28 @@ pub struct Candidate {
     pub label: String,
     /// What it fits (sample options are `auto`'s own).
     pub settings: FitSettings,
+    /// Validate it only when the candidate with this index leads the ones before it (a refinement
+    /// of that candidate, not worth its cost otherwise).
+    pub refines: Option<usize>,
 }
 
 /// `auto`'s candidates: diffuse-base with a per-pixel albedo (textured, multi-material objects),
-/// diffuse-base with one albedo (a single glossy material) and per-pixel Lambertian.
+/// diffuse-base with one albedo (a single glossy material), per-pixel Lambertian, and — when the
+/// one-albedo candidate leads — the hybrid (a Lafortune lobe under the one-albedo rest), whose
+/// lobe extrapolates highlights clipped in every input.
 pub fn default_candidates(seed: u64) -> Vec<Candidate> {
-    let global = serde_json::to_value(DiffuseBaseParams::global()).ok();
     let mut one_material = FitSettings::new(ModelKind::DiffuseBase).seeded(seed);
-    if let Some(serde_json::Value::Object(map)) = global {
+    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(DiffuseBaseParams::global()) {
         one_material.params = map.into_iter().filter(|(_, v)| !v.is_null()).collect();
     }
+    let candidate = |label: &str, settings| Candidate { label: label.into(), settings, refines: None };
     vec![
+        candidate("diffuse-base, per-pixel albedo", FitSettings::new(ModelKind::DiffuseBase).seeded(seed)),
+        candidate("diffuse-base, one albedo", one_material),
+        candidate("lambertian (per pixel)", FitSettings::new(ModelKind::Lambertian).seeded(seed)),
         Candidate {
-            label: "diffuse-base, per-pixel albedo".into(),
-            settings: FitSettings::new(ModelKind::DiffuseBase).seeded(seed),
-        },
-        Candidate { label: "diffuse-base, one albedo".into(), settings: one_material },
-        Candidate {
-            label: "lambertian (per pixel)".into(),
-            settings: FitSettings::new(ModelKind::Lambertian).seeded(seed),
+            refines: Some(1),
+            ..candidate("hybrid: lafortune + one albedo", FitSettings::new(ModelKind::Hybrid).seeded(seed))
         },
     ]
 }
@@ -87,7 +91,14 @@ impl AutoReport {
         let mut out = vec![format!("auto: {}-fold cross-validation over the input images", self.folds)];
         for (i, r) in self.rows.iter().enumerate() {
             let mark = if i == self.chosen { "  <- chosen" } else { "" };
-            out.push(format!("  {:<34} held-out rel. RMS {:.4}{mark}", r.label, r.held_out_rms));
+            if r.held_out_rms.is_nan() {
+                out.push(format!(
+                    "  {:<34} not validated (refines a candidate that did not lead){mark}",
+                    r.label
+                ));
+            } else {
+                out.push(format!("  {:<34} held-out rel. RMS {:.4}{mark}", r.label, r.held_out_rms));
+            }
         }
         out
     }
@@ -115,6 +126,13 @@ pub fn fit(
     let mut rows = Vec::with_capacity(candidates.len());
     let mut notes = Vec::new();
     for c in candidates {
+        let leads = |i: usize, rows: &[Scored]| {
+            rows.get(i).is_some_and(|r| rows.iter().all(|o| r.held_out_rms <= o.held_out_rms))
+        };
+        if c.refines.is_some_and(|i| !leads(i, &rows)) || (folds < 2 && !rows.is_empty()) {
+            rows.push(Scored { label: c.label.clone(), held_out_rms: f64::NAN });
+            continue;
+        }
         progress(&FitProgress::Stage(format!("validating {}", c.label)));
         let score = if folds < 2 {
             Ok(f64::NAN)
@@ -128,8 +146,8 @@ pub fn fit(
         rows.push(Scored { label: c.label.clone(), held_out_rms });
     }
     let chosen = (0..rows.len())
-        .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms).then(a.cmp(&b)))
         .filter(|&i| rows[i].held_out_rms.is_finite())
+        .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms).then(a.cmp(&b)))
         .unwrap_or(0);
     progress(&FitProgress::Stage(format!("fitting {} to every input", rows[chosen].label)));
     let settings = FitSettings { samples: sample_options(), ..candidates[chosen].settings.clone() };

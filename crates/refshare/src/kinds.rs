@@ -23,6 +23,8 @@ macro_rules! with_every_kind {
             /// Photographs of real objects: a per-point diffuse albedo, a shared RBF over `(u, v, w)`
             /// for the rest, a light-independent term, cast shadows.
             DiffuseBase "diffuse-base" Sharing crate::sharing::diffuse_base::DiffuseBaseKind;
+            /// A parametric lobe fitted first, diffuse-base on what it leaves.
+            Hybrid "hybrid" Combinator crate::sharing::hybrid::HybridKind;
             /// One input image: Lambertian albedo + a 4-D specular RBF over `(x, y, u, v)`.
             SingleImage "single-image" Sharing crate::sharing::single_image::SingleImageKind;
             /// A label map with one model per region.

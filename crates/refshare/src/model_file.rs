@@ -336,6 +336,25 @@ impl ModelFile {
         }
     }
 
+    /// Store `sub`'s tensors under `prefix` (a part of a composite model: regions, hybrid); its
+    /// kind and meta go wherever the composite's own meta says.
+    pub fn nest(&mut self, prefix: &str, sub: ModelFile) {
+        for (name, t) in sub.tensors {
+            self.put(&format!("{prefix}{name}"), &t.shape, t.data, &t.meaning);
+        }
+    }
+
+    /// The part stored under `prefix` by [`ModelFile::nest`], as a file of `kind` with `meta`
+    /// (same path, for messages; no provenance).
+    pub fn part(&self, prefix: &str, kind: &str, meta: Value) -> ModelFile {
+        let mut sub = ModelFile::new(kind, meta);
+        sub.path = self.path.clone();
+        for (name, t) in self.tensors.iter().filter_map(|(n, t)| n.strip_prefix(prefix).map(|s| (s, t))) {
+            sub.tensors.insert(name.to_string(), t.clone());
+        }
+        sub
+    }
+
     /// A file of `kind` whose metadata is the serde struct `meta`.
     pub fn with_meta(kind: impl Into<String>, meta: &impl Serialize) -> ModelFile {
         ModelFile::new(kind, serde_json::to_value(meta).unwrap_or(Value::Null))

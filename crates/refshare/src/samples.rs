@@ -181,6 +181,18 @@ impl SampleSet {
         self.report.add(&o.report);
     }
 
+    /// The shading point of every sample (what a model is evaluated at to predict it).
+    pub fn shading_points(&self) -> Vec<refshare_core::ShadingPoint> {
+        (0..self.len())
+            .map(|i| refshare_core::ShadingPoint {
+                xy: self.xy[i].map(|c| c as f64),
+                n: self.normal[i],
+                l: self.light[i],
+                v: self.view[i],
+            })
+            .collect()
+    }
+
     /// The samples whose index satisfies `keep`, in order (the report is copied unchanged).
     pub fn select(&self, keep: impl Fn(usize) -> bool) -> SampleSet {
         let mut out = SampleSet {

@@ -4,7 +4,7 @@
 mod sharing_support;
 
 use refshare::capture::{Capture, ImageRole};
-use refshare::core::{Reflectance, ShadingPoint, Vec3};
+use refshare::core::{Reflectance, Vec3};
 use refshare::model_file::{ModelFile, Provenance};
 use refshare::registry::{self, FitSettings, ModelKind};
 use refshare::samples::{extract, SampleOptions};
@@ -114,25 +114,12 @@ fn extraction_saturation_dark_and_errors() {
     assert!(e.contains("in-memory-sphere") && e.contains("saturated"), "{e}");
 }
 
-fn sample_queries(n: usize) -> Vec<ShadingPoint> {
-    let lights = support::spiral_lights(n, 5.0, 0.21);
-    let normals = support::spiral_lights(n, 30.0, 0.77);
-    (0..n)
-        .map(|i| ShadingPoint {
-            xy: [(i as f64 * 0.618) % 1.0, (i as f64 * 0.377) % 1.0],
-            n: normals[i],
-            l: lights[(i * 7) % n],
-            v: Vec3::Z,
-        })
-        .collect()
-}
-
 #[test]
 fn model_files_round_trip_to_identical_evaluation() {
     let model = support::VaryingGloss { kd: 0.4, ks: 0.5, exponent: [10.0, 60.0] };
     let cap = support::capture(&model, 24, 4, 0);
     let dir = temp_dir("roundtrip");
-    let queries = sample_queries(257);
+    let queries = support::queries(257);
     for kind in [ModelKind::Homogeneous, ModelKind::Spatial, ModelKind::Albedo] {
         let settings = FitSettings::new(kind).seeded(3).with("centres", 60);
         let (fitted, report) = registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap();

@@ -3,8 +3,7 @@
 mod sharing_support;
 
 use refshare::capture::{Capture, ImageRole};
-use refshare::core::{Reflectance, ShadingPoint, Vec3};
-use refshare::model_file::Provenance;
+use refshare::core::{Reflectance, ShadingPoint};
 use refshare::registry::{self, FitSettings, ModelKind};
 use refshare::samples::{extract, SampleOptions};
 use refshare::sharing::dichromatic::separate_by_colour;
@@ -57,35 +56,6 @@ fn tests(c: &Capture) -> Vec<usize> {
     c.with_role(ImageRole::Test)
 }
 
-fn queries(n: usize) -> Vec<ShadingPoint> {
-    let ls = support::spiral_lights(n, 10.0, 0.3);
-    let ns = support::spiral_lights(n, 40.0, 0.6);
-    (0..n)
-        .map(|i| ShadingPoint {
-            xy: [(i as f64 * 0.31) % 1.0, (i as f64 * 0.71) % 1.0],
-            n: ns[i],
-            l: ls[(i * 5) % n],
-            v: Vec3::Z,
-        })
-        .collect()
-}
-
-fn assert_round_trip(model: &dyn registry::SavedModel, tag: &str) {
-    let dir = std::env::temp_dir().join(format!("refshare-sharing-models-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("m.rsm");
-    registry::save_model(model, &Provenance::default(), &path).unwrap();
-    let loaded = registry::load_model(&path).unwrap();
-    assert_eq!(loaded.kind(), model.kind());
-    let q = queries(199);
-    let (mut a, mut b) = (vec![[0.0f32; 3]; q.len()], vec![[0.0f32; 3]; q.len()]);
-    model.eval_batch(&q, &mut a);
-    loaded.eval_batch(&q, &mut b);
-    assert_eq!(a, b, "{tag}: the loaded model evaluates differently");
-    assert!(a.iter().flatten().all(|x| x.is_finite() && *x >= 0.0), "{tag}: NaN or negative");
-    std::fs::remove_dir_all(&dir).ok();
-}
-
 #[test]
 fn colour_separation_recovers_the_specular_part() {
     let truth = orange(true, true);
@@ -136,7 +106,7 @@ fn dichromatic_models_predict_new_lights() {
     let albedo_err = support::relative_rms(albedo.as_ref(), &cap, &tests(&cap));
     eprintln!("test error: dichromatic by colour {colour_err:.4}, from the pair {pair_err:.4}, albedo {albedo_err:.4}");
     assert!(colour_err < 0.05 && pair_err < 0.05, "{colour_err} {pair_err}");
-    assert_round_trip(by_colour.as_ref(), "dichromatic");
+    support::assert_round_trip(by_colour.as_ref(), "dichromatic");
 }
 
 #[test]
@@ -151,7 +121,7 @@ fn single_image_model_reproduces_its_image() {
     assert!(at_input < 0.02, "{at_input}");
     // The diffuse part is exact, so other lights are predicted far better than chance.
     assert!(at_tests < 0.25, "{at_tests}");
-    assert_round_trip(model.as_ref(), "single-image");
+    support::assert_round_trip(model.as_ref(), "single-image");
 }
 
 #[test]
@@ -187,5 +157,66 @@ fn regions_separate_two_materials() {
     let single_err = support::relative_rms(single.as_ref(), &cap, &tests(&cap));
     eprintln!("two materials: regions {regions_err:.4}, one homogeneous {single_err:.4}");
     assert!(regions_err < 0.5 * single_err, "{regions_err} vs {single_err}");
-    assert_round_trip(&regions, "regions");
+    support::assert_round_trip(&regions, "regions");
+}
+
+/// Saturation drops a sample in every channel, so every channel is fitted from the same samples
+/// and a white highlight stays white: a white Cook–Torrance lobe over a grey base under a warm
+/// light, photographed with a sensor that clips red first (red saturates at half the level of
+/// blue). The predicted highlight under a held-out light has the light's chromaticity.
+#[test]
+fn predicted_highlights_keep_the_light_colour_when_channels_clip_one_by_one() {
+    use refshare::core::models::CookTorrance;
+    use refshare::sharing::diffuse_base::DiffuseBaseParams;
+    let truth = CookTorrance { kd: [0.2; 3], ks: [0.6; 3], roughness: 0.15, f0: 0.04 };
+    let warm = [1.0f32, 0.8, 0.6];
+    let mut cap = support::capture(&truth, 40, 12, 4);
+    let peak_of =
+        |im: &refshare::capture::CaptureImage| im.pixels.iter().map(|p| p[0]).fold(0.0f32, f32::max);
+    for im in cap.images.iter_mut() {
+        for p in im.pixels.iter_mut() {
+            *p = [p[0] * warm[0], p[1] * warm[1], p[2] * warm[2]];
+        }
+        im.light.intensity = warm;
+    }
+    let level = 0.45 * cap.images.iter().map(peak_of).fold(0.0f32, f32::max);
+    for im in cap.images.iter_mut() {
+        im.saturation = Some([level, 2.0 * level, 4.0 * level]);
+        for p in im.pixels.iter_mut() {
+            for (c, s) in p.iter_mut().zip([level, 2.0 * level, 4.0 * level]) {
+                *c = c.min(s); // the sensor clips each channel at its own level
+            }
+        }
+    }
+    let set = extract(&cap, &inputs(&cap), &SampleOptions::default()).unwrap();
+    assert!(set.report.saturated > 0, "some input highlights clip");
+    // Every kept sample is unclipped in all three channels.
+    assert!(set.value.iter().zip(&set.weight).all(|(f, _)| f.iter().all(|c| c.is_finite())));
+    let settings = FitSettings::of::<refshare::sharing::diffuse_base::DiffuseBaseKind>(&DiffuseBaseParams {
+        ambient: Some(false),
+        ..DiffuseBaseParams::global()
+    });
+    let mut report = registry::FitReport::default();
+    let model = registry::fit_samples(&set, &settings, &mut report, &mut |_| {}).unwrap();
+    for &t in &tests(&cap) {
+        let light = cap.images[t].light;
+        let predicted = refshare::render::render(model.as_ref(), &cap.camera, &cap.geometry, &light, None);
+        let (i, _) = predicted.iter().enumerate().fold((0, 0.0f32), |b, (i, p)| {
+            if p[0] + p[1] + p[2] > b.1 {
+                (i, p[0] + p[1] + p[2])
+            } else {
+                b
+            }
+        });
+        // Radiance per unit light: divide by the light's colour; what is left must be grey.
+        let p = predicted[i];
+        let per_unit = [p[0] / warm[0], p[1] / warm[1], p[2] / warm[2]];
+        let mean = (per_unit[0] + per_unit[1] + per_unit[2]) / 3.0;
+        for c in per_unit {
+            assert!(
+                (c - mean).abs() <= 0.02 * mean,
+                "image {t}: highlight {p:?} is not the light's colour {warm:?}"
+            );
+        }
+    }
 }

@@ -30,9 +30,10 @@ pub struct Args {
     /// grid (`grid.png`: true / predicted / error for up to 4 images) into this folder.
     #[arg(long = "error-maps")]
     pub error_maps: Option<PathBuf>,
-    /// Exposure of the previews in the picture grid.
-    #[arg(long, default_value_t = 1.0)]
-    pub exposure: f32,
+    /// Exposure of the previews in the picture grid [default: the capture's preview exposure,
+    /// the 99th percentile of the brightest channel over the mask maps to 1].
+    #[arg(long)]
+    pub exposure: Option<f32>,
 }
 
 /// The images `--images` names. `test`: the marked test images; when the capture marks none,
@@ -111,7 +112,7 @@ pub fn write_error_maps(
         .zip(&valids)
         .map(|((&i, p), v)| colormap::error_magnitude(p, &capture.images[i].pixels, v))
         .collect();
-    let scale = colormap::max_error(errors.iter().map(|e| e.as_slice()));
+    let scale = colormap::error_scale(errors.iter().zip(&valids).map(|(e, v)| (e.as_slice(), v.as_slice())));
     let mut written = Vec::new();
     for ((&i, e), v) in images.iter().zip(&errors).zip(&valids) {
         let stem = Path::new(&capture.images[i].name).file_stem().map(|s| s.to_string_lossy().into_owned());
@@ -190,7 +191,13 @@ pub fn run(args: Args) -> Result<()> {
         print!("{}", report_text(&report));
     }
     if let Some(dir) = &args.error_maps {
-        let written = write_error_maps(dir, &capture, &images, &predicted, args.exposure)?;
+        let written = write_error_maps(
+            dir,
+            &capture,
+            &images,
+            &predicted,
+            args.exposure.unwrap_or_else(|| capture.preview_exposure()),
+        )?;
         eprintln!("wrote {} error map(s) and grid.png into {}", written.len() - 1, dir.display());
     }
     Ok(())

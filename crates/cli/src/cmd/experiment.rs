@@ -22,16 +22,23 @@ pub struct Args {
     /// Reduced sizes (48-px images, short sweeps) for CI: `all` in about a minute.
     #[arg(long)]
     pub quick: bool,
-    /// Seed of every random choice.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// Seed of every random choice [default: 0; ER: 1, the seed of the published ER table].
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Rewrite the `## Paper experiments` section of this markdown file (e.g. docs/RESULTS.md)
     /// from the CSVs in --out; plots are copied to `figures/` beside it.
     #[arg(long = "write-results")]
     pub write_results: Option<PathBuf>,
-    /// ER only: the DiLiGenT ball directory.
-    #[arg(long, default_value = "../shared/data/diligent-ball")]
-    pub data: PathBuf,
+    /// ER only: a DiLiGenT object's folder (repeatable) [default: ../shared/data/diligent-ball,
+    /// -cat and -reading].
+    #[arg(long)]
+    pub data: Vec<PathBuf>,
+    /// ER only: numbers of input images, comma-separated [default: 3,5,10].
+    #[arg(long = "k", value_delimiter = ',')]
+    pub ks: Option<Vec<usize>>,
+    /// ER only: skip the dense anchors (6 fits per object and anchor).
+    #[arg(long = "no-anchors")]
+    pub no_anchors: bool,
     /// Run nothing: only rewrite --write-results from the CSVs already in --out (E2-E7).
     #[arg(long = "report-only", requires = "write_results")]
     pub report_only: bool,
@@ -45,7 +52,7 @@ pub fn run(args: Args) -> Result<()> {
     let ids = args.id.experiments();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("--out: cannot create {}", args.out.display()))?;
-    let opts = ExperimentOptions { quick: args.quick, seed: args.seed };
+    let opts = ExperimentOptions { quick: args.quick, seed: args.seed.unwrap_or(0) };
     let start = Instant::now();
     for id in ids.into_iter().filter(|_| !args.report_only) {
         let bar = util::Progress::new(1, id.name());
@@ -75,7 +82,7 @@ pub fn run(args: Args) -> Result<()> {
             clap::ValueEnum::to_possible_value(&args.id).map_or(String::new(), |v| v.get_name().to_string()),
             args.out.display(),
             if args.quick { " --quick" } else { "" },
-            args.seed,
+            opts.seed,
             file.display()
         );
         results::write_results(&args.out, file, &command, opts.quick)?;
@@ -88,39 +95,53 @@ pub fn run(args: Args) -> Result<()> {
 /// real-photograph benchmark (refshare_lab::real_bench) on the DiLiGenT ball.
 fn run_er(args: &Args) -> Result<()> {
     use refshare_lab::real_bench::{self, ErOptions};
-    if !args.data.is_dir() {
+    let data: Vec<PathBuf> = if args.data.is_empty() {
+        ["ball", "cat", "reading"]
+            .iter()
+            .map(|o| PathBuf::from(format!("../shared/data/diligent-{o}")))
+            .collect()
+    } else {
+        args.data.clone()
+    };
+    if let Some(missing) = data.iter().find(|d| !d.is_dir()) {
         bail!(
-            "--data: {} is not a folder: ER needs a DiLiGenT object's photographs (pass --data DIR)",
-            args.data.display()
+            "--data: {} is not a folder: ER needs DiLiGenT objects' photographs (pass --data DIR, repeatable)",
+            missing.display()
         );
     }
-    let opts = ErOptions { seed: args.seed, ..ErOptions::new(args.data.clone()) };
+    let seed = args.seed.unwrap_or(1);
+    let defaults = ErOptions::new(data.clone());
+    let opts = ErOptions {
+        seed,
+        ks: args.ks.clone().unwrap_or(defaults.ks.clone()),
+        anchors: !args.no_anchors,
+        ..defaults
+    };
     let bar = util::Progress::new(0, "ER");
     let out = real_bench::run(&opts, &args.out, &mut |line| bar.stage(line))?;
     bar.finish();
     for row in &out.rows {
         println!(
-            "ER k={:<2} {:<28} rel. RMS {:.4}  PSNR {:.2} dB  (with saturated: {:.4}, {:.2} dB)  fit {:.2} s",
-            row.k,
-            row.method,
-            row.eval.relative_rms,
-            row.eval.psnr,
-            row.eval.relative_rms_with_saturated,
-            row.eval.psnr_with_saturated,
-            row.fit_seconds
+            "ER {:<8} k={:<2} {:<32} rel. RMS {:.4}  PSNR {:.2} dB  (with saturated, censored: {:.4})  fit {:.2} s",
+            row.object, row.k, row.method, row.eval.relative_rms, row.eval.psnr, row.eval.relative_rms_with_saturated, row.fit_seconds
         );
+    }
+    for a in &out.anchors {
+        println!("ER {:<8} dense anchor {:<20} rel. RMS {:.4}", a.object, a.method, a.eval.relative_rms);
     }
     println!("ER done in {:.1} s -> {}", out.seconds, args.out.join("ER").display());
     if let Some(file) = &args.write_results {
+        let data_flags: Vec<String> = data.iter().map(|d| format!("--data {}", d.display())).collect();
+        let ks: Vec<String> = opts.ks.iter().map(|k| k.to_string()).collect();
         let command = format!(
-            "refshare experiment ER --data {} --out {} --seed {} --write-results {}",
-            args.data.display(),
+            "refshare experiment ER {} --k {} --seed {seed} --out {} --write-results {}",
+            data_flags.join(" "),
+            ks.join(","),
             args.out.display(),
-            args.seed,
             file.display()
         );
         real_bench::write_results(&out, &args.out, file, &command)?;
-        println!("wrote the `{}` section of {}", real_bench::SECTION, file.display());
+        println!("wrote the ER block of {}", file.display());
     }
     Ok(())
 }

@@ -54,11 +54,43 @@ pub fn error_magnitude(predicted: &[[f32; 3]], truth: &[[f32; 3]], valid: &[bool
         .collect()
 }
 
-/// An error map: viridis of `error / scale` inside `valid`, black outside. Choose one `scale`
-/// for a whole set of maps (e.g. [`max_error`] over all of them) so that they compare.
+/// An error map: viridis of `log(1 + e/floor) / log(1 + scale/floor)` inside `valid` (errors
+/// above `scale` saturate), black outside, with `floor = scale / 100`: a log scale, so that the
+/// small errors of most of a photograph stay visible beside a few large ones at highlights and
+/// shadows. Choose one `scale` for a whole set of maps ([`error_scale`]) so that they compare.
 pub fn error_map(error: &[f32], valid: &[bool], scale: f32) -> Vec<Rgb8> {
-    let inv = if scale > 0.0 && scale.is_finite() { 1.0 / scale } else { 0.0 };
-    error.iter().zip(valid).map(|(&e, &ok)| if ok { viridis(e * inv) } else { BLACK }).collect()
+    error
+        .iter()
+        .zip(valid)
+        .map(|(&e, &ok)| if ok { viridis(log_position(e, scale)) } else { BLACK })
+        .collect()
+}
+
+/// Where `e` falls on the log scale of [`error_map`] (0 at 0, 1 at `scale` and above).
+pub fn log_position(e: f32, scale: f32) -> f32 {
+    if !(scale > 0.0 && scale.is_finite()) {
+        return 0.0;
+    }
+    let floor = scale / LOG_DECADES_RANGE;
+    ((1.0 + e.max(0.0) / floor).ln() / (1.0 + scale / floor).ln()).min(1.0)
+}
+
+/// The ratio between the top of the error scale and its knee (two decades shown).
+const LOG_DECADES_RANGE: f32 = 100.0;
+
+/// The top of a set of error maps' scale: the 99th percentile of their errors over the counted
+/// pixels (a few wild pixels do not darken the rest), or their largest error when it is smaller.
+pub fn error_scale<'a>(maps: impl IntoIterator<Item = (&'a [f32], &'a [bool])>) -> f32 {
+    let mut v: Vec<f32> = maps
+        .into_iter()
+        .flat_map(|(e, valid)| e.iter().zip(valid).filter(|(_, &ok)| ok).map(|(&x, _)| x))
+        .filter(|x| x.is_finite())
+        .collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    let k = ((v.len() - 1) as f64 * 0.99).round() as usize;
+    *v.select_nth_unstable_by(k, f32::total_cmp).1
 }
 
 /// The largest finite value of several error magnitude images (0 when there is none).
@@ -66,8 +98,8 @@ pub fn max_error<'a>(maps: impl IntoIterator<Item = &'a [f32]>) -> f32 {
     maps.into_iter().flatten().copied().filter(|v| v.is_finite()).fold(0.0, f32::max)
 }
 
-/// Draw a vertical colour bar (`width × height`, bottom = 0, top = `scale`) at `(x, y)` with its
-/// end values written to the right of it.
+/// Draw a vertical colour bar of [`error_map`]'s log scale (`width × height`, bottom = 0, top =
+/// `scale` and above) at `(x, y)` with its end values and the knee (`scale/100`) written beside it.
 pub fn colour_bar(canvas: &mut Canvas, x: i64, y: i64, width: usize, height: usize, scale: f32, text: Rgb8) {
     for r in 0..height {
         let t = 1.0 - r as f32 / (height.max(2) - 1) as f32;
@@ -75,7 +107,10 @@ pub fn colour_bar(canvas: &mut Canvas, x: i64, y: i64, width: usize, height: usi
     }
     canvas.stroke_rect(x - 1, y - 1, width + 2, height + 2, text);
     let lx = x + width as i64 + 4;
-    canvas.text(lx, y, &super::format_number(scale as f64), 1, text);
+    canvas.text(lx, y, &format!(">={}", super::format_number(scale as f64)), 1, text);
+    let knee = scale / LOG_DECADES_RANGE;
+    let at = 1.0 - log_position(knee, scale);
+    canvas.text(lx, y + (at * (height as f32 - 1.0)) as i64 - 3, &super::format_number(knee as f64), 1, text);
     canvas.text(lx, y + height as i64 - Canvas::text_height(1) as i64, "0", 1, text);
 }
 
@@ -125,9 +160,14 @@ mod tests {
         let e = error_magnitude(&pred, &truth, &valid);
         assert_eq!(e, vec![0.0, 0.5, 0.0]);
         assert_eq!(max_error([e.as_slice()]), 0.5);
+        assert_eq!(error_scale([(e.as_slice(), &valid[..])]), 0.5);
         let m = error_map(&e, &valid, 0.5);
         assert_eq!(m[0], viridis(0.0));
         assert_eq!(m[1], viridis(1.0));
         assert_eq!(m[2], BLACK);
+        // The log scale: the knee (1 % of the top) sits about half way up, above it saturates.
+        assert!((log_position(0.005, 0.5) - 0.15).abs() < 0.01, "{}", log_position(0.005, 0.5));
+        assert!((log_position(0.05, 0.5) - 0.52).abs() < 0.01, "{}", log_position(0.05, 0.5));
+        assert_eq!(log_position(5.0, 0.5), 1.0);
     }
 }

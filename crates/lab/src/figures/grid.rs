@@ -117,8 +117,8 @@ impl<'a> Comparison<'a> {
 }
 
 /// The standard comparison figure: columns "true", "predicted", "error" for each row, previews
-/// at `exposure`, error maps `|Î − I|` (RMS over channels) on ONE scale for all rows (the largest
-/// error shown), with its colour bar. `valid` marks the pixels that count (the mask), unless a
+/// at `exposure`, error maps `|Î − I|` (RMS over channels) on ONE log scale for all rows (its top
+/// the 99th percentile of the errors shown), with its colour bar. `valid` marks the pixels that count (the mask), unless a
 /// row brings its own [`Comparison::valid`].
 pub fn comparison_grid(
     width: usize,
@@ -147,7 +147,9 @@ pub fn comparison_grid(
         .iter()
         .map(|r| colormap::error_magnitude(r.predicted, r.truth, r.valid.unwrap_or(valid)))
         .collect();
-    let scale = colormap::max_error(errors.iter().map(|e| e.as_slice()));
+    let scale = colormap::error_scale(
+        rows.iter().zip(&errors).map(|(r, e)| (e.as_slice(), r.valid.unwrap_or(valid))),
+    );
     let grid_rows = rows
         .iter()
         .zip(&errors)

@@ -94,14 +94,7 @@ pub(crate) fn record_cost(ctx: &mut FitContext<'_>, report: CostReport) {
 /// Sum of squared radiance residuals of any model at the samples, evaluated through
 /// [`refshare_core::Reflectance`] (what a renderer would see).
 pub fn model_cost(model: &dyn refshare_core::Reflectance, samples: &SampleSet) -> f64 {
-    let queries: Vec<refshare_core::ShadingPoint> = (0..samples.len())
-        .map(|i| refshare_core::ShadingPoint {
-            xy: samples.xy[i].map(|c| c as f64),
-            n: samples.normal[i],
-            l: samples.light[i],
-            v: samples.view[i],
-        })
-        .collect();
+    let queries = samples.shading_points();
     let mut out = vec![[0.0f32; 3]; queries.len()];
     model.eval_batch(&queries, &mut out);
     let mut cost = 0.0;

@@ -551,6 +551,40 @@ fn solve_albedo_ambient(scc: f64, sc: f64, s1: f64, sct: f64, st: f64, lambda: f
     (sct / scc.max(1e-300), 0.0)
 }
 
+impl DiffuseBaseModel {
+    /// Read a model file written by its `to_file` (errors name the file).
+    pub fn from_file(file: &ModelFile) -> Result<DiffuseBaseModel> {
+        let meta: DiffuseBaseMeta = file.meta_as()?;
+        let diffuse = AlbedoMap::from_file(file, "diffuse")?;
+        let ambient = if file.has("ambient") { Some(AlbedoMap::from_file(file, "ambient")?) } else { None };
+        if ambient.as_ref().is_some_and(|a| a.grid != diffuse.grid) {
+            return Err(Error::format(&file.path, "tensors `diffuse` and `ambient` differ in size"));
+        }
+        let residual = RbfPart::from_file(file, "residual.", Domain::Homogeneous, 3)?;
+        Ok(DiffuseBaseModel {
+            diffuse,
+            ambient,
+            residual,
+            cast_shadows: meta.cast_shadows,
+            settings: meta.settings.unwrap_or_default(),
+            seed: meta.seed,
+        })
+    }
+
+    /// `a(x) + r(q)` without the clamp at 0 (0 below either horizon): what a composite adds to
+    /// its other parts before clamping the sum.
+    pub fn eval_unclamped(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        self.residual.eval_points(queries, out.as_flattened_mut());
+        for (q, o) in queries.iter().zip(out.iter_mut()) {
+            let a = self.diffuse.lookup(q.xy);
+            let above = q.n.dot(q.l) > 0.0 && q.n.dot(q.v) > 0.0;
+            for (o, a) in o.iter_mut().zip(&a) {
+                *o = if above { *o + a } else { 0.0 };
+            }
+        }
+    }
+}
+
 impl Reflectance for DiffuseBaseModel {
     fn name(&self) -> String {
         let mode = match self.settings.albedo {
@@ -565,13 +599,9 @@ impl Reflectance for DiffuseBaseModel {
     }
 
     fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
-        self.residual.eval_points(queries, out.as_flattened_mut());
-        for (q, o) in queries.iter().zip(out.iter_mut()) {
-            let a = self.diffuse.lookup(q.xy);
-            let above = q.n.dot(q.l) > 0.0 && q.n.dot(q.v) > 0.0;
-            for (o, a) in o.iter_mut().zip(&a) {
-                *o = if above { clamp_brdf(*o + a) } else { 0.0 };
-            }
+        self.eval_unclamped(queries, out);
+        for o in out.as_flattened_mut() {
+            *o = clamp_brdf(*o);
         }
     }
 
@@ -668,21 +698,7 @@ impl Kind for DiffuseBaseKind {
     }
 
     fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
-        let meta: DiffuseBaseMeta = file.meta_as()?;
-        let diffuse = AlbedoMap::from_file(file, "diffuse")?;
-        let ambient = if file.has("ambient") { Some(AlbedoMap::from_file(file, "ambient")?) } else { None };
-        if ambient.as_ref().is_some_and(|a| a.grid != diffuse.grid) {
-            return Err(Error::format(&file.path, "tensors `diffuse` and `ambient` differ in size"));
-        }
-        let residual = RbfPart::from_file(file, "residual.", Domain::Homogeneous, 3)?;
-        Ok(Box::new(DiffuseBaseModel {
-            diffuse,
-            ambient,
-            residual,
-            cast_shadows: meta.cast_shadows,
-            settings: meta.settings.unwrap_or_default(),
-            seed: meta.seed,
-        }))
+        Ok(Box::new(DiffuseBaseModel::from_file(file)?))
     }
 }
 

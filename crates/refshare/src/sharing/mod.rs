@@ -6,6 +6,7 @@
 pub mod albedo;
 pub mod dichromatic;
 pub mod diffuse_base;
+pub mod hybrid;
 pub mod plain;
 pub mod regions;
 mod shared;

@@ -12,7 +12,7 @@
 use crate::fitting::{
     FitContext, FitProgress, FitReport, FitSettings, Kind, ModelKind, SavedModel, SubFitter, SubLoader,
 };
-use crate::model_file::{ModelFile, Provenance};
+use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use crate::texture::{Grid, TexelMap};
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
@@ -132,12 +132,10 @@ impl RegionsModel {
         );
         for (label, model, count) in &self.regions {
             let sub = model.to_file();
-            for (name, t) in sub.tensors {
-                f.put(&format!("region{label}/{name}"), &t.shape, t.data, &t.meaning);
-            }
             list.push(
                 serde_json::json!({"label": label, "kind": sub.kind, "meta": sub.meta, "samples": count}),
             );
+            f.nest(&format!("region{label}/"), sub);
         }
         f.meta = serde_json::json!({ "regions": list });
         f
@@ -160,13 +158,7 @@ impl RegionsModel {
                 entry.get("kind").and_then(|k| k.as_str()).ok_or_else(|| bad("region without kind"))?;
             let count = entry.get("samples").and_then(|c| c.as_u64()).unwrap_or(0) as usize;
             let prefix = format!("region{label}/");
-            let mut sub = ModelFile::new(kind, entry.get("meta").cloned().unwrap_or_default());
-            sub.path = file.path.clone();
-            sub.provenance = Provenance::default();
-            for (name, t) in file.tensors.iter().filter_map(|(n, t)| n.strip_prefix(&prefix).map(|s| (s, t)))
-            {
-                sub.tensors.insert(name.to_string(), t.clone());
-            }
+            let sub = file.part(&prefix, kind, entry.get("meta").cloned().unwrap_or_default());
             if ModelKind::from_name(kind).is_err() {
                 return Err(bad(&format!("region {label} has unknown kind `{kind}`")));
             }

@@ -157,3 +157,34 @@ impl Reflectance for VaryingGloss {
         }
     }
 }
+
+/// `n` scattered shading points (positions, normals and lights) for comparing two models.
+pub fn queries(n: usize) -> Vec<ShadingPoint> {
+    let ls = spiral_lights(n, 10.0, 0.3);
+    let ns = spiral_lights(n, 40.0, 0.6);
+    (0..n)
+        .map(|i| ShadingPoint {
+            xy: [(i as f64 * 0.31) % 1.0, (i as f64 * 0.71) % 1.0],
+            n: ns[i],
+            l: ls[(i * 5) % n],
+            v: Vec3::Z,
+        })
+        .collect()
+}
+
+/// Save `model`, load it back, and check that both evaluate identically, finite and non-negative.
+pub fn assert_round_trip(model: &dyn refshare::registry::SavedModel, tag: &str) {
+    let dir = std::env::temp_dir().join(format!("refshare-sharing-models-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("m.rsm");
+    refshare::registry::save_model(model, &refshare::model_file::Provenance::default(), &path).unwrap();
+    let loaded = refshare::registry::load_model(&path).unwrap();
+    assert_eq!(loaded.kind(), model.kind());
+    let q = queries(199);
+    let (mut a, mut b) = (vec![[0.0f32; 3]; q.len()], vec![[0.0f32; 3]; q.len()]);
+    model.eval_batch(&q, &mut a);
+    loaded.eval_batch(&q, &mut b);
+    assert_eq!(a, b, "{tag}: the loaded model evaluates differently");
+    assert!(a.iter().flatten().all(|x| x.is_finite() && *x >= 0.0), "{tag}: NaN or negative");
+    std::fs::remove_dir_all(&dir).ok();
+}

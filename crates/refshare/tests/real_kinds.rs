@@ -1,0 +1,135 @@
+//! The kinds made for real objects — diffuse-base, hybrid and `auto` — on small hand-made
+//! captures whose truth is known: a textured glossy sphere, a textured matte one, and a glossy one
+//! whose highlight is clipped in every input.
+
+mod sharing_support;
+
+use refshare::auto;
+use refshare::capture::{Capture, ImageRole};
+use refshare::core::{Reflectance, ShadingPoint};
+use refshare::registry::{self, FitSettings, ModelKind};
+use sharing_support as support;
+use std::f64::consts::PI;
+
+/// A colour albedo that varies across the surface (stripes and a blob) under one shared white
+/// Blinn–Phong lobe of scale `ks`: the multi-material case the per-pixel albedo is for.
+struct TexturedGloss {
+    ks: f64,
+}
+
+fn albedo(xy: [f64; 2]) -> [f64; 3] {
+    let stripe = if ((xy[0] * 6.0).floor() as i64) % 2 == 0 { 1.0 } else { 0.35 };
+    let blob = (-((xy[0] - 0.3).powi(2) + (xy[1] - 0.6).powi(2)) / 0.02).exp();
+    [0.6 * stripe, 0.4 * stripe + 0.3 * blob, 0.2 + 0.5 * blob]
+}
+
+impl Reflectance for TexturedGloss {
+    fn name(&self) -> String {
+        "textured-gloss".into()
+    }
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        for (q, o) in queries.iter().zip(out) {
+            if q.n.dot(q.l) <= 0.0 || q.n.dot(q.v) <= 0.0 {
+                *o = [0.0; 3];
+                continue;
+            }
+            let h = (q.l + q.v).normalize();
+            let spec = self.ks * 32.0 / (2.0 * PI) * q.n.dot(h).max(0.0).powf(30.0);
+            *o = albedo(q.xy).map(|a| (a / PI + spec) as f32);
+        }
+    }
+}
+
+fn inputs(c: &Capture) -> Vec<usize> {
+    c.with_role(ImageRole::Input)
+}
+fn tests(c: &Capture) -> Vec<usize> {
+    c.with_role(ImageRole::Test)
+}
+
+fn fitted(cap: &Capture, settings: &FitSettings) -> Box<dyn registry::SavedModel> {
+    registry::fit(cap, &inputs(cap), settings, &mut |_| {}).unwrap().0
+}
+
+fn test_error(model: &dyn Reflectance, cap: &Capture) -> f64 {
+    support::relative_rms(model, cap, &tests(cap))
+}
+
+#[test]
+fn diffuse_base_shares_the_gloss_a_per_pixel_lambertian_cannot_see() {
+    let cap = support::capture(&TexturedGloss { ks: 0.5 }, 40, 5, 8);
+    let base = fitted(&cap, &FitSettings::new(ModelKind::DiffuseBase).seeded(1));
+    let lambertian = fitted(&cap, &FitSettings::new(ModelKind::Lambertian).seeded(1));
+    let (base_err, lambertian_err) = (test_error(base.as_ref(), &cap), test_error(lambertian.as_ref(), &cap));
+    eprintln!("textured gloss, K=5: diffuse-base {base_err:.4}, lambertian {lambertian_err:.4}");
+    assert!(base_err < 0.08, "{base_err}");
+    assert!(base_err < 0.6 * lambertian_err, "{base_err} vs {lambertian_err}");
+    support::assert_round_trip(base.as_ref(), "diffuse-base");
+}
+
+#[test]
+fn diffuse_base_is_no_worse_than_lambertian_on_a_lambertian_object() {
+    let cap = support::capture(&support::TexturedLambertian(albedo), 40, 5, 8);
+    let base = fitted(&cap, &FitSettings::new(ModelKind::DiffuseBase).seeded(1));
+    let lambertian = fitted(&cap, &FitSettings::new(ModelKind::Lambertian).seeded(1));
+    let (base_err, lambertian_err) = (test_error(base.as_ref(), &cap), test_error(lambertian.as_ref(), &cap));
+    eprintln!("textured matte, K=5: diffuse-base {base_err:.5}, lambertian {lambertian_err:.5}");
+    // Lambertian is the truth here, so both are near exact; the shared residual must not add
+    // more than a small fraction of the signal.
+    assert!(lambertian_err < 1e-3, "{lambertian_err}");
+    assert!(base_err < 0.02, "{base_err}");
+}
+
+/// A homogeneous glossy sphere whose inputs are clipped at 40 % of their dimmest highlight: no
+/// input sample shows how bright the peak is. Test images are not clipped.
+fn clipped_highlight_capture() -> Capture {
+    let truth = support::VaryingGloss { kd: 0.3, ks: 0.5, exponent: [40.0, 40.0] };
+    let mut cap = support::capture(&truth, 40, 8, 8);
+    let peak = |p: &[[f32; 3]]| p.iter().map(|p| p[0]).fold(0.0f32, f32::max);
+    let ins = inputs(&cap);
+    let level = 0.4 * ins.iter().map(|&i| peak(&cap.images[i].pixels)).fold(f32::INFINITY, f32::min);
+    for &i in &ins {
+        let im = &mut cap.images[i];
+        im.saturation = Some([level; 3]);
+        for p in im.pixels.iter_mut() {
+            *p = p.map(|c| c.min(level));
+        }
+    }
+    cap
+}
+
+#[test]
+fn the_hybrid_extrapolates_a_highlight_clipped_in_every_input() {
+    let cap = clipped_highlight_capture();
+    let one_albedo = auto::default_candidates(1)[1].settings.clone();
+    assert_eq!(one_albedo.kind, ModelKind::DiffuseBase);
+    let base = fitted(&cap, &one_albedo);
+    let hybrid = fitted(&cap, &FitSettings::new(ModelKind::Hybrid).seeded(1));
+    let (base_err, hybrid_err) = (test_error(base.as_ref(), &cap), test_error(hybrid.as_ref(), &cap));
+    eprintln!("clipped highlight: one albedo {base_err:.4}, hybrid {hybrid_err:.4}");
+    assert!(hybrid_err < 0.7 * base_err, "{hybrid_err} vs {base_err}");
+    support::assert_round_trip(hybrid.as_ref(), "hybrid");
+}
+
+#[test]
+fn auto_chooses_by_the_inputs_alone() {
+    let cap = support::capture(&TexturedGloss { ks: 0.5 }, 32, 5, 4);
+    let candidates = auto::default_candidates(1);
+    let (model, _, report) = auto::fit(&cap, &inputs(&cap), &candidates, &mut |_| {}).unwrap();
+    eprintln!("{}", report.lines().join("\n"));
+    assert_eq!(report.folds, 5);
+    assert_eq!(
+        report.rows[report.chosen].label, candidates[0].label,
+        "a textured object wants the per-pixel albedo"
+    );
+    assert_eq!(model.kind(), ModelKind::DiffuseBase);
+    // The test images play no part: replace them by noise and the choice and scores are the same.
+    let mut scrambled = cap.clone();
+    for &t in &tests(&cap) {
+        for (i, p) in scrambled.images[t].pixels.iter_mut().enumerate() {
+            *p = [(i % 7) as f32, 0.0, 3.0];
+        }
+    }
+    let (_, _, again) = auto::fit(&scrambled, &inputs(&cap), &candidates, &mut |_| {}).unwrap();
+    assert_eq!(again.lines(), report.lines(), "scores (NaN for a candidate not validated) differ");
+}
