@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""Make tests/data/diligent-ball-mini from the DiLiGenT ball in ../shared/data/diligent-ball.
+"""Make a small DiLiGenT object for the tests (tests/data/diligent-ball-mini, diligent-reading-mini)
+from one in ../shared/data.
 
-Standard library only. Picks 8 of the 48 images with lights spread over the set (farthest-point
+Standard library only. Picks K of the 48 images with lights spread over the set (farthest-point
 sampling on the light directions, starting from the light closest to the view), downsamples the
-160x160 crop 2x to 80x80 and writes the same DiLiGenT layout:
+images 2x and writes the same DiLiGenT layout:
 - images: each 2x2 block of 16-bit codes averaged (rounded); a block with any channel code at or
   above 65535*0.995 (saturated) is written as 65535 in that channel, so saturation survives;
 - mask: a pixel is inside when all four pixels of its block are inside;
@@ -11,7 +12,9 @@ sampling on the light directions, starting from the light closest to the view), 
   outside), written as an uncompressed MATLAB v5 double array `Normal_gt`, 80 x 80 x 3;
 - filenames.txt, light_directions.txt, light_intensities.txt: the chosen rows, unchanged.
 
-Usage: python3 tests/data/make_mini_ball.py [SOURCE_DIR] [OUT_DIR]
+Usage: python3 tests/data/make_mini.py SOURCE_DIR OUT_DIR K
+  ball:    python3 tests/data/make_mini.py ../shared/data/diligent-ball tests/data/diligent-ball-mini 8
+  reading: python3 tests/data/make_mini.py ../shared/data/diligent-reading tests/data/diligent-reading-mini 12
 """
 import math
 import os
@@ -19,7 +22,6 @@ import struct
 import sys
 import zlib
 
-K = 8
 SATURATED = 65535 * 0.995
 
 
@@ -108,7 +110,7 @@ def read_mat_normals(path):
 
 
 def write_mat_normals(path, h, w, values):
-    header = b"MATLAB 5.0 MAT-file, written by tests/data/make_mini_ball.py".ljust(116, b" ")
+    header = b"MATLAB 5.0 MAT-file, written by tests/data/make_mini.py".ljust(116, b" ")
     header += b"\0" * 8 + struct.pack("<H", 0x0100) + b"IM"
     body = struct.pack("<IIII", 6, 8, 6, 0)  # array flags: mxDOUBLE_CLASS
     body += struct.pack("<II", 5, 12) + struct.pack("<3i", h, w, 3) + b"\0" * 4
@@ -118,9 +120,9 @@ def write_mat_normals(path, h, w, values):
 
 
 def main():
-    here = os.path.dirname(os.path.abspath(__file__))
-    src = sys.argv[1] if len(sys.argv) > 1 else os.path.join(here, "../../../shared/data/diligent-ball")
-    out = sys.argv[2] if len(sys.argv) > 2 else os.path.join(here, "diligent-ball-mini")
+    if len(sys.argv) != 4:
+        sys.exit(__doc__)
+    src, out, K = sys.argv[1], sys.argv[2], int(sys.argv[3])
     os.makedirs(out, exist_ok=True)
     names = [l.strip() for l in open(os.path.join(src, "filenames.txt")) if l.strip()]
     dirs = [l.strip() for l in open(os.path.join(src, "light_directions.txt")) if l.strip()]
