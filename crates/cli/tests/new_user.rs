@@ -138,9 +138,38 @@ fn regions_take_a_label_map_and_say_so() {
     let dir = scratch("regions");
     let cap = s2(&dir);
     let out = dir.join("r.rsm");
+    // Without a label map the materials are found by clustering, and --labels-out shows them.
+    let found = dir.join("found.png");
+    let (o, e) = ok(&[
+        "fit",
+        "--capture",
+        s(&cap),
+        "--model",
+        "regions",
+        "--set",
+        "segments=2",
+        "--labels-out",
+        s(&found),
+        "--out",
+        s(&dir.join("found.rsm")),
+    ]);
+    assert!(e.contains("segmenting into 2 materials") && o.contains("label map, labels 0..1"), "{o}\n{e}");
+    let (w, h, found_labels) = image_io::read_labels(&found).unwrap();
+    assert_eq!((w, h), (20, 20));
+    assert!(found_labels.iter().all(|&l| l < 2));
     fails(
-        &["fit", "--capture", s(&cap), "--model", "regions", "--out", s(&out)],
-        &["--regions", "label map"],
+        &[
+            "fit",
+            "--capture",
+            s(&cap),
+            "--model",
+            "spatial",
+            "--labels-out",
+            s(&found),
+            "--out",
+            s(&dir.join("x.rsm")),
+        ],
+        &["--labels-out", "regions only"],
     );
     let labels = dir.join("labels.png");
     let halves: Vec<u8> = (0..400).map(|i| u8::from(i % 20 >= 10)).collect();

@@ -19,7 +19,6 @@ use crate::markdown::replace_block;
 use refshare::auto::{self, AutoReport};
 use refshare::eval::{self, EvalReport};
 use refshare::registry::{self, FitReport, FitSettings, ModelKind, SavedModel};
-use refshare::sharing::diffuse_base::DiffuseBaseParams;
 use refshare_capture::fsutil::atomic_write;
 use refshare_capture::{load_capture, spread_lights, Capture};
 use refshare_core::{Error, Result};
@@ -79,18 +78,19 @@ pub fn methods(seed: u64) -> Vec<Method> {
         f.samples = auto::sample_options();
         f
     };
-    let one_albedo = {
-        let mut f = shadows(s(ModelKind::DiffuseBase));
-        if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(DiffuseBaseParams::global()) {
-            f.params = map.into_iter().filter(|(_, v)| !v.is_null()).collect();
-        }
-        f
+    // The candidates of `auto`, each also scored on its own.
+    let candidates = auto::default_candidates(seed);
+    let candidate = |prefix: &str| {
+        let c = candidates.iter().find(|c| c.label.starts_with(prefix));
+        shadows(c.expect("auto has this candidate").settings.clone())
     };
     let kind = |label, f| Method { label, fit: Fit::Kind(f) };
     vec![
         Method { label: "auto", fit: Fit::Auto },
-        kind("diffuse-base (per-pixel albedo)", shadows(s(ModelKind::DiffuseBase))),
-        kind("diffuse-base (one albedo)", one_albedo),
+        kind("diffuse-base (per-pixel albedo)", candidate("diffuse-base, per-pixel")),
+        kind("diffuse-base (one albedo)", candidate("diffuse-base, one albedo")),
+        kind("hybrid (ward + one albedo)", candidate("hybrid")),
+        kind("regions (2 materials, diffuse-base)", candidate("regions")),
         kind("spatial", s(ModelKind::Spatial)),
         kind("homogeneous", s(ModelKind::Homogeneous)),
         kind("lambertian (per point)", s(ModelKind::Lambertian)),
@@ -101,6 +101,15 @@ pub fn methods(seed: u64) -> Vec<Method> {
         kind("lafortune (3 lobes)", s(ModelKind::Lafortune)),
         kind("no sharing", s(ModelKind::NoSharing)),
     ]
+}
+
+/// A cross-validation score as written in the markdown (NaN: the candidate was not validated).
+fn held_out(rms: f64) -> String {
+    if rms.is_nan() {
+        "not validated".into()
+    } else {
+        format!("{rms:.4}")
+    }
 }
 
 /// One `(object, k, method)` row.
@@ -396,7 +405,7 @@ pub fn markdown(r: &ErOutput, figures: &str) -> String {
         let _ = writeln!(s);
         for (o, k, a) in r.auto.iter().filter(|(o, _, _)| o == object) {
             let tried: Vec<String> =
-                a.rows.iter().map(|row| format!("{} {:.4}", row.label, row.held_out_rms)).collect();
+                a.rows.iter().map(|row| format!("{} {}", row.label, held_out(row.held_out_rms))).collect();
             let _ = writeln!(
                 s,
                 "- `auto`, {o} k = {k} ({}-fold): {} → **{}**",

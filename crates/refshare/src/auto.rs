@@ -37,9 +37,10 @@ pub struct Candidate {
 }
 
 /// `auto`'s candidates: diffuse-base with a per-pixel albedo (textured, multi-material objects),
-/// diffuse-base with one albedo (a single glossy material), per-pixel Lambertian, and — when the
-/// one-albedo candidate leads — the hybrid (a Lafortune lobe under the one-albedo rest), whose
-/// lobe extrapolates highlights clipped in every input.
+/// diffuse-base with one albedo (a single glossy material), per-pixel Lambertian; when the
+/// one-albedo candidate leads, the hybrid (a Ward lobe under the one-albedo rest), whose
+/// lobe extrapolates highlights clipped in every input; when the per-pixel one leads, regions
+/// (two materials found by clustering, [`crate::segment`], a per-pixel diffuse-base in each).
 pub fn default_candidates(seed: u64) -> Vec<Candidate> {
     let mut one_material = FitSettings::new(ModelKind::DiffuseBase).seeded(seed);
     if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(DiffuseBaseParams::global()) {
@@ -52,7 +53,14 @@ pub fn default_candidates(seed: u64) -> Vec<Candidate> {
         candidate("lambertian (per pixel)", FitSettings::new(ModelKind::Lambertian).seeded(seed)),
         Candidate {
             refines: Some(1),
-            ..candidate("hybrid: lafortune + one albedo", FitSettings::new(ModelKind::Hybrid).seeded(seed))
+            ..candidate("hybrid: ward + one albedo", FitSettings::new(ModelKind::Hybrid).seeded(seed))
+        },
+        Candidate {
+            refines: Some(0),
+            ..candidate(
+                "regions: 2 materials, diffuse-base",
+                FitSettings::new(ModelKind::Regions).seeded(seed),
+            )
         },
     ]
 }
@@ -97,7 +105,7 @@ impl AutoReport {
                     r.label
                 ));
             } else {
-                out.push(format!("  {:<34} held-out rel. RMS {:.4}{mark}", r.label, r.held_out_rms));
+                out.push(format!("  {:<36} held-out rel. RMS {:.4}{mark}", r.label, r.held_out_rms));
             }
         }
         out
@@ -126,9 +134,6 @@ pub fn fit(
     let mut rows = Vec::with_capacity(candidates.len());
     let mut notes = Vec::new();
     for c in candidates {
-        let leads = |i: usize, rows: &[Scored]| {
-            rows.get(i).is_some_and(|r| rows.iter().all(|o| r.held_out_rms <= o.held_out_rms))
-        };
         if c.refines.is_some_and(|i| !leads(i, &rows)) || (folds < 2 && !rows.is_empty()) {
             rows.push(Scored { label: c.label.clone(), held_out_rms: f64::NAN });
             continue;
@@ -160,6 +165,13 @@ pub fn fit(
 }
 
 /// The pooled held-back relative RMS error of `settings` over `folds` folds of the inputs.
+/// Whether row `i` has the lowest score among the rows validated so far (NaN: not validated).
+fn leads(i: usize, rows: &[Scored]) -> bool {
+    let lowest =
+        |r: &Scored| rows.iter().all(|o| o.held_out_rms.is_nan() || r.held_out_rms <= o.held_out_rms);
+    rows.get(i).is_some_and(lowest)
+}
+
 fn cross_validate(
     capture: &Capture,
     inputs: &[usize],

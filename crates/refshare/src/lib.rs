@@ -5,13 +5,17 @@
 //! - [`synth`]: the synthetic scenes S1 and S2 of docs/protocol.md.
 //! - [`samples`]: reflectance samples `(x, y, u, v, w) → f` from a capture.
 //! - [`sharing`]: the reflectance-sharing estimators (homogeneous, spatial, albedo, dichromatic,
-//!   single image, regions) on top of `refshare-rbf`.
+//!   single image, regions, diffuse-base, hybrid) on top of `refshare-rbf`.
+//! - [`auto`]: the model chosen by cross-validation over the input images.
+//! - [`shadows`]: a height field from the normals and shadow rays; [`segment`]: materials by
+//!   clustering, for the regions model.
 //! - [`baselines`]: Lambertian, parametric (Ward, Cook–Torrance, Lafortune) and no-sharing fits.
-//! - [`registry`]: every model kind by name, `fit`, `load_model`, `save_model`.
+//! - [`kinds`]-generated [`registry`]: every model kind by name, `fit`, `load_model`, `save_model`.
 //! - [`model_file`]: the versioned, Python-readable model file.
 //! - [`limits`]: memory estimate of a fit, and the refusal of one that cannot fit in memory.
-//! - [`eval`]: error metrics (relative RMS radiance error, PSNR) and error maps.
-//! - [`figures`]: picture grids, error maps and line plots as PNG, with an embedded font.
+//! - [`eval`]: predictions and error metrics (relative RMS radiance error, PSNR).
+//!
+//! Experiments, benchmarks and figures live in the `refshare-lab` crate, not here.
 
 pub mod auto;
 pub mod baselines;
@@ -24,6 +28,7 @@ pub mod registry;
 pub mod render;
 pub mod robust;
 pub mod samples;
+pub mod segment;
 pub mod shadows;
 pub mod sharing;
 pub mod stats;

@@ -58,6 +58,10 @@ pub struct Args {
     /// flags above then apply to it.
     #[arg(long = "region-model", value_enum, ignore_case = true)]
     pub region_model: Option<ModelKind>,
+    /// `regions` only: write the label map it used (given or found by clustering) to this 8-bit
+    /// grey PNG, code value = label, reusable as `--regions`
+    #[arg(long = "labels-out")]
+    pub labels_out: Option<PathBuf>,
     /// Any setting of the kind by name, `KEY=VALUE` (repeatable; VALUE as JSON, else a string):
     /// e.g. `--set albedo=global` for diffuse-base. `refshare fit --model K --set help=1` lists
     /// the kind's settings in the error.
@@ -95,7 +99,7 @@ impl clap::ValueEnum for ModelArg {
         match self {
             ModelArg::Auto => Some(
                 clap::builder::PossibleValue::new("auto")
-                    .help("Choose among diffuse-base (per-pixel or one albedo) and lambertian by cross-validation over the inputs"),
+                    .help("Choose among diffuse-base (per-pixel or one albedo), lambertian, the hybrid and regions by cross-validation over the inputs"),
             ),
             ModelArg::Kind(k) => k.to_possible_value(),
         }
@@ -171,23 +175,30 @@ pub fn settings_from(args: &Args) -> Result<FitSettings> {
         );
     }
     let mut settings = FitSettings::new(kind).seeded(args.seed);
+    // The kinds with a diffuse base model cast shadows at render time, so they fit without them.
+    let shadowed = |k: ModelKind| matches!(k, ModelKind::DiffuseBase | ModelKind::Hybrid);
+    let region_model = args.region_model.unwrap_or(ModelKind::DiffuseBase);
     settings.samples.cast_shadows = match args.cast_shadows {
         Some(s) => s == Switch::On,
-        None => kind == ModelKind::DiffuseBase,
+        None => shadowed(kind) || (kind == ModelKind::Regions && shadowed(region_model)),
     };
     if kind == ModelKind::Regions {
-        let region_model = args.region_model.unwrap_or(ModelKind::Spatial);
+        // `--set` keys of the regions kind itself stay with it; the rest go to each region's model.
+        let own = registry::setting_names(ModelKind::Regions);
+        let (mine, theirs): (Map<String, Value>, Map<String, Value>) =
+            given.into_iter().partition(|(k, _)| own.contains(k));
         registry::resolved_settings(&FitSettings {
-            params: given.clone(),
+            params: theirs.clone(),
             ..FitSettings::new(region_model)
         })?;
+        settings.params = mine;
         let labels = args.regions.as_ref().map(|p| Value::from(p.display().to_string()));
         settings.params.insert("labels".into(), labels.unwrap_or(Value::Null));
         settings.params.insert("region_model".into(), Value::from(region_model.name()));
-        settings.params.insert("region_settings".into(), Value::Object(given));
+        settings.params.insert("region_settings".into(), Value::Object(theirs));
     } else {
-        if args.regions.is_some() || args.region_model.is_some() {
-            bail!("--regions and --region-model apply to --model regions only");
+        if args.regions.is_some() || args.region_model.is_some() || args.labels_out.is_some() {
+            bail!("--regions, --region-model and --labels-out apply to --model regions only");
         }
         settings.params = given;
     }
@@ -266,6 +277,18 @@ pub fn provenance_settings(settings: &FitSettings) -> Result<Value> {
     Ok(v)
 }
 
+/// Write a regions model's label map (`--labels-out`).
+fn write_labels(model: &dyn SavedModel, path: &std::path::Path) -> Result<()> {
+    if model.kind() != ModelKind::Regions {
+        bail!("--labels-out: the fitted model is {}, not regions", model.kind());
+    }
+    let (shape, labels) = model.to_file().get_u8("labels", &[None, None])?;
+    refshare::capture::image_io::write_labels_png(path, shape[1], shape[0], &labels)?;
+    let count = labels.iter().copied().max().map_or(0, |m| m as usize + 1);
+    println!("wrote {} (label map, labels 0..{})", path.display(), count.saturating_sub(1));
+    Ok(())
+}
+
 /// Run `refshare fit`.
 pub fn run(args: Args) -> Result<()> {
     let settings = settings_from(&args)?;
@@ -303,6 +326,9 @@ pub fn run(args: Args) -> Result<()> {
     )
     .of_size(capture.width(), capture.height());
     registry::save_model(model.as_ref(), &provenance, &args.out)?;
+    if let Some(path) = &args.labels_out {
+        write_labels(model.as_ref(), path)?;
+    }
     print!("{}", report_text(&report, &settings));
     if let Some(peak) = util::peak_rss_bytes() {
         println!("peak memory (resident): {}", util::human_bytes(peak));

@@ -13,7 +13,7 @@
 //!
 //! | setting | meaning | default |
 //! |---|---|---|
-//! | `lobe` | the parametric kind: `ward`, `cook-torrance` or `lafortune` | `lafortune` (3 lobes) |
+//! | `lobe` | the parametric kind: `ward`, `cook-torrance` or `lafortune` | `ward` |
 //! | `lobe_settings` | its settings (as `FitSettings::params`) | none |
 //! | `base` | the diffuse-base settings of the rest | its one-albedo preset |
 //!
@@ -45,7 +45,10 @@ pub struct HybridParams {
 impl Default for HybridParams {
     fn default() -> Self {
         HybridParams {
-            lobe: ModelKind::Lafortune,
+            // Measured on the DiLiGenT ball (held-out odd photos, seed 1), K = 3 / 5 / 10: Ward
+            // 0.0839 / 0.0775 / 0.0775, Lafortune-3 (before its lobe ratio was bounded) blew up
+            // to 4.99 at K = 3 and 2.11 in a K = 5 fold.
+            lobe: ModelKind::Ward,
             lobe_settings: Map::new(),
             base: DiffuseBaseParams::global(),
         }

@@ -37,8 +37,11 @@ pub struct RegionsModel {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RegionsParams {
-    /// The label map: an 8-bit grey PNG with one label per pixel of the capture.
+    /// The label map: an 8-bit grey PNG with one label per pixel of the capture. `None`: the
+    /// materials are found by clustering ([`crate::segment`]).
     pub labels: Option<PathBuf>,
+    /// Without a label map: the number of materials to cluster into.
+    pub segments: usize,
     /// The kind fitted in each region.
     pub region_model: ModelKind,
     /// That kind's settings (as [`FitSettings::params`]).
@@ -51,7 +54,8 @@ impl Default for RegionsParams {
     fn default() -> Self {
         RegionsParams {
             labels: None,
-            region_model: ModelKind::Spatial,
+            segments: 2,
+            region_model: ModelKind::DiffuseBase,
             region_settings: Map::new(),
             min_samples: 200,
         }
@@ -198,6 +202,19 @@ impl Reflectance for RegionsModel {
             }
         }
     }
+
+    fn has_ambient(&self) -> bool {
+        self.regions.iter().any(|(_, m, _)| m.has_ambient())
+    }
+
+    fn ambient_at(&self, xy: [f64; 2]) -> [f32; 3] {
+        let (_, model, _) = &self.regions[self.lookup[self.labels.lookup(xy) as usize]];
+        model.ambient_at(xy)
+    }
+
+    fn casts_shadows(&self) -> bool {
+        self.regions.iter().any(|(_, m, _)| m.casts_shadows())
+    }
 }
 
 impl SavedModel for RegionsModel {
@@ -207,6 +224,19 @@ impl SavedModel for RegionsModel {
     fn to_file(&self) -> ModelFile {
         RegionsModel::to_file(self)
     }
+}
+
+/// A label map PNG that must have the capture's size.
+fn read_label_map(path: &std::path::Path, grid: Grid) -> Result<LabelMap> {
+    let (width, height, texels) = refshare_capture::image_io::read_labels(path)?;
+    let labels = LabelMap { grid: Grid::new(width, height, "region labels")?, texels };
+    if labels.grid != grid {
+        return Err(Error::invalid(
+            path.display().to_string(),
+            format!("the label map is {width}x{height}, the capture {}x{}", grid.width, grid.height),
+        ));
+    }
+    Ok(labels)
 }
 
 /// The kind `regions`: a combinator over the kind `region_model`.
@@ -227,20 +257,16 @@ impl Kind for RegionsKind {
                 "regions cannot nest: choose the kind fitted in each region",
             ));
         }
-        let path = settings.labels.as_ref().ok_or_else(|| {
-            Error::invalid("--regions", "the regions model needs a label map: pass --regions LABELS.png")
-        })?;
-        let (width, height, texels) = refshare_capture::image_io::read_labels(path)?;
-        let labels = LabelMap { grid: Grid::new(width, height, "region labels")?, texels };
-        if labels.grid != samples.grid {
-            return Err(Error::invalid(
-                path.display().to_string(),
-                format!(
-                    "the label map is {width}x{height}, the capture {}x{}",
-                    samples.grid.width, samples.grid.height
-                ),
-            ));
-        }
+        let labels = match &settings.labels {
+            Some(path) => read_label_map(path, samples.grid)?,
+            None => {
+                (ctx.progress)(&FitProgress::Stage(format!(
+                    "segmenting into {} materials",
+                    settings.segments
+                )));
+                crate::segment::segment(samples, settings.segments, ctx.seed)
+            }
+        };
         let sub = FitSettings {
             kind: settings.region_model,
             params: settings.region_settings.clone(),
