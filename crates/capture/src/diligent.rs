@@ -86,22 +86,7 @@ pub fn read(dir: &Path) -> Result<Capture> {
             format!("has {} light rows but filenames.txt lists {} images", directions.len(), names.len()),
         ));
     }
-    let intensities_path = dir.join("light_intensities.txt");
-    let intensities = if intensities_path.exists() {
-        let rows = read_rows3(&intensities_path)?;
-        if rows.len() != names.len() {
-            return Err(Error::format(
-                &intensities_path,
-                format!("has {} rows but filenames.txt lists {} images", rows.len(), names.len()),
-            ));
-        }
-        if let Some(i) = rows.iter().position(|r| r.iter().any(|&c| c <= 0.0)) {
-            return Err(Error::format(&intensities_path, format!("row {}: intensities must be > 0", i + 1)));
-        }
-        rows
-    } else {
-        vec![[1.0; 3]; names.len()]
-    };
+    let intensities = read_intensities(&dir.join("light_intensities.txt"), names.len())?;
 
     let normal_path = dir.join("Normal_gt.mat");
     let (w, h, normal) = read_normal_mat(&normal_path)?;
@@ -122,32 +107,9 @@ pub fn read(dir: &Path) -> Result<Capture> {
                 format!("row {} (image {name}): light direction has length {len:.4}, expected 1", i + 1),
             ));
         }
-        let path = dir.join(name);
-        let img = image_io::read_image(&path, Encoding::Linear)?;
-        if (img.width, img.height) != (w, h) {
-            return Err(Error::format(
-                &path,
-                format!(
-                    "image is {}x{}, expected {w}x{h} (the size of Normal_gt.mat)",
-                    img.width, img.height
-                ),
-            ));
-        }
-        let intensity = intensities[i].map(|c| c as f32);
-        let saturation = img.bit_depth.default_saturation().map(|s| intensity.map(|c| s / c));
-        let pixels = img
-            .pixels
-            .iter()
-            .map(|p| [p[0] / intensity[0], p[1] / intensity[1], p[2] / intensity[2]])
-            .collect();
-        images.push(CaptureImage {
-            name: name.clone(),
-            path,
-            role: ImageRole::Unmarked,
-            light: Light::directional(d / len, [1.0; 3]),
-            pixels,
-            saturation,
-        });
+        let mut image = read_photo(dir, name, (w, h), intensities[i].map(|c| c as f32))?;
+        image.light = Light::directional(d / len, [1.0; 3]);
+        images.push(image);
     }
     let geometry = Geometry {
         width: w,
@@ -161,6 +123,48 @@ pub fn read(dir: &Path) -> Result<Capture> {
     capture.validate()?;
     check_images_usable(&capture)?;
     Ok(capture)
+}
+
+/// `light_intensities.txt`: one positive RGB row per image; all ones when the file is absent.
+fn read_intensities(path: &Path, images: usize) -> Result<Vec<[f64; 3]>> {
+    if !path.exists() {
+        return Ok(vec![[1.0; 3]; images]);
+    }
+    let rows = read_rows3(path)?;
+    if rows.len() != images {
+        return Err(Error::format(
+            path,
+            format!("has {} rows but filenames.txt lists {images} images", rows.len()),
+        ));
+    }
+    if let Some(i) = rows.iter().position(|r| r.iter().any(|&c| c <= 0.0)) {
+        return Err(Error::format(path, format!("row {}: intensities must be > 0", i + 1)));
+    }
+    Ok(rows)
+}
+
+/// One photograph, divided by its light's intensity (the saturation level with it); its light is
+/// set by the caller.
+fn read_photo(dir: &Path, name: &str, (w, h): (usize, usize), intensity: [f32; 3]) -> Result<CaptureImage> {
+    let path = dir.join(name);
+    let img = image_io::read_image(&path, Encoding::Linear)?;
+    if (img.width, img.height) != (w, h) {
+        return Err(Error::format(
+            &path,
+            format!("image is {}x{}, expected {w}x{h} (the size of Normal_gt.mat)", img.width, img.height),
+        ));
+    }
+    let saturation = img.bit_depth.default_saturation().map(|s| intensity.map(|c| s / c));
+    let pixels =
+        img.pixels.iter().map(|p| [p[0] / intensity[0], p[1] / intensity[1], p[2] / intensity[2]]).collect();
+    Ok(CaptureImage {
+        name: name.to_string(),
+        path,
+        role: ImageRole::Unmarked,
+        light: Light::directional(Vec3::Z, [1.0; 3]),
+        pixels,
+        saturation,
+    })
 }
 
 #[cfg(test)]

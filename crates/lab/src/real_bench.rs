@@ -90,7 +90,7 @@ pub fn methods(seed: u64) -> Vec<Method> {
         kind("diffuse-base (per-pixel albedo)", candidate("diffuse-base, per-pixel")),
         kind("diffuse-base (one albedo)", candidate("diffuse-base, one albedo")),
         kind("hybrid (ward + one albedo)", candidate("hybrid")),
-        kind("regions (2 materials, diffuse-base)", candidate("regions")),
+        kind("regions (2 materials, diffuse-base)", shadows(s(ModelKind::Regions))),
         kind("spatial", s(ModelKind::Spatial)),
         kind("homogeneous", s(ModelKind::Homogeneous)),
         kind("lambertian (per point)", s(ModelKind::Lambertian)),

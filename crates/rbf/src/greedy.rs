@@ -103,50 +103,9 @@ pub fn fit_greedy(
     on_round: &mut dyn FnMut(&GreedyRound),
 ) -> Result<GreedyFit, RbfError> {
     let start = Instant::now();
-    let n = check_matrix(points, dim, "points")?;
-    let nv = check_matrix(values, channels, "values")?;
-    if nv != n {
-        return Err(RbfError::Shape(format!("{n} points but {nv} rows of values")));
-    }
-    if weights.len() != n {
-        return Err(RbfError::Shape(format!("{n} points but {} weights", weights.len())));
-    }
-    check_matrix(weights, 1, "weights")?;
-    check_metric(metric, dim)?;
-    check_options(options, dim)?;
-    if n < dim + 1 {
-        return Err(RbfError::TooFewPoints { points: n, dim });
-    }
+    let n = check_inputs(points, dim, values, channels, weights, metric, options)?;
     let scaled = scale(points, metric);
-    let row = |i: usize| &scaled[i * dim..(i + 1) * dim];
-    let key = |i: usize| -> Vec<u64> { row(i).iter().map(|x| x.to_bits()).collect() };
-
-    // Initial subset: anchors, then seeded random distinct samples.
-    let all: Vec<usize> = (0..n).collect();
-    let anchors = choose_anchors(&scaled, dim, &all).ok_or(RbfError::Hyperplane { points: n, dim })?;
-    let mut taken: HashSet<Vec<u64>> = HashSet::new();
-    let mut is_centre = vec![false; n];
-    let mut centre_indices = Vec::new();
-    for &a in &anchors {
-        taken.insert(key(a));
-        is_centre[a] = true;
-        centre_indices.push(a);
-    }
-    let mut rng = SplitMix64::new(options.seed);
-    let mut pool = all;
-    let want = options.initial_centres.max(dim + 1).min(options.max_centres);
-    let mut drawn = 0;
-    while centre_indices.len() < want && drawn < n {
-        let j = drawn + rng.below(n - drawn);
-        pool.swap(drawn, j);
-        let i = pool[drawn];
-        drawn += 1;
-        if !is_centre[i] && taken.insert(key(i)) {
-            is_centre[i] = true;
-            centre_indices.push(i);
-        }
-    }
-    drop(pool);
+    let Initial { mut taken, mut is_centre, mut centre_indices } = initial_centres(&scaled, dim, options)?;
 
     let m = dim + 1;
     let (anchor_coords, anchor_values) = gather(&scaled, dim, values, channels, &centre_indices[..m]);
@@ -189,15 +148,7 @@ pub fn fit_greedy(
         if done {
             return Ok(GreedyFit { interpolant, centre_indices, rounds });
         }
-        let current = centre_indices.len();
-        let k = ((options.add_fraction * current as f64).ceil() as usize)
-            .max(options.min_add)
-            .min(options.max_centres - current);
-        let h = spacing_unit
-            .map(|(volume, dims)| {
-                options.min_spacing * (volume / (current + k) as f64).powf(1.0 / dims as f64)
-            })
-            .unwrap_or(0.0);
+        let (k, h) = next_batch(options, centre_indices.len(), spacing_unit);
         let new = pick_new(&score, k, h, &scaled, dim, &mut taken);
         if new.is_empty() {
             // Every sample is a centre or a duplicate of one: nothing left to add.
@@ -210,6 +161,81 @@ pub fn fit_greedy(
         }
         centre_indices.extend_from_slice(&new);
     }
+}
+
+/// Checks the shapes and values of [`fit_greedy`]'s inputs; the number of points.
+fn check_inputs(
+    points: &[f64],
+    dim: usize,
+    values: &[f64],
+    channels: usize,
+    weights: &[f64],
+    metric: &[f64],
+    options: &GreedyOptions,
+) -> Result<usize, RbfError> {
+    let n = check_matrix(points, dim, "points")?;
+    let nv = check_matrix(values, channels, "values")?;
+    if nv != n {
+        return Err(RbfError::Shape(format!("{n} points but {nv} rows of values")));
+    }
+    if weights.len() != n {
+        return Err(RbfError::Shape(format!("{n} points but {} weights", weights.len())));
+    }
+    check_matrix(weights, 1, "weights")?;
+    check_metric(metric, dim)?;
+    check_options(options, dim)?;
+    if n < dim + 1 {
+        return Err(RbfError::TooFewPoints { points: n, dim });
+    }
+    Ok(n)
+}
+
+/// The initial centres: the polynomial's anchors first, then seeded random distinct samples.
+struct Initial {
+    /// Bit patterns of the scaled coordinates already used (duplicates are refused).
+    taken: HashSet<Vec<u64>>,
+    /// Per sample: whether it is a centre.
+    is_centre: Vec<bool>,
+    /// The centres, anchors first.
+    centre_indices: Vec<usize>,
+}
+
+fn initial_centres(scaled: &[f64], dim: usize, options: &GreedyOptions) -> Result<Initial, RbfError> {
+    let n = scaled.len() / dim;
+    let key = |i: usize| -> Vec<u64> { scaled[i * dim..(i + 1) * dim].iter().map(|x| x.to_bits()).collect() };
+    let mut pool: Vec<usize> = (0..n).collect();
+    let anchors = choose_anchors(scaled, dim, &pool).ok_or(RbfError::Hyperplane { points: n, dim })?;
+    let mut init = Initial { taken: HashSet::new(), is_centre: vec![false; n], centre_indices: Vec::new() };
+    for &a in &anchors {
+        init.taken.insert(key(a));
+        init.is_centre[a] = true;
+        init.centre_indices.push(a);
+    }
+    let mut rng = SplitMix64::new(options.seed);
+    let want = options.initial_centres.max(dim + 1).min(options.max_centres);
+    let mut drawn = 0;
+    while init.centre_indices.len() < want && drawn < n {
+        let j = drawn + rng.below(n - drawn);
+        pool.swap(drawn, j);
+        let i = pool[drawn];
+        drawn += 1;
+        if !init.is_centre[i] && init.taken.insert(key(i)) {
+            init.is_centre[i] = true;
+            init.centre_indices.push(i);
+        }
+    }
+    Ok(init)
+}
+
+/// How many centres the next round adds to `current`, and their minimum spacing.
+fn next_batch(options: &GreedyOptions, current: usize, spacing_unit: Option<(f64, usize)>) -> (usize, f64) {
+    let k = ((options.add_fraction * current as f64).ceil() as usize)
+        .max(options.min_add)
+        .min(options.max_centres - current);
+    let h = spacing_unit
+        .map(|(volume, dims)| options.min_spacing * (volume / (current + k) as f64).powf(1.0 / dims as f64))
+        .unwrap_or(0.0);
+    (k, h)
 }
 
 fn check_options(o: &GreedyOptions, dim: usize) -> Result<(), RbfError> {

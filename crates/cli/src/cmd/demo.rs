@@ -79,14 +79,8 @@ pub fn run(args: Args) -> Result<()> {
          {DEMO_TESTS} test lights",
         spec.size
     );
-    let (mut capture, truth_model) = synth::synthesize(&spec)?;
     let capture_dir = args.out.join("capture");
-    refshare::capture::manifest::write(
-        &capture,
-        &capture_dir,
-        synth::provenance(&spec, truth_model.as_ref()),
-    )?;
-    capture.source = capture_dir.clone();
+    let capture = write_scene(&spec, &capture_dir)?;
     let inputs = capture.with_role(ImageRole::Input);
     let tests = capture.with_role(ImageRole::Test);
 
@@ -125,36 +119,8 @@ pub fn run(args: Args) -> Result<()> {
             }
         }
     }
-
-    // Picture grid: 4 test lights spread over the 40.
-    let rows = super::eval::pick_spread(tests.len(), 4);
-    let comparisons: Vec<figures::Comparison<'_>> = rows
-        .iter()
-        .map(|&r| {
-            figures::Comparison::new(
-                capture.images[tests[r]].name.trim_end_matches(".exr"),
-                &capture.images[tests[r]].pixels,
-                &predicted[r],
-            )
-        })
-        .collect();
-    let caption = format!(
-        "S2, spatial RBF from {DEMO_INPUTS} images: relative RMS {:.2} % over {DEMO_TESTS} test lights",
-        100.0 * report.relative_rms
-    );
-    // Expose so that the brightest true pixel shown is white: the highlights are the point.
-    let peak = comparisons.iter().flat_map(|c| c.truth.iter().flatten()).copied().fold(0.0f32, f32::max);
-    let exposure = if peak > 0.0 { 1.0 / peak } else { 1.0 };
-    let grid = figures::comparison_grid(
-        capture.width(),
-        capture.height(),
-        &capture.geometry.mask,
-        &comparisons,
-        exposure,
-        &caption,
-    )?;
     let grid_path = args.out.join("grid.png");
-    grid.render()?.save_png(&grid_path)?;
+    write_grid(&capture, &tests, &predicted, report.relative_rms, &grid_path)?;
 
     println!(
         "\nspatial model: relative RMS error {} over the {DEMO_TESTS} test lights, PSNR {}",
@@ -170,5 +136,51 @@ pub fn run(args: Args) -> Result<()> {
         capture_dir.display()
     );
     println!("done in {:.1} s", start.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// Synthesize the scene and write it as a capture directory; the capture, sourced there.
+fn write_scene(spec: &SynthSpec, dir: &std::path::Path) -> Result<refshare::capture::Capture> {
+    let (mut capture, truth_model) = synth::synthesize(spec)?;
+    refshare::capture::manifest::write(&capture, dir, synth::provenance(spec, truth_model.as_ref()))?;
+    capture.source = dir.to_path_buf();
+    Ok(capture)
+}
+
+/// The picture grid (true / predicted / error) of 4 test lights spread over the tests.
+fn write_grid(
+    capture: &refshare::capture::Capture,
+    tests: &[usize],
+    predicted: &[Vec<[f32; 3]>],
+    relative_rms: f64,
+    path: &std::path::Path,
+) -> Result<()> {
+    let rows = super::eval::pick_spread(tests.len(), 4);
+    let comparisons: Vec<figures::Comparison<'_>> = rows
+        .iter()
+        .map(|&r| {
+            figures::Comparison::new(
+                capture.images[tests[r]].name.trim_end_matches(".exr"),
+                &capture.images[tests[r]].pixels,
+                &predicted[r],
+            )
+        })
+        .collect();
+    let caption = format!(
+        "S2, spatial RBF from {DEMO_INPUTS} images: relative RMS {:.2} % over {DEMO_TESTS} test lights",
+        100.0 * relative_rms
+    );
+    // Expose so that the brightest true pixel shown is white: the highlights are the point.
+    let peak = comparisons.iter().flat_map(|c| c.truth.iter().flatten()).copied().fold(0.0f32, f32::max);
+    let exposure = if peak > 0.0 { 1.0 / peak } else { 1.0 };
+    let grid = figures::comparison_grid(
+        capture.width(),
+        capture.height(),
+        &capture.geometry.mask,
+        &comparisons,
+        exposure,
+        &caption,
+    )?;
+    grid.render()?.save_png(path)?;
     Ok(())
 }

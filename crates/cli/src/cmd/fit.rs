@@ -99,7 +99,7 @@ impl clap::ValueEnum for ModelArg {
         match self {
             ModelArg::Auto => Some(
                 clap::builder::PossibleValue::new("auto")
-                    .help("Choose among diffuse-base (per-pixel or one albedo), lambertian, the hybrid and regions by cross-validation over the inputs"),
+                    .help("Choose among diffuse-base (per-pixel or one albedo), lambertian and the hybrid by cross-validation over the inputs"),
             ),
             ModelArg::Kind(k) => k.to_possible_value(),
         }

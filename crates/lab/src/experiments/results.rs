@@ -92,115 +92,124 @@ fn at_largest(t: &Table, method: &str) -> Option<(f64, f64)> {
 /// sweep (whose budgets are smaller), scaling them by its largest budget.
 pub fn verdict(id: ExperimentId, t: &Table, quick: bool) -> Verdict {
     let paper = claim(id);
-    let missing = || Verdict { paper, ours: "no data".into(), held: Held::No };
-    match id {
-        ExperimentId::E2 | ExperimentId::E5 => {
-            let rbf = sorted(t.series("rbf"));
-            let (Some(first), Some(last)) = (rbf.first(), rbf.last()) else { return missing() };
-            let limit = if quick {
-                last.0
-            } else if id == ExperimentId::E2 {
-                1000.0
-            } else {
-                2000.0
-            };
-            let k = levels_off_at(&rbf).unwrap_or(f64::INFINITY);
-            let falls = last.1 < first.1;
-            let levels = k <= limit;
-            let mut ours = format!(
-                "RBF error {} at {} centres → {} at {}; within 10 % of the final error from {k} centres",
-                pct(first.1),
-                first.0,
-                pct(last.1),
-                last.0
-            );
-            let mut parts = vec![falls, levels];
-            if id == ExperimentId::E2 {
-                let laf = t
-                    .rows
-                    .iter()
-                    .filter(|r| r.method.starts_with("lafortune"))
-                    .min_by(|a, b| a.relative_rms.total_cmp(&b.relative_rms));
-                let rbf_at = rbf.iter().rev().find(|p| p.0 <= limit).unwrap_or(last).1;
-                if let Some(l) = laf {
-                    ours.push_str(&format!(
-                        "; best Lafortune ({} lobes) {} vs RBF {} at ≤ {limit} centres",
-                        l.x,
-                        pct(l.relative_rms),
-                        pct(rbf_at)
-                    ));
-                    parts.push(rbf_at < l.relative_rms);
-                } else {
-                    parts.push(false);
-                }
-            }
-            Verdict { paper, ours, held: Held::of(&parts) }
-        }
-        ExperimentId::E3 | ExperimentId::E4 => {
-            let methods = t.methods();
-            let baselines: Vec<&String> = methods.iter().filter(|m| *m != "rbf").collect();
-            let rbf = sorted(t.series("rbf"));
-            let (Some(first), Some(last)) = (rbf.first(), rbf.last()) else { return missing() };
-            let wins = rbf
-                .iter()
-                .filter(|(x, e)| baselines.iter().all(|b| t.error(b, *x).is_none_or(|be| *e < be)))
-                .count();
-            let at_max: Vec<String> = baselines
-                .iter()
-                .filter_map(|b| t.error(b, last.0).map(|e| format!("{b} {}", pct(e))))
-                .collect();
-            let beats_at_max = baselines.iter().all(|b| t.error(b, last.0).is_none_or(|e| last.1 < e));
-            let ours = format!(
-                "RBF {} from {} inputs → {} from {}; at {} inputs: {}; RBF best at {wins} of {} input counts",
-                pct(first.1),
-                first.0,
-                pct(last.1),
-                last.0,
-                last.0,
-                at_max.join(", "),
-                rbf.len()
-            );
-            let parts = if id == ExperimentId::E3 {
-                vec![last.1 < first.1, beats_at_max]
-            } else {
-                vec![beats_at_max, wins == rbf.len()]
-            };
-            Verdict { paper, ours, held: Held::of(&parts) }
-        }
-        ExperimentId::E6 => {
-            let (Some(s5), Some(n5)) = (t.error("sharing", 5.0), t.error("no-sharing", 5.0)) else {
-                return missing();
-            };
-            let Some((nmax, emax)) = at_largest(t, "no-sharing") else { return missing() };
-            let ratio = s5 / emax;
-            let ours = format!(
-                "sharing(5) {} vs no sharing(5) {} and no sharing({nmax}) {} (ratio {ratio:.2})",
-                pct(s5),
-                pct(n5),
-                pct(emax)
-            );
-            Verdict { paper, ours, held: Held::of(&[s5 < n5, ratio <= 1.5]) }
-        }
-        ExperimentId::E7 => {
-            let views = sorted(t.series("sharing"));
-            if views.is_empty() {
-                return missing();
-            }
-            let others: Vec<String> = t.methods().into_iter().filter(|m| m != "sharing").collect();
-            let wins = views
-                .iter()
-                .filter(|(x, e)| others.iter().all(|o| t.error(o, *x).is_none_or(|oe| *e < oe)))
-                .count();
-            let list: Vec<String> = views.iter().map(|(x, e)| format!("{x:+}°: {}", pct(*e))).collect();
-            let ours = format!(
-                "sharing error per view {}; best of all methods at {wins} of {} views",
-                list.join(", "),
-                views.len()
-            );
-            let parts = [wins == views.len(), 2 * wins > views.len()];
-            Verdict { paper, ours, held: Held::of(&parts) }
+    let found = match id {
+        ExperimentId::E2 | ExperimentId::E5 => centre_sweep(id, t, quick),
+        ExperimentId::E3 | ExperimentId::E4 => input_sweep(id, t),
+        ExperimentId::E6 => sharing_vs_none(t),
+        ExperimentId::E7 => novel_views(t),
+    };
+    match found {
+        Some((ours, held)) => Verdict { paper, ours, held },
+        None => Verdict { paper, ours: "no data".into(), held: Held::No },
+    }
+}
+
+/// E2, E5: the RBF error falls with the centres and levels off (E2: and beats Lafortune).
+fn centre_sweep(id: ExperimentId, t: &Table, quick: bool) -> Option<(String, Held)> {
+    let rbf = sorted(t.series("rbf"));
+    let (Some(first), Some(last)) = (rbf.first(), rbf.last()) else { return None };
+    let limit = if quick {
+        last.0
+    } else if id == ExperimentId::E2 {
+        1000.0
+    } else {
+        2000.0
+    };
+    let k = levels_off_at(&rbf).unwrap_or(f64::INFINITY);
+    let falls = last.1 < first.1;
+    let levels = k <= limit;
+    let mut ours = format!(
+        "RBF error {} at {} centres → {} at {}; within 10 % of the final error from {k} centres",
+        pct(first.1),
+        first.0,
+        pct(last.1),
+        last.0
+    );
+    let mut parts = vec![falls, levels];
+    if id == ExperimentId::E2 {
+        let laf = t
+            .rows
+            .iter()
+            .filter(|r| r.method.starts_with("lafortune"))
+            .min_by(|a, b| a.relative_rms.total_cmp(&b.relative_rms));
+        let rbf_at = rbf.iter().rev().find(|p| p.0 <= limit).unwrap_or(last).1;
+        if let Some(l) = laf {
+            ours.push_str(&format!(
+                "; best Lafortune ({} lobes) {} vs RBF {} at ≤ {limit} centres",
+                l.x,
+                pct(l.relative_rms),
+                pct(rbf_at)
+            ));
+            parts.push(rbf_at < l.relative_rms);
+        } else {
+            parts.push(false);
         }
     }
+    Some((ours, Held::of(&parts)))
+}
+
+/// E3, E4: the RBF against the baselines over the number of inputs.
+fn input_sweep(id: ExperimentId, t: &Table) -> Option<(String, Held)> {
+    let methods = t.methods();
+    let baselines: Vec<&String> = methods.iter().filter(|m| *m != "rbf").collect();
+    let rbf = sorted(t.series("rbf"));
+    let (Some(first), Some(last)) = (rbf.first(), rbf.last()) else { return None };
+    let wins =
+        rbf.iter().filter(|(x, e)| baselines.iter().all(|b| t.error(b, *x).is_none_or(|be| *e < be))).count();
+    let at_max: Vec<String> =
+        baselines.iter().filter_map(|b| t.error(b, last.0).map(|e| format!("{b} {}", pct(e)))).collect();
+    let beats_at_max = baselines.iter().all(|b| t.error(b, last.0).is_none_or(|e| last.1 < e));
+    let ours = format!(
+        "RBF {} from {} inputs → {} from {}; at {} inputs: {}; RBF best at {wins} of {} input counts",
+        pct(first.1),
+        first.0,
+        pct(last.1),
+        last.0,
+        last.0,
+        at_max.join(", "),
+        rbf.len()
+    );
+    let parts = if id == ExperimentId::E3 {
+        vec![last.1 < first.1, beats_at_max]
+    } else {
+        vec![beats_at_max, wins == rbf.len()]
+    };
+    Some((ours, Held::of(&parts)))
+}
+
+/// E6: sharing from 5 images against no sharing from 5 and from the most.
+fn sharing_vs_none(t: &Table) -> Option<(String, Held)> {
+    let (Some(s5), Some(n5)) = (t.error("sharing", 5.0), t.error("no-sharing", 5.0)) else {
+        return None;
+    };
+    let (nmax, emax) = at_largest(t, "no-sharing")?;
+    let ratio = s5 / emax;
+    let ours = format!(
+        "sharing(5) {} vs no sharing(5) {} and no sharing({nmax}) {} (ratio {ratio:.2})",
+        pct(s5),
+        pct(n5),
+        pct(emax)
+    );
+    Some((ours, Held::of(&[s5 < n5, ratio <= 1.5])))
+}
+
+/// E7: sharing against the baselines at every novel view.
+fn novel_views(t: &Table) -> Option<(String, Held)> {
+    let views = sorted(t.series("sharing"));
+    if views.is_empty() {
+        return None;
+    }
+    let others: Vec<String> = t.methods().into_iter().filter(|m| m != "sharing").collect();
+    let wins =
+        views.iter().filter(|(x, e)| others.iter().all(|o| t.error(o, *x).is_none_or(|oe| *e < oe))).count();
+    let list: Vec<String> = views.iter().map(|(x, e)| format!("{x:+}°: {}", pct(*e))).collect();
+    let ours = format!(
+        "sharing error per view {}; best of all methods at {wins} of {} views",
+        list.join(", "),
+        views.len()
+    );
+    let parts = [wins == views.len(), 2 * wins > views.len()];
+    Some((ours, Held::of(&parts)))
 }
 
 /// A markdown table: one row per method, one column per x value (errors in percent).
