@@ -23,6 +23,27 @@ pub(crate) fn check_matrix(data: &[f64], cols: usize, what: &'static str) -> Res
     Ok(data.len() / cols)
 }
 
+/// Checks that `points` (`n × dim`), `values` (`n × channels`) and `weights` (`n`) agree and
+/// are finite; returns `n`.
+pub(crate) fn check_samples(
+    points: &[f64],
+    dim: usize,
+    values: &[f64],
+    channels: usize,
+    weights: &[f64],
+) -> Result<usize, RbfError> {
+    let n = check_matrix(points, dim, "points")?;
+    let nv = check_matrix(values, channels, "values")?;
+    if nv != n {
+        return Err(RbfError::Shape(format!("{n} points but {nv} rows of values")));
+    }
+    if weights.len() != n {
+        return Err(RbfError::Shape(format!("{n} points but {} weights", weights.len())));
+    }
+    check_matrix(weights, 1, "weights")?;
+    Ok(n)
+}
+
 /// Checks that the metric has `dim` finite, strictly positive entries.
 pub(crate) fn check_metric(metric: &[f64], dim: usize) -> Result<(), RbfError> {
     if metric.len() != dim {

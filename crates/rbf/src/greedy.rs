@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::geometry::{check_matrix, check_metric, choose_anchors, scale};
+use crate::geometry::{check_metric, check_samples, choose_anchors, scale};
 use crate::interpolant::{check_smoothing, gather};
 use crate::saddle::Saddle;
 use crate::{Interpolant, RbfError, SplitMix64};
@@ -173,15 +173,7 @@ fn check_inputs(
     metric: &[f64],
     options: &GreedyOptions,
 ) -> Result<usize, RbfError> {
-    let n = check_matrix(points, dim, "points")?;
-    let nv = check_matrix(values, channels, "values")?;
-    if nv != n {
-        return Err(RbfError::Shape(format!("{n} points but {nv} rows of values")));
-    }
-    if weights.len() != n {
-        return Err(RbfError::Shape(format!("{n} points but {} weights", weights.len())));
-    }
-    check_matrix(weights, 1, "weights")?;
+    let n = check_samples(points, dim, values, channels, weights)?;
     check_metric(metric, dim)?;
     check_options(options, dim)?;
     if n < dim + 1 {

@@ -12,7 +12,7 @@
 //! of the normal equations in f64 (faer), with `F` built in blocks of rows so that memory stays
 //! `O(n_b²)`. [`farthest_points`] picks well-spread centres.
 
-use crate::geometry::{check_matrix, check_metric};
+use crate::geometry::{check_matrix, check_metric, check_samples};
 use crate::{Interpolant, RbfError, SplitMix64};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor as llt;
@@ -42,14 +42,7 @@ pub fn fit_least_squares(
     centres: &[f64],
     ridge: f64,
 ) -> Result<Interpolant, RbfError> {
-    let n = check_matrix(points, dim, "points")?;
-    if check_matrix(values, channels, "values")? != n || weights.len() != n {
-        return Err(RbfError::Shape(format!(
-            "{n} points but {} values / {} weights",
-            values.len() / channels.max(1),
-            weights.len()
-        )));
-    }
+    check_samples(points, dim, values, channels, weights)?;
     check_metric(metric, dim)?;
     let m = if centres.is_empty() { 0 } else { check_matrix(centres, dim, "centres")? };
     if let Some(i) = weights.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {

@@ -22,9 +22,10 @@ use refshare_rbf::SplitMix64;
 
 const FEATURES: usize = 4;
 const ITERATIONS: usize = 30;
-/// Weight of the gloss feature after standardizing: measured on DiLiGenT reading (K = 5, 2
-/// segments, diffuse-base per region) 0.3050 with it at 1 against 0.3070 without.
-const GLOSS_WEIGHT: f64 = 1.0;
+/// Weights of the features after standardizing (chromaticity r, g, brightness, gloss). With the
+/// gloss feature DiLiGenT reading (K = 5, 2 segments, diffuse-base per region) scored 0.3050,
+/// without it 0.3070.
+const WEIGHTS: [f64; FEATURES] = [1.0, 1.0, 1.0, 1.0];
 
 /// Cluster the samples' texels into at most `segments` materials (module docs).
 pub fn segment(samples: &SampleSet, segments: usize, seed: u64) -> TexelMap<u8> {
@@ -64,7 +65,7 @@ fn texel_features(samples: &SampleSet) -> Vec<Option<[f64; FEATURES]>> {
             let peak = sums.iter().copied().fold(0.0f32, f32::max) as f64;
             let total = (m[0] + m[1] + m[2]).max(1e-6);
             let typical = (median(&mut sums) as f64).max(1e-6);
-            Some([m[0] / total, m[1] / total, total.ln(), GLOSS_WEIGHT * (peak.max(typical) / typical).ln()])
+            Some([m[0] / total, m[1] / total, total.ln(), (peak.max(typical) / typical).ln()])
         })
         .collect()
 }
@@ -98,14 +99,14 @@ fn neighbours(grid: Grid, t: usize) -> impl Iterator<Item = usize> {
 }
 
 /// Centre each feature on its median and scale it by its median absolute deviation, so no
-/// feature's units dominate the distances.
+/// feature's units dominate the distances; then weight it ([`WEIGHTS`]).
 fn standardize(points: &mut [[f64; FEATURES]]) {
     for i in 0..FEATURES {
         let mut col: Vec<f32> = points.iter().map(|p| p[i] as f32).collect();
         let centre = median(&mut col) as f64;
         let mut dev: Vec<f32> = points.iter().map(|p| (p[i] - centre).abs() as f32).collect();
         let spread = (1.4826 * median(&mut dev) as f64).max(1e-6);
-        points.iter_mut().for_each(|p| p[i] = (p[i] - centre) / spread);
+        points.iter_mut().for_each(|p| p[i] = WEIGHTS[i] * (p[i] - centre) / spread);
     }
 }
 

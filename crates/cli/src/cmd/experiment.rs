@@ -1,7 +1,7 @@
 //! `refshare experiment E2|E3|E4|E5|E6|E7|all --out DIR [--quick] [--seed S] [--write-results FILE]`:
 //! run the paper's experiments (docs/protocol.md E2–E7), one progress bar each; every experiment writes
 //! `DIR/<id>/series.csv`, `plot.png` and `strip.png`. `--write-results` then judges every claim
-//! from the CSVs found in DIR and rewrites the `## Paper experiments` section of FILE (other
+//! from the CSVs found in DIR and rewrites its generated block in FILE (other
 //! sections are kept), copying the plots next to it under `figures/`.
 
 use crate::util;
@@ -25,7 +25,7 @@ pub struct Args {
     /// Seed of every random choice [default: 0; ER: 1, the seed of the published ER table].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Rewrite the `## Paper experiments` section of this markdown file (e.g. docs/RESULTS.md)
+    /// Rewrite the generated block (`paper` or `er`) of this markdown file (e.g. docs/RESULTS.md)
     /// from the CSVs in --out; plots are copied to `figures/` beside it.
     #[arg(long = "write-results")]
     pub write_results: Option<PathBuf>,
@@ -86,7 +86,7 @@ pub fn run(args: Args) -> Result<()> {
             file.display()
         );
         results::write_results(&args.out, file, &command, opts.quick)?;
-        println!("wrote the `## Paper experiments` section of {}", file.display());
+        println!("wrote the paper block of {}", file.display());
     }
     Ok(())
 }

@@ -296,9 +296,13 @@ pub fn run(args: Args) -> Result<()> {
     let capture = util::load_capture(&args.capture)?;
     let inputs = util::select_inputs(&capture, args.inputs.as_deref(), args.k, args.seed)?;
     let names: Vec<String> = inputs.iter().map(|&i| capture.images[i].name.clone()).collect();
+    let what = if args.model == ModelArg::Auto {
+        "auto (cross-validation)".to_string()
+    } else {
+        settings.kind.to_string()
+    };
     println!(
-        "fitting {} to {} input image(s) of {}: {}",
-        settings.kind,
+        "fitting {what} to {} input image(s) of {}: {}",
         inputs.len(),
         args.capture.display(),
         names.join(", ")

@@ -27,9 +27,10 @@ pub struct Args {
     /// is re-ray-cast from the new view; otherwise the same pixels are shaded with the new `v`.
     #[arg(long, allow_hyphen_values = true)]
     pub view: Option<String>,
-    /// Multiply radiance by this before the sRGB preview.
-    #[arg(long, default_value_t = 1.0)]
-    pub exposure: f32,
+    /// Multiply radiance by this before the sRGB preview [default: the capture's preview
+    /// exposure, the 99th percentile of the brightest channel over the mask maps to 1]
+    #[arg(long)]
+    pub exposure: Option<f32>,
     /// Output image, `.exr` or `.png`; the other format is written next to it.
     #[arg(long)]
     pub out: PathBuf,
@@ -77,12 +78,14 @@ pub fn run(args: Args) -> Result<()> {
     for p in [args.out.with_extension("exr"), args.out.with_extension("png")] {
         util::check_output_file(&p, args.force, "--out")?;
     }
-    if !(args.exposure.is_finite() && args.exposure > 0.0) {
-        bail!("--exposure: {} must be a finite number > 0", args.exposure);
+    if let Some(e) = args.exposure.filter(|e| !(e.is_finite() && *e > 0.0)) {
+        bail!("--exposure: {e} must be a finite number > 0");
     }
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
     let capture = util::load_capture(&args.capture)?;
+    // Exposed like the capture's previews, so a render and a photograph look alike.
+    let exposure = args.exposure.unwrap_or_else(|| capture.preview_exposure());
     util::warn_if_other_capture(&file, &capture, &args.capture);
     let (light, light_from) = match &args.light {
         Some(text) => {
@@ -129,8 +132,7 @@ pub fn run(args: Args) -> Result<()> {
     );
     let seconds = start.elapsed().as_secs_f64();
     bar.finish();
-    let (exr, png) =
-        util::write_image_pair(&args.out, geometry.width, geometry.height, &pixels, args.exposure)?;
+    let (exr, png) = util::write_image_pair(&args.out, geometry.width, geometry.height, &pixels, exposure)?;
     let peak = pixels.iter().flatten().copied().fold(0.0f32, f32::max);
     println!(
         "rendered {} {}x{} under {light_from}, view: {view_from} ({seconds:.3} s, peak radiance {peak:.4})",

@@ -2,8 +2,8 @@
 //! function that synthesizes its scene, fits every method from the same samples, scores them on
 //! held-out images, and writes `DIR/<id>/`: `series.csv` (the measured series, [`Table`]),
 //! `plot.png` (like the paper's figure) and `strip.png` (truth vs each method at a few test
-//! conditions). [`results`] judges each claim from the CSVs and renders docs/RESULTS.md's
-//! `## Paper experiments` section.
+//! conditions). [`results`] judges each claim from the CSVs and renders the
+//! generated block `paper` of docs/RESULTS.md.
 //!
 //! | id | scene | series |
 //! |---|---|---|
