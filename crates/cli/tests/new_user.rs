@@ -154,6 +154,20 @@ fn regions_take_a_label_map_and_say_so() {
         s(&dir.join("found.rsm")),
     ]);
     assert!(e.contains("segmenting into 2 materials") && o.contains("label map, labels 0..1"), "{o}\n{e}");
+    fails(
+        &[
+            "fit",
+            "--capture",
+            s(&cap),
+            "--model",
+            "regions",
+            "--set",
+            "segments=0",
+            "--out",
+            s(&dir.join("z.rsm")),
+        ],
+        &["segments", "1 to 255"],
+    );
     let (w, h, found_labels) = image_io::read_labels(&found).unwrap();
     assert_eq!((w, h), (20, 20));
     assert!(found_labels.iter().all(|&l| l < 2));

@@ -98,7 +98,7 @@ impl AutoReport {
             let mark = if i == self.chosen { "  <- chosen" } else { "" };
             if r.held_out_rms.is_nan() {
                 out.push(format!(
-                    "  {:<34} not validated (refines a candidate that did not lead){mark}",
+                    "  {:<36} not validated (refines a candidate that did not lead){mark}",
                     r.label
                 ));
             } else {
@@ -161,7 +161,6 @@ pub fn fit(
     Ok((model, report, auto))
 }
 
-/// The pooled held-back relative RMS error of `settings` over `folds` folds of the inputs.
 /// Whether row `i` has the lowest score among the rows validated so far (NaN: not validated).
 fn leads(i: usize, rows: &[Scored]) -> bool {
     let lowest =
@@ -169,6 +168,7 @@ fn leads(i: usize, rows: &[Scored]) -> bool {
     rows.get(i).is_some_and(lowest)
 }
 
+/// The pooled held-back relative RMS error of `settings` over `folds` folds of the inputs.
 fn cross_validate(
     capture: &Capture,
     inputs: &[usize],

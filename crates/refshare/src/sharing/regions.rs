@@ -257,6 +257,9 @@ impl Kind for RegionsKind {
                 "regions cannot nest: choose the kind fitted in each region",
             ));
         }
+        if settings.labels.is_none() && !(1..=255).contains(&settings.segments) {
+            return Err(Error::invalid("segments", format!("{} must be 1 to 255", settings.segments)));
+        }
         let labels = match &settings.labels {
             Some(path) => read_label_map(path, samples.grid)?,
             None => {
