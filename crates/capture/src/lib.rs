@@ -15,6 +15,7 @@
 
 pub mod checks;
 pub mod diligent;
+pub mod envmap;
 pub mod fsutil;
 pub mod image_io;
 pub mod manifest;

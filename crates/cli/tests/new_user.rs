@@ -439,3 +439,27 @@ fn own_photos_become_a_capture_with_roles() {
         &["--out", "--force"],
     );
 }
+
+#[test]
+fn render_takes_an_environment_map_and_refuses_bad_ones() {
+    let dir = scratch("envmap");
+    let cap = s2(&dir);
+    let model = dir.join("m.rsm");
+    ok(&["fit", "--capture", s(&cap), "--model", "lambertian", "--out", s(&model)]);
+    let sky = dir.join("sky.exr");
+    image_io::write_exr(&sky, 16, 8, &vec![[1.0, 1.0, 1.0]; 128]).unwrap();
+    let out = dir.join("lit.exr");
+    let args = ["render", "--model", s(&model), "--capture", s(&cap), "--envmap", s(&sky), "--samples", "8"];
+    let (o, _) = ok(&[&args[..], &["--rotate", "-30", "--out", s(&out)]].concat());
+    assert!(o.contains("under the environment") && o.contains("rotated -30°"), "{o}");
+    let img = image_io::read_image(&out, refshare::capture::Encoding::Linear).unwrap();
+    assert!(img.pixels.iter().any(|p| p[0] > 0.0), "the object is lit");
+    let wide = dir.join("wide.exr");
+    image_io::write_exr(&wide, 24, 8, &vec![[1.0, 1.0, 1.0]; 192]).unwrap();
+    let x = dir.join("x.exr");
+    let bad = ["render", "--model", s(&model), "--capture", s(&cap), "--out", s(&x)];
+    fails(&[&bad[..], &["--envmap", s(&wide)]].concat(), &["wide.exr", "2:1"]);
+    fails(&[&bad[..], &["--envmap", s(&dir.join("sky.png"))]].concat(), &["OpenEXR"]);
+    let usage = refshare(&[&bad[..], &["--rotate", "10"]].concat());
+    assert_eq!(usage.status.code(), Some(2), "--rotate without --envmap is a usage error");
+}

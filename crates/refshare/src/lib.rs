@@ -26,6 +26,7 @@ pub mod limits;
 pub mod model_file;
 pub mod registry;
 pub mod render;
+pub mod render_env;
 pub mod robust;
 pub mod samples;
 pub mod segment;

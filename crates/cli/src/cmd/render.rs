@@ -27,6 +27,19 @@ pub struct Args {
     /// is re-ray-cast from the new view; otherwise the same pixels are shaded with the new `v`.
     #[arg(long, allow_hyphen_values = true)]
     pub view: Option<String>,
+    /// Light by an HDR equirectangular environment map (OpenEXR, 2:1; docs/method.md,
+    /// "Environment lighting") instead of one light.
+    #[arg(long, conflicts_with = "light")]
+    pub envmap: Option<PathBuf>,
+    /// With --envmap: rotate the map about +y by this many degrees (+z turns towards +x).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, requires = "envmap")]
+    pub rotate: f64,
+    /// With --envmap: samples per pixel (half from the map, half cosine-weighted).
+    #[arg(long, default_value_t = 64, requires = "envmap")]
+    pub samples: usize,
+    /// With --envmap: seed of the sampling.
+    #[arg(long, default_value_t = 0, requires = "envmap")]
+    pub seed: u64,
     /// Multiply radiance by this before the sRGB preview [default: the capture's preview
     /// exposure, the 99th percentile of the brightest channel over the mask maps to 1]
     #[arg(long)]
@@ -87,6 +100,9 @@ pub fn run(args: Args) -> Result<()> {
     // Exposed like the capture's previews, so a render and a photograph look alike.
     let exposure = args.exposure.unwrap_or_else(|| capture.preview_exposure());
     util::warn_if_other_capture(&file, &capture, &args.capture);
+    if let Some(path) = &args.envmap {
+        return render_under_envmap(&args, path, model.as_ref(), &capture, exposure);
+    }
     let (light, light_from) = match &args.light {
         Some(text) => {
             let light = Light::directional(util::parse_direction("--light", text)?, [1.0; 3]);
@@ -139,6 +155,58 @@ pub fn run(args: Args) -> Result<()> {
         model.name(),
         geometry.width,
         geometry.height
+    );
+    println!("wrote {} and {}", exr.display(), png.display());
+    Ok(())
+}
+
+/// `render --envmap`: the capture's own view under an environment map.
+fn render_under_envmap(
+    args: &Args,
+    path: &Path,
+    model: &dyn registry::SavedModel,
+    capture: &Capture,
+    exposure: f32,
+) -> Result<()> {
+    if args.samples == 0 {
+        bail!("--samples: must be at least 1");
+    }
+    if !args.rotate.is_finite() {
+        bail!("--rotate: {} must be a finite number of degrees", args.rotate);
+    }
+    let map = refshare::capture::envmap::read_envmap(path)?;
+    let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
+    let (camera, geometry, view_from) = view_geometry(capture, &args.capture, view)?;
+    let heights = if view.is_none() { refshare::eval::shadows_for(model, capture)? } else { None };
+    let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
+    let bar = util::Progress::new(geometry.len() as u64, "rendering");
+    let progress = |done: usize, _total: usize| bar.set_position(done as u64);
+    let settings =
+        refshare::render_env::EnvSettings { samples: args.samples, rotate: args.rotate, seed: args.seed };
+    let start = std::time::Instant::now();
+    let pixels = refshare::render_env::render_env(
+        model,
+        &camera,
+        &geometry,
+        &map,
+        &settings,
+        occluder,
+        Some(&progress),
+    );
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish();
+    let (exr, png) = util::write_image_pair(&args.out, geometry.width, geometry.height, &pixels, exposure)?;
+    println!(
+        "rendered {} {}x{} under the environment {} ({}x{}, rotated {}°, {} samples per pixel, seed {}), view: {view_from} ({seconds:.3} s)",
+        model.name(),
+        geometry.width,
+        geometry.height,
+        path.display(),
+        map.width,
+        map.height,
+        args.rotate,
+        args.samples,
+        args.seed
     );
     println!("wrote {} and {}", exr.display(), png.display());
     Ok(())
