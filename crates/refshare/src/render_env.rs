@@ -225,6 +225,9 @@ fn draw_pixel(
         }
         let (pdf_env, radiance) = sampler.pdf_and_radiance(to_map(l));
         let mis = n_env as f64 * pdf_env + n_cos as f64 * cos_i / PI;
+        if mis <= 0.0 || mis.is_nan() {
+            continue; // a map sample rounded onto a texel it cannot draw, with no cosine samples
+        }
         batch.weights.push(radiance.map(|c| (c as f64 * cos_i / mis) as f32));
         batch.queries.push(ShadingPoint { xy, n, l, v });
         batch.owner.push(slot);
