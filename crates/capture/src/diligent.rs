@@ -21,9 +21,9 @@
 //! - camera orthographic along `+z` ([`Camera::CANONICAL`]); surface coordinates and positions
 //!   from the image plane ([`Geometry::image_plane_surface`], [`Geometry::image_plane_position`]).
 
-use crate::checks::check_images_usable;
 use crate::image_io::{self, Encoding};
-use crate::types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light};
+use crate::photos::{orthographic_capture, read_photo};
+use crate::types::{Capture, Geometry, Light};
 use refshare_core::{Error, Result, Vec3};
 use std::path::Path;
 
@@ -107,22 +107,13 @@ pub fn read(dir: &Path) -> Result<Capture> {
                 format!("row {} (image {name}): light direction has length {len:.4}, expected 1", i + 1),
             ));
         }
-        let mut image = read_photo(dir, name, (w, h), intensities[i].map(|c| c as f32))?;
+        let intensity = intensities[i].map(|c| c as f32);
+        let mut image = read_photo(&dir.join(name), Encoding::Linear, (w, h), "Normal_gt.mat", intensity)?;
+        image.name = name.clone();
         image.light = Light::directional(d / len, [1.0; 3]);
         images.push(image);
     }
-    let geometry = Geometry {
-        width: w,
-        height: h,
-        mask,
-        normal,
-        position: Geometry::image_plane_position(w, h),
-        surface: Geometry::image_plane_surface(w, h),
-    };
-    let capture = Capture { source: dir.to_path_buf(), camera: Camera::CANONICAL, geometry, images };
-    capture.validate()?;
-    check_images_usable(&capture)?;
-    Ok(capture)
+    orthographic_capture(dir, Geometry::image_plane(w, h, mask, normal), images)
 }
 
 /// `light_intensities.txt`: one positive RGB row per image; all ones when the file is absent.
@@ -141,30 +132,6 @@ fn read_intensities(path: &Path, images: usize) -> Result<Vec<[f64; 3]>> {
         return Err(Error::format(path, format!("row {}: intensities must be > 0", i + 1)));
     }
     Ok(rows)
-}
-
-/// One photograph, divided by its light's intensity (the saturation level with it); its light is
-/// set by the caller.
-fn read_photo(dir: &Path, name: &str, (w, h): (usize, usize), intensity: [f32; 3]) -> Result<CaptureImage> {
-    let path = dir.join(name);
-    let img = image_io::read_image(&path, Encoding::Linear)?;
-    if (img.width, img.height) != (w, h) {
-        return Err(Error::format(
-            &path,
-            format!("image is {}x{}, expected {w}x{h} (the size of Normal_gt.mat)", img.width, img.height),
-        ));
-    }
-    let saturation = img.bit_depth.default_saturation().map(|s| intensity.map(|c| s / c));
-    let pixels =
-        img.pixels.iter().map(|p| [p[0] / intensity[0], p[1] / intensity[1], p[2] / intensity[2]]).collect();
-    Ok(CaptureImage {
-        name: name.to_string(),
-        path,
-        role: ImageRole::Unmarked,
-        light: Light::directional(Vec3::Z, [1.0; 3]),
-        pixels,
-        saturation,
-    })
 }
 
 #[cfg(test)]

@@ -74,6 +74,11 @@ impl EnvMap {
     /// The texel index (`row · W + column`) that direction `d` falls on.
     pub fn texel_of(&self, d: Vec3) -> usize {
         let (u, v) = Self::uv_of(d);
+        self.texel_at(u, v)
+    }
+
+    /// The texel index at map coordinates `(u, v)` (clamped into the map).
+    pub fn texel_at(&self, u: f64, v: f64) -> usize {
         let col = ((u * self.width as f64) as usize).min(self.width - 1);
         let row = ((v * self.height as f64) as usize).min(self.height - 1);
         row * self.width + col

@@ -118,42 +118,56 @@ pub fn read(folder: &PhotoFolder) -> Result<Capture> {
     let mut images: Vec<CaptureImage> = Vec::with_capacity(rows.len());
     for row in &rows {
         let path = folder.dir.join(&row.file);
-        let img = image_io::read_image(&path, folder.encoding)?;
-        if (img.width, img.height) != (w, h) {
-            return Err(Error::format(
-                &path,
-                format!(
-                    "photo is {}x{}, expected {w}x{h} (the size of {})",
-                    img.width,
-                    img.height,
-                    folder.normals.display()
-                ),
-            ));
-        }
+        let size_of = folder.normals.display().to_string();
+        let mut image = read_photo(&path, folder.encoding, (w, h), &size_of, row.intensity)?;
         let name =
             Path::new(&row.file).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         if images.iter().any(|im| im.name == name) {
             return Err(Error::format(&folder.lights, format!("two rows name a photo called {name}")));
         }
-        let k = row.intensity;
-        images.push(CaptureImage {
-            name,
-            path,
-            role: ImageRole::Unmarked,
-            light: Light::directional(row.direction, [1.0; 3]),
-            pixels: img.pixels.iter().map(|p| [p[0] / k[0], p[1] / k[1], p[2] / k[2]]).collect(),
-            saturation: img.bit_depth.default_saturation().map(|s| k.map(|c| s / c)),
-        });
+        image.name = name;
+        image.light = Light::directional(row.direction, [1.0; 3]);
+        images.push(image);
     }
-    let geometry = Geometry {
-        width: w,
-        height: h,
-        mask,
-        normal,
-        position: Geometry::image_plane_position(w, h),
-        surface: Geometry::image_plane_surface(w, h),
-    };
-    let capture = Capture { source: folder.dir.clone(), camera: Camera::CANONICAL, geometry, images };
+    orthographic_capture(&folder.dir, Geometry::image_plane(w, h, mask, normal), images)
+}
+
+/// One photograph of a `w × h` capture (`size_of` names what fixed the size), divided channel by
+/// channel by its light's intensity, the saturation level with it. Named after its file, lit from
+/// `+z` until the caller sets its light.
+pub(crate) fn read_photo(
+    path: &Path,
+    encoding: Encoding,
+    (w, h): (usize, usize),
+    size_of: &str,
+    intensity: [f32; 3],
+) -> Result<CaptureImage> {
+    let img = image_io::read_image(path, encoding)?;
+    if (img.width, img.height) != (w, h) {
+        return Err(Error::format(
+            path,
+            format!("image is {}x{}, expected {w}x{h} (the size of {size_of})", img.width, img.height),
+        ));
+    }
+    let k = intensity;
+    Ok(CaptureImage {
+        name: path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        path: path.to_path_buf(),
+        role: ImageRole::Unmarked,
+        light: Light::directional(Vec3::Z, [1.0; 3]),
+        pixels: img.pixels.iter().map(|p| [p[0] / k[0], p[1] / k[1], p[2] / k[2]]).collect(),
+        saturation: img.bit_depth.default_saturation().map(|s| k.map(|c| s / c)),
+    })
+}
+
+/// A capture of photographs seen by the canonical orthographic camera, validated, its inputs
+/// checked usable.
+pub(crate) fn orthographic_capture(
+    source: &Path,
+    geometry: Geometry,
+    images: Vec<CaptureImage>,
+) -> Result<Capture> {
+    let capture = Capture { source: source.to_path_buf(), camera: Camera::CANONICAL, geometry, images };
     capture.validate()?;
     check_images_usable(&capture)?;
     Ok(capture)

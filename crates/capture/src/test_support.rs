@@ -54,15 +54,7 @@ pub fn sphere_capture(w: usize, h: usize, lights: &[[f64; 3]]) -> Capture {
             }
         }
     }
-    let surface = Geometry::image_plane_surface(w, h);
-    let geometry = Geometry {
-        width: w,
-        height: h,
-        mask,
-        normal,
-        position: Geometry::image_plane_position(w, h),
-        surface,
-    };
+    let geometry = Geometry::image_plane(w, h, mask, normal);
     let images = lights
         .iter()
         .enumerate()

@@ -119,6 +119,20 @@ impl Geometry {
     pub fn mask_count(&self) -> usize {
         self.mask.iter().filter(|&&m| m).count()
     }
+    /// An orthographic height field seen from `+z`: `mask` and `normal` per pixel, positions and
+    /// surface coordinates from the image plane ([`Geometry::image_plane_position`],
+    /// [`Geometry::image_plane_surface`]).
+    pub fn image_plane(width: usize, height: usize, mask: Vec<bool>, normal: Vec<[f32; 3]>) -> Geometry {
+        Geometry {
+            width,
+            height,
+            mask,
+            normal,
+            position: Geometry::image_plane_position(width, height),
+            surface: Geometry::image_plane_surface(width, height),
+        }
+    }
+
     /// World positions of an orthographic image plane when no depth is known: pixel centres at a
     /// pitch of `1 / max(width, height)` (so aspect is kept), `x` to the right, `y` *up* (row 0 at
     /// the top has the largest `y`), `z = 0`. Only point lights and perspective cameras read

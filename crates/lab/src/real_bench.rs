@@ -74,23 +74,23 @@ pub struct Method {
 /// The methods ER compares: `auto`, the sharing kinds, then every baseline.
 pub fn methods(seed: u64) -> Vec<Method> {
     let s = |kind: ModelKind| FitSettings::new(kind).seeded(seed);
-    let shadows = |mut f: FitSettings| {
-        f.samples = auto::sample_options();
-        f
-    };
     // The candidates of `auto`, each also scored on its own.
     let candidates = auto::default_candidates(seed);
     let candidate = |prefix: &str| {
         let c = candidates.iter().find(|c| c.label.starts_with(prefix));
-        shadows(c.expect("auto has this candidate").settings.clone())
+        c.expect("auto has this candidate").settings.clone()
     };
-    let kind = |label, f| Method { label, fit: Fit::Kind(f) };
+    // Each kind with its own cast-shadow default, as `refshare fit` fits it.
+    let kind = |label, mut f: FitSettings| {
+        f.samples.cast_shadows = registry::predicts_cast_shadows(&f).expect("built-in settings resolve");
+        Method { label, fit: Fit::Kind(f) }
+    };
     vec![
         Method { label: "auto", fit: Fit::Auto },
         kind("diffuse-base (per-pixel albedo)", candidate("diffuse-base, per-pixel")),
         kind("diffuse-base (one albedo)", candidate("diffuse-base, one albedo")),
         kind("hybrid (ward + one albedo)", candidate("hybrid")),
-        kind("regions (2 materials, diffuse-base)", shadows(s(ModelKind::Regions))),
+        kind("regions (2 materials, diffuse-base)", s(ModelKind::Regions)),
         kind("spatial", s(ModelKind::Spatial)),
         kind("homogeneous", s(ModelKind::Homogeneous)),
         kind("lambertian (per point)", s(ModelKind::Lambertian)),

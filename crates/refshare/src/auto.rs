@@ -17,7 +17,7 @@ use crate::fitting::{FitProgress, FitReport, FitSettings, ModelKind, SavedModel}
 use crate::registry;
 use crate::samples::{self, SampleOptions, SampleSet};
 use crate::shadows::HeightField;
-use crate::sharing::diffuse_base::DiffuseBaseParams;
+use crate::sharing::diffuse_base::{DiffuseBaseKind, DiffuseBaseParams};
 use refshare_capture::Capture;
 use refshare_core::Result;
 
@@ -46,10 +46,7 @@ pub struct Candidate {
 /// against 0.1555) while the held-out photographs did not (0.1274 against 0.1153); at K = 5 a
 /// 2 % difference between the folds' scores is noise.
 pub fn default_candidates(seed: u64) -> Vec<Candidate> {
-    let mut one_material = FitSettings::new(ModelKind::DiffuseBase).seeded(seed);
-    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(DiffuseBaseParams::global()) {
-        one_material.params = map.into_iter().filter(|(_, v)| !v.is_null()).collect();
-    }
+    let one_material = FitSettings::of::<DiffuseBaseKind>(&DiffuseBaseParams::global()).seeded(seed);
     let candidate = |label: &str, settings| Candidate { label: label.into(), settings, refines: None };
     vec![
         candidate("diffuse-base, per-pixel albedo", FitSettings::new(ModelKind::DiffuseBase).seeded(seed)),

@@ -139,10 +139,10 @@ impl FitSettings {
         FitSettings { kind, params: Map::new(), seed: 0, samples: SampleOptions::default() }
     }
 
-    /// Typed settings of kind `K`.
+    /// Typed settings of kind `K`; fields left `None` are not given (the kind's default applies).
     pub fn of<K: Kind>(settings: &K::Settings) -> FitSettings {
         let params = match serde_json::to_value(settings) {
-            Ok(Value::Object(map)) => map,
+            Ok(Value::Object(map)) => map.into_iter().filter(|(_, v)| !v.is_null()).collect(),
             _ => Map::new(),
         };
         FitSettings { params, ..FitSettings::new(K::KIND) }
@@ -281,6 +281,12 @@ pub trait Kind {
     /// Centres of the largest dense RBF solve the fit makes (0 for none), for the memory check.
     fn dense_centres(_settings: &Self::Settings) -> usize {
         0
+    }
+
+    /// Whether models of this kind render cast shadows (from the capture's height field), and so
+    /// are fitted, by default, without the samples in cast shadow.
+    fn predicts_cast_shadows(_settings: &Self::Settings) -> bool {
+        false
     }
 
     /// Fit to the samples.

@@ -41,6 +41,14 @@ macro_rules! define_dispatch {
             }
         }
 
+        /// Whether `settings` fit a model that renders cast shadows ([`Kind::predicts_cast_shadows`]):
+        /// the default of [`SampleOptions::cast_shadows`](crate::samples::SampleOptions) for them.
+        pub fn predicts_cast_shadows(settings: &FitSettings) -> Result<bool> {
+            match settings.kind {
+                $(ModelKind::$variant => Ok(<$imp as Kind>::predicts_cast_shadows(&resolve::<$imp>(&settings.params)?)),)*
+            }
+        }
+
         /// Every setting of `settings.kind`, defaults filled in; an error names a setting the
         /// kind does not have or a value of the wrong type.
         pub fn resolved_settings(settings: &FitSettings) -> Result<Value> {

@@ -169,8 +169,29 @@ fn shade_tile(scene: &Scene<'_>, start: usize, out: &mut [[f32; 3]], scratch: &m
 
 /// `v` rotated about the world `y` axis by `degrees` (right-handed: `+z` turns towards `+x`).
 pub fn rotate_about_y(v: Vec3, degrees: f64) -> Vec3 {
-    let (s, c) = degrees.to_radians().sin_cos();
-    Vec3::new(c * v.x + s * v.z, v.y, -s * v.x + c * v.z)
+    AboutY::new(degrees).apply(v)
+}
+
+/// A rotation about `+y` by a fixed angle, its sine and cosine computed once (for loops that
+/// rotate many directions by the same angle); the same rotation as [`rotate_about_y`].
+#[derive(Clone, Copy, Debug)]
+pub struct AboutY {
+    sin: f64,
+    cos: f64,
+}
+
+impl AboutY {
+    /// The rotation by `degrees` (`+z` turns towards `+x` for a positive angle).
+    pub fn new(degrees: f64) -> AboutY {
+        let (sin, cos) = degrees.to_radians().sin_cos();
+        AboutY { sin, cos }
+    }
+
+    /// `v` rotated.
+    #[inline]
+    pub fn apply(self, v: Vec3) -> Vec3 {
+        Vec3::new(self.cos * v.x + self.sin * v.z, v.y, -self.sin * v.x + self.cos * v.z)
+    }
 }
 
 /// The camera rotated about the world `y` axis through the origin by `degrees` (see

@@ -15,7 +15,7 @@
 //! occluder, directions in cast shadow contribute 0. A model's light-independent term (its
 //! "ambient", defined per unit directional light) is not added under an environment.
 
-use crate::render::rotate_about_y;
+use crate::render::AboutY;
 use crate::shadows::Occluder;
 use crate::{Reflectance, ShadingPoint};
 use rayon::prelude::*;
@@ -95,10 +95,8 @@ impl<'a> EnvSampler<'a> {
     /// [`EnvSampler::pdf`] and the map's radiance at `d`, from one mapping of `d`.
     pub fn pdf_and_radiance(&self, d: Vec3) -> (f64, [f32; 3]) {
         let (u, v) = EnvMap::uv_of(d);
-        let (w, h) = (self.map.width, self.map.height);
-        let col = ((u * w as f64) as usize).min(w - 1);
-        let row = ((v * h as f64) as usize).min(h - 1);
-        (self.pdf_at(row * w + col, v), self.map.texels[row * w + col])
+        let texel = self.map.texel_at(u, v);
+        (self.pdf_at(texel, v), self.map.texels[texel])
     }
 
     fn pdf_at(&self, texel: usize, v: f64) -> f64 {
@@ -131,6 +129,15 @@ pub fn render_env(
     progress: Option<crate::render::Progress<'_>>,
 ) -> Vec<[f32; 3]> {
     let sampler = EnvSampler::new(map);
+    let scene = Scene {
+        camera,
+        geometry,
+        sampler: &sampler,
+        settings,
+        shadows,
+        to_world: AboutY::new(settings.rotate),
+        to_map: AboutY::new(-settings.rotate),
+    };
     let total = geometry.len();
     let mut image = vec![[0.0f32; 3]; total];
     let done = AtomicUsize::new(0);
@@ -140,7 +147,7 @@ pub fn render_env(
     image.par_chunks_mut(TILE).enumerate().for_each_init(Batch::default, |batch, (t, out)| {
         batch.clear();
         for offset in 0..out.len() {
-            draw_pixel(camera, geometry, &sampler, settings, shadows, t * TILE + offset, offset, batch);
+            draw_pixel(&scene, t * TILE + offset, offset, batch);
         }
         batch.brdf.resize(batch.queries.len(), [0.0; 3]);
         model.eval_batch(&batch.queries, &mut batch.brdf);
@@ -181,20 +188,23 @@ impl Batch {
     }
 }
 
+/// What every pixel of a render under an environment shares.
+struct Scene<'a> {
+    camera: &'a Camera,
+    geometry: &'a Geometry,
+    sampler: &'a EnvSampler<'a>,
+    settings: &'a EnvSettings,
+    shadows: Option<&'a dyn Occluder>,
+    /// The map's rotation, and its inverse (computed once, not per sample).
+    to_world: AboutY,
+    to_map: AboutY,
+}
+
 /// Pixel `i`'s sample directions into `batch` (as pixel `slot` of the tile), each with its
 /// weight `L(l) (n·l) / (N_e p_e + N_c p_c)`; directions below the horizon or in cast shadow are
 /// left out (they contribute 0).
-#[allow(clippy::too_many_arguments)]
-fn draw_pixel(
-    camera: &Camera,
-    geometry: &Geometry,
-    sampler: &EnvSampler<'_>,
-    settings: &EnvSettings,
-    shadows: Option<&dyn Occluder>,
-    i: usize,
-    slot: usize,
-    batch: &mut Batch,
-) {
+fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, batch: &mut Batch) {
+    let Scene { camera, geometry, sampler, settings, shadows, to_world, to_map } = *scene;
     if !geometry.mask[i] {
         return;
     }
@@ -203,7 +213,6 @@ fn draw_pixel(
     let v = camera.towards(p);
     let xy = geometry.surface[i].map(|c| c as f64);
     let frame = Frame::from_normal(n);
-    let to_map = |l: Vec3| rotate_about_y(l, -settings.rotate);
     // Not `seed ^ i·γ`: with SplitMix64's own increment γ, neighbouring pixels would draw the same
     // stream shifted by one number, and their errors would not average out.
     let start = settings.seed.wrapping_add((i as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
@@ -213,7 +222,7 @@ fn draw_pixel(
     for j in 0..settings.samples {
         let l = if j < n_env {
             let (d, _) = sampler.sample(rng.unit_f64(), rng.unit_f64(), rng.unit_f64(), rng.unit_f64());
-            rotate_about_y(d, settings.rotate)
+            to_world.apply(d)
         } else {
             let (r, phi) = (rng.unit_f64().sqrt(), 2.0 * PI * rng.unit_f64());
             let z = (1.0 - r * r).max(0.0).sqrt();
@@ -223,7 +232,7 @@ fn draw_pixel(
         if cos_i <= 0.0 || shadows.is_some_and(|s| s.occluded(i, l)) {
             continue;
         }
-        let (pdf_env, radiance) = sampler.pdf_and_radiance(to_map(l));
+        let (pdf_env, radiance) = sampler.pdf_and_radiance(to_map.apply(l));
         let mis = n_env as f64 * pdf_env + n_cos as f64 * cos_i / PI;
         if mis <= 0.0 || mis.is_nan() {
             continue; // a map sample rounded onto a texel it cannot draw, with no cosine samples

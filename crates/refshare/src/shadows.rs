@@ -264,14 +264,7 @@ mod tests {
                 normal.push([n.x as f32, n.y as f32, n.z as f32]);
             }
         }
-        Geometry {
-            width: size,
-            height: size,
-            mask: vec![true; size * size],
-            normal,
-            position: Geometry::image_plane_position(size, size),
-            surface: Geometry::image_plane_surface(size, size),
-        }
+        Geometry::image_plane(size, size, vec![true; size * size], normal)
     }
 
     #[test]

@@ -175,13 +175,7 @@ pub fn settings_from(args: &Args) -> Result<FitSettings> {
         );
     }
     let mut settings = FitSettings::new(kind).seeded(args.seed);
-    // The kinds with a diffuse base model cast shadows at render time, so they fit without them.
-    let shadowed = |k: ModelKind| matches!(k, ModelKind::DiffuseBase | ModelKind::Hybrid);
     let region_model = args.region_model.unwrap_or(ModelKind::DiffuseBase);
-    settings.samples.cast_shadows = match args.cast_shadows {
-        Some(s) => s == Switch::On,
-        None => shadowed(kind) || (kind == ModelKind::Regions && shadowed(region_model)),
-    };
     if kind == ModelKind::Regions {
         // `--set` keys of the regions kind itself stay with it; the rest go to each region's model.
         let own = registry::setting_names(ModelKind::Regions);
@@ -203,6 +197,10 @@ pub fn settings_from(args: &Args) -> Result<FitSettings> {
         settings.params = given;
     }
     registry::resolved_settings(&settings)?;
+    settings.samples.cast_shadows = match args.cast_shadows {
+        Some(s) => s == Switch::On,
+        None => registry::predicts_cast_shadows(&settings)?,
+    };
     Ok(settings)
 }
 

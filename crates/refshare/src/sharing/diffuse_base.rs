@@ -677,6 +677,10 @@ impl Kind for DiffuseBaseKind {
         0 // normal equations of a few hundred coefficients only
     }
 
+    fn predicts_cast_shadows(_: &Self::Settings) -> bool {
+        true // its diffuse base is shaded with shadow rays
+    }
+
     fn fit(
         samples: &SampleSet,
         params: &DiffuseBaseParams,

@@ -166,6 +166,10 @@ impl Kind for HybridKind {
     const KIND: ModelKind = ModelKind::Hybrid;
     type Settings = HybridParams;
 
+    fn predicts_cast_shadows(_: &Self::Settings) -> bool {
+        true // its diffuse base is shaded with shadow rays
+    }
+
     fn fit(
         samples: &SampleSet,
         params: &HybridParams,

@@ -246,6 +246,12 @@ impl Kind for RegionsKind {
     const KIND: ModelKind = ModelKind::Regions;
     type Settings = RegionsParams;
 
+    fn predicts_cast_shadows(settings: &RegionsParams) -> bool {
+        // The region model decides; a combinator has no registry to ask, so the kinds that
+        // render cast shadows are named here.
+        matches!(settings.region_model, ModelKind::DiffuseBase | ModelKind::Hybrid)
+    }
+
     fn fit(
         samples: &SampleSet,
         settings: &RegionsParams,
