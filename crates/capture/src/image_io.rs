@@ -95,6 +95,43 @@ pub fn linear_to_srgb(c: f32) -> f32 {
     }
 }
 
+/// The 8-bit sRGB code of a linear value, `round(255 · linear_to_srgb(c))` (NaN → 0), by a
+/// table of the 255 values where the code steps up: a preview of a 512² image costs 786,432 of
+/// these, and `powf` made them a tenth of a batch render. Exactly the direct formula's codes
+/// (tested at and around every step).
+pub fn srgb8(c: f32) -> u8 {
+    if c.is_nan() || c <= 0.0 {
+        return 0;
+    }
+    srgb_steps().partition_point(|&t| t <= c) as u8
+}
+
+/// `steps[k]` = the smallest f32 in `(0, 1]` whose direct code is `k + 1` or more, found by
+/// bisection over the bit patterns (ordered like the values for positive floats; the code is
+/// monotone in the value).
+fn srgb_steps() -> &'static [f32; 255] {
+    static STEPS: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
+    STEPS.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if srgb8_direct(f32::from_bits(mid)) as usize > k {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            f32::from_bits(lo)
+        })
+    })
+}
+
+/// [`srgb8`] by the formula.
+fn srgb8_direct(c: f32) -> u8 {
+    (linear_to_srgb(c) * 255.0).round() as u8
+}
+
 fn decode(path: &Path) -> Result<DynamicImage> {
     let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
     // Said plainly: the decoders' own words for an empty file ("reference to missing bytes") hide it.
@@ -334,16 +371,14 @@ pub fn write_png_preview(
     exposure: f32,
 ) -> Result<()> {
     check_size(path, width, height, pixels.len())?;
-    let rgb: Vec<[u8; 3]> =
-        pixels.iter().map(|p| p.map(|c| (linear_to_srgb(c * exposure) * 255.0).round() as u8)).collect();
+    let rgb: Vec<[u8; 3]> = pixels.iter().map(|p| p.map(|c| srgb8(c * exposure))).collect();
     write_png_rgb8(path, width, height, &rgb)
 }
 
 /// The 8-bit sRGB preview of [`write_png_preview`] as PNG bytes in memory (for embedding).
 pub fn png_preview_bytes(width: usize, height: usize, pixels: &[[f32; 3]], exposure: f32) -> Result<Vec<u8>> {
     check_size(Path::new("preview"), width, height, pixels.len())?;
-    let flat: Vec<u8> =
-        pixels.iter().flat_map(|p| p.map(|c| (linear_to_srgb(c * exposure) * 255.0).round() as u8)).collect();
+    let flat: Vec<u8> = pixels.iter().flat_map(|p| p.map(|c| srgb8(c * exposure))).collect();
     let buf =
         ImageBuffer::<Rgb<u8>, _>::from_raw(width as u32, height as u32, flat).expect("length checked above");
     let mut bytes = std::io::Cursor::new(Vec::new());
@@ -388,6 +423,22 @@ pub fn write_mask_png(path: &Path, width: usize, height: usize, mask: &[bool]) -
 mod tests {
     use super::*;
     use crate::test_support::scratch;
+
+    #[test]
+    fn srgb8_by_table_is_the_formula_at_and_around_every_step_and_across_the_range() {
+        let near_steps = srgb_steps().iter().flat_map(|t| {
+            let b = t.to_bits();
+            (b.saturating_sub(64)..=b + 64).map(f32::from_bits)
+        });
+        let across = (0..=1.0f32.to_bits()).step_by(997).map(f32::from_bits);
+        let special =
+            [0.0, -0.0, -1.0, 1.0, 1.5, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, f32::MIN_POSITIVE];
+        for c in near_steps.chain(across).chain(special) {
+            assert_eq!(srgb8(c), srgb8_direct(c), "{c:e} ({:#x})", c.to_bits());
+        }
+        // The steps are where the codes change: 255 distinct, increasing values.
+        assert!(srgb_steps().windows(2).all(|w| w[0] < w[1]));
+    }
 
     /// A deterministic pseudo-random sequence in [0, 1) (no dependency needed for test data).
     fn values(n: usize, seed: u64) -> Vec<f32> {

@@ -58,7 +58,7 @@ fn main() {
     let mut args = Args {
         json: argv.iter().any(|a| a == "--json"),
         quick: argv.iter().any(|a| a == "--quick"),
-        only: vec!["eval".into(), "fit".into(), "greedy".into(), "scipy".into()],
+        only: vec!["eval".into(), "grouped".into(), "fit".into(), "greedy".into(), "scipy".into()],
         setup_scipy: argv.iter().any(|a| a == "--setup-scipy")
             || std::env::var("REFSHARE_SETUP_SCIPY").is_ok_and(|v| v == "1"),
     };
@@ -72,6 +72,9 @@ fn main() {
     let mut best_5d = None;
     if args.only.iter().any(|s| s == "eval") {
         best_5d = bench_eval(&args, &mut json);
+    }
+    if args.only.iter().any(|s| s == "grouped") {
+        bench_grouped(&args, &mut json);
     }
     if args.only.iter().any(|s| s == "fit") {
         bench_fit(&args, &mut json);
@@ -134,6 +137,60 @@ fn bench_eval(args: &Args, json: &mut Vec<String>) -> Option<f64> {
     }
     json.push(format!("\"eval\":[{}]", rows.join(",")));
     best_5d
+}
+
+/// Queries in runs sharing their first 2 of 5 coordinates (a surface point's many directions):
+/// the plain evaluation against `eval_grouped`, 2000 centres, 3 channels, same queries.
+fn bench_grouped(args: &Args, json: &mut Vec<String>) {
+    let (m, n, dim, ch, shared) = (262_144, 2000, 5, 3, 2);
+    let runs = if args.quick { 3 } else { 7 };
+    let mut rng = SplitMix64::new(77);
+    let pts = random(&mut rng, n * dim);
+    let vals: Vec<f64> = pts.chunks(dim).flat_map(|q| [smooth5(q), q[0], q[4]]).collect();
+    let f = Interpolant::fit(&pts, dim, &vals, ch, &vec![1.0; dim], 0.0).expect("fit");
+    let ev = f.evaluator();
+    println!("\n== grouped evaluation: d = {dim}, N = {n}, {ch} channels, {m} queries, first {shared} coordinates shared, median of {runs} ==");
+    println!("{:>8} {:>14} {:>14} {:>10} {:>14}", "run", "plain pairs/s", "grouped", "ratio", "max |diff|");
+    let mut rows = Vec::new();
+    for run in [32, 256, 1024] {
+        let q: Vec<f32> = (0..m / run)
+            .flat_map(|_| {
+                let xy = [rng.unit_f64() as f32, rng.unit_f64() as f32];
+                (0..run).flat_map(|_| [xy[0], xy[1], 0.0, 0.0, 0.0]).collect::<Vec<f32>>()
+            })
+            .collect();
+        let mut q = q;
+        for i in 0..m {
+            for j in shared..dim {
+                q[i * dim + j] = rng.unit_f64() as f32;
+            }
+        }
+        let (mut plain, mut grouped) = (vec![0.0f32; m * ch], vec![0.0f32; m * ch]);
+        let time = |f: &mut dyn FnMut()| {
+            f();
+            median(
+                (0..runs)
+                    .map(|_| {
+                        let t = Instant::now();
+                        f();
+                        t.elapsed().as_secs_f64()
+                    })
+                    .collect(),
+            )
+        };
+        let t_plain = time(&mut || ev.eval(&q, &mut plain));
+        let t_grouped = time(&mut || ev.eval_grouped(shared, &q, &mut grouped));
+        let diff = plain.iter().zip(&grouped).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        let pairs = (n * m) as f64;
+        println!(
+            "{run:>8} {:>14.3e} {:>14.3e} {:>10.2} {diff:>14.1e}",
+            pairs / t_plain,
+            pairs / t_grouped,
+            t_plain / t_grouped
+        );
+        rows.push(format!("{{\"run\":{run},\"plain_s\":{t_plain},\"grouped_s\":{t_grouped}}}"));
+    }
+    json.push(format!("\"grouped\":[{}]", rows.join(",")));
 }
 
 /// Direct fit time in 5-D.

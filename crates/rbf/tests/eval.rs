@@ -56,3 +56,45 @@ fn every_path_matches_reference_small() {
 fn every_path_matches_reference_ten_thousand_centres() {
     check_paths(10_000, 5, 1, 200, 11);
 }
+
+/// Queries in runs that share their first `shared` coordinates (lengths below, at and far above
+/// the grouping threshold, and single queries between them).
+fn queries_in_runs(dim: usize, shared: usize, rng: &mut SplitMix64) -> Vec<f32> {
+    let mut q = Vec::new();
+    for len in [1, 5, 15, 16, 17, 40, 1, 1, 300, 2, 1100, 33] {
+        let prefix: Vec<f32> = (0..shared).map(|_| rng.unit_f64() as f32).collect();
+        for _ in 0..len {
+            q.extend_from_slice(&prefix);
+            q.extend((shared..dim).map(|_| (rng.unit_f64() * 1.2 - 0.1) as f32));
+        }
+    }
+    q
+}
+
+#[test]
+fn grouped_evaluation_is_bitwise_the_plain_one_on_every_path() {
+    for (dim, ch, shared) in [(5, 3, 2), (5, 1, 2), (3, 2, 1), (4, 4, 3), (9, 5, 4)] {
+        let mut rng = SplitMix64::new(dim as u64 * 7 + shared as u64);
+        let n = 700;
+        let pts: Vec<f64> = (0..n * dim).map(|_| rng.unit_f64()).collect();
+        let vals: Vec<f64> =
+            (0..n * ch).map(|k| (3.0 * pts[(k / ch) * dim] + (k % ch) as f64).sin()).collect();
+        let metric: Vec<f64> = (0..dim).map(|j| 0.5 + j as f64 * 0.25).collect();
+        let f = Interpolant::fit(&pts, dim, &vals, ch, &metric, 0.0).unwrap();
+        let ev = f.evaluator();
+        let q = queries_in_runs(dim, shared, &mut rng);
+        let m = q.len() / dim;
+        for path in SimdPath::available().into_iter().chain([SimdPath::Auto]) {
+            let (mut plain, mut grouped) = (vec![0.0f32; m * ch], vec![1.0f32; m * ch]);
+            ev.eval_with(path, &q, &mut plain);
+            ev.eval_grouped_with(path, shared, &q, &mut grouped);
+            let differ = plain.iter().zip(&grouped).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+            assert_eq!(
+                differ,
+                0,
+                "{path:?} dim={dim} ch={ch} shared={shared}: {differ} of {} values differ",
+                m * ch
+            );
+        }
+    }
+}

@@ -65,22 +65,48 @@ pub fn render_with(
     shadows: Option<&dyn Occluder>,
     progress: Option<Progress<'_>>,
 ) -> Vec<[f32; 3]> {
-    let scene = Scene { model, camera, geometry, light, clamp_negative: settings.clamp_negative, shadows };
+    let lights = std::slice::from_ref(light);
+    render_lights(model, camera, geometry, lights, settings, shadows, progress).pop().unwrap_or_default()
+}
+
+/// One image per light, as [`render_with`] renders each (the same values), in one pass: every
+/// pixel's lights are shaded together, so a model sees each surface point's queries side by
+/// side (the spatial RBF kinds then compute the spatial part of their distances once per pixel,
+/// `refshare_rbf::Evaluator::eval_grouped`). Holds `lights.len()` images; callers batch long
+/// light lists.
+pub fn render_lights(
+    model: &dyn Reflectance,
+    camera: &Camera,
+    geometry: &Geometry,
+    lights: &[Light],
+    settings: &RenderSettings,
+    shadows: Option<&dyn Occluder>,
+    progress: Option<Progress<'_>>,
+) -> Vec<Vec<[f32; 3]>> {
+    if lights.is_empty() {
+        return Vec::new();
+    }
+    let scene = Scene { model, camera, geometry, lights, clamp_negative: settings.clamp_negative, shadows };
     let total = geometry.len();
-    let mut image = vec![[0.0f32; 3]; total];
-    let tile = settings.tile.max(1);
+    let count = lights.len();
+    // Pixel-major: `shaded[pixel × count + light]`.
+    let mut shaded = vec![[0.0f32; 3]; total * count];
+    let tile = (settings.tile / count).max(1);
     let done = AtomicUsize::new(0);
     // Scratch buffers are reused across the tiles of one rayon job: a fresh 4096-query buffer per
     // tile is a large allocation (fresh zeroed pages) every time.
-    image.par_chunks_mut(tile).enumerate().for_each_init(Scratch::default, |scratch, (t, out)| {
-        let start = t * tile;
-        shade_tile(&scene, start, out, scratch);
+    shaded.par_chunks_mut(tile * count).enumerate().for_each_init(Scratch::default, |scratch, (t, out)| {
+        shade_tile(&scene, t * tile, out, scratch);
         if let Some(report) = progress {
-            let now = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
+            let pixels = out.len() / count;
+            let now = done.fetch_add(pixels, Ordering::Relaxed) + pixels;
             report(now, total);
         }
     });
-    image
+    if count == 1 {
+        return vec![shaded];
+    }
+    (0..count).into_par_iter().map(|k| shaded.iter().skip(k).step_by(count).copied().collect()).collect()
 }
 
 /// Render one image per light (the default settings), in order.
@@ -90,37 +116,52 @@ pub fn render_many(
     geometry: &Geometry,
     lights: &[Light],
 ) -> Vec<Vec<[f32; 3]>> {
-    lights.iter().map(|light| render(model, camera, geometry, light, None)).collect()
+    let settings = RenderSettings::default();
+    let batch = batch_size(geometry.len());
+    lights
+        .chunks(batch)
+        .flat_map(|some| render_lights(model, camera, geometry, some, &settings, None, None))
+        .collect()
+}
+
+/// How many lights to shade per [`render_lights`] pass for images of `pixels` pixels: up to 32
+/// (a SIMD group of one pixel's queries), fewer for large images so that a pass holds at most
+/// 2²⁴ pixel-lights (about 400 MB with the images it returns).
+pub fn batch_size(pixels: usize) -> usize {
+    ((1usize << 24) / pixels.max(1)).clamp(1, 32)
 }
 
 /// Per-job buffers of [`shade_tile`].
 #[derive(Default)]
 struct Scratch {
     queries: Vec<ShadingPoint>,
-    /// Per lit pixel: its offset in the tile and the factor `s · cos θi` (without `E`).
-    lit: Vec<(usize, f32)>,
+    /// Per lit (pixel, light): its offset in the tile's output, the light, and the factor
+    /// `s · cos θi` (without `E`).
+    lit: Vec<(usize, usize, f32)>,
     brdf: Vec<[f32; 3]>,
 }
 
-/// What one image is rendered from.
+/// What the images are rendered from.
 struct Scene<'a> {
     model: &'a dyn Reflectance,
     camera: &'a Camera,
     geometry: &'a Geometry,
-    light: &'a Light,
+    lights: &'a [Light],
     clamp_negative: bool,
     shadows: Option<&'a dyn Occluder>,
 }
 
-/// Shade the pixels `start .. start + out.len()` into `out` with one `eval_batch` call.
+/// Shade the pixels from `start` on (`out` holds every light of each, pixel-major) with one
+/// `eval_batch` call.
 fn shade_tile(scene: &Scene<'_>, start: usize, out: &mut [[f32; 3]], scratch: &mut Scratch) {
-    let Scene { model, camera, geometry, light, clamp_negative, shadows } = *scene;
+    let Scene { model, camera, geometry, lights, clamp_negative, shadows } = *scene;
+    let count = lights.len();
     let ambient = model.has_ambient();
     let Scratch { queries, lit, brdf } = scratch;
     queries.clear();
     lit.clear();
-    for (offset, pixel) in out.iter_mut().enumerate() {
-        *pixel = [0.0; 3];
+    out.fill([0.0; 3]);
+    for (offset, pixel) in out.chunks_exact_mut(count).enumerate() {
         let i = start + offset;
         if !geometry.mask[i] {
             continue;
@@ -129,24 +170,31 @@ fn shade_tile(scene: &Scene<'_>, start: usize, out: &mut [[f32; 3]], scratch: &m
         let xy = [xy[0] as f64, xy[1] as f64];
         if ambient {
             let a = model.ambient_at(xy);
-            *pixel =
-                std::array::from_fn(
-                    |k| if a[k].is_finite() { light.intensity[k] * a[k].max(0.0) } else { 0.0 },
-                );
+            for (value, light) in pixel.iter_mut().zip(lights) {
+                *value = std::array::from_fn(|k| {
+                    if a[k].is_finite() {
+                        light.intensity[k] * a[k].max(0.0)
+                    } else {
+                        0.0
+                    }
+                });
+            }
         }
         let Some(n) = Vec3::from_f32(geometry.normal[i]).try_normalize() else { continue };
         let p = Vec3::from_f32(geometry.position[i]);
         let v = camera.towards(p);
-        let (l, scale) = light.towards(p);
-        let cos_i = n.dot(l);
-        if cos_i.is_nan() || cos_i <= 0.0 {
-            continue; // attached shadow
+        for (j, light) in lights.iter().enumerate() {
+            let (l, scale) = light.towards(p);
+            let cos_i = n.dot(l);
+            if cos_i.is_nan() || cos_i <= 0.0 {
+                continue; // attached shadow
+            }
+            if shadows.is_some_and(|s| s.occluded(i, l)) {
+                continue; // cast shadow
+            }
+            queries.push(ShadingPoint { xy, n, l, v });
+            lit.push((offset * count + j, j, (scale * cos_i) as f32));
         }
-        if shadows.is_some_and(|s| s.occluded(i, l)) {
-            continue; // cast shadow
-        }
-        queries.push(ShadingPoint { xy, n, l, v });
-        lit.push((offset, (scale * cos_i) as f32));
     }
     if queries.is_empty() {
         return;
@@ -154,15 +202,12 @@ fn shade_tile(scene: &Scene<'_>, start: usize, out: &mut [[f32; 3]], scratch: &m
     brdf.clear();
     brdf.resize(queries.len(), [0.0; 3]);
     model.eval_batch(queries, brdf);
-    for (&(offset, factor), f) in lit.iter().zip(brdf.iter()) {
-        let mut radiance = [0.0f32; 3];
+    for (&(at, j, factor), f) in lit.iter().zip(brdf.iter()) {
+        let intensity = lights[j].intensity;
         for k in 0..3 {
             let value = if clamp_negative { f[k].max(0.0) } else { f[k] };
             // A model must not return NaN; if one does, a black pixel is safer than a NaN image.
-            radiance[k] = if value.is_finite() { light.intensity[k] * factor * value } else { 0.0 };
-        }
-        for k in 0..3 {
-            out[offset][k] += radiance[k];
+            out[at][k] += if value.is_finite() { intensity[k] * factor * value } else { 0.0 };
         }
     }
 }

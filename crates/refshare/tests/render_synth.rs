@@ -416,3 +416,53 @@ fn s2_novel_views_match_the_canonical_view_and_keep_its_symmetry() {
     }
     assert!(s2_novel_views(8, &light, &[95.0]).is_err(), "the base is not modelled");
 }
+
+/// Many lights in one pass (`render_lights`, pixel by pixel, which sends the spatial RBF down its
+/// grouped path) give each light's own render bit for bit, with and without cast shadows.
+#[test]
+fn lights_rendered_together_equal_each_rendered_alone_bitwise() {
+    use refshare::registry::{self, FitSettings, ModelKind};
+    use refshare::render::render_lights;
+    use refshare::synth::{synthesize, Scene, SynthSpec};
+    let spec = SynthSpec { scene: Scene::S2, size: 32, input_lights: 8, test_lights: 1, seed: 0 };
+    let (capture, _) = synthesize(&spec).unwrap();
+    let inputs = capture.with_role(refshare::capture::ImageRole::Input);
+    let settings = FitSettings::new(ModelKind::from_name("spatial").unwrap()).with("centres", 80);
+    let (fitted, _) = registry::fit(&capture, &inputs, &settings, &mut |_| {}).unwrap();
+    let model = registry::model_from_file(&fitted.to_file()).unwrap();
+    let mut lights: Vec<Light> = (0..20)
+        .map(|k| {
+            Light::directional(
+                direction(20.0 + 2.0 * k as f64, 18.0 * k as f64),
+                [1.0, 0.5 + k as f32 / 40.0, 2.0],
+            )
+        })
+        .collect();
+    lights.push(Light { kind: LightKind::Point { position: Vec3::new(0.3, 0.2, 2.0) }, intensity: [3.0; 3] });
+    let heights = refshare::shadows::HeightField::from_geometry(&capture.geometry, &capture.camera).unwrap();
+    for shadows in [None, Some(&heights as &dyn refshare::shadows::Occluder)] {
+        let rs = RenderSettings::default();
+        let together =
+            render_lights(model.as_ref(), &capture.camera, &capture.geometry, &lights, &rs, shadows, None);
+        assert_eq!(together.len(), lights.len());
+        for (light, image) in lights.iter().zip(&together) {
+            let alone =
+                render_with(model.as_ref(), &capture.camera, &capture.geometry, light, &rs, shadows, None);
+            let differ =
+                alone.iter().zip(image).filter(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits)).count();
+            assert_eq!(differ, 0, "{light:?}: {differ} pixels differ");
+            assert!(alone.iter().any(|p| p[0] > 0.0), "a light that lights nothing tests nothing");
+        }
+    }
+    let many = render_many(model.as_ref(), &capture.camera, &capture.geometry, &lights);
+    let again = render_lights(
+        model.as_ref(),
+        &capture.camera,
+        &capture.geometry,
+        &lights,
+        &RenderSettings::default(),
+        None,
+        None,
+    );
+    assert!(many == again);
+}

@@ -219,14 +219,19 @@ impl Split {
     }
 }
 
-/// Render every light in turn and write each frame (EXR + PNG) on a second thread while the next
-/// one renders. `render_one` shades one light. Frames that show nothing get a warning.
+/// Shades a batch of lights: one image per light, in order.
+pub type RenderBatch<'a> = dyn Fn(&[Light]) -> Vec<Vec<[f32; 3]>> + Sync + 'a;
+
+/// Render the lights in batches ([`refshare::render::batch_size`]; a batch shades each pixel's
+/// lights together) and write each frame (EXR + PNG) on a second thread while the next batch
+/// renders. `render_some` shades a batch, one image per light. Frames that show nothing get a
+/// warning.
 pub fn render_frames(
     lights: &[NamedLight],
     out: &Path,
     size: (usize, usize),
     exposure: f32,
-    render_one: &(dyn Fn(&Light) -> Vec<[f32; 3]> + Sync),
+    render_some: &RenderBatch<'_>,
     shows_anything: &dyn Fn(&Light) -> bool,
 ) -> Result<Split> {
     let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, Vec<[f32; 3]>)>(2);
@@ -252,17 +257,28 @@ pub fn render_frames(
     let bar = util::Progress::new(lights.len() as u64, "render");
     std::thread::scope(|scope| -> Result<()> {
         let writer = scope.spawn(write_all);
-        for (i, named) in lights.iter().enumerate() {
-            if !shows_anything(&named.light) {
-                util::warn(&format!("frame {i}: {} lights no pixel the camera sees", named.from));
+        let per_batch = refshare::render::batch_size(size.0 * size.1);
+        'batches: for (b, batch) in lights.chunks(per_batch).enumerate() {
+            let first = b * per_batch;
+            for (i, named) in batch.iter().enumerate() {
+                if !shows_anything(&named.light) {
+                    util::warn(&format!(
+                        "frame {}: {} lights no pixel the camera sees",
+                        first + i,
+                        named.from
+                    ));
+                }
             }
             let start = std::time::Instant::now();
-            let pixels = render_one(&named.light);
+            let batch_lights: Vec<Light> = batch.iter().map(|named| named.light).collect();
+            let frames = render_some(&batch_lights);
             split.render += start.elapsed().as_secs_f64();
-            if tx.send((i, pixels)).is_err() {
-                break; // the writer failed: its error is reported below
+            for (i, pixels) in frames.into_iter().enumerate() {
+                if tx.send((first + i, pixels)).is_err() {
+                    break 'batches; // the writer failed: its error is reported below
+                }
+                bar.inc();
             }
-            bar.inc();
         }
         drop(tx);
         split.write = writer.join().map_err(|_| anyhow::anyhow!("the image writer panicked"))??;

@@ -192,12 +192,12 @@ pub fn run(args: Args) -> Result<()> {
     }
     let load = start.elapsed().as_secs_f64();
     let settings = refshare::render::RenderSettings::default();
-    let render_one = |light: &Light| {
-        refshare::render::render_with(model.as_ref(), &camera, &geometry, light, &settings, occluder, None)
+    let render_some = |lights: &[Light]| {
+        refshare::render::render_lights(model.as_ref(), &camera, &geometry, lights, &settings, occluder, None)
     };
     let seen = |light: &Light| relight::lit_and_seen(&geometry, &camera, light) > 0;
     let size = (geometry.width, geometry.height);
-    let split = relight::render_frames(&lights, &args.out, size, exposure, &render_one, &seen)?;
+    let split = relight::render_frames(&lights, &args.out, size, exposure, &render_some, &seen)?;
     let split = relight::Split { load, ..split };
     let (w, h) = size;
     if let [one] = lights.as_slice() {

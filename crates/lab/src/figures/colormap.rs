@@ -4,11 +4,9 @@
 
 use super::canvas::{Canvas, Rgb8, BLACK};
 
-/// Linear value → 8-bit sRGB (IEC 61966-2-1 transfer curve), clamped to `[0, 1]` first.
+/// Linear value → 8-bit sRGB (IEC 61966-2-1 transfer curve), clamped to `[0, 1]` first (NaN → 0).
 pub fn linear_to_srgb8(v: f32) -> u8 {
-    let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
-    let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
-    (s * 255.0 + 0.5) as u8
+    refshare::capture::image_io::srgb8(v)
 }
 
 /// A linear radiance image → 8-bit sRGB preview, multiplied by `exposure` before the tone curve.

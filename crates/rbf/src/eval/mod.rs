@@ -22,6 +22,21 @@ pub(crate) const GROUP: usize = 32;
 pub(crate) const BLOCK: usize = 128;
 /// Queries per rayon task.
 const CHUNK: usize = 8 * GROUP;
+/// Shortest run of queries [`Evaluator::eval_grouped`] hands to the grouped kernel: below half a
+/// group, the padding lanes cost more than the shared part saves.
+const MIN_RUN: usize = GROUP / 2;
+
+/// What the queries of one kernel call share: their first `skip` coordinates, whose squared
+/// distance to each centre of the block is `offsets[i]` (`skip = 0`: nothing shared).
+#[derive(Clone, Copy)]
+pub(crate) struct Shared<'a> {
+    pub(crate) offsets: &'a [f32],
+    pub(crate) skip: usize,
+}
+
+impl Shared<'_> {
+    const NONE: Shared<'static> = Shared { offsets: &[], skip: 0 };
+}
 
 /// Which code path evaluates the kernel sum.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -80,6 +95,9 @@ pub struct Evaluator {
     shift: Vec<f64>,
     /// Packed centres: per centre `dim` scaled, shifted coordinates then `channels` weights λ/2.
     packed: Vec<f32>,
+    /// The packed coordinates again, column by column (`dim × n`), for the shared parts of
+    /// [`Evaluator::eval_grouped`].
+    columns: Vec<f32>,
     poly: Vec<f64>,
 }
 
@@ -104,7 +122,8 @@ impl Evaluator {
             // Halved (exactly) so that the SIMD kernels can skip the ½ of their Newton step.
             packed.extend(lam.iter().map(|&l| (0.5 * l) as f32));
         }
-        Self { dim: d, channels: ch, metric, shift, packed, poly: interp.poly().to_vec() }
+        let columns = (0..d).flat_map(|j| packed.chunks_exact(d + ch).map(move |c| c[j])).collect();
+        Self { dim: d, channels: ch, metric, shift, packed, columns, poly: interp.poly().to_vec() }
     }
 
     /// Dimension of the queries.
@@ -138,37 +157,145 @@ impl Evaluator {
         });
     }
 
+    /// As [`Evaluator::eval`], for queries that come in runs sharing their first `shared`
+    /// coordinates (many directions at one surface point, say). Per run and centre the squared
+    /// distance over the shared coordinates is computed once, and the kernel adds only the rest:
+    /// for 2 shared of 5 coordinates, 26 instead of 34 vector operations per centre and 32
+    /// queries. Runs are maximal stretches of consecutive queries whose shared coordinates are
+    /// bitwise equal, found here (no promise asked of the caller); runs shorter than half a group
+    /// are evaluated the plain way. The result is **bitwise** that of [`Evaluator::eval`]: the
+    /// shared part is summed in the order and with the (fused or plain) operations of the
+    /// kernel it stands in for.
+    ///
+    /// # Panics
+    /// As [`Evaluator::eval`], and if `shared >= dim`.
+    pub fn eval_grouped(&self, shared: usize, queries: &[f32], out: &mut [f32]) {
+        self.eval_grouped_with(SimdPath::Auto, shared, queries, out)
+    }
+
+    /// As [`Evaluator::eval_grouped`], on a chosen path.
+    pub fn eval_grouped_with(&self, path: SimdPath, shared: usize, queries: &[f32], out: &mut [f32]) {
+        let (d, ch) = (self.dim, self.channels);
+        assert!(shared < d, "shared coordinates must leave at least one");
+        assert_eq!(queries.len() % d, 0, "queries length is not a multiple of dim");
+        assert_eq!(out.len(), queries.len() / d * ch, "output length is not queries × channels");
+        // Where the plain evaluation would fall back to the portable kernel (dimensions or channels
+        // outside the monomorphized range), so does this one: same kernel, same bits.
+        let path = match path.resolve() {
+            p if (1..=8).contains(&d) && (1..=4).contains(&ch) => p,
+            _ => SimdPath::Portable,
+        };
+        let segments = segments(queries, d, shared);
+        let mut outs = Vec::with_capacity(segments.len());
+        let mut rest = out;
+        for seg in &segments {
+            let (head, tail) = rest.split_at_mut(seg.range.len() * ch);
+            outs.push(head);
+            rest = tail;
+        }
+        segments.par_iter().zip(outs).for_each(|(seg, o)| {
+            let q = &queries[seg.range.start * d..seg.range.end * d];
+            if seg.grouped {
+                self.eval_run(path, shared, q, o);
+            } else {
+                self.eval_chunk(path, q, o);
+            }
+        });
+    }
+
+    /// A run of queries sharing their first `shared` coordinates.
+    fn eval_run(&self, path: SimdPath, shared: usize, queries: &[f32], out: &mut [f32]) {
+        let prefix: Vec<f32> = (0..shared).map(|j| self.scaled(j, queries[j])).collect();
+        let offsets = self.shared_offsets(path, &prefix);
+        let qs = self.scaled_groups(queries, shared);
+        let acc = self.kernel_sums(path, &qs, self.dim - shared, Shared { offsets: &offsets, skip: shared });
+        self.finish(queries, &acc, out);
+    }
+
+    /// Per centre, the squared distance over the first `prefix.len()` coordinates, summed as the
+    /// kernel that runs on `path` would: from 1e-30 with FMA on x86, from 0 with `+ t·t` portable.
+    fn shared_offsets(&self, path: SimdPath, prefix: &[f32]) -> Vec<f32> {
+        let n = self.columns.len() / self.dim;
+        let columns = &self.columns[..prefix.len() * n];
+        if path != SimdPath::Portable {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the features were just checked.
+                return unsafe { fused_offsets_x86(columns, prefix) };
+            }
+            return fused_offsets(columns, prefix); // libm's fmaf: slower, the same bits
+        }
+        let mut s = vec![0.0f32; n];
+        for (column, &p) in self.columns.chunks_exact(n).zip(prefix) {
+            for (s, &c) in s.iter_mut().zip(column) {
+                let t = p - c;
+                *s += t * t;
+            }
+        }
+        s
+    }
+
     /// One rayon task: up to `CHUNK` queries.
     fn eval_chunk(&self, path: SimdPath, queries: &[f32], out: &mut [f32]) {
-        let (d, ch) = (self.dim, self.channels);
+        let qs = self.scaled_groups(queries, 0);
+        let acc = self.kernel_sums(path, &qs, self.dim, Shared::NONE);
+        self.finish(queries, &acc, out);
+    }
+
+    /// The queries' coordinates `skip..dim`, scaled and shifted, SoA per group of [`GROUP`]:
+    /// `[group][coordinate][lane]`; padding repeats the last query.
+    fn scaled_groups(&self, queries: &[f32], skip: usize) -> Vec<f32> {
+        let d = self.dim;
+        let kept = d - skip;
         let m = queries.len() / d;
         let groups = m.div_ceil(GROUP);
-        // Scaled, shifted queries, SoA per group: [group][dim][GROUP]; padding repeats the last query.
-        let mut qs = vec![0.0f32; groups * d * GROUP];
+        let mut qs = vec![0.0f32; groups * kept * GROUP];
         for g in 0..groups {
             for lane in 0..GROUP {
                 let i = (g * GROUP + lane).min(m - 1);
-                for j in 0..d {
-                    let s = queries[i * d + j] as f64 * self.metric[j] - self.shift[j];
-                    qs[(g * d + j) * GROUP + lane] = s as f32;
+                for j in skip..d {
+                    qs[(g * kept + j - skip) * GROUP + lane] = self.scaled(j, queries[i * d + j]);
                 }
             }
         }
+        qs
+    }
+
+    /// Coordinate `j` of a query as the packed centres hold theirs (scaled, shifted, then f32).
+    #[inline]
+    fn scaled(&self, j: usize, x: f32) -> f32 {
+        (x as f64 * self.metric[j] - self.shift[j]) as f32
+    }
+
+    /// `Σ λ r` per query lane (f64, `[group][channel][lane]`) over the packed centres, the
+    /// queries holding `dim` coordinates (those after the `shared` ones), in blocks of [`BLOCK`].
+    fn kernel_sums(&self, path: SimdPath, qs: &[f32], dim: usize, shared: Shared<'_>) -> Vec<f64> {
+        let ch = self.channels;
+        let groups = qs.len() / (dim * GROUP);
         let mut acc = vec![0.0f64; groups * ch * GROUP];
-        let stride = d + ch;
-        for block in self.packed.chunks(BLOCK * stride) {
+        for (b, block) in self.packed.chunks(BLOCK * (self.dim + ch)).enumerate() {
+            let part = match shared.skip {
+                0 => Shared::NONE,
+                skip => Shared { offsets: &shared.offsets[b * BLOCK..], skip },
+            };
             for g in 0..groups {
-                let q = &qs[g * d * GROUP..(g + 1) * d * GROUP];
+                let q = &qs[g * dim * GROUP..(g + 1) * dim * GROUP];
                 let a = &mut acc[g * ch * GROUP..(g + 1) * ch * GROUP];
-                self.block(path, q, block, a);
+                self.block(path, dim, q, block, part, a);
             }
         }
-        for i in 0..m {
+        acc
+    }
+
+    /// `out = poly(q) + Σ λ r` from the kernel sums, in f64, rounded once.
+    fn finish(&self, queries: &[f32], acc: &[f64], out: &mut [f32]) {
+        let (d, ch) = (self.dim, self.channels);
+        for (i, q) in queries.chunks_exact(d).enumerate() {
             let (g, lane) = (i / GROUP, i % GROUP);
             for c in 0..ch {
                 let mut v = self.poly[c] + acc[(g * ch + c) * GROUP + lane];
                 for j in 0..d {
-                    v += self.poly[(1 + j) * ch + c] * queries[i * d + j] as f64;
+                    v += self.poly[(1 + j) * ch + c] * q[j] as f64;
                 }
                 out[i * ch + c] = v as f32;
             }
@@ -176,13 +303,84 @@ impl Evaluator {
     }
 
     /// Adds `Σ λ r` over one block of packed centres to the f64 accumulators of one query group.
-    fn block(&self, path: SimdPath, q: &[f32], block: &[f32], acc: &mut [f64]) {
+    fn block(
+        &self,
+        path: SimdPath,
+        dim: usize,
+        q: &[f32],
+        block: &[f32],
+        shared: Shared<'_>,
+        acc: &mut [f64],
+    ) {
+        let ch = self.channels;
         match path {
             #[cfg(target_arch = "x86_64")]
-            SimdPath::Avx512 => x86::block_avx512(self.dim, self.channels, q, block, acc),
+            SimdPath::Avx512 => x86::block_avx512(dim, ch, q, block, shared, acc),
             #[cfg(target_arch = "x86_64")]
-            SimdPath::Avx2 => x86::block_avx2(self.dim, self.channels, q, block, acc),
-            _ => portable::block(self.dim, self.channels, q, block, acc),
+            SimdPath::Avx2 => x86::block_avx2(dim, ch, q, block, shared, acc),
+            _ => portable::block(dim, ch, q, block, shared, acc),
         }
     }
+}
+
+/// A stretch of consecutive queries and how [`Evaluator::eval_grouped`] evaluates it.
+struct Segment {
+    range: std::ops::Range<usize>,
+    grouped: bool,
+}
+
+/// The queries cut into rayon tasks: runs of at least [`MIN_RUN`] queries with bitwise equal
+/// first `shared` coordinates (grouped, at most `4 × CHUNK` each), and the queries between them
+/// (plain, at most `CHUNK` each).
+fn segments(queries: &[f32], dim: usize, shared: usize) -> Vec<Segment> {
+    let m = queries.len() / dim;
+    let key = |i: usize| &queries[i * dim..i * dim + shared];
+    let same = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+    let mut out = Vec::new();
+    let push = |out: &mut Vec<Segment>, range: std::ops::Range<usize>, grouped: bool| {
+        let piece = if grouped { 4 * CHUNK } else { CHUNK };
+        let mut s = range.start;
+        while s < range.end {
+            let e = (s + piece).min(range.end);
+            out.push(Segment { range: s..e, grouped });
+            s = e;
+        }
+    };
+    let (mut plain_from, mut i) = (0, 0);
+    while i < m {
+        let mut j = i + 1;
+        while j < m && same(key(i), key(j)) {
+            j += 1;
+        }
+        if j - i >= MIN_RUN {
+            push(&mut out, plain_from..i, false);
+            push(&mut out, i..j, true);
+            plain_from = j;
+        }
+        i = j;
+    }
+    push(&mut out, plain_from..m, false);
+    out
+}
+
+/// [`fused_offsets`] where `mul_add` compiles to `vfmadd` and the loop vectorizes over centres.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn fused_offsets_x86(columns: &[f32], prefix: &[f32]) -> Vec<f32> {
+    fused_offsets(columns, prefix)
+}
+
+/// The x86 kernels' shared part: from 1e-30, one FMA per coordinate (`columns` = `prefix.len()`
+/// columns of `n` centres).
+#[inline(always)]
+fn fused_offsets(columns: &[f32], prefix: &[f32]) -> Vec<f32> {
+    let n = columns.len() / prefix.len().max(1);
+    let mut s = vec![1e-30f32; n];
+    for (column, &p) in columns.chunks_exact(n).zip(prefix) {
+        for (s, &c) in s.iter_mut().zip(column) {
+            let t = p - c;
+            *s = t.mul_add(t, *s);
+        }
+    }
+    s
 }

@@ -64,6 +64,15 @@ impl Domain {
         }
     }
 
+    /// How many leading coordinates are the surface point `(x, y)`: what all the queries of one
+    /// pixel share (its many lights or sampled directions).
+    pub fn surface_dims(self) -> usize {
+        match self {
+            Domain::Homogeneous => 0,
+            Domain::Spatial | Domain::SingleImage => 2,
+        }
+    }
+
     /// The name used in model files (`"homogeneous"`, `"spatial"`, `"single-image"`).
     pub fn name(self) -> &'static str {
         match self {
@@ -448,7 +457,12 @@ impl RbfPart {
         let (pts, rows) = self.domain.query_points(queries);
         let mut vals = vec![0.0f32; pts.len() / self.domain.dim() * ch];
         if !vals.is_empty() {
-            self.evaluator.eval(&pts, &mut vals);
+            // Runs of queries at one surface point (a pixel's lights or sampled directions) share
+            // the spatial part of every distance; the grouped evaluation gives the same bits.
+            match self.domain.surface_dims() {
+                0 => self.evaluator.eval(&pts, &mut vals),
+                k => self.evaluator.eval_grouped(k, &pts, &mut vals),
+            }
         }
         for (i, row) in rows.iter().enumerate() {
             let dst = &mut out[i * ch..(i + 1) * ch];
