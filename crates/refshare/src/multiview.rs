@@ -9,31 +9,47 @@
 //! union unchanged (`registry::fit_samples`).
 //!
 //! Rendering a view (an input view, a held-out one, or a new camera) casts its geometry from the
-//! mesh and shades it with cast shadows from the same shadow rays.
+//! mesh and shades it with cast shadows from the same shadow rays; under an environment map, a
+//! shadow ray per sampled direction.
 
 use crate::eval::{image_sums, score_sums, EvalReport};
 use crate::fitting::{FitProgress, FitReport, FitSettings, SavedModel};
-use crate::render::{render_with, RenderSettings};
+use crate::render::{render_with, Progress, RenderSettings};
+use crate::render_env::{render_env, EnvSettings};
 use crate::samples::{extract_image, SampleSet};
 use crate::shadows::Occluder;
 use crate::texture::Grid;
 use crate::Reflectance;
 use rayon::prelude::*;
+use refshare_capture::envmap::EnvMap;
 use refshare_capture::multiview::{MultiView, View};
 use refshare_capture::{Geometry, Light, LightKind, MeshBvh};
 use refshare_core::{Error, Result, Vec3};
 
-/// Shadow rays of one view's pixels towards one light, against the mesh.
+/// Shadow rays of one view's pixels against the mesh: towards one light, or (for environment
+/// lighting) towards any direction without limit.
 pub struct MeshShadows<'a> {
     bvh: &'a MeshBvh,
     geometry: &'a Geometry,
-    light: LightKind,
+    /// A point light's position: rays stop there. `None`: rays go on without limit (directional
+    /// lights, environment maps).
+    point: Option<Vec3>,
 }
 
 impl<'a> MeshShadows<'a> {
     /// The occluder of `geometry`'s pixels for `light`.
     pub fn new(bvh: &'a MeshBvh, geometry: &'a Geometry, light: &Light) -> MeshShadows<'a> {
-        MeshShadows { bvh, geometry, light: light.kind }
+        let point = match light.kind {
+            LightKind::Directional { .. } => None,
+            LightKind::Point { position } => Some(position),
+        };
+        MeshShadows { bvh, geometry, point }
+    }
+
+    /// The occluder of `geometry`'s pixels for light from infinitely far in any direction (an
+    /// environment map): "is the ray from the pixel's point along `l` blocked by the mesh".
+    pub fn towards_directions(bvh: &'a MeshBvh, geometry: &'a Geometry) -> MeshShadows<'a> {
+        MeshShadows { bvh, geometry, point: None }
     }
 }
 
@@ -44,10 +60,7 @@ impl Occluder for MeshShadows<'_> {
         // Start off the surface on the light's side, so the point does not shadow itself.
         let side = if n.dot(towards_light) >= 0.0 { 1.0 } else { -1.0 };
         let origin = p + n * (side * self.bvh.epsilon());
-        let t_max = match self.light {
-            LightKind::Directional { .. } => f64::INFINITY,
-            LightKind::Point { position } => (position - origin).length(),
-        };
+        let t_max = self.point.map_or(f64::INFINITY, |position| (position - origin).length());
         self.bvh.occluded(origin, towards_light, t_max)
     }
 }
@@ -130,6 +143,23 @@ pub fn render_view(model: &dyn Reflectance, mv: &MultiView, view: &View, light: 
     let shadows = MeshShadows::new(&mv.bvh, &view.capture.geometry, light);
     let c = &view.capture;
     render_with(model, &c.camera, &c.geometry, light, &RenderSettings::default(), Some(&shadows), None)
+}
+
+/// Render `model` at a view's geometry under the environment `map` (`render_env`: the view's
+/// pinhole gives each pixel's `v`), every sampled direction tested against the mesh
+/// ([`MeshShadows::towards_directions`]), so concave parts are darker than the closed form of an
+/// unoccluded point.
+pub fn render_view_env(
+    model: &dyn Reflectance,
+    mv: &MultiView,
+    view: &View,
+    map: &EnvMap,
+    settings: &EnvSettings,
+    progress: Option<Progress<'_>>,
+) -> Vec<[f32; 3]> {
+    let c = &view.capture;
+    let shadows = MeshShadows::towards_directions(&mv.bvh, &c.geometry);
+    render_env(model, &c.camera, &c.geometry, map, settings, Some(&shadows), progress)
 }
 
 /// Score `model` on the listed `(view, image)` pairs: each predicted at its view under its light

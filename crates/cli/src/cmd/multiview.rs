@@ -222,18 +222,10 @@ pub fn parse_camera(text: &str, size: (usize, usize)) -> Result<Pinhole> {
     Ok(camera)
 }
 
-/// `refshare render --camera/--view-of` on a multi-view capture.
-pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
-    for p in [args.out.with_extension("exr"), args.out.with_extension("png")] {
-        util::check_output_file(&p, args.force, "--out")?;
-    }
-    if args.lights.is_some() || args.orbit.is_some() || args.envmap.is_some() || args.view.is_some() {
-        bail!("--lights, --orbit, --envmap and --view are not available on a multi-view capture yet: use --light or --point-light with --camera or --view-of");
-    }
-    let file = ModelFile::load(&args.model)?;
-    let model = registry::model_from_file(&file)?;
-    let mv = load(&args.capture)?;
-    let (view, view_from) = match (&args.camera, &args.view_of) {
+/// The view `render` renders on a multi-view capture: `--camera` (cast from the mesh at `--size`),
+/// `--view-of`, or the first view; with how it was chosen, for the output line.
+fn chosen_view(args: &render::Args, mv: &MultiView) -> Result<(multiview::View, String)> {
+    Ok(match (&args.camera, &args.view_of) {
         (Some(text), _) => {
             let size = args.size.unwrap_or((mv.views[0].capture.width(), mv.views[0].capture.height()));
             let camera = parse_camera(text, size)?;
@@ -249,7 +241,24 @@ pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
             (view, format!("the camera of view {name}"))
         }
         (None, None) => (mv.views[0].clone(), format!("the camera of view {}", mv.views[0].name)),
-    };
+    })
+}
+
+/// `refshare render --camera/--view-of` on a multi-view capture.
+pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
+    for p in [args.out.with_extension("exr"), args.out.with_extension("png")] {
+        util::check_output_file(&p, args.force, "--out")?;
+    }
+    if args.lights.is_some() || args.orbit.is_some() || args.view.is_some() {
+        bail!("--lights, --orbit and --view are not available on a multi-view capture yet: use --light, --point-light or --envmap with --camera or --view-of");
+    }
+    if let Some(path) = &args.envmap {
+        return render_envmap(args, path, exposure);
+    }
+    let file = ModelFile::load(&args.model)?;
+    let model = registry::model_from_file(&file)?;
+    let mv = load(&args.capture)?;
+    let (view, view_from) = chosen_view(args, &mv)?;
     let intensity = relight::parse_intensity(args.intensity.as_deref())?;
     let light = match (&args.light, &args.point_light) {
         (None, Some(p)) => Light {
@@ -298,6 +307,32 @@ pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
     );
     println!("wrote {} and {}", exr.display(), png.display());
     Ok(())
+}
+
+/// `render --envmap` on a multi-view capture: the chosen view under the map, a mesh shadow ray
+/// towards every sampled direction (`refshare::multiview::render_view_env`).
+fn render_envmap(args: &render::Args, path: &Path, exposure: relight::Exposure) -> Result<()> {
+    let settings = render::env_settings(args)?;
+    // The map before the capture: a bad map is reported without casting every view first.
+    let map = refshare::capture::envmap::read_envmap(path)?;
+    let file = ModelFile::load(&args.model)?;
+    let model = registry::model_from_file(&file)?;
+    let mv = load(&args.capture)?;
+    let (view, view_from) = chosen_view(args, &mv)?;
+    let shade = |progress: Option<refshare::render::Progress<'_>>| {
+        mvfit::render_view_env(model.as_ref(), &mv, &view, &map, &settings, progress)
+    };
+    let view_from = format!("{view_from}, mesh shadow rays per sample");
+    render::write_env_render(
+        args,
+        path,
+        &map,
+        &model.name(),
+        &view.capture.geometry,
+        exposure,
+        &view_from,
+        &shade,
+    )
 }
 
 /// `refshare synth --scene s3`: write the multi-view scene (mesh `object.obj`, views, images).

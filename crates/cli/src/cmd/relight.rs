@@ -58,6 +58,28 @@ pub fn resolve_exposure(exposure: Exposure, scene: &CaptureGeometry, dir: &Path)
     }
 }
 
+/// Luminance that the 99th percentile of an environment render's object pixels maps to.
+pub const ENVMAP_PREVIEW_LEVEL: f32 = 0.9;
+
+/// The `--exposure auto` of a render under an environment map, from the rendered image itself
+/// (the capture's exposure is for its point lights, and a map's total light is unrelated to
+/// theirs): `0.9 / Y₉₉`, with `Y = 0.2126 R + 0.7152 G + 0.0722 B` per pixel inside `mask` and
+/// `Y₉₉` its 99th percentile ([`refshare::stats::quantile`]); 1 when `Y₉₉` is 0 or not finite.
+pub fn envmap_exposure(pixels: &[[f32; 3]], mask: &[bool]) -> f32 {
+    let mut luminance: Vec<f32> = pixels
+        .iter()
+        .zip(mask)
+        .filter(|(_, &m)| m)
+        .map(|(p, _)| 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2])
+        .collect();
+    let p99 = refshare::stats::quantile(&mut luminance, 0.99);
+    if p99 > 0.0 && p99.is_finite() {
+        ENVMAP_PREVIEW_LEVEL / p99
+    } else {
+        1.0
+    }
+}
+
 /// Parse `--intensity R,G,B` (or one number for all channels); each channel finite and > 0.
 pub fn parse_intensity(text: Option<&str>) -> Result<[f32; 3]> {
     let Some(text) = text else { return Ok([1.0; 3]) };
@@ -298,6 +320,23 @@ mod tests {
             let msg = format!("{:#}", parse_light_row(row).unwrap_err());
             assert!(msg.contains(says), "{row}: {msg}");
         }
+    }
+
+    #[test]
+    fn envmap_exposure_maps_the_99th_percentile_luminance_of_the_object_to_0_9() {
+        // 200 object pixels of grey levels 1..=200 and a far brighter background that must not count.
+        let mut pixels: Vec<[f32; 3]> = (1..=200).map(|i| [i as f32; 3]).collect();
+        let mut mask = vec![true; 200];
+        pixels.extend([[1e6f32; 3]; 50]);
+        mask.extend([false; 50]);
+        // Nearest rank on (200 − 1)·0.99 = 197.01 → the 198th value, 198.
+        let e = envmap_exposure(&pixels, &mask);
+        assert!((e - 0.9 / 198.0).abs() < 1e-9, "{e}");
+        // Luminance, not the brightest channel: pure blue of 1 has Y = 0.0722.
+        let e = envmap_exposure(&[[0.0, 0.0, 1.0]], &[true]);
+        assert!((e - 0.9 / 0.0722).abs() < 1e-3, "{e}");
+        assert_eq!(envmap_exposure(&[[0.0; 3]; 4], &[true; 4]), 1.0, "a black render");
+        assert_eq!(envmap_exposure(&[[1.0; 3]], &[false]), 1.0, "no object pixel");
     }
 
     #[test]

@@ -31,10 +31,10 @@ pub struct Args {
     /// Multi-view captures: a new pinhole camera, `look-at:EX,EY,EZ,TX,TY,TZ,UX,UY,UZ,FOV`
     /// (vertical field of view, degrees) or `krt:FX,FY,CX,CY,R11,...,R33,T1,T2,T3`
     /// (docs/multiview.md); the image size is --size.
-    #[arg(long, conflicts_with_all = ["view", "view_of", "envmap"], allow_hyphen_values = true)]
+    #[arg(long, conflicts_with_all = ["view", "view_of"], allow_hyphen_values = true)]
     pub camera: Option<String>,
     /// Multi-view captures: render from the camera of this view.
-    #[arg(long = "view-of", conflicts_with_all = ["view", "envmap"])]
+    #[arg(long = "view-of", conflicts_with = "view")]
     pub view_of: Option<String>,
     /// With --camera: image size W,H [default: the first view's].
     #[arg(long, value_parser = parse_size)]
@@ -71,7 +71,8 @@ pub struct Args {
     #[arg(long, default_value_t = refshare::render_env::DEFAULT_ROULETTE, requires = "envmap")]
     pub roulette: f64,
     /// Multiply radiance by this before the sRGB preview, or `auto`: the capture previews'
-    /// exposure (the 99th percentile of the brightest channel over the mask maps to 1) [default: auto]
+    /// exposure (the 99th percentile of the brightest channel over the mask maps to 1); under
+    /// --envmap, the rendered image's own (its object pixels' 99th-percentile luminance maps to 0.9) [default: auto]
     #[arg(long)]
     pub exposure: Option<String>,
     /// Output image, `.exr` or `.png`; the other format is written next to it.
@@ -150,10 +151,6 @@ pub fn run(args: Args) -> Result<()> {
         let file = ModelFile::load(&args.model)?;
         let model = registry::model_from_file(&file)?;
         let capture = util::load_capture(&args.capture)?;
-        let exposure = match exposure {
-            relight::Exposure::Fixed(e) => e,
-            relight::Exposure::Auto => capture.preview_exposure(),
-        };
         util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
         return render_under_envmap(&args, path, model.as_ref(), &capture, exposure);
     }
@@ -271,8 +268,22 @@ fn render_under_envmap(
     path: &Path,
     model: &dyn registry::SavedModel,
     capture: &Capture,
-    exposure: f32,
+    exposure: relight::Exposure,
 ) -> Result<()> {
+    let settings = env_settings(args)?;
+    let map = refshare::capture::envmap::read_envmap(path)?;
+    let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
+    let (camera, geometry, view_from) = view_geometry(capture, &args.capture, view)?;
+    let heights = if view.is_none() { refshare::eval::shadows_for(model, capture)? } else { None };
+    let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
+    let shade = |progress: Option<refshare::render::Progress<'_>>| {
+        refshare::render_env::render_env(model, &camera, &geometry, &map, &settings, occluder, progress)
+    };
+    write_env_render(args, path, &map, &model.name(), &geometry, exposure, view_from, &shade)
+}
+
+/// The sampling settings of `--envmap`, checked.
+pub fn env_settings(args: &Args) -> Result<refshare::render_env::EnvSettings> {
     if args.samples == 0 {
         bail!("--samples: must be at least 1");
     }
@@ -282,35 +293,41 @@ fn render_under_envmap(
     if !args.rotate.is_finite() {
         bail!("--rotate: {} must be a finite number of degrees", args.rotate);
     }
-    let map = refshare::capture::envmap::read_envmap(path)?;
-    let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
-    let (camera, geometry, view_from) = view_geometry(capture, &args.capture, view)?;
-    let heights = if view.is_none() { refshare::eval::shadows_for(model, capture)? } else { None };
-    let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
-    let bar = util::Progress::new(geometry.len() as u64, "rendering");
-    let progress = |done: usize, _total: usize| bar.set_position(done as u64);
-    let settings = refshare::render_env::EnvSettings {
+    Ok(refshare::render_env::EnvSettings {
         samples: args.samples,
         rotate: args.rotate,
         seed: args.seed,
         roulette: args.roulette,
-    };
+    })
+}
+
+/// Render under an environment map by `shade` (given the progress callback) over `geometry`'s
+/// pixels, write the EXR and the preview (`--exposure auto`: [`relight::envmap_exposure`] of the
+/// rendered image) and print what was done.
+#[allow(clippy::too_many_arguments)]
+pub fn write_env_render(
+    args: &Args,
+    path: &Path,
+    map: &refshare::capture::envmap::EnvMap,
+    model_name: &str,
+    geometry: &Geometry,
+    exposure: relight::Exposure,
+    view_from: &str,
+    shade: &dyn Fn(Option<refshare::render::Progress<'_>>) -> Vec<[f32; 3]>,
+) -> Result<()> {
+    let bar = util::Progress::new(geometry.len() as u64, "rendering");
+    let progress = |done: usize, _total: usize| bar.set_position(done as u64);
     let start = std::time::Instant::now();
-    let pixels = refshare::render_env::render_env(
-        model,
-        &camera,
-        &geometry,
-        &map,
-        &settings,
-        occluder,
-        Some(&progress),
-    );
+    let pixels = shade(Some(&progress));
     let seconds = start.elapsed().as_secs_f64();
     bar.finish();
+    let exposure = match exposure {
+        relight::Exposure::Fixed(e) => e,
+        relight::Exposure::Auto => relight::envmap_exposure(&pixels, &geometry.mask),
+    };
     let (exr, png) = util::write_image_pair(&args.out, geometry.width, geometry.height, &pixels, exposure)?;
     println!(
-        "rendered {} {}x{} under the environment {} ({}x{}, rotated {}°, {} samples per pixel, seed {}), view: {view_from} ({seconds:.3} s)",
-        model.name(),
+        "rendered {model_name} {}x{} under the environment {} ({}x{}, rotated {}°, {} samples per pixel, seed {}), view: {view_from} ({seconds:.3} s)",
         geometry.width,
         geometry.height,
         path.display(),
@@ -320,6 +337,6 @@ fn render_under_envmap(
         args.samples,
         args.seed
     );
-    println!("wrote {} and {}", exr.display(), png.display());
+    println!("wrote {} and {} (preview exposure {exposure:.4})", exr.display(), png.display());
     Ok(())
 }
