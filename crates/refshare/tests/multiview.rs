@@ -181,6 +181,28 @@ fn a_pit_in_a_mesh_under_a_constant_sky_is_darker_by_its_view_factor_and_the_rim
     assert!(floor_dimmed < 0.75, "the pit floor must be measurably darker: {floor_dimmed}");
 }
 
+#[test]
+fn s3s_crater_floor_under_a_constant_sky_is_darker_with_mesh_shadows() {
+    let (mv, _) = synthesize_s3(&S3Spec { test_lights: 1, input_lights: 1, ..small() }).unwrap();
+    let view = &mv.views[0];
+    let g = &view.capture.geometry;
+    let sky = EnvMap::new(32, 16, vec![[1.0; 3]; 512], "constant".as_ref()).unwrap();
+    let model = refshare::core::models::Lambertian { albedo: [0.5; 3] };
+    let settings = EnvSettings { seed: 2, ..EnvSettings::new(128) };
+    let with = mvfit::render_view_env(&model, &mv, view, &sky, &settings, None);
+    let without = render_env(&model, &view.capture.camera, g, &sky, &settings, None, None);
+    // The pit's floor (radius < 0.1, depth ≈ 0.45) sees the sky only through the crater's mouth.
+    let floor: Vec<usize> =
+        (0..g.len()).filter(|&i| g.mask[i] && g.position[i][0].hypot(g.position[i][1]) < 0.1).collect();
+    assert!(floor.len() >= 4, "{} floor pixels", floor.len());
+    let mean =
+        |image: &[[f32; 3]]| floor.iter().map(|&i| image[i][1] as f64).sum::<f64>() / floor.len() as f64;
+    let (w, o) = (mean(&with), mean(&without));
+    eprintln!("S3 crater floor: {w:.4} with mesh shadows, {o:.4} without ({} pixels)", floor.len());
+    assert!((o / 0.5 - 1.0).abs() < 0.05, "without shadows, albedo × L: {o}");
+    assert!(w < 0.9 * o, "with shadows the floor is darker: {w} vs {o}");
+}
+
 /// A black 512 × 256 map with one texel of radiance `L` towards about `d`, and the directional
 /// light it amounts to (irradiance `L · Ω` from the texel's centre).
 fn near_delta_sky(d: Vec3) -> (EnvMap, Light) {
