@@ -87,6 +87,10 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
         ("albedo", &["--centres", "300"]),
         ("lambertian", &[]),
         ("diffuse-base", &["--cast-shadows", "off"]),
+        ("ward", &[]),
+        ("cook-torrance", &["--per-point"]),
+        ("lafortune", &["--lobes", "2"]),
+        ("hybrid", &["--cast-shadows", "off", "--set", "base={\"centres\":200}"]),
     ];
     for (i, (kind, flags)) in kinds.iter().enumerate() {
         let model = dir.join(format!("{kind}.rsm"));
@@ -149,26 +153,34 @@ fn view_refuses_kinds_without_a_gpu_form_and_bad_models() {
     let cap = dir.join("s2");
     ok(&["synth", "--scene", "s2", "--size", "24", "--lights", "6", "--test-lights", "1", "--out", s(&cap)]);
     let page = dir.join("v.html");
-    let ward = dir.join("ward.rsm");
-    ok(&["fit", "--capture", s(&cap), "--model", "ward", "--out", s(&ward)]);
-    let err = fails(&["view", "--model", s(&ward), "--capture", s(&cap), "--out", s(&page)]);
-    assert!(err.contains("`ward`") && err.contains("spatial") && err.contains("lambertian"), "{err}");
-    let shadowed = dir.join("db.rsm");
-    ok(&[
-        "fit",
-        "--capture",
-        s(&cap),
-        "--model",
-        "diffuse-base",
-        "--cast-shadows",
-        "on",
-        "--out",
-        s(&shadowed),
-    ]);
-    let err = fails(&["view", "--model", s(&shadowed), "--capture", s(&cap), "--out", s(&page)]);
-    assert!(err.contains("cast shadows") && err.contains("--cast-shadows off"), "{err}");
+    let no_sharing = dir.join("ns.rsm");
+    ok(&["fit", "--capture", s(&cap), "--model", "no-sharing", "--out", s(&no_sharing)]);
+    let err = fails(&["view", "--model", s(&no_sharing), "--capture", s(&cap), "--out", s(&page)]);
+    assert!(
+        err.contains("`no-sharing`")
+            && err.contains("spatial")
+            && err.contains("hybrid")
+            && err.contains("ward"),
+        "{err}"
+    );
+    // Both kinds with a diffuse-base part are refused when it casts shadows (the hybrid does by
+    // default).
+    let shadowed = |kind: &str| dir.join(format!("{kind}-shadowed.rsm"));
+    for (kind, flags) in
+        [("diffuse-base", ["--cast-shadows", "on"]), ("hybrid", ["--set", "base={\"centres\":40}"])]
+    {
+        ok(&[&["fit", "--capture", s(&cap), "--model", kind][..], &flags, &["--out", s(&shadowed(kind))]]
+            .concat());
+        let err = fails(&["view", "--model", s(&shadowed(kind)), "--capture", s(&cap), "--out", s(&page)]);
+        assert!(
+            err.contains(&format!("`{kind}`"))
+                && err.contains("cast shadows")
+                && err.contains("--cast-shadows off"),
+            "{err}"
+        );
+    }
     let cut = dir.join("cut.rsm");
-    let bytes = std::fs::read(&shadowed).unwrap();
+    let bytes = std::fs::read(shadowed("diffuse-base")).unwrap();
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     let err = fails(&["view", "--model", s(&cut), "--capture", s(&cap), "--out", s(&page)]);
     assert!(err.contains("cut.rsm"), "{err}");

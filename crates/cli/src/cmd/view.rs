@@ -7,7 +7,7 @@ use crate::util;
 use anyhow::{bail, Context, Result};
 use base64::Engine as _;
 use refshare::capture::{Capture, LightKind};
-use refshare::gpu_form::{gpu_form, GpuModel, GpuRbf, Program};
+use refshare::gpu_form::{gpu_form, GpuLobe, GpuModel, GpuRbf, LobeFamily, Program};
 use refshare::model_file::ModelFile;
 use refshare::registry;
 use serde_json::json;
@@ -108,12 +108,20 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "title": title,
         "width": g.width,
         "height": g.height,
-        "program": match form.program { Program::Rbf => 0, Program::TimesRbf => 1, Program::PlusRbf => 2, Program::PerPixel => 3 },
+        "program": match form.program {
+            Program::Rbf => 0,
+            Program::TimesRbf => 1,
+            Program::PlusRbf => 2,
+            Program::PerPixel => 3,
+            Program::Lobe => 4,
+            Program::LobePlusRbf => 5,
+        },
         "geometry": geometry,
         "surface": surface,
         "perPixel": form.per_pixel.as_ref().map(|p| rgba(p, 0.0)),
         "ambient": form.ambient.as_ref().map(|p| rgba(p, 0.0)),
         "rbf": form.rbf.as_ref().map(centre_textures),
+        "lobe": form.lobe.as_ref().map(lobe_layers),
         "view": view,
         "light": default_light(capture),
         "exposure": exposure,
@@ -134,6 +142,23 @@ fn centre_textures(r: &GpuRbf) -> serde_json::Value {
     let c0 = b64((0..texels).flat_map(|i| [coord(i, 0), coord(i, 1), coord(i, 2), coord(i, 3)]));
     let c1 = b64((0..texels).flat_map(|i| [coord(i, 4), lam(i, 0), lam(i, 1), lam(i, 2)]));
     json!({"n": n, "dim": r.dim, "c0": c0, "c1": c1, "poly": r.poly, "metric": r.metric, "shift": r.shift})
+}
+
+/// A lobe's per-pixel parameters as the layers of an RGBA f32 texture array: parameter `j` of
+/// pixel `i` is component `j % 4` of layer `j / 4`'s texel `i` (past the last parameter 0).
+fn lobe_layers(lobe: &GpuLobe) -> serde_json::Value {
+    let stride = lobe.family.params();
+    let pixels = lobe.params.len() / stride;
+    let layers = stride.div_ceil(4);
+    let value = |i: usize, j: usize| if j < stride { lobe.params[i * stride + j] } else { 0.0 };
+    let texels = b64((0..layers)
+        .flat_map(|layer| (0..pixels).flat_map(move |i| (0..4).map(move |c| value(i, 4 * layer + c)))));
+    let (family, lobes) = match lobe.family {
+        LobeFamily::Ward => (0, 0),
+        LobeFamily::CookTorrance => (1, 0),
+        LobeFamily::Lafortune { lobes } => (2, lobes),
+    };
+    json!({"family": family, "lobes": lobes, "layers": layers, "params": texels})
 }
 
 /// The first test image's light when it is directional, else straight from the camera's side.
