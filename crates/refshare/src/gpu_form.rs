@@ -19,7 +19,7 @@
 //! | [`Program::TimesRbf`] | `albedo` | `max(P_k · rbf_k(q), 0)` |
 //! | [`Program::PlusRbf`] | `diffuse-base` without cast shadows | `max(P_k + rbf_k(u, v, w), 0)` |
 //! | [`Program::PerPixel`] | `lambertian` | `P_k` |
-//! | [`Program::Lobe`] | `ward`, `cook-torrance`, `lafortune` (homogeneous or per point) | `max(lobe_k, 0)` |
+//! | [`Program::Lobe`] | `ward`, `cook-torrance` (homogeneous or per point), `lafortune` | `max(lobe_k, 0)` |
 //! | [`Program::LobePlusRbf`] | `hybrid` without cast shadows | `max(max(lobe_k, 0) + (P_k + rbf_k(u, v, w)), 0)` |
 //!
 //! with `P` the baked per-pixel factor and `lobe` one of ([`LobeFamily`]; refshare-core's models,
