@@ -241,6 +241,16 @@ impl Split {
     }
 }
 
+/// `(first light, count)` of each batch: batches of `full` lights when there are at least two
+/// full ones, else one light at a time. A batch is written only once all of it is shaded, and
+/// with a single batch nothing overlaps: `--orbit 30` ran at 5.8 frames/s in one batch against
+/// 6.5 one by one; 96 lights in batches of 32 took 13.6–14.0 s, with the last 32 singly
+/// 14.5–15.2 s (512², 2000 centres, this 2-core machine).
+fn batches(lights: usize, full: usize) -> Vec<(usize, usize)> {
+    let per = if lights >= 2 * full { full.max(1) } else { 1 };
+    (0..lights).step_by(per).map(|s| (s, per.min(lights - s))).collect()
+}
+
 /// Shades a batch of lights: one image per light, in order.
 pub type RenderBatch<'a> = dyn Fn(&[Light]) -> Vec<Vec<[f32; 3]>> + Sync + 'a;
 
@@ -280,8 +290,8 @@ pub fn render_frames(
     std::thread::scope(|scope| -> Result<()> {
         let writer = scope.spawn(write_all);
         let per_batch = refshare::render::batch_size(size.0 * size.1);
-        'batches: for (b, batch) in lights.chunks(per_batch).enumerate() {
-            let first = b * per_batch;
+        'batches: for (first, batch) in batches(lights.len(), per_batch) {
+            let batch = &lights[first..first + batch];
             for (i, named) in batch.iter().enumerate() {
                 if !shows_anything(&named.light) {
                     util::warn(&format!(
@@ -373,6 +383,17 @@ mod tests {
         // A quarter turn about +z takes +x to +y (right-handed).
         assert!((dirs[1] - Vec3::new(0.0, 0.6, 0.8)).length() < 1e-12, "{:?}", dirs[1]);
         assert!(orbit(&start, &Camera::CANONICAL, 0).is_err());
+    }
+
+    #[test]
+    fn batches_cover_every_light_once_in_order() {
+        for (lights, full) in [(0, 32), (1, 32), (30, 32), (63, 32), (64, 32), (96, 32), (97, 32), (5, 1)] {
+            let b = batches(lights, full);
+            let flat: Vec<usize> = b.iter().flat_map(|&(s, n)| s..s + n).collect();
+            assert_eq!(flat, (0..lights).collect::<Vec<_>>(), "{lights} lights");
+        }
+        assert_eq!(batches(30, 32).len(), 30);
+        assert_eq!(batches(97, 32), [(0, 32), (32, 32), (64, 32), (96, 1)]);
     }
 
     #[test]

@@ -22,9 +22,6 @@ pub(crate) const GROUP: usize = 32;
 pub(crate) const BLOCK: usize = 128;
 /// Queries per rayon task.
 const CHUNK: usize = 8 * GROUP;
-/// Shortest run of queries [`Evaluator::eval_grouped`] hands to the grouped kernel: below half a
-/// group, the padding lanes cost more than the shared part saves.
-const MIN_RUN: usize = GROUP / 2;
 
 /// What the queries of one kernel call share: their first `skip` coordinates, whose squared
 /// distance to each centre of the block is `offsets[i]` (`skip = 0`: nothing shared).
@@ -162,8 +159,8 @@ impl Evaluator {
     /// distance over the shared coordinates is computed once, and the kernel adds only the rest:
     /// for 2 shared of 5 coordinates, 26 instead of 34 vector operations per centre and 32
     /// queries. Runs are maximal stretches of consecutive queries whose shared coordinates are
-    /// bitwise equal, found here (no promise asked of the caller); runs shorter than half a group
-    /// are evaluated the plain way. The result is **bitwise** that of [`Evaluator::eval`]: the
+    /// bitwise equal, found here (no promise asked of the caller); only whole groups of 32 take
+    /// the grouped kernel, the rest of each run (and runs shorter than 32) the plain one. The result is **bitwise** that of [`Evaluator::eval`]: the
     /// shared part is summed in the order and with the (fused or plain) operations of the
     /// kernel it stands in for.
     ///
@@ -185,22 +182,39 @@ impl Evaluator {
             p if (1..=8).contains(&d) && (1..=4).contains(&ch) => p,
             _ => SimdPath::Portable,
         };
-        let segments = segments(queries, d, shared);
-        let mut outs = Vec::with_capacity(segments.len());
-        let mut rest = out;
-        for seg in &segments {
-            let (head, tail) = rest.split_at_mut(seg.range.len() * ch);
-            outs.push(head);
-            rest = tail;
+        let runs = full_group_runs(queries, d, shared);
+        // The queries outside the runs (short runs, and the last < 32 of each long one) are
+        // gathered and evaluated the plain way: in place, each would pad a group of its own.
+        let mut leftover = Vec::new();
+        let mut next = 0;
+        for r in runs.iter().chain(std::iter::once(&(queries.len() / d..queries.len() / d))) {
+            leftover.extend(next..r.start);
+            next = r.end;
         }
-        segments.par_iter().zip(outs).for_each(|(seg, o)| {
-            let q = &queries[seg.range.start * d..seg.range.end * d];
-            if seg.grouped {
-                self.eval_run(path, shared, q, o);
-            } else {
-                self.eval_chunk(path, q, o);
-            }
-        });
+        let (grouped, plain) = rayon::join(
+            || {
+                runs.par_iter()
+                    .map(|r| {
+                        let mut o = vec![0.0f32; r.len() * ch];
+                        self.eval_run(path, shared, &queries[r.start * d..r.end * d], &mut o);
+                        o
+                    })
+                    .collect::<Vec<_>>()
+            },
+            || {
+                let q: Vec<f32> =
+                    leftover.iter().flat_map(|&i| &queries[i * d..(i + 1) * d]).copied().collect();
+                let mut o = vec![0.0f32; leftover.len() * ch];
+                self.eval_with(path, &q, &mut o);
+                o
+            },
+        );
+        for (r, o) in runs.iter().zip(grouped) {
+            out[r.start * ch..r.end * ch].copy_from_slice(&o);
+        }
+        for (&i, o) in leftover.iter().zip(plain.chunks_exact(ch)) {
+            out[i * ch..(i + 1) * ch].copy_from_slice(o);
+        }
     }
 
     /// A run of queries sharing their first `shared` coordinates.
@@ -323,43 +337,29 @@ impl Evaluator {
     }
 }
 
-/// A stretch of consecutive queries and how [`Evaluator::eval_grouped`] evaluates it.
-struct Segment {
-    range: std::ops::Range<usize>,
-    grouped: bool,
-}
-
-/// The queries cut into rayon tasks: runs of at least [`MIN_RUN`] queries with bitwise equal
-/// first `shared` coordinates (grouped, at most `4 × CHUNK` each), and the queries between them
-/// (plain, at most `CHUNK` each).
-fn segments(queries: &[f32], dim: usize, shared: usize) -> Vec<Segment> {
+/// The whole groups of the runs of queries with bitwise equal first `shared` coordinates: per run
+/// of length `L`, its first `32 ⌊L/32⌋` queries, cut into pieces of at most `4 × CHUNK` (whole
+/// groups) to spread over the threads.
+fn full_group_runs(queries: &[f32], dim: usize, shared: usize) -> Vec<std::ops::Range<usize>> {
     let m = queries.len() / dim;
     let key = |i: usize| &queries[i * dim..i * dim + shared];
     let same = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
     let mut out = Vec::new();
-    let push = |out: &mut Vec<Segment>, range: std::ops::Range<usize>, grouped: bool| {
-        let piece = if grouped { 4 * CHUNK } else { CHUNK };
-        let mut s = range.start;
-        while s < range.end {
-            let e = (s + piece).min(range.end);
-            out.push(Segment { range: s..e, grouped });
-            s = e;
-        }
-    };
-    let (mut plain_from, mut i) = (0, 0);
+    let mut i = 0;
     while i < m {
         let mut j = i + 1;
         while j < m && same(key(i), key(j)) {
             j += 1;
         }
-        if j - i >= MIN_RUN {
-            push(&mut out, plain_from..i, false);
-            push(&mut out, i..j, true);
-            plain_from = j;
+        let whole = i + (j - i) / GROUP * GROUP;
+        let mut s = i;
+        while s < whole {
+            let e = (s + 4 * CHUNK).min(whole);
+            out.push(s..e);
+            s = e;
         }
         i = j;
     }
-    push(&mut out, plain_from..m, false);
     out
 }
 
