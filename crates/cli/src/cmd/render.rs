@@ -4,7 +4,7 @@
 use super::relight;
 use crate::util;
 use anyhow::{bail, Result};
-use refshare::capture::{Camera, Capture, CaptureGeometry, Geometry, Light, LightKind};
+use refshare::capture::{Camera, CaptureGeometry, Geometry, Light, LightKind};
 use refshare::model_file::ModelFile;
 use refshare::registry;
 use refshare::synth::{ball_view, Scene, Solid, SynthSpec};
@@ -103,17 +103,9 @@ fn synthetic_solid(dir: &Path) -> Option<(Solid, usize)> {
     Some((solid, spec.size))
 }
 
-/// The camera and geometry for `--view`: re-ray-cast for synthetic captures, else the capture's
-/// geometry seen along the new direction (same pixels, new `v`).
-pub fn view_geometry(
-    capture: &Capture,
-    dir: &Path,
-    view: Option<Vec3>,
-) -> Result<(Camera, Geometry, &'static str)> {
-    view_of(capture.camera, capture.geometry.clone(), dir, view)
-}
-
-/// [`view_geometry`] from a capture's camera and geometry.
+/// The camera and geometry for `--view` from a capture's camera and geometry: re-ray-cast for
+/// synthetic captures, else the capture's geometry seen along the new direction (same pixels,
+/// new `v`).
 fn view_of(
     camera: Camera,
     geometry: Geometry,
@@ -150,9 +142,10 @@ pub fn run(args: Args) -> Result<()> {
         }
         let file = ModelFile::load(&args.model)?;
         let model = registry::model_from_file(&file)?;
-        let capture = util::load_capture(&args.capture)?;
-        util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
-        return render_under_envmap(&args, path, model.as_ref(), &capture, exposure);
+        // Only the geometry, as for point lights: the preview's exposure comes from the render.
+        let scene = util::load_capture_geometry(&args.capture)?;
+        util::warn_if_other_capture(&file, (scene.geometry.width, scene.geometry.height), &args.capture);
+        return render_under_envmap(&args, path, model.as_ref(), scene, exposure);
     }
     let start = std::time::Instant::now();
     let file = ModelFile::load(&args.model)?;
@@ -267,14 +260,17 @@ fn render_under_envmap(
     args: &Args,
     path: &Path,
     model: &dyn registry::SavedModel,
-    capture: &Capture,
+    scene: CaptureGeometry,
     exposure: relight::Exposure,
 ) -> Result<()> {
     let settings = env_settings(args)?;
     let map = refshare::capture::envmap::read_envmap(path)?;
     let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
-    let (camera, geometry, view_from) = view_geometry(capture, &args.capture, view)?;
-    let heights = if view.is_none() { refshare::eval::shadows_for(model, capture)? } else { None };
+    // Cast shadows on the capture's own view only (the height field is of that view).
+    let heights = (model.casts_shadows() && view.is_none())
+        .then(|| refshare::shadows::HeightField::from_geometry(&scene.geometry, &scene.camera))
+        .transpose()?;
+    let (camera, geometry, view_from) = view_of(scene.camera, scene.geometry, &args.capture, view)?;
     let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
     let shade = |progress: Option<refshare::render::Progress<'_>>| {
         refshare::render_env::render_env(model, &camera, &geometry, &map, &settings, occluder, progress)
