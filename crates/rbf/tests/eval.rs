@@ -98,3 +98,16 @@ fn grouped_evaluation_is_bitwise_the_plain_one_on_every_path() {
         }
     }
 }
+
+#[test]
+fn grouped_evaluation_of_a_polynomial_without_centres_is_the_plain_one() {
+    let (dim, ch) = (5, 3);
+    let poly: Vec<f64> = (0..(dim + 1) * ch).map(|k| k as f64 * 0.1 - 0.4).collect();
+    let f = Interpolant::from_parts(dim, ch, vec![1.0; dim], vec![], vec![], poly).unwrap();
+    let q = queries_in_runs(dim, 2, &mut SplitMix64::new(3));
+    let m = q.len() / dim;
+    let (mut plain, mut grouped) = (vec![0.0f32; m * ch], vec![1.0f32; m * ch]);
+    f.evaluator().eval(&q, &mut plain);
+    f.evaluator().eval_grouped(2, &q, &mut grouped);
+    assert!(plain.iter().zip(&grouped).all(|(a, b)| a.to_bits() == b.to_bits()));
+}

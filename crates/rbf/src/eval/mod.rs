@@ -160,9 +160,9 @@ impl Evaluator {
     /// for 2 shared of 5 coordinates, 26 instead of 34 vector operations per centre and 32
     /// queries. Runs are maximal stretches of consecutive queries whose shared coordinates are
     /// bitwise equal, found here (no promise asked of the caller); only whole groups of 32 take
-    /// the grouped kernel, the rest of each run (and runs shorter than 32) the plain one. The result is **bitwise** that of [`Evaluator::eval`]: the
-    /// shared part is summed in the order and with the (fused or plain) operations of the
-    /// kernel it stands in for.
+    /// the grouped kernel, the rest of each run (and runs shorter than 32) the plain one. The
+    /// result is **bitwise** that of [`Evaluator::eval`]: the shared part is summed in the order
+    /// and with the (fused or plain) operations of the kernel it stands in for.
     ///
     /// # Panics
     /// As [`Evaluator::eval`], and if `shared >= dim`.
@@ -182,6 +182,9 @@ impl Evaluator {
             p if (1..=8).contains(&d) && (1..=4).contains(&ch) => p,
             _ => SimdPath::Portable,
         };
+        if self.packed.is_empty() {
+            return self.eval_with(path, queries, out); // a polynomial alone: nothing to share
+        }
         let runs = full_group_runs(queries, d, shared);
         // The queries outside the runs (short runs, and the last < 32 of each long one) are
         // gathered and evaluated the plain way: in place, each would pad a group of its own.
