@@ -6,6 +6,8 @@
 //! Fixtures: one tiny synthetic capture (`refshare synth --scene s2 --size 16`) and one model
 //! fitted to it, made once per test run; each case corrupts its own copy.
 
+mod common;
+use common::s;
 use refshare::capture::image_io;
 use refshare::model_file::ModelFile;
 use std::path::{Path, PathBuf};
@@ -27,19 +29,9 @@ fn refshare_env(args: &[&str], env: &[(&str, &str)]) -> Output {
         .expect("the refshare binary runs")
 }
 
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 test path")
-}
-
+/// As `common::ok`, on this suite's one-thread `refshare`.
 fn ok(args: &[&str]) -> String {
-    let out = refshare(args);
-    assert!(
-        out.status.success(),
-        "refshare {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    common::succeeded(args, refshare(args))
 }
 
 /// Run a command that must fail cleanly: non-zero exit, no panic, exactly one stderr line

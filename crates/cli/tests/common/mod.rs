@@ -9,7 +9,11 @@ pub fn refshare(args: &[&str]) -> Output {
 }
 
 pub fn ok(args: &[&str]) -> String {
-    let out = refshare(args);
+    succeeded(args, refshare(args))
+}
+
+/// The stdout of a run of `refshare args` that must have succeeded (else its output, in a panic).
+pub fn succeeded(args: &[&str], out: Output) -> String {
     assert!(
         out.status.success(),
         "refshare {args:?} failed:\n{}\n{}",
