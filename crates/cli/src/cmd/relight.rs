@@ -244,8 +244,7 @@ impl Split {
 /// `(first light, count)` of each batch: batches of `full` lights when there are at least two
 /// full ones, else one light at a time. A batch is written only once all of it is shaded, and
 /// with a single batch nothing overlaps: `--orbit 30` ran at 5.8 frames/s in one batch against
-/// 6.5 one by one; 96 lights in batches of 32 took 13.6–14.0 s, with the last 32 singly
-/// 14.5–15.2 s (512², 2000 centres, this 2-core machine).
+/// 6.5 one by one (512², 2000 centres, this 2-core machine).
 fn batches(lights: usize, full: usize) -> Vec<(usize, usize)> {
     let per = if lights >= 2 * full { full.max(1) } else { 1 };
     (0..lights).step_by(per).map(|s| (s, per.min(lights - s))).collect()
