@@ -286,27 +286,19 @@ fn rbf(file: &ModelFile, prefix: &str) -> Result<GpuRbf> {
     let (_, lambda) = file.get_f64(&format!("{prefix}lambda"), &[Some(n), Some(3)])?;
     let (_, poly) = file.get_f64(&format!("{prefix}poly"), &[Some(dim + 1), Some(3)])?;
     let (_, metric) = file.get_f64(&format!("{prefix}metric"), &[Some(dim)])?;
-    let mut shift = vec![0.0f64; dim];
-    for x in centres.chunks_exact(dim) {
-        for j in 0..dim {
-            shift[j] += x[j] * metric[j];
-        }
-    }
-    if n > 0 {
-        shift.iter_mut().for_each(|s| *s /= n as f64);
-    }
-    let scaled = centres
-        .chunks_exact(dim)
-        .flat_map(|x| (0..dim).map(|j| (x[j] * metric[j] - shift[j]) as f32))
-        .collect();
     let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let (lambda32, poly32, metric32) = (f32s(&lambda), f32s(&poly), f32s(&metric));
+    // The evaluator's own scaling and shift, so that the shader computes exactly what it does.
+    let interp = refshare_rbf::Interpolant::from_parts(dim, 3, metric, centres, lambda, poly)
+        .map_err(|e| Error::format(&file.path, format!("RBF `{prefix}`: {e}")))?;
+    let evaluator = interp.evaluator();
     Ok(GpuRbf {
         dim,
-        centres: scaled,
-        lambda: f32s(&lambda),
-        poly: f32s(&poly),
-        metric: f32s(&metric),
-        shift: f32s(&shift),
+        centres: evaluator.scaled_centres(),
+        lambda: lambda32,
+        poly: poly32,
+        metric: metric32,
+        shift: f32s(evaluator.shift()),
     })
 }
 

@@ -133,6 +133,17 @@ impl Evaluator {
         self.channels
     }
 
+    /// The centroid of the metric-scaled centres, subtracted from every scaled coordinate.
+    pub fn shift(&self) -> &[f64] {
+        &self.shift
+    }
+
+    /// The centres as the kernels hold them (`n × dim`, scaled by the metric, shifted, f32): for
+    /// an evaluator elsewhere (a fragment shader) that must compute what this one computes.
+    pub fn scaled_centres(&self) -> Vec<f32> {
+        self.packed.chunks_exact(self.dim + self.channels).flat_map(|c| &c[..self.dim]).copied().collect()
+    }
+
     /// Evaluates at `queries` (`m × dim`, raw coordinates) into `out` (`m × channels`) on the
     /// fastest available path. Uses rayon (fine to call from inside a rayon task).
     ///
