@@ -93,58 +93,129 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
         ("hybrid", &["--cast-shadows", "off", "--set", "base={\"centres\":200}"]),
     ];
     for (i, (kind, flags)) in kinds.iter().enumerate() {
-        let model = dir.join(format!("{kind}.rsm"));
-        ok(&[&["fit", "--capture", s(&cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
-        let page = dir.join(format!("{kind}.html"));
-        ok(&["view", "--model", s(&model), "--capture", s(&cap), "--out", s(&page)]);
-        let html = std::fs::read_to_string(&page).unwrap();
-        assert!(
-            !html.contains("http://") && !html.contains("https://") && !html.contains("<script src"),
-            "{kind}: the page loads something"
-        );
-        let Some(browser) = &browser else { continue };
         let exposure = if i % 2 == 0 { "2" } else { "3.5" };
-        let png = dir.join(format!("{kind}-render.png"));
-        ok(&[
-            "render",
-            "--model",
-            s(&model),
-            "--capture",
-            s(&cap),
-            "--light",
-            LIGHT,
-            "--exposure",
-            exposure,
-            "--out",
-            s(&png),
-        ]);
-        let want: Vec<[u8; 3]> = image_io::read_image(&png, image_io::Encoding::Linear)
-            .unwrap()
-            .pixels
-            .into_iter()
-            .map(code8)
-            .collect();
-        let shot = dir.join(format!("{kind}-shot.png"));
-        let got = screenshot(browser, &page, &format!("light={LIGHT}&exposure={exposure}"), &shot);
-        let (close, worst) = agreement(&got, &want, &mask);
-        eprintln!(
-            "{kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255)",
-            100.0 * close
-        );
-        assert!(
-            close >= 0.99,
-            "{kind}: only {:.2} % of the object within 2/255 of render (largest {worst})",
-            100.0 * close
-        );
-        // Outside the object the page is black, as render's PNG.
-        assert!(got.iter().zip(&mask).all(|(g, &m)| m || *g == [0; 3]), "{kind}: background not black");
-        if i == 0 {
-            if let Ok(keep) = std::env::var("REFSHARE_VIEWER_SCREENSHOT") {
-                std::fs::copy(&shot, keep).unwrap();
-            }
+        let shot = matches_render(browser.as_deref(), &dir, &cap, &mask, kind, flags, LIGHT, exposure);
+        if let (0, Some(shot), Ok(keep)) = (i, shot, std::env::var("REFSHARE_VIEWER_SCREENSHOT")) {
+            std::fs::copy(shot.path, keep).unwrap();
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The kinds that render with the capture's cast shadows (diffuse-base and the hybrid fitted with
+/// them, their defaults) on the `bump` scene, whose bump shadows the plate: the page marches the
+/// same height field as render.
+#[test]
+fn the_viewer_draws_the_height_field_cast_shadows_as_render_does() {
+    let dir = scratch("viewer-shadows");
+    let cap = dir.join("bump");
+    let size = SIZE.to_string();
+    ok(&[
+        "synth",
+        "--scene",
+        "bump",
+        "--size",
+        &size,
+        "--lights",
+        "10",
+        "--test-lights",
+        "1",
+        "--out",
+        s(&cap),
+    ]);
+    let (_, _, mask) = image_io::read_mask(&cap.join("mask.png")).unwrap();
+    let browser = chromium();
+    let low = "0.8,0.3,0.5";
+    // The lit pixels in the bump's cast shadow, as render finds them.
+    let capture = refshare::capture::load_capture(&cap).unwrap();
+    let field = refshare::shadows::HeightField::from_geometry(&capture.geometry, &capture.camera).unwrap();
+    let l = refshare_core::Vec3::new(0.8, 0.3, 0.5).normalize();
+    let light = refshare::capture::Light::directional(l, [1.0; 3]);
+    let g = &capture.geometry;
+    let lit = |i: usize| refshare_core::Vec3::from_f32(g.normal[i]).dot(l) > 0.0;
+    let shadowed: Vec<bool> =
+        field.shadow_mask(g, &light).iter().enumerate().map(|(i, &s)| s && lit(i)).collect();
+    let count = shadowed.iter().filter(|&&s| s).count();
+    assert!(count >= 50, "only {count} pixels in cast shadow: the test would not see them");
+    for (kind, flags) in [("diffuse-base", &[][..]), ("hybrid", &["--set", "base={\"centres\":200}"][..])] {
+        let Some(shot) = matches_render(browser.as_deref(), &dir, &cap, &mask, kind, flags, low, "2.5")
+        else {
+            continue;
+        };
+        let (close, worst) = agreement(&shot.got, &shot.want, &shadowed);
+        eprintln!(
+            "{kind}: {:.2} % of the {count} cast-shadowed pixels within 2/255 (largest {worst})",
+            100.0 * close
+        );
+        assert!(close >= 0.99, "{kind}: the cast shadow differs from render's");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Fit `kind` on `cap`, write its page and check that it loads nothing; with a browser, also
+/// that its screenshot under `light` at `exposure` matches render's PNG within 2/255 at ≥ 99 %
+/// of the object's pixels and is black outside it. When a screenshot was taken: its path, its
+/// pixels and render's.
+#[allow(clippy::too_many_arguments)]
+fn matches_render(
+    browser: Option<&Path>,
+    dir: &Path,
+    cap: &Path,
+    mask: &[bool],
+    kind: &str,
+    flags: &[&str],
+    light: &str,
+    exposure: &str,
+) -> Option<Shot> {
+    let model = dir.join(format!("{kind}.rsm"));
+    ok(&[&["fit", "--capture", s(cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
+    let page = dir.join(format!("{kind}.html"));
+    ok(&["view", "--model", s(&model), "--capture", s(cap), "--out", s(&page)]);
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        !html.contains("http://") && !html.contains("https://") && !html.contains("<script src"),
+        "{kind}: the page loads something"
+    );
+    let browser = browser?;
+    let png = dir.join(format!("{kind}-render.png"));
+    ok(&[
+        "render",
+        "--model",
+        s(&model),
+        "--capture",
+        s(cap),
+        "--light",
+        light,
+        "--exposure",
+        exposure,
+        "--out",
+        s(&png),
+    ]);
+    let want: Vec<[u8; 3]> = image_io::read_image(&png, image_io::Encoding::Linear)
+        .unwrap()
+        .pixels
+        .into_iter()
+        .map(code8)
+        .collect();
+    let shot = dir.join(format!("{kind}-shot.png"));
+    let got = screenshot(browser, &page, &format!("light={light}&exposure={exposure}"), &shot);
+    let (close, worst) = agreement(&got, &want, mask);
+    eprintln!("{kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255)", 100.0 * close);
+    assert!(
+        close >= 0.99,
+        "{kind}: only {:.2} % of the object within 2/255 of render (largest {worst})",
+        100.0 * close
+    );
+    // Outside the object the page is black, as render's PNG.
+    assert!(got.iter().zip(mask).all(|(g, &m)| m || *g == [0; 3]), "{kind}: background not black");
+    Some(Shot { path: shot, got, want })
+}
+
+/// A screenshot and the render it was compared with (8-bit codes).
+struct Shot {
+    path: PathBuf,
+    got: Vec<[u8; 3]>,
+    want: Vec<[u8; 3]>,
 }
 
 #[test]
@@ -163,24 +234,20 @@ fn view_refuses_kinds_without_a_gpu_form_and_bad_models() {
             && err.contains("ward"),
         "{err}"
     );
-    // Both kinds with a diffuse-base part are refused when it casts shadows (the hybrid does by
-    // default).
-    let shadowed = |kind: &str| dir.join(format!("{kind}-shadowed.rsm"));
-    for (kind, flags) in
-        [("diffuse-base", ["--cast-shadows", "on"]), ("hybrid", ["--set", "base={\"centres\":40}"])]
-    {
-        ok(&[&["fit", "--capture", s(&cap), "--model", kind][..], &flags, &["--out", s(&shadowed(kind))]]
-            .concat());
-        let err = fails(&["view", "--model", s(&shadowed(kind)), "--capture", s(&cap), "--out", s(&page)]);
-        assert!(
-            err.contains(&format!("`{kind}`"))
-                && err.contains("cast shadows")
-                && err.contains("--cast-shadows off"),
-            "{err}"
-        );
-    }
+    let shadowed = dir.join("db-shadowed.rsm");
+    ok(&[
+        "fit",
+        "--capture",
+        s(&cap),
+        "--model",
+        "diffuse-base",
+        "--cast-shadows",
+        "on",
+        "--out",
+        s(&shadowed),
+    ]);
     let cut = dir.join("cut.rsm");
-    let bytes = std::fs::read(shadowed("diffuse-base")).unwrap();
+    let bytes = std::fs::read(&shadowed).unwrap();
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     let err = fails(&["view", "--model", s(&cut), "--capture", s(&cap), "--out", s(&page)]);
     assert!(err.contains("cut.rsm"), "{err}");

@@ -17,10 +17,10 @@
 //! |---|---|---|
 //! | [`Program::Rbf`] | `homogeneous`, `spatial` | `max(rbf_k(q), 0)` |
 //! | [`Program::TimesRbf`] | `albedo` | `max(P_k · rbf_k(q), 0)` |
-//! | [`Program::PlusRbf`] | `diffuse-base` without cast shadows | `max(P_k + rbf_k(u, v, w), 0)` |
+//! | [`Program::PlusRbf`] | `diffuse-base` | `max(P_k + rbf_k(u, v, w), 0)` |
 //! | [`Program::PerPixel`] | `lambertian` | `P_k` |
 //! | [`Program::Lobe`] | `ward`, `cook-torrance` (homogeneous or per point), `lafortune` | `max(lobe_k, 0)` |
-//! | [`Program::LobePlusRbf`] | `hybrid` without cast shadows | `max(max(lobe_k, 0) + (P_k + rbf_k(u, v, w)), 0)` |
+//! | [`Program::LobePlusRbf`] | `hybrid` | `max(max(lobe_k, 0) + (P_k + rbf_k(u, v, w)), 0)` |
 //!
 //! with `P` the baked per-pixel factor and `lobe` one of ([`LobeFamily`]; refshare-core's models,
 //! written without a local frame: `lz = n·l`, `vz = n·v`, `h = l + v`):
@@ -31,13 +31,21 @@
 //! | [`LobeFamily::CookTorrance`] | `kd ks m f0` | `kd/π + ks D F min(1/(lz vz), 2 n·ĥ/(v·ĥ lz), 2 n·ĥ/(v·ĥ vz))/4`, Beckmann `D`, Schlick `F` |
 //! | [`LobeFamily::Lafortune`] | `kd`, per lobe `cxy cz n ρ` | `kd/π + Σ ρ max(cxy (l−lz n)·(v−vz n) + cz lz vz, 0)^n` |
 //!
-//! `f = 0` unless `n·l > 0` and `n·v > 0`, and radiance `E_k (f_k cos θi + max(a_k, 0))`.
-//! Kinds without such a form are an error naming the ones with; so are `diffuse-base` and
-//! `hybrid` fitted with cast shadows (the shader does not trace the height field).
+//! `f = 0` unless `n·l > 0` and `n·v > 0` and the pixel is not in cast shadow, and radiance
+//! `E_k (f_k cos θi + max(a_k, 0))`. Kinds without such a form are an error naming the ones with.
+//!
+//! **Cast shadows.** A model that renders with the capture's cast shadows (`diffuse-base` and
+//! `hybrid` fitted with them, [`Reflectance::casts_shadows`]) brings the capture's
+//! [`HeightField`] as [`GpuShadows`]: the heights per pixel in f32, and the shader marches the
+//! shadow ray of [`crate::shadows`] over them — the same start, step, nearest-pixel look-up
+//! (`round` as `floor(x + 0.5)`, the border at `−0.5`), margin and stops, in f32 instead of f64.
+//! The two disagree only where a look-up lands within f32 rounding of a pixel boundary or a height
+//! within it of the margin (the unit test counts them).
 
 use crate::baselines::files::{get_points, ParametricMeta};
 use crate::baselines::point_map::PointMap;
 use crate::model_file::ModelFile;
+use crate::shadows::HeightField;
 use crate::texture::Grid;
 use crate::{Reflectance, ShadingPoint};
 use refshare_capture::{Camera, Geometry};
@@ -176,6 +184,38 @@ pub struct GpuModel {
     pub ambient: Option<Vec<[f32; 3]>>,
     /// The parametric lobe, for the programs that have one.
     pub lobe: Option<GpuLobe>,
+    /// The height field of the cast shadows, for a model that renders with them.
+    pub shadows: Option<GpuShadows>,
+}
+
+/// A capture's height field as the shader marches it (module documentation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GpuShadows {
+    /// Height per pixel in pixel units; [`GpuShadows::OUTSIDE`] outside the mask.
+    pub heights: Vec<f32>,
+    /// The highest height: a ray above it is free.
+    pub top: f32,
+}
+
+impl GpuShadows {
+    /// The height of pixels outside the mask (finite: shaders need not keep infinities): below
+    /// every ray, so it never occludes, and a pixel that has it casts no ray.
+    pub const OUTSIDE: f32 = -3.0e38;
+
+    /// The f32 heights of `field`.
+    pub fn of(field: &HeightField, pixels: usize) -> GpuShadows {
+        let heights = (0..pixels)
+            .map(|i| {
+                let z = field.at(i);
+                if z.is_finite() {
+                    z as f32
+                } else {
+                    GpuShadows::OUTSIDE
+                }
+            })
+            .collect();
+        GpuShadows { heights, top: (field.top() as f32).max(GpuShadows::OUTSIDE) }
+    }
 }
 
 /// The kinds [`gpu_form`] takes.
@@ -219,8 +259,9 @@ pub fn gpu_form(
     };
     let ambient =
         model.has_ambient().then(|| per_pixel(geometry, |xy| model.ambient_at(xy).map(|a| a.max(0.0))));
-    let make = |program, rbf, per_pixel, lobe| GpuModel { program, rbf, per_pixel, ambient, lobe };
-    let form = match file.kind.as_str() {
+    let make =
+        |program, rbf, per_pixel, lobe| GpuModel { program, rbf, per_pixel, ambient, lobe, shadows: None };
+    let mut form = match file.kind.as_str() {
         "homogeneous" | "spatial" => make(Program::Rbf, Some(rbf(file, "rbf.")?), None, None),
         "albedo" => {
             let p = texel_map(file, "albedo", geometry)?;
@@ -255,12 +296,9 @@ pub fn gpu_form(
         }
         _ => return Err(unsupported()),
     };
-    // After the kind: one without a form says so first, whatever it was fitted with.
     if model.casts_shadows() {
-        return Err(Error::invalid(
-            format!("model kind `{}`", file.kind),
-            "it was fitted with cast shadows, which the viewer does not trace; refit with --cast-shadows off",
-        ));
+        let field = HeightField::from_geometry(geometry, camera)?;
+        form.shadows = Some(GpuShadows::of(&field, geometry.len()));
     }
     if let Some(r) = &form.rbf {
         if r.len() > MAX_CENTRES {
@@ -405,7 +443,12 @@ mod tests {
                 let n = Vec3::from_f32(geometry.normal[i]).normalize();
                 let cos = n.dot(l);
                 let amb = form.ambient.as_ref().map_or([0.0; 3], |a| a[i]);
-                if cos <= 0.0 {
+                let l32 = l.to_array().map(|c| c as f32);
+                let shadowed = form
+                    .shadows
+                    .as_ref()
+                    .is_some_and(|s| occluded_f32(s, geometry.width, geometry.height, i, l32));
+                if cos <= 0.0 || shadowed {
                     return amb;
                 }
                 let uvw = refshare_core::angles::uvw_from_directions(n, l, Vec3::Z).unwrap();
@@ -428,7 +471,6 @@ mod tests {
                     v
                 };
                 let n32 = n.to_array().map(|c| c as f32);
-                let l32 = l.to_array().map(|c| c as f32);
                 let lobe = form
                     .lobe
                     .as_ref()
@@ -447,6 +489,35 @@ mod tests {
                 })
             })
             .collect()
+    }
+
+    /// The shader's `occluded()` (viewer.html), in f32, line by line.
+    fn occluded_f32(s: &GpuShadows, w: usize, h: usize, pixel: usize, l: [f32; 3]) -> bool {
+        use crate::shadows::{MARGIN, MIN_HORIZONTAL, START, STEP};
+        let start = s.heights[pixel];
+        let horizontal = (l[0] * l[0] + l[1] * l[1]).sqrt();
+        if start <= GpuShadows::OUTSIDE || horizontal < MIN_HORIZONTAL as f32 {
+            return false;
+        }
+        let (dc, dr, rise) = (l[0] / horizontal, -l[1] / horizontal, l[2] / horizontal);
+        let (col0, row0) = ((pixel % w) as f32, (pixel / w) as f32);
+        let mut t = START as f32;
+        for _ in 0..2 * (w + h) + 4 {
+            let ray = start + t * rise;
+            let (x, y) = (col0 + t * dc, row0 + t * dr);
+            if ray > s.top || x <= -0.5 || y <= -0.5 {
+                return false;
+            }
+            let (c, r) = ((x + 0.5).floor(), (y + 0.5).floor());
+            if c >= w as f32 || r >= h as f32 {
+                return false;
+            }
+            if s.heights[r as usize * w + c as usize] > ray + MARGIN as f32 {
+                return true;
+            }
+            t += STEP as f32;
+        }
+        false
     }
 
     fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
@@ -508,11 +579,81 @@ mod tests {
         f
     }
 
+    /// Fit `kind` with `params` on `capture`'s inputs; the model file and the model.
+    fn fitted(
+        capture: &refshare_capture::Capture,
+        kind: &str,
+        params: &[(&str, serde_json::Value)],
+    ) -> (ModelFile, Box<dyn Reflectance>) {
+        let inputs: Vec<usize> = capture.with_role(refshare_capture::ImageRole::Input);
+        let kind_id = crate::fitting::ModelKind::from_name(kind).unwrap();
+        let mut settings = crate::fitting::FitSettings::new(kind_id);
+        for (key, value) in params.iter() {
+            settings = settings.with(key, value.clone());
+        }
+        // As `refshare fit` does: the kinds that predict cast shadows leave them out of the fit.
+        settings.samples.cast_shadows = crate::registry::predicts_cast_shadows(&settings).unwrap();
+        let (fitted, _) = crate::registry::fit(capture, &inputs, &settings, &mut |_| {}).unwrap();
+        let file = fitted.to_file();
+        let model = crate::registry::model_from_file(&file).unwrap();
+        (file, model)
+    }
+
+    #[test]
+    fn cast_shadows_marched_in_f32_match_the_renderers_height_field() {
+        use crate::shadows::{HeightField, Occluder};
+        let spec = SynthSpec { scene: Scene::Bump, size: 48, input_lights: 10, test_lights: 1, seed: 0 };
+        let (capture, _) = synthesize(&spec).unwrap();
+        let g = &capture.geometry;
+        let field = HeightField::from_geometry(g, &capture.camera).unwrap();
+        let kinds: &[(&str, &[(&str, serde_json::Value)])] =
+            &[("diffuse-base", &[("centres", json!(60))]), ("hybrid", &[("base", json!({"centres": 60}))])];
+        for (kind, params) in kinds {
+            let (file, model) = fitted(&capture, kind, params);
+            assert!(model.casts_shadows(), "{kind} casts shadows by default");
+            let form = gpu_form(&file, model.as_ref(), g, &capture.camera).unwrap();
+            let shadows = form.shadows.as_ref().expect("the form has the height field");
+            // Low lights from three sides (the bump's shadow falls on the plate), and a high one.
+            for l in [[0.8, 0.3, 0.5], [-0.7, 0.5, 0.5], [0.1, -0.9, 0.45], [0.3, 0.4, 0.866]] {
+                let l = Vec3::new(l[0], l[1], l[2]).normalize();
+                let light = refshare_capture::Light::directional(l, [1.0; 3]);
+                let want = crate::render::render_with(
+                    model.as_ref(),
+                    &capture.camera,
+                    g,
+                    &light,
+                    &crate::render::RenderSettings::default(),
+                    Some(&field),
+                    None,
+                );
+                let got = shade(&form, g, l);
+                let peak = want.iter().flatten().fold(0.0f32, |a, &b| a.max(b));
+                let l32 = l.to_array().map(|c| c as f32);
+                let (mut in_shadow, mut differ) = (0, 0);
+                for i in 0..g.len() {
+                    let (cpu, gpu) = (field.occluded(i, l), occluded_f32(shadows, g.width, g.height, i, l32));
+                    in_shadow += usize::from(cpu && Vec3::from_f32(g.normal[i]).dot(l) > 0.0);
+                    if cpu != gpu {
+                        differ += 1;
+                        continue;
+                    }
+                    for k in 0..3 {
+                        assert!((got[i][k] - want[i][k]).abs() <= 1e-4 * peak, "{kind} {l:?} pixel {i}");
+                    }
+                }
+                assert!(
+                    l.z > 0.6 || in_shadow >= 20,
+                    "{kind} {l:?}: only {in_shadow} lit pixels in cast shadow"
+                );
+                assert!(differ * 1000 <= g.len(), "{kind} {l:?}: {differ} pixels marched differently");
+            }
+        }
+    }
+
     #[test]
     fn the_gpu_form_in_f32_reproduces_the_renderer() {
         let spec = SynthSpec { scene: Scene::S2, size: 24, input_lights: 8, test_lights: 1, seed: 0 };
         let (capture, _) = synthesize(&spec).unwrap();
-        let inputs: Vec<usize> = capture.with_role(refshare_capture::ImageRole::Input);
         let l = Vec3::new(0.3, 0.4, 0.866).normalize();
         let light = refshare_capture::Light::directional(l, [1.0; 3]);
         let kinds: &[(&str, &[(&str, serde_json::Value)])] = &[
@@ -537,14 +678,7 @@ mod tests {
             ),
         ];
         for (kind, params) in kinds {
-            let kind_id = crate::fitting::ModelKind::from_name(kind).unwrap();
-            let mut settings = crate::fitting::FitSettings::new(kind_id);
-            for (key, value) in params.iter() {
-                settings = settings.with(key, value.clone());
-            }
-            let (fitted, _) = crate::registry::fit(&capture, &inputs, &settings, &mut |_| {}).unwrap();
-            let file = fitted.to_file();
-            let model = crate::registry::model_from_file(&file).unwrap();
+            let (file, model) = fitted(&capture, kind, params);
             let form = gpu_form(&file, model.as_ref(), &capture.geometry, &capture.camera).unwrap();
             let want =
                 crate::render::render(model.as_ref(), &capture.camera, &capture.geometry, &light, None);

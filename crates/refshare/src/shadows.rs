@@ -38,10 +38,14 @@ const PIN: f64 = 1e-6;
 /// Relative residual at which conjugate gradients stop: heights to well under a pixel (the cat's
 /// cast-shadow samples are the same at 1e-4, 1e-5 and 1e-6).
 const TOLERANCE: f64 = 1e-4;
-/// March step and start, pixels.
-const STEP: f64 = 0.5;
+/// March step, pixels (public, like the other march constants, for the viewer's shader).
+pub const STEP: f64 = 0.5;
+/// Where the march starts, pixels from the pixel.
+pub const START: f64 = 1.0;
 /// How far above the ray an occluder must be, pixels.
-const MARGIN: f64 = 1.0;
+pub const MARGIN: f64 = 1.0;
+/// Lights whose horizontal part is shorter than this shadow nothing (they come from the view axis).
+pub const MIN_HORIZONTAL: f64 = 1e-6;
 
 /// Something that can tell whether the light is blocked on the way from a pixel's surface point
 /// (the renderer's cast-shadow test).
@@ -117,6 +121,11 @@ impl HeightField {
         self.z[i]
     }
 
+    /// The highest height (`-∞` without pixels): a shadow ray above it is free.
+    pub fn top(&self) -> f64 {
+        self.top
+    }
+
     /// Per pixel: in cast shadow under `light` (pixels outside the mask: `false`).
     pub fn shadow_mask(&self, geometry: &Geometry, light: &Light) -> Vec<bool> {
         (0..self.z.len())
@@ -135,12 +144,12 @@ impl Occluder for HeightField {
     fn occluded(&self, pixel: usize, l: Vec3) -> bool {
         let start = self.z[pixel];
         let horizontal = (l.x * l.x + l.y * l.y).sqrt();
-        if !start.is_finite() || horizontal < 1e-6 {
+        if !start.is_finite() || horizontal < MIN_HORIZONTAL {
             return false;
         }
         let (dc, dr, rise) = (l.x / horizontal, -l.y / horizontal, l.z / horizontal);
         let (row0, col0) = ((pixel / self.width) as f64, (pixel % self.width) as f64);
-        let mut t = 1.0;
+        let mut t = START;
         loop {
             let ray = start + t * rise;
             if ray > self.top {

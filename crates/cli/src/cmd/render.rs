@@ -99,6 +99,7 @@ fn synthetic_solid(dir: &Path) -> Option<(Solid, usize)> {
     let solid = match spec.scene {
         Scene::S1 { .. } => Solid::Sphere,
         Scene::S2 => Solid::Hemisphere,
+        Scene::Bump => return None,
     };
     Some((solid, spec.size))
 }

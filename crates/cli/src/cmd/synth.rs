@@ -1,5 +1,6 @@
-//! `refshare synth`: render a synthetic scene of docs/protocol.md (S1 sphere, S2 hemisphere) and write
-//! it as a capture directory (capture.json, f32 EXR radiance, PNG previews).
+//! `refshare synth`: render a synthetic scene of docs/protocol.md (S1 sphere, S2 hemisphere, the
+//! shadowing bump) and write it as a capture directory (capture.json, f32 EXR radiance, PNG
+//! previews).
 
 use anyhow::{bail, Context};
 use refshare::capture::manifest;
@@ -14,6 +15,9 @@ pub enum SceneArg {
     /// Spatially varying hemisphere (Cook–Torrance, roughness 0.40 → 0.08 in x), 128×128,
     /// 10 input and 40 test lights of elevation ≥ 20°.
     S2,
+    /// S2's material on a plate with a Gaussian bump that casts shadows on it (height 0.35,
+    /// σ 0.18 on [-1, 1]²), rendered with refshare's height-field cast shadows; S2's lights.
+    Bump,
     /// Multi-view crater plate (mesh with UVs, pinhole views, point lights, docs/multiview.md):
     /// 4 input + 2 held-out views of 96×96, 8 input and 4 test lights; a version-2 capture.
     S3,
@@ -29,13 +33,13 @@ pub struct Args {
     /// ward, lafortune, blue-metallic-paint and the other MERL fits). Default blue-metallic-paint.
     #[arg(long)]
     pub material: Option<String>,
-    /// Image side in pixels (default: 100 for s1, 128 for s2).
+    /// Image side in pixels (default: 100 for s1, 128 for s2 and bump).
     #[arg(long)]
     pub size: Option<usize>,
     /// Number of input images (default 10).
     #[arg(long)]
     pub lights: Option<usize>,
-    /// Number of test images (default: 21 for s1, 40 for s2).
+    /// Number of test images (default: 21 for s1, 40 for s2 and bump).
     #[arg(long)]
     pub test_lights: Option<usize>,
     /// Seed for the scene's random choices (S2: the rotation of the light spirals).
@@ -75,13 +79,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             return super::multiview::synth_s3(&args);
         }
         SceneArg::S1 => SynthSpec::s1(args.material.as_deref().unwrap_or(S1_DEFAULT_MATERIAL)),
-        SceneArg::S2 => {
+        SceneArg::S2 | SceneArg::Bump => {
             if let Some(material) = &args.material {
                 bail!(
                     "--material {material}: S2's material is fixed (docs/protocol.md); --material applies to s1"
                 );
             }
-            SynthSpec::s2()
+            let scene = if args.scene == SceneArg::Bump { Scene::Bump } else { Scene::S2 };
+            SynthSpec { scene, ..SynthSpec::s2() }
         }
     };
     spec.size = args.size.unwrap_or(spec.size);
@@ -108,7 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let material = match &spec.scene {
         Scene::S1 { material } => format!(" ({material})"),
-        Scene::S2 => String::new(),
+        Scene::S2 | Scene::Bump => String::new(),
     };
     println!(
         "{}{material}: {}x{}, {} input + {} test images, radiance {lo:.4}..{hi:.4} over {} mask pixels, model {} -> {}",

@@ -7,7 +7,7 @@ use crate::util;
 use anyhow::{bail, Context, Result};
 use base64::Engine as _;
 use refshare::capture::{Capture, LightKind};
-use refshare::gpu_form::{gpu_form, GpuLobe, GpuModel, GpuRbf, LobeFamily, Program};
+use refshare::gpu_form::{gpu_form, GpuLobe, GpuModel, GpuRbf, GpuShadows, LobeFamily, Program};
 use refshare::model_file::ModelFile;
 use refshare::registry;
 use serde_json::json;
@@ -122,6 +122,7 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "ambient": form.ambient.as_ref().map(|p| rgba(p, 0.0)),
         "rbf": form.rbf.as_ref().map(centre_textures),
         "lobe": form.lobe.as_ref().map(lobe_layers),
+        "shadows": form.shadows.as_ref().map(height_texture),
         "view": view,
         "light": default_light(capture),
         "exposure": exposure,
@@ -142,6 +143,20 @@ fn centre_textures(r: &GpuRbf) -> serde_json::Value {
     let c0 = b64((0..texels).flat_map(|i| [coord(i, 0), coord(i, 1), coord(i, 2), coord(i, 3)]));
     let c1 = b64((0..texels).flat_map(|i| [coord(i, 4), lam(i, 0), lam(i, 1), lam(i, 2)]));
     json!({"n": n, "dim": r.dim, "c0": c0, "c1": c1, "poly": r.poly, "metric": r.metric, "shift": r.shift})
+}
+
+/// The cast shadows' heights as an RGBA f32 texture (height in red), with the march's constants.
+fn height_texture(s: &GpuShadows) -> serde_json::Value {
+    use refshare::shadows::{MARGIN, MIN_HORIZONTAL, START, STEP};
+    json!({
+        "heights": b64(s.heights.iter().flat_map(|&z| [z, 0.0, 0.0, 0.0])),
+        "top": s.top,
+        "outside": GpuShadows::OUTSIDE,
+        "start": START,
+        "step": STEP,
+        "margin": MARGIN,
+        "minHorizontal": MIN_HORIZONTAL,
+    })
 }
 
 /// A lobe's per-pixel parameters as the layers of an RGBA f32 texture array: parameter `j` of

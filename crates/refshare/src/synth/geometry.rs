@@ -1,5 +1,6 @@
 //! Per-pixel geometry of the synthetic objects: the unit sphere (S1) and the unit hemisphere
-//! `z = √(1 − x² − y²)` (S2), seen by an orthographic camera from any direction.
+//! `z = √(1 − x² − y²)` (S2), seen by an orthographic camera from any direction, and a plate with
+//! a bump that shadows it (the `bump` scene), seen from `+z`.
 //!
 //! The image plane spans `[-1, 1]²` in the view's own right/up axes, so the object fills the
 //! image; pixel centres are sampled; a pixel is in the mask when its ray hits the object.
@@ -58,15 +59,7 @@ pub fn ball_view(size: usize, view: Vec3, solid: Solid) -> Result<Geometry> {
     let right = Vec3::new(0.0, 1.0, 0.0).cross(d).try_normalize().unwrap_or(Vec3::new(1.0, 0.0, 0.0));
     let up = d.cross(right);
 
-    let n = size * size;
-    let mut g = Geometry {
-        width: size,
-        height: size,
-        mask: vec![false; n],
-        normal: vec![[0.0; 3]; n],
-        position: vec![[0.0; 3]; n],
-        surface: vec![[0.0; 2]; n],
-    };
+    let mut g = blank(size, false);
     for row in 0..size {
         let b = 1.0 - 2.0 * (row as f64 + 0.5) / size as f64;
         for col in 0..size {
@@ -92,9 +85,72 @@ pub fn ball_view(size: usize, view: Vec3, solid: Solid) -> Result<Geometry> {
     Ok(g)
 }
 
+/// A `size × size` geometry of zeros, every pixel inside the mask or none.
+fn blank(size: usize, inside: bool) -> Geometry {
+    let n = size * size;
+    Geometry {
+        width: size,
+        height: size,
+        mask: vec![inside; n],
+        normal: vec![[0.0; 3]; n],
+        position: vec![[0.0; 3]; n],
+        surface: vec![[0.0; 2]; n],
+    }
+}
+
+/// Height of the `bump` scene's Gaussian bump (world units; the image spans `[-1, 1]`).
+pub const BUMP_HEIGHT: f64 = 0.35;
+/// Standard deviation of the bump (world units): its steepest slope is about 1.2.
+pub const BUMP_SIGMA: f64 = 0.18;
+
+/// The plate `z = h e^(−(x² + y²)/(2σ²))` over `[-1, 1]²` ([`BUMP_HEIGHT`], [`BUMP_SIGMA`]) filling
+/// a `size × size` image, orthographic from `+z`, every pixel inside the mask; surface
+/// coordinates `((x + 1)/2, (y + 1)/2)`. Under a light of elevation `e` the bump casts a shadow
+/// about `h / tan e` long on the plate.
+pub fn bump_geometry(size: usize) -> Result<Geometry> {
+    if size == 0 || size > MAX_SIZE {
+        return Err(Error::invalid("image size", format!("{size} is not in 1..={MAX_SIZE}")));
+    }
+    let n = size * size;
+    let mut g = blank(size, true);
+    let two_var = 2.0 * BUMP_SIGMA * BUMP_SIGMA;
+    for i in 0..n {
+        let (row, col) = (i / size, i % size);
+        let x = 2.0 * (col as f64 + 0.5) / size as f64 - 1.0;
+        let y = 1.0 - 2.0 * (row as f64 + 0.5) / size as f64;
+        let z = BUMP_HEIGHT * (-(x * x + y * y) / two_var).exp();
+        // ∇z = −z (x, y)/σ², and the normal is (−∂z/∂x, −∂z/∂y, 1) normalized.
+        let normal = Vec3::new(z * x / (BUMP_SIGMA * BUMP_SIGMA), z * y / (BUMP_SIGMA * BUMP_SIGMA), 1.0);
+        g.normal[i] = normal.normalize().to_f32();
+        g.position[i] = [x as f32, y as f32, z as f32];
+        g.surface[i] = [((x + 1.0) / 2.0) as f32, ((y + 1.0) / 2.0) as f32];
+    }
+    Ok(g)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_bump_normals_are_the_slopes_of_its_heights() {
+        let size = 40;
+        let g = bump_geometry(size).unwrap();
+        assert_eq!(g.mask_count(), size * size);
+        let px = 2.0 / size as f64;
+        for row in 1..size - 1 {
+            for col in 1..size - 1 {
+                let at = |r: usize, c: usize| g.position[r * size + c][2] as f64;
+                // Central differences of the heights against the normal's slopes.
+                let dzdx = (at(row, col + 1) - at(row, col - 1)) / (2.0 * px);
+                let dzdy = (at(row - 1, col) - at(row + 1, col)) / (2.0 * px);
+                let n = g.normal[row * size + col].map(f64::from);
+                assert!((-n[0] / n[2] - dzdx).abs() < 0.08, "x slope at {row},{col}");
+                assert!((-n[1] / n[2] - dzdy).abs() < 0.08, "y slope at {row},{col}");
+            }
+        }
+        assert!(bump_geometry(0).is_err());
+    }
 
     #[test]
     fn canonical_sphere_is_the_height_field_seen_from_above() {

@@ -2,7 +2,8 @@
 
 use super::geometry::{self, ball_view, hemisphere_geometry, sphere_geometry, Solid};
 use super::lights;
-use crate::render::{render, rotate_about_y};
+use crate::render::{render, render_with, rotate_about_y, RenderSettings};
+use crate::shadows::{HeightField, Occluder};
 use crate::Reflectance;
 use refshare_capture::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light};
 use refshare_core::models::{material_by_name, s2_cook_torrance};
@@ -26,6 +27,9 @@ pub enum Scene {
     },
     /// The spatially varying hemisphere.
     S2,
+    /// S2's material on a plate with a bump that casts shadows on it
+    /// ([`geometry::bump_geometry`]); rendered with the capture's height-field cast shadows.
+    Bump,
 }
 
 impl Scene {
@@ -34,6 +38,7 @@ impl Scene {
         match self {
             Scene::S1 { .. } => "s1",
             Scene::S2 => "s2",
+            Scene::Bump => "bump",
         }
     }
 }
@@ -105,8 +110,19 @@ pub fn synthesize(spec: &SynthSpec) -> Result<(Capture, Box<dyn Reflectance>)> {
             s2_model(),
             lights::s2_lights(spec.input_lights, spec.test_lights, spec.seed),
         ),
+        Scene::Bump => (
+            geometry::bump_geometry(spec.size)?,
+            s2_model(),
+            lights::s2_lights(spec.input_lights, spec.test_lights, spec.seed),
+        ),
     };
     let camera = Camera::CANONICAL;
+    // The bump's shadows are the ones refshare itself computes from the normals, so a model that
+    // leaves cast-shadowed pixels out sees exactly the shadowed ones.
+    let heights = match spec.scene {
+        Scene::Bump => Some(HeightField::from_geometry(&geometry, &camera)?),
+        _ => None,
+    };
     let mut images = Vec::with_capacity(inputs.len() + tests.len());
     for (role, prefix, set) in [(ImageRole::Input, "input", &inputs), (ImageRole::Test, "test", &tests)] {
         let digits = (set.len().saturating_sub(1)).to_string().len().max(2);
@@ -116,7 +132,15 @@ pub fn synthesize(spec: &SynthSpec) -> Result<(Capture, Box<dyn Reflectance>)> {
                 path: PathBuf::new(),
                 role,
                 light: *light,
-                pixels: render(model.as_ref(), &camera, &geometry, light, None),
+                pixels: render_with(
+                    model.as_ref(),
+                    &camera,
+                    &geometry,
+                    light,
+                    &RenderSettings::default(),
+                    heights.as_ref().map(|h| h as &dyn Occluder),
+                    None,
+                ),
                 saturation: None,
             });
         }
@@ -144,7 +168,7 @@ pub fn provenance(spec: &SynthSpec, model: &dyn Reflectance) -> serde_json::Valu
             "rule": "inputs theta_d = (pi/2) i/n, tests theta_d = (pi/2)(j + o)/T, l = (sin 2theta_d, 0, cos 2theta_d)",
             "test_offset_o": lights::s1_test_offset(spec.input_lights),
         }),
-        Scene::S2 => serde_json::json!({
+        Scene::S2 | Scene::Bump => serde_json::json!({
             "rule": "Fibonacci spirals on the cap of elevation >= 20 deg; tests rotated by pi from inputs",
             "min_elevation_deg": lights::S2_MIN_ELEVATION_DEG,
         }),
