@@ -1,7 +1,9 @@
 //! `refshare view` in a real browser: headless Chromium (SwiftShader's WebGL2, no GPU needed)
 //! loads the page with a light and exposure in the URL and takes a screenshot, which must match
 //! `refshare render`'s PNG of the same light and exposure within 2/255 per channel at ≥ 99 % of
-//! the object's pixels, for every kind with a GPU form. Bad inputs to `view` are clear errors.
+//! the object's pixels, for every kind with a GPU form, and with cast shadows on the `bump` scene
+//! and (when `../shared/data` is beside the repository) on the real DiLiGenT cat. Bad inputs to
+//! `view` are clear errors.
 //!
 //! Needs `chromium` (Debian: `scripts/setup-browser.sh`); `REFSHARE_CHROMIUM` names another
 //! binary; `REFSHARE_SKIP_BROWSER=1` skips the browser part (docs/viewer.md).
@@ -39,19 +41,26 @@ fn chromium() -> Option<PathBuf> {
     }
 }
 
-/// Screenshot of `page` with `hash` (`light=…&exposure=…`), the top-left `SIZE²` pixels.
-fn screenshot(browser: &Path, page: &Path, hash: &str, out: &Path) -> Vec<[u8; 3]> {
+/// Screenshot of `page` with `hash` (`light=…&exposure=…`), the top-left `width × height` pixels.
+fn screenshot(
+    browser: &Path,
+    page: &Path,
+    hash: &str,
+    out: &Path,
+    (width, height): (usize, usize),
+) -> Vec<[u8; 3]> {
     let url = format!("file://{}#{hash}", page.canonicalize().unwrap().display());
     let status = Command::new(browser)
         .args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
-        .args(["--hide-scrollbars", "--window-size=720,300", "--virtual-time-budget=20000"])
+        .args(["--hide-scrollbars", "--virtual-time-budget=30000"])
+        .arg(format!("--window-size={},{}", width + 700, height.max(300)))
         .arg(format!("--screenshot={}", out.display()))
         .arg(&url)
         .output()
         .expect("chromium runs");
     assert!(out.is_file(), "no screenshot from {url}: {}", String::from_utf8_lossy(&status.stderr));
     let img = image_io::read_image(out, image_io::Encoding::Linear).unwrap();
-    (0..SIZE * SIZE).map(|i| code8(img.pixels[(i / SIZE) * img.width + i % SIZE])).collect()
+    (0..width * height).map(|i| code8(img.pixels[(i / width) * img.width + i % width])).collect()
 }
 
 fn code8(p: [f32; 3]) -> [u8; 3] {
@@ -79,7 +88,7 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
     let cap = dir.join("s2");
     let size = SIZE.to_string();
     ok(&["synth", "--scene", "s2", "--size", &size, "--lights", "8", "--test-lights", "2", "--out", s(&cap)]);
-    let (_, _, mask) = image_io::read_mask(&cap.join("mask.png")).unwrap();
+    let (object, _) = Object::of(&cap);
     let browser = chromium();
     let kinds: &[(&str, &[&str])] = &[
         ("spatial", &["--centres", "300"]),
@@ -94,7 +103,7 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
     ];
     for (i, (kind, flags)) in kinds.iter().enumerate() {
         let exposure = if i % 2 == 0 { "2" } else { "3.5" };
-        let shot = matches_render(browser.as_deref(), &dir, &cap, &mask, kind, flags, LIGHT, exposure);
+        let shot = matches_render(browser.as_deref(), &dir, &cap, &object, kind, flags, LIGHT, exposure);
         if let (0, Some(shot), Ok(keep)) = (i, shot, std::env::var("REFSHARE_VIEWER_SCREENSHOT")) {
             std::fs::copy(shot.path, keep).unwrap();
         }
@@ -123,22 +132,46 @@ fn the_viewer_draws_the_height_field_cast_shadows_as_render_does() {
         "--out",
         s(&cap),
     ]);
-    let (_, _, mask) = image_io::read_mask(&cap.join("mask.png")).unwrap();
-    let browser = chromium();
-    let low = "0.8,0.3,0.5";
-    // The lit pixels in the bump's cast shadow, as render finds them.
-    let capture = refshare::capture::load_capture(&cap).unwrap();
-    let field = refshare::shadows::HeightField::from_geometry(&capture.geometry, &capture.camera).unwrap();
-    let l = refshare_core::Vec3::new(0.8, 0.3, 0.5).normalize();
-    let light = refshare::capture::Light::directional(l, [1.0; 3]);
-    let g = &capture.geometry;
-    let lit = |i: usize| refshare_core::Vec3::from_f32(g.normal[i]).dot(l) > 0.0;
-    let shadowed: Vec<bool> =
-        field.shadow_mask(g, &light).iter().enumerate().map(|(i, &s)| s && lit(i)).collect();
+    let kinds = [("diffuse-base", &[][..]), ("hybrid", &["--set", "base={\"centres\":200}"][..])];
+    shadows_match_render(&dir, &cap, &kinds, [0.8, 0.3, 0.5], "2.5", 50);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The same on real photographs: the DiLiGenT cat of `../shared/data` (beside the repository;
+/// the test says so and passes without it), whose paw and ears shadow the body. Fitted from 5
+/// photographs as `refshare fit --k 5 --seed 1` does.
+#[test]
+fn the_viewer_draws_the_cast_shadows_of_the_real_diligent_cat_as_render_does() {
+    let cat = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/diligent-cat");
+    if !cat.join("light_directions.txt").is_file() {
+        eprintln!("{}: not here, skipping the real-photograph viewer check", cat.display());
+        return;
+    }
+    let dir = scratch("viewer-cat");
+    let kinds = [("diffuse-base", &["--k", "5", "--seed", "1"][..])];
+    shadows_match_render(&dir, &cat, &kinds, [-0.45, 0.35, 0.82], "3", 200);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Each of `kinds` fitted on `cap` (with its default cast shadows) matches render in the browser
+/// under the directional light `l`, on the whole object and on its cast-shadowed pixels alone
+/// (at least `min_shadowed` of them, or the check would not see the shadows).
+fn shadows_match_render(
+    dir: &Path,
+    cap: &Path,
+    kinds: &[(&str, &[&str])],
+    l: [f64; 3],
+    exposure: &str,
+    min_shadowed: usize,
+) {
+    let (object, capture) = Object::of(cap);
+    let shadowed = cast_shadowed(&capture, l);
     let count = shadowed.iter().filter(|&&s| s).count();
-    assert!(count >= 50, "only {count} pixels in cast shadow: the test would not see them");
-    for (kind, flags) in [("diffuse-base", &[][..]), ("hybrid", &["--set", "base={\"centres\":200}"][..])] {
-        let Some(shot) = matches_render(browser.as_deref(), &dir, &cap, &mask, kind, flags, low, "2.5")
+    assert!(count >= min_shadowed, "only {count} pixels in cast shadow: the test would not see them");
+    let browser = chromium();
+    let light = format!("{},{},{}", l[0], l[1], l[2]);
+    for (kind, flags) in kinds {
+        let Some(shot) = matches_render(browser.as_deref(), dir, cap, &object, kind, flags, &light, exposure)
         else {
             continue;
         };
@@ -149,7 +182,6 @@ fn the_viewer_draws_the_height_field_cast_shadows_as_render_does() {
         );
         assert!(close >= 0.99, "{kind}: the cast shadow differs from render's");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Fit `kind` on `cap`, write its page and check that it loads nothing; with a browser, also
@@ -161,7 +193,7 @@ fn matches_render(
     browser: Option<&Path>,
     dir: &Path,
     cap: &Path,
-    mask: &[bool],
+    object: &Object,
     kind: &str,
     flags: &[&str],
     light: &str,
@@ -198,8 +230,8 @@ fn matches_render(
         .map(code8)
         .collect();
     let shot = dir.join(format!("{kind}-shot.png"));
-    let got = screenshot(browser, &page, &format!("light={light}&exposure={exposure}"), &shot);
-    let (close, worst) = agreement(&got, &want, mask);
+    let got = screenshot(browser, &page, &format!("light={light}&exposure={exposure}"), &shot, object.size);
+    let (close, worst) = agreement(&got, &want, &object.mask);
     eprintln!("{kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255)", 100.0 * close);
     assert!(
         close >= 0.99,
@@ -207,8 +239,33 @@ fn matches_render(
         100.0 * close
     );
     // Outside the object the page is black, as render's PNG.
-    assert!(got.iter().zip(mask).all(|(g, &m)| m || *g == [0; 3]), "{kind}: background not black");
+    assert!(got.iter().zip(&object.mask).all(|(g, &m)| m || *g == [0; 3]), "{kind}: background not black");
     Some(Shot { path: shot, got, want })
+}
+
+/// What a page is compared on: a capture's object mask and image size.
+struct Object {
+    mask: Vec<bool>,
+    size: (usize, usize),
+}
+
+impl Object {
+    /// The object of the capture `cap`, and the capture.
+    fn of(cap: &Path) -> (Object, refshare::capture::Capture) {
+        let capture = refshare::capture::load_capture(cap).unwrap();
+        let g = &capture.geometry;
+        (Object { mask: g.mask.clone(), size: (g.width, g.height) }, capture)
+    }
+}
+
+/// The lit pixels of `capture` in cast shadow under the directional light `l`, as render finds them.
+fn cast_shadowed(capture: &refshare::capture::Capture, l: [f64; 3]) -> Vec<bool> {
+    let g = &capture.geometry;
+    let field = refshare::shadows::HeightField::from_geometry(g, &capture.camera).unwrap();
+    let l = refshare_core::Vec3::from_array(l).normalize();
+    let light = refshare::capture::Light::directional(l, [1.0; 3]);
+    let lit = |i: usize| refshare_core::Vec3::from_f32(g.normal[i]).dot(l) > 0.0;
+    field.shadow_mask(g, &light).iter().enumerate().map(|(i, &s)| s && lit(i)).collect()
 }
 
 /// A screenshot and the render it was compared with (8-bit codes).
