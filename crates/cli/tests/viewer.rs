@@ -2,6 +2,8 @@
 //! loads the page with a light and exposure in the URL and takes a screenshot, which must match
 //! `refshare render`'s PNG of the same light and exposure within 2/255 per channel at ≥ 99 % of
 //! the object's pixels, for every kind with a GPU form. Bad inputs to `view` are clear errors.
+//! On a multi-view capture the mesh page, at a camera that is none of the capture's views, must
+//! match `render --camera` the same way, cast shadows included.
 //!
 //! Needs `chromium` (Debian: `scripts/setup-browser.sh`); `REFSHARE_CHROMIUM` names another
 //! binary; `REFSHARE_SKIP_BROWSER=1` skips the browser part (docs/viewer.md).
@@ -41,6 +43,17 @@ fn chromium() -> Option<PathBuf> {
 
 /// Screenshot of `page` with `hash` (`light=…&exposure=…`), the top-left `SIZE²` pixels.
 fn screenshot(browser: &Path, page: &Path, hash: &str, out: &Path) -> Vec<[u8; 3]> {
+    screenshot_of(browser, page, hash, out, (SIZE, SIZE))
+}
+
+/// Screenshot of `page` with `hash`, the top-left `w × h` pixels.
+fn screenshot_of(
+    browser: &Path,
+    page: &Path,
+    hash: &str,
+    out: &Path,
+    (w, h): (usize, usize),
+) -> Vec<[u8; 3]> {
     let url = format!("file://{}#{hash}", page.canonicalize().unwrap().display());
     let status = Command::new(browser)
         .args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
@@ -51,7 +64,7 @@ fn screenshot(browser: &Path, page: &Path, hash: &str, out: &Path) -> Vec<[u8; 3
         .expect("chromium runs");
     assert!(out.is_file(), "no screenshot from {url}: {}", String::from_utf8_lossy(&status.stderr));
     let img = image_io::read_image(out, image_io::Encoding::Linear).unwrap();
-    (0..SIZE * SIZE).map(|i| code8(img.pixels[(i / SIZE) * img.width + i % SIZE])).collect()
+    (0..w * h).map(|i| code8(img.pixels[(i / w) * img.width + i % w])).collect()
 }
 
 fn code8(p: [f32; 3]) -> [u8; 3] {
@@ -191,5 +204,117 @@ fn view_refuses_kinds_without_a_gpu_form_and_bad_models() {
     ok(&["view", "--model", s(&spatial), "--capture", s(&cap), "--out", s(&page)]);
     let err = fails(&["view", "--model", s(&spatial), "--capture", s(&cap), "--out", s(&page)]);
     assert!(err.contains("already exists"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A camera none of S3's views has (they are at elevation 50°, distance 4, 36°).
+const MESH_CAMERA: &str = "look-at:2.5,-2.0,3.0,0,0,0,0,0,1,40";
+const MESH_SIZE: (usize, usize) = (64, 64);
+
+/// `render --camera MESH_CAMERA`'s object pixels, from the same ray cast.
+fn mesh_mask(cap: &Path) -> Vec<bool> {
+    use refshare::capture::{load_multiview, multiview, Pinhole};
+    use refshare_core::Vec3;
+    let mv = load_multiview(cap).unwrap();
+    let camera = Pinhole::look_at(
+        Vec3::new(2.5, -2.0, 3.0),
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(0.0, 0.0, 1.0),
+        40.0,
+        MESH_SIZE.0,
+        MESH_SIZE.1,
+    )
+    .unwrap();
+    multiview::cast_view(&mv.mesh, &mv.bvh, "test", &camera, MESH_SIZE, mv.domain, &mv.source)
+        .unwrap()
+        .capture
+        .geometry
+        .mask
+}
+
+#[test]
+fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
+    let dir = scratch("viewer-mesh");
+    let cap = dir.join("s3");
+    ok(&["synth", "--scene", "s3", "--size", "48", "--lights", "8", "--test-lights", "2", "--out", s(&cap)]);
+    let mask = mesh_mask(&cap);
+    let browser = chromium();
+    let size = format!("{},{}", MESH_SIZE.0, MESH_SIZE.1);
+    // A low point light (the crater's wall and ridge cast shadows) and a directional one.
+    let cases: &[(&str, &[&str], &str, &str, &str)] = &[
+        ("albedo", &["--centres", "300"], "point:2.5,1.5,1.2", "point:2.5,1.5,1.2", "30"),
+        ("lambertian", &[], "0.5,0.3,0.6", "dir:0.5,0.3,0.6", "2.5"),
+        ("cook-torrance", &[], "point:-1.5,2.0,2.5", "point:-1.5,2.0,2.5", "20"),
+    ];
+    for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {
+        let model = dir.join(format!("{kind}.rsm"));
+        ok(&[&["fit", "--capture", s(&cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
+        let page = dir.join(format!("{kind}.html"));
+        ok(&["view", "--model", s(&model), "--capture", s(&cap), "--out", s(&page)]);
+        let html = std::fs::read_to_string(&page).unwrap();
+        assert!(
+            !html.contains("http://") && !html.contains("https://") && !html.contains("<script src"),
+            "{kind}: the page loads something"
+        );
+        let Some(browser) = &browser else { continue };
+        let png = dir.join(format!("{kind}-render.png"));
+        ok(&[
+            "render",
+            "--model",
+            s(&model),
+            "--capture",
+            s(&cap),
+            "--camera",
+            MESH_CAMERA,
+            "--size",
+            &size,
+            "--light",
+            render_light,
+            "--exposure",
+            exposure,
+            "--out",
+            s(&png),
+        ]);
+        let want: Vec<[u8; 3]> = image_io::read_image(&png, image_io::Encoding::Linear)
+            .unwrap()
+            .pixels
+            .into_iter()
+            .map(code8)
+            .collect();
+        let hash = format!("camera={MESH_CAMERA}&size={size}&light={page_light}&exposure={exposure}");
+        let shot = dir.join(format!("{kind}-shot.png"));
+        let got = screenshot_of(browser, &page, &hash, &shot, MESH_SIZE);
+        let (close, worst) = agreement(&got, &want, &mask);
+        eprintln!(
+            "mesh {kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255)",
+            100.0 * close
+        );
+        assert!(
+            close >= 0.99,
+            "mesh {kind}: only {:.2} % of the object within 2/255 of render",
+            100.0 * close
+        );
+        // Outside the object black, but for silhouette pixels the rasteriser covers and the ray
+        // cast misses (the mask comparison below bounds them).
+        let stray = got.iter().zip(&mask).filter(|(g, &m)| !m && **g != [0; 3]).count();
+        let object = mask.iter().filter(|&&m| m).count();
+        eprintln!("mesh {kind}: {stray} lit pixels outside render's mask of {object}");
+        assert!(stray as f64 <= 0.01 * object as f64, "mesh {kind}: {stray} background pixels not black");
+        if i == 0 {
+            // The page's own silhouette (`show=mask` draws the object white) against the ray cast's.
+            let shot = dir.join("mask-shot.png");
+            let drawn = screenshot_of(browser, &page, &format!("{hash}&show=mask"), &shot, MESH_SIZE);
+            let union = drawn.iter().zip(&mask).filter(|(d, &m)| m || d[0] > 127).count();
+            let same = drawn.iter().zip(&mask).filter(|(d, &m)| m && d[0] > 127).count();
+            eprintln!("mesh mask: {same} of {union} pixels of either silhouette in both");
+            assert!(same as f64 >= 0.99 * union as f64, "mesh mask: {same} of {union}");
+        }
+    }
+    // Kinds without a mesh form are refused naming the ones with one.
+    let per_point = dir.join("ct-per-point.rsm");
+    ok(&["fit", "--capture", s(&cap), "--model", "cook-torrance", "--per-point", "--out", s(&per_point)]);
+    let err =
+        fails(&["view", "--model", s(&per_point), "--capture", s(&cap), "--out", s(&dir.join("x.html"))]);
+    assert!(err.contains("--per-point") && err.contains("mesh captures") && err.contains("albedo"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

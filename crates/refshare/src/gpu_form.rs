@@ -262,19 +262,23 @@ pub fn gpu_form(
             "it was fitted with cast shadows, which the viewer does not trace; refit with --cast-shadows off",
         ));
     }
-    if let Some(r) = &form.rbf {
-        if r.len() > MAX_CENTRES {
-            return Err(Error::invalid(
-                format!("model {}", file.path.display()),
-                format!("{} centres is more than the viewer's {MAX_CENTRES}", r.len()),
-            ));
-        }
-    }
+    check_centres(file, form.rbf.as_ref())?;
     Ok(form)
 }
 
+/// At most [`MAX_CENTRES`] centres in the shader's loop.
+pub(crate) fn check_centres(file: &ModelFile, rbf: Option<&GpuRbf>) -> Result<()> {
+    match rbf {
+        Some(r) if r.len() > MAX_CENTRES => Err(Error::invalid(
+            format!("model {}", file.path.display()),
+            format!("{} centres is more than the viewer's {MAX_CENTRES}", r.len()),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The RBF stored under `prefix`, in the evaluator's pre-scaled form.
-fn rbf(file: &ModelFile, prefix: &str) -> Result<GpuRbf> {
+pub(crate) fn rbf(file: &ModelFile, prefix: &str) -> Result<GpuRbf> {
     let (shape, centres) = file.get_f64(&format!("{prefix}centres"), &[None, None])?;
     let (n, dim) = (shape[0], shape[1]);
     if dim != 3 && dim != 5 {
@@ -304,6 +308,22 @@ fn rbf(file: &ModelFile, prefix: &str) -> Result<GpuRbf> {
 
 /// The parametric model of `file` (ward, cook-torrance, lafortune) with its parameters per pixel.
 fn lobe(file: &ModelFile, geometry: &Geometry) -> Result<GpuLobe> {
+    let (meta, family) = lobe_family(file)?;
+    let stride = family.params();
+    let params = if meta.per_point {
+        let points = get_points(file)?;
+        let (_, p) = file.get_f64("params", &[Some(points.len()), Some(stride)])?;
+        let map = PointMap::new(points);
+        pixel_params(geometry, stride, |xy| map.nearest(xy).map(|i| &p[i * stride..(i + 1) * stride]))
+    } else {
+        let (_, p) = file.get_f64("params", &[Some(stride)])?;
+        pixel_params(geometry, stride, |_| Some(&p[..]))
+    };
+    Ok(GpuLobe { family, params })
+}
+
+/// The metadata and shader family of a parametric model file, its lobe count within the limit.
+pub(crate) fn lobe_family(file: &ModelFile) -> Result<(ParametricMeta, LobeFamily)> {
     let meta: ParametricMeta = file.meta_as()?;
     let family = LobeFamily::of_kind(&file.kind, &meta).ok_or_else(|| {
         Error::format(&file.path, format!("`{}` is not a parametric lobe the viewer knows", file.kind))
@@ -316,17 +336,7 @@ fn lobe(file: &ModelFile, geometry: &Geometry) -> Result<GpuLobe> {
             ));
         }
     }
-    let stride = family.params();
-    let params = if meta.per_point {
-        let points = get_points(file)?;
-        let (_, p) = file.get_f64("params", &[Some(points.len()), Some(stride)])?;
-        let map = PointMap::new(points);
-        pixel_params(geometry, stride, |xy| map.nearest(xy).map(|i| &p[i * stride..(i + 1) * stride]))
-    } else {
-        let (_, p) = file.get_f64("params", &[Some(stride)])?;
-        pixel_params(geometry, stride, |_| Some(&p[..]))
-    };
-    Ok(GpuLobe { family, params })
+    Ok((meta, family))
 }
 
 /// `stride` parameters at every pixel inside the mask (zeros outside, and where `at` has none).

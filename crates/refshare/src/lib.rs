@@ -23,6 +23,7 @@ pub mod baselines;
 pub mod eval;
 pub mod fitting;
 pub mod gpu_form;
+pub mod gpu_mesh;
 mod kinds;
 pub mod limits;
 pub mod model_file;

@@ -18,7 +18,8 @@ pub fn is_multiview(dir: &Path) -> bool {
     multiview::is_multiview(dir) || refshare::capture::diligent_mv::is_diligent_mv_dir(dir)
 }
 
-fn load(dir: &Path) -> Result<MultiView> {
+/// Read a multi-view capture (a folder or its manifest) and say what was read.
+pub(crate) fn load(dir: &Path) -> Result<MultiView> {
     let dir = if dir.is_file() { dir.parent().unwrap_or(Path::new(".")) } else { dir };
     let start = std::time::Instant::now();
     let mv = refshare::capture::load_multiview(dir)
@@ -244,6 +245,12 @@ fn chosen_view(args: &render::Args, mv: &MultiView) -> Result<(multiview::View, 
     })
 }
 
+/// The light a render (or the viewer) uses when none is given: the first test image's.
+pub(crate) fn default_light(mv: &MultiView, file: &ModelFile) -> Result<Light> {
+    let (v, i) = select(mv, "test", &file.provenance.inputs)?[0];
+    Ok(mv.views[v].capture.images[i].light)
+}
+
 /// `refshare render --camera/--view-of` on a multi-view capture.
 pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
     for p in [args.out.with_extension("exr"), args.out.with_extension("png")] {
@@ -272,11 +279,7 @@ pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
             },
             None => Light::directional(util::parse_direction("--light", text)?, intensity),
         },
-        (None, None) => {
-            let tests = select(&mv, "test", &file.provenance.inputs)?;
-            let (v, i) = tests[0];
-            mv.views[v].capture.images[i].light
-        }
+        (None, None) => default_light(&mv, &file)?,
     };
     if !refshare::capture::checks::lights_any_pixel(&view.capture.geometry, &light) {
         bail!(

@@ -2,12 +2,18 @@
 //! view, the light moved by dragging (docs/viewer.md). The model's GPU form
 //! ([`refshare::gpu_form`]) and the geometry are embedded as base64 f32 textures, the captured
 //! photographs as PNG previews; the page loads nothing from anywhere.
+//!
+//! On a multi-view capture the page rasterises the mesh instead (`viewer_mesh.html`): any
+//! pinhole camera, orbited by dragging, the model's per-point data on its texel grid
+//! ([`refshare::gpu_mesh`]) and cast shadows from a shadow map.
 
 use crate::util;
 use anyhow::{bail, Context, Result};
 use base64::Engine as _;
+use refshare::capture::multiview::MultiView;
 use refshare::capture::{Capture, LightKind};
 use refshare::gpu_form::{gpu_form, GpuLobe, GpuModel, GpuRbf, LobeFamily, Program};
+use refshare::gpu_mesh::{mesh_gpu_form, MeshGpuModel};
 use refshare::model_file::ModelFile;
 use refshare::registry;
 use serde_json::json;
@@ -15,6 +21,13 @@ use std::path::PathBuf;
 
 /// The page; `/*REFSHARE_DATA*/` is replaced by the JSON of the model, geometry and photos.
 const TEMPLATE: &str = include_str!("viewer.html");
+/// The mesh page (multi-view captures), with the same two placeholders.
+const MESH_TEMPLATE: &str = include_str!("viewer_mesh.html");
+/// The BRDF shader code both pages share; replaces `/*REFSHARE_BRDF*/`.
+const BRDF_SCRIPT: &str = include_str!("viewer_brdf.js");
+/// Most mesh triangles a page takes: 32 bytes a corner, so 1 M triangles are 96 MB of vertices
+/// (128 MB in base64), half of [`MAX_BYTES`].
+pub const MAX_TRIANGLES: usize = 1_000_000;
 /// Captured photographs embedded beside the render, at most (spread over the lights).
 pub const MAX_PHOTOS: usize = 48;
 /// Largest page written (browsers struggle with larger data URLs and script blocks).
@@ -48,6 +61,9 @@ pub struct Args {
 /// Run `refshare view`.
 pub fn run(args: Args) -> Result<()> {
     util::check_output_file(&args.out, args.force, "--out")?;
+    if super::multiview::is_multiview(&args.capture) {
+        return run_mesh(&args);
+    }
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
     let capture = util::load_capture(&args.capture)?;
@@ -55,9 +71,30 @@ pub fn run(args: Args) -> Result<()> {
     let form = gpu_form(&file, model.as_ref(), &capture.geometry, &capture.camera)
         .with_context(|| format!("--model {}", args.model.display()))?;
     let html = page(&capture, &form, &model.name())?;
+    let what = format!("{} at {}x{}", model.name(), capture.width(), capture.height());
+    write_page(&args, &html, &what)
+}
+
+/// `refshare view` on a multi-view capture: the mesh page.
+fn run_mesh(args: &Args) -> Result<()> {
+    let file = ModelFile::load(&args.model)?;
+    let model = registry::model_from_file(&file)?;
+    let mv = super::multiview::load(&args.capture)?;
+    check_mesh_size(&mv)?;
+    let grid = refshare::multiview::texel_grid(&mv);
+    let form = mesh_gpu_form(&file, model.as_ref(), grid)
+        .with_context(|| format!("--model {}", args.model.display()))?;
+    let light = super::multiview::default_light(&mv, &file)?;
+    let html = mesh_page(&mv, &form, &model.name(), &light)?;
+    let what = format!("{} on a mesh of {} triangles", model.name(), mv.mesh.triangles.len());
+    write_page(args, &html, &what)
+}
+
+/// Refuse a page over [`MAX_BYTES`], write it atomically, say so, and serve it if asked.
+fn write_page(args: &Args, html: &str, what: &str) -> Result<()> {
     if html.len() > MAX_BYTES {
         bail!(
-            "--out: the page would be {} MB, more than {} MB (a smaller capture or fewer centres)",
+            "--out: the page would be {} MB, more than {} MB (a smaller capture or mesh, or fewer centres)",
             html.len() >> 20,
             MAX_BYTES >> 20
         );
@@ -66,15 +103,27 @@ pub fn run(args: Args) -> Result<()> {
         std::io::Write::write_all(out, html.as_bytes())
     })?;
     println!(
-        "wrote {} ({:.1} MB): {} at {}x{}, open it in a browser (WebGL2; no network needed)",
+        "wrote {} ({:.1} MB): {what}, open it in a browser (WebGL2; no network needed)",
         args.out.display(),
         html.len() as f64 / 1e6,
-        model.name(),
-        capture.width(),
-        capture.height()
     );
     if args.serve {
-        serve(&html, args.port)?;
+        serve(html, args.port)?;
+    }
+    Ok(())
+}
+
+/// A mesh of more than [`MAX_TRIANGLES`] is refused before its vertices are laid out.
+fn check_mesh_size(mv: &MultiView) -> Result<()> {
+    check_triangle_count(mv.mesh.triangles.len(), &mv.mesh.label())
+}
+
+fn check_triangle_count(triangles: usize, mesh: &std::path::Path) -> Result<()> {
+    if triangles > MAX_TRIANGLES {
+        bail!(
+            "{}: {triangles} triangles is more than the viewer's {MAX_TRIANGLES} (simplify the mesh for viewing)",
+            mesh.display()
+        );
     }
     Ok(())
 }
@@ -108,14 +157,7 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "title": title,
         "width": g.width,
         "height": g.height,
-        "program": match form.program {
-            Program::Rbf => 0,
-            Program::TimesRbf => 1,
-            Program::PlusRbf => 2,
-            Program::PerPixel => 3,
-            Program::Lobe => 4,
-            Program::LobePlusRbf => 5,
-        },
+        "program": program_number(form.program),
         "geometry": geometry,
         "surface": surface,
         "perPixel": form.per_pixel.as_ref().map(|p| rgba(p, 0.0)),
@@ -127,9 +169,118 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "exposure": exposure,
         "photos": photos(capture, exposure)?,
     });
+    Ok(fill(TEMPLATE, &data))
+}
+
+/// `template` with its data and the shared BRDF script.
+fn fill(template: &str, data: &serde_json::Value) -> String {
     // `</` cannot end the script block early: JSON escapes of '<' keep the data inert.
     let text = data.to_string().replace('<', "\\u003c");
-    Ok(TEMPLATE.replacen("/*REFSHARE_DATA*/", &text, 1))
+    template.replacen("/*REFSHARE_DATA*/", &text, 1).replacen("/*REFSHARE_BRDF*/", BRDF_SCRIPT, 1)
+}
+
+/// The number the shaders switch on.
+fn program_number(program: Program) -> u32 {
+    match program {
+        Program::Rbf => 0,
+        Program::TimesRbf => 1,
+        Program::PlusRbf => 2,
+        Program::PerPixel => 3,
+        Program::Lobe => 4,
+        Program::LobePlusRbf => 5,
+    }
+}
+
+/// The mesh page: vertices, the model's texel grid and RBF, the first view's camera and
+/// `light` as the defaults, the capture previews' exposure.
+fn mesh_page(
+    mv: &MultiView,
+    form: &MeshGpuModel,
+    title: &str,
+    light: &refshare::capture::Light,
+) -> Result<String> {
+    let view = &mv.views[0];
+    let c = &view.camera;
+    let r = c.r;
+    let camera = format!(
+        "krt:{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        c.fx,
+        c.fy,
+        c.cx,
+        c.cy,
+        r[0][0],
+        r[0][1],
+        r[0][2],
+        r[1][0],
+        r[1][1],
+        r[1][2],
+        r[2][0],
+        r[2][1],
+        r[2][2],
+        c.t[0],
+        c.t[1],
+        c.t[2]
+    );
+    let light = match light.kind {
+        LightKind::Point { position } => format!("point:{},{},{}", position.x, position.y, position.z),
+        LightKind::Directional { direction } => {
+            format!("dir:{},{},{}", direction.x, direction.y, direction.z)
+        }
+    };
+    let (lo, hi) = mv.mesh.bounds();
+    let centre = (lo + hi) * 0.5;
+    let radius = mv.mesh.positions.iter().map(|p| (*p - centre).length()).fold(0.0, f64::max);
+    let grid = form.texels.as_ref().map(|t| [t.grid.width, t.grid.height]);
+    let points = form.points.as_ref().map(|points| {
+        b64(points.iter().flat_map(|p| match p {
+            Some(xy) => [xy[0], xy[1], 1.0, 0.0],
+            None => [0.0; 4],
+        }))
+    });
+    let data = json!({
+        "title": title,
+        "size": [view.capture.width(), view.capture.height()],
+        "camera": camera,
+        "light": light,
+        "exposure": view.capture.preview_exposure(),
+        "program": program_number(form.program),
+        "mesh": {
+            "vertices": mesh_vertices(mv),
+            "corners": 3 * drawn_triangles(mv).count(),
+            "sphere": centre.to_array(),
+            "radius": radius,
+            "boxCentre": centre.to_array(),
+            "spherical": mv.domain == refshare::capture::SurfaceDomain::Spherical,
+        },
+        "grid": grid,
+        "texels": form.texels.as_ref().map(|t| rgba(&t.texels, 0.0)),
+        "ambient": form.ambient.as_ref().map(|t| rgba(&t.texels, 0.0)),
+        "points": points,
+        "rbf": form.rbf.as_ref().map(centre_textures),
+        "lobe": form.lobe.as_ref().map(lobe_layers),
+    });
+    Ok(fill(MESH_TEMPLATE, &data))
+}
+
+/// The triangles the CPU ray cast can hit (the BVH leaves out degenerate ones) with their face
+/// normals.
+fn drawn_triangles(mv: &MultiView) -> impl Iterator<Item = (usize, refshare_core::Vec3)> + '_ {
+    (0..mv.mesh.triangles.len()).filter_map(|t| mv.mesh.face_normal(t).map(|n| (t, n)))
+}
+
+/// 8 f32 a triangle corner: position, the shading normal the ray cast interpolates (the vertex
+/// normal, or the face normal on a mesh without normals), surface `uv` (0 without UVs).
+fn mesh_vertices(mv: &MultiView) -> String {
+    let mesh = &mv.mesh;
+    b64(drawn_triangles(mv).flat_map(|(t, face)| {
+        mesh.triangles[t].into_iter().flat_map(move |i| {
+            let i = i as usize;
+            let p = mesh.positions[i];
+            let n = mesh.normals.as_ref().map_or(face, |n| n[i]);
+            let uv = mesh.uvs.as_ref().map_or([0.0; 2], |uv| uv[i]);
+            [p.x, p.y, p.z, n.x, n.y, n.z, uv[0], uv[1]].map(|v| v as f32)
+        })
+    }))
 }
 
 /// Centres as two RGBA f32 textures of [`ROW`] texels a row: `(c0, c1, c2, c3)` and
@@ -209,4 +360,20 @@ fn serve(html: &str, port: u16) -> Result<()> {
         let _ = stream.write_all(head.as_bytes()).and_then(|_| stream.write_all(html.as_bytes()));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_mesh_over_the_triangle_limit_is_refused_naming_the_file_and_the_limit() {
+        assert!(check_triangle_count(MAX_TRIANGLES, std::path::Path::new("m.obj")).is_ok());
+        let err = check_triangle_count(MAX_TRIANGLES + 1, std::path::Path::new("big/m.obj")).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.contains("big/m.obj") && text.contains("1000001 triangles") && text.contains("1000000"),
+            "{text}"
+        );
+    }
 }

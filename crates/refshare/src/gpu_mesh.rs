@@ -1,0 +1,187 @@
+//! The GPU form of a model on a multi-view (mesh) capture: what a fragment shader that
+//! rasterises the mesh from any camera needs to reproduce [`crate::multiview::render_view`]
+//! (the viewer's mesh page, docs/viewer.md).
+//!
+//! Unlike the single-view [`crate::gpu_form`], nothing can be baked per pixel: the camera moves.
+//! The model's per-point data therefore stays on its **texel grid** over the surface coordinates
+//! and the shader looks it up with [`Grid::texel_of`]'s rule (`col = clamp(⌊x W⌋)`,
+//! `row = clamp(⌊(1 − y) H⌋)`), as the CPU models do:
+//!
+//! | kind | on the texel grid | in the shader |
+//! |---|---|---|
+//! | `homogeneous`, `spatial` | — | `max(rbf(q), 0)` |
+//! | `albedo` | the albedo map | `max(A · rbf(q), 0)` |
+//! | `diffuse-base` | the diffuse map, the ambient map | `max(a + rbf(u, v, w), 0)`, ambient |
+//! | `lambertian` | each fitted point (at most one a texel) and its `ρ/π` | the nearest point's `ρ/π` |
+//! | `ward`, `cook-torrance`, `lafortune` (homogeneous) | — | the lobe with its one parameter set |
+//!
+//! A per-texel Lambertian answers with its **nearest** fitted point (not the texel's), so the
+//! shader searches the grid in rings around the query's texel as the model's own point map does.
+
+use crate::gpu_form::{check_centres, lobe_family, rbf, GpuLobe, GpuRbf, Program};
+use crate::model_file::ModelFile;
+use crate::sharing::albedo::AlbedoMap;
+use crate::texture::{Grid, TexelMap};
+use crate::Reflectance;
+use refshare_core::{Error, Result};
+
+/// The kinds [`mesh_gpu_form`] takes.
+pub const MESH_GPU_KINDS: &[&str] =
+    &["homogeneous", "spatial", "albedo", "diffuse-base", "lambertian", "ward", "cook-torrance", "lafortune"];
+
+/// Largest texel grid side (a WebGL2 texture of 4096 texels is supported everywhere).
+pub const MAX_GRID_SIDE: usize = 4096;
+
+/// A model's GPU form for a mesh seen from any camera.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshGpuModel {
+    /// The formula (the single-view programs; [`Program::PerPixel`] is the nearest point's `ρ/π`).
+    pub program: Program,
+    /// The RBF, for the programs that have one.
+    pub rbf: Option<GpuRbf>,
+    /// `P` per texel: the albedo or diffuse map, or a Lambertian's `ρ/π` at the texel's point.
+    pub texels: Option<TexelMap<[f32; 3]>>,
+    /// Ambient radiance per unit light per texel, as the renderer adds it (`max(a, 0)`, 0 if not
+    /// finite), on the grid of `texels`.
+    pub ambient: Option<TexelMap<[f32; 3]>>,
+    /// The parametric lobe: one parameter set (`params.len() == family.params()`).
+    pub lobe: Option<GpuLobe>,
+    /// Lambertian: the fitted point in each texel of `texels.grid`, `None` where there is none.
+    pub points: Option<Vec<Option<[f32; 2]>>>,
+}
+
+/// The GPU form of `model` (loaded from `file`) for a mesh capture whose per-point models live on
+/// `grid` (the capture's texel grid, `refshare::multiview::texel_grid`; a Lambertian's points are
+/// placed on it). Kinds without a form are an error naming the ones with.
+pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<MeshGpuModel> {
+    let none = MeshGpuModel {
+        program: Program::Rbf,
+        rbf: None,
+        texels: None,
+        ambient: None,
+        lobe: None,
+        points: None,
+    };
+    let form = match file.kind.as_str() {
+        "homogeneous" | "spatial" => MeshGpuModel { rbf: Some(rbf(file, "rbf.")?), ..none },
+        "albedo" => MeshGpuModel {
+            program: Program::TimesRbf,
+            rbf: Some(rbf(file, "rbf.")?),
+            texels: Some(texel_map(file, "albedo")?),
+            ..none
+        },
+        "diffuse-base" => diffuse_base(file, model)?,
+        "lambertian" => lambertian(file, grid)?,
+        "ward" | "cook-torrance" | "lafortune" => {
+            MeshGpuModel { program: Program::Lobe, lobe: Some(homogeneous_lobe(file)?), ..none }
+        }
+        _ => return Err(unsupported(file, "")),
+    };
+    if model.casts_shadows() {
+        return Err(Error::invalid(
+            format!("model kind `{}`", file.kind),
+            "it was fitted with height-field cast shadows, which the mesh viewer does not trace; refit on the mesh capture",
+        ));
+    }
+    check_centres(file, form.rbf.as_ref())?;
+    if let Some(t) = &form.texels {
+        check_grid(file, t.grid)?;
+    }
+    Ok(form)
+}
+
+fn unsupported(file: &ModelFile, why: &str) -> Error {
+    Error::invalid(
+        format!("model kind `{}`{why}", file.kind),
+        format!("has no GPU form on mesh captures; kinds with one: {}", MESH_GPU_KINDS.join(", ")),
+    )
+}
+
+/// A per-texel f32 `[H, W, 3]` tensor as the model reads it.
+fn texel_map(file: &ModelFile, name: &str) -> Result<TexelMap<[f32; 3]>> {
+    AlbedoMap::from_file(file, name)
+}
+
+fn check_grid(file: &ModelFile, grid: Grid) -> Result<()> {
+    if grid.width > MAX_GRID_SIDE || grid.height > MAX_GRID_SIDE {
+        return Err(Error::invalid(
+            format!("model {}", file.path.display()),
+            format!(
+                "texel grid {}x{} is larger than the viewer's {MAX_GRID_SIDE}x{MAX_GRID_SIDE}",
+                grid.width, grid.height
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// `diffuse-base`: the diffuse map plus the residual RBF over `(u, v, w)`, and the ambient map
+/// baked as the renderer adds it.
+fn diffuse_base(file: &ModelFile, model: &dyn Reflectance) -> Result<MeshGpuModel> {
+    let texels = texel_map(file, "diffuse")?;
+    let ambient = model.has_ambient().then(|| {
+        let grid = texels.grid;
+        let texels = (0..grid.len())
+            .map(|t| {
+                let (row, col) = grid.row_col(t);
+                let centre =
+                    [(col as f64 + 0.5) / grid.width as f64, 1.0 - (row as f64 + 0.5) / grid.height as f64];
+                model.ambient_at(centre).map(|a| if a.is_finite() { a.max(0.0) } else { 0.0 })
+            })
+            .collect();
+        TexelMap { grid, texels }
+    });
+    Ok(MeshGpuModel {
+        program: Program::PlusRbf,
+        rbf: Some(rbf(file, "residual.")?),
+        texels: Some(texels),
+        ambient,
+        lobe: None,
+        points: None,
+    })
+}
+
+/// A homogeneous parametric model's one parameter set (per-point ones are refused: their
+/// nearest-point maps are not on a texel grid).
+fn homogeneous_lobe(file: &ModelFile) -> Result<GpuLobe> {
+    let (meta, family) = lobe_family(file)?;
+    if meta.per_point {
+        return Err(unsupported(file, " fitted --per-point"));
+    }
+    let (_, p) = file.get_f64("params", &[Some(family.params())])?;
+    Ok(GpuLobe { family, params: p.iter().map(|&v| v as f32).collect() })
+}
+
+/// A per-texel Lambertian: each fitted point on its texel of `grid` with `ρ/π` (as the model
+/// divides), so that the shader can search the nearest one in rings of texels.
+fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
+    check_grid(file, grid)?;
+    let (_, xy) = file.get_f32("points", &[None, Some(2)])?;
+    let n = xy.len() / 2;
+    let (_, albedo) = file.get_f32("albedo", &[Some(n), Some(3)])?;
+    let mut points = vec![None; grid.len()];
+    let mut values = vec![[0.0f32; 3]; grid.len()];
+    for i in 0..n {
+        let p = [xy[2 * i], xy[2 * i + 1]];
+        let t = grid.texel_of([p[0] as f64, p[1] as f64]);
+        if points[t].is_some() {
+            return Err(Error::invalid(
+                format!("model {}", file.path.display()),
+                format!(
+                    "two fitted points in texel {t} of the capture's {}x{} texel grid: was the model fitted on this capture?",
+                    grid.width, grid.height
+                ),
+            ));
+        }
+        points[t] = Some(p);
+        values[t] = std::array::from_fn(|k| albedo[3 * i + k] / std::f32::consts::PI);
+    }
+    Ok(MeshGpuModel {
+        program: Program::PerPixel,
+        rbf: None,
+        texels: Some(TexelMap { grid, texels: values }),
+        ambient: None,
+        lobe: None,
+        points: Some(points),
+    })
+}
