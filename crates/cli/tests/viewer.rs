@@ -207,6 +207,12 @@ fn view_refuses_kinds_without_a_gpu_form_and_bad_models() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Object pixels black in exactly one of the two images (a cast shadow, or the silhouette, on
+/// one side only).
+fn black_against_lit(got: &[[u8; 3]], want: &[[u8; 3]], mask: &[bool]) -> usize {
+    got.iter().zip(want).zip(mask).filter(|((g, w), &m)| m && ((**g == [0; 3]) != (**w == [0; 3]))).count()
+}
+
 /// A camera none of S3's views has (they are at elevation 50°, distance 4, 36°).
 const MESH_CAMERA: &str = "look-at:2.5,-2.0,3.0,0,0,0,0,0,1,40";
 const MESH_SIZE: (usize, usize) = (64, 64);
@@ -285,8 +291,11 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
         let shot = dir.join(format!("{kind}-shot.png"));
         let got = screenshot_of(browser, &page, &hash, &shot, MESH_SIZE);
         let (close, worst) = agreement(&got, &want, &mask);
+        let flips = black_against_lit(&got, &want, &mask);
+        let shadowed = want.iter().zip(&mask).filter(|(w, &m)| m && **w == [0; 3]).count();
         eprintln!(
-            "mesh {kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255)",
+            "mesh {kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255); \
+             {flips} object pixels black on one side only ({shadowed} black in render)",
             100.0 * close
         );
         assert!(
@@ -294,6 +303,13 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
             "mesh {kind}: only {:.2} % of the object within 2/255 of render",
             100.0 * close
         );
+        if i == 0 {
+            // Without the shadow map the page is visibly not render: the shadows are what agrees.
+            let off = screenshot_of(browser, &page, &format!("{hash}&shadows=off"), &shot, MESH_SIZE);
+            let (close_off, _) = agreement(&off, &want, &mask);
+            eprintln!("mesh {kind} without cast shadows: {:.2} % within 2/255", 100.0 * close_off);
+            assert!(close_off < 0.95, "mesh {kind}: the cast shadows change nothing ({close_off})");
+        }
         // Outside the object black, but for silhouette pixels the rasteriser covers and the ray
         // cast misses (the mask comparison below bounds them).
         let stray = got.iter().zip(&mask).filter(|(g, &m)| !m && **g != [0; 3]).count();

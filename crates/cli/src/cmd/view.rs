@@ -221,6 +221,7 @@ fn mesh_page(
         c.t[1],
         c.t[2]
     );
+    let intensity = light.intensity;
     let light = match light.kind {
         LightKind::Point { position } => format!("point:{},{},{}", position.x, position.y, position.z),
         LightKind::Directional { direction } => {
@@ -242,6 +243,7 @@ fn mesh_page(
         "size": [view.capture.width(), view.capture.height()],
         "camera": camera,
         "light": light,
+        "intensity": intensity,
         "exposure": view.capture.preview_exposure(),
         "program": program_number(form.program),
         "mesh": {
