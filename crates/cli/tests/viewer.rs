@@ -71,6 +71,26 @@ fn code8(p: [f32; 3]) -> [u8; 3] {
     p.map(|c| (c * 255.0).round() as u8)
 }
 
+/// Fit `kind` with `flags` to `cap`, write its page; the page must load nothing from anywhere.
+fn fit_and_view(dir: &Path, cap: &Path, kind: &str, flags: &[&str]) -> (PathBuf, PathBuf) {
+    let model = dir.join(format!("{kind}.rsm"));
+    ok(&[&["fit", "--capture", s(cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
+    let page = dir.join(format!("{kind}.html"));
+    ok(&["view", "--model", s(&model), "--capture", s(cap), "--out", s(&page)]);
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        !html.contains("http://") && !html.contains("https://") && !html.contains("<script src"),
+        "{kind}: the page loads something"
+    );
+    (model, page)
+}
+
+/// `refshare render` of `model` at `cap` with `flags`, written to `png` and read back as 8-bit codes.
+fn rendered(model: &Path, cap: &Path, flags: &[&str], png: &Path) -> Vec<[u8; 3]> {
+    ok(&[&["render", "--model", s(model), "--capture", s(cap)][..], flags, &["--out", s(png)]].concat());
+    image_io::read_image(png, image_io::Encoding::Linear).unwrap().pixels.into_iter().map(code8).collect()
+}
+
 /// Fraction of mask pixels within 2/255 in every channel, and the largest difference.
 fn agreement(got: &[[u8; 3]], want: &[[u8; 3]], mask: &[bool]) -> (f64, u8) {
     let (mut close, mut total, mut worst) = (0usize, 0usize, 0u8);
@@ -106,37 +126,11 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
         ("hybrid", &["--cast-shadows", "off", "--set", "base={\"centres\":200}"]),
     ];
     for (i, (kind, flags)) in kinds.iter().enumerate() {
-        let model = dir.join(format!("{kind}.rsm"));
-        ok(&[&["fit", "--capture", s(&cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
-        let page = dir.join(format!("{kind}.html"));
-        ok(&["view", "--model", s(&model), "--capture", s(&cap), "--out", s(&page)]);
-        let html = std::fs::read_to_string(&page).unwrap();
-        assert!(
-            !html.contains("http://") && !html.contains("https://") && !html.contains("<script src"),
-            "{kind}: the page loads something"
-        );
+        let (model, page) = fit_and_view(&dir, &cap, kind, flags);
         let Some(browser) = &browser else { continue };
         let exposure = if i % 2 == 0 { "2" } else { "3.5" };
         let png = dir.join(format!("{kind}-render.png"));
-        ok(&[
-            "render",
-            "--model",
-            s(&model),
-            "--capture",
-            s(&cap),
-            "--light",
-            LIGHT,
-            "--exposure",
-            exposure,
-            "--out",
-            s(&png),
-        ]);
-        let want: Vec<[u8; 3]> = image_io::read_image(&png, image_io::Encoding::Linear)
-            .unwrap()
-            .pixels
-            .into_iter()
-            .map(code8)
-            .collect();
+        let want = rendered(&model, &cap, &["--light", LIGHT, "--exposure", exposure], &png);
         let shot = dir.join(format!("{kind}-shot.png"));
         let got = screenshot(browser, &page, &format!("light={LIGHT}&exposure={exposure}"), &shot);
         let (close, worst) = agreement(&got, &want, &mask);
@@ -253,40 +247,12 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
         ("cook-torrance", &[], "point:-1.5,2.0,2.5", "point:-1.5,2.0,2.5", "20"),
     ];
     for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {
-        let model = dir.join(format!("{kind}.rsm"));
-        ok(&[&["fit", "--capture", s(&cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
-        let page = dir.join(format!("{kind}.html"));
-        ok(&["view", "--model", s(&model), "--capture", s(&cap), "--out", s(&page)]);
-        let html = std::fs::read_to_string(&page).unwrap();
-        assert!(
-            !html.contains("http://") && !html.contains("https://") && !html.contains("<script src"),
-            "{kind}: the page loads something"
-        );
+        let (model, page) = fit_and_view(&dir, &cap, kind, flags);
         let Some(browser) = &browser else { continue };
         let png = dir.join(format!("{kind}-render.png"));
-        ok(&[
-            "render",
-            "--model",
-            s(&model),
-            "--capture",
-            s(&cap),
-            "--camera",
-            MESH_CAMERA,
-            "--size",
-            &size,
-            "--light",
-            render_light,
-            "--exposure",
-            exposure,
-            "--out",
-            s(&png),
-        ]);
-        let want: Vec<[u8; 3]> = image_io::read_image(&png, image_io::Encoding::Linear)
-            .unwrap()
-            .pixels
-            .into_iter()
-            .map(code8)
-            .collect();
+        let flags =
+            ["--camera", MESH_CAMERA, "--size", &size, "--light", render_light, "--exposure", exposure];
+        let want = rendered(&model, &cap, &flags, &png);
         let hash = format!("camera={MESH_CAMERA}&size={size}&light={page_light}&exposure={exposure}");
         let shot = dir.join(format!("{kind}-shot.png"));
         let got = screenshot_of(browser, &page, &hash, &shot, MESH_SIZE);

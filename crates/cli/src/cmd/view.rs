@@ -23,8 +23,8 @@ use std::path::PathBuf;
 const TEMPLATE: &str = include_str!("viewer.html");
 /// The mesh page (multi-view captures), with the same two placeholders.
 const MESH_TEMPLATE: &str = include_str!("viewer_mesh.html");
-/// The BRDF shader code both pages share; replaces `/*REFSHARE_BRDF*/`.
-const BRDF_SCRIPT: &str = include_str!("viewer_brdf.js");
+/// What both pages share (the BRDF shader code, texture loading); replaces `/*REFSHARE_COMMON*/`.
+const COMMON_SCRIPT: &str = include_str!("viewer_common.js");
 /// Most mesh triangles a page takes: 32 bytes a corner, so 1 M triangles are 96 MB of vertices
 /// (128 MB in base64), half of [`MAX_BYTES`].
 pub const MAX_TRIANGLES: usize = 1_000_000;
@@ -172,11 +172,11 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
     Ok(fill(TEMPLATE, &data))
 }
 
-/// `template` with its data and the shared BRDF script.
+/// `template` with its data and the shared script.
 fn fill(template: &str, data: &serde_json::Value) -> String {
     // `</` cannot end the script block early: JSON escapes of '<' keep the data inert.
     let text = data.to_string().replace('<', "\\u003c");
-    template.replacen("/*REFSHARE_DATA*/", &text, 1).replacen("/*REFSHARE_BRDF*/", BRDF_SCRIPT, 1)
+    template.replacen("/*REFSHARE_DATA*/", &text, 1).replacen("/*REFSHARE_COMMON*/", COMMON_SCRIPT, 1)
 }
 
 /// The number the shaders switch on.

@@ -1,7 +1,8 @@
-// The BRDF code of both viewer pages (viewer.html: the capture's fixed view; viewer_mesh.html:
-// the mesh from any camera), one copy: refshare-core's lobes, the paper's (u, v, w) and the RBF
-// evaluated as refshare_rbf::Evaluator does, in f32 (docs/viewer.md). Both fragment shaders
-// insert it after their own uniforms; `px` is the texel of the lobe parameters.
+// What both viewer pages share (viewer.html: the capture's fixed view; viewer_mesh.html: the mesh
+// from any camera), one copy: the BRDF shader code — refshare-core's lobes, the paper's (u, v, w)
+// and the RBF evaluated as refshare_rbf::Evaluator does, in f32 (docs/viewer.md) — which both
+// fragment shaders insert after their own uniforms (`px` is the texel of the lobe parameters),
+// and the script that loads the model's textures and uniforms for it.
 "use strict";
 // Texels per row of the centre textures (view.rs's ROW).
 const ROW = 1024;
@@ -89,3 +90,63 @@ float srgb(float c) {
   return c <= 0.0031308 ? c * 12.92 : 1.055 * pow(c, 1.0 / 2.4) - 0.055;
 }
 `;
+
+const TONES = { srgb: 0, reinhard: 1, linear: 2 };
+
+// The f32 values of a base64 string (little-endian, as view.rs writes them).
+function floats(b64) {
+  const bin = atob(b64), bytes = new Uint8Array(bin.length);
+  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  return new Float32Array(bytes.buffer);
+}
+
+// A linked program of two shader sources; a compile or link error is thrown with its log.
+function linkProgram(gl, vs, fs) {
+  const p = gl.createProgram();
+  for (const [type, src] of [[gl.VERTEX_SHADER, vs], [gl.FRAGMENT_SHADER, fs]]) {
+    const s = gl.createShader(type);
+    gl.shaderSource(s, src); gl.compileShader(s);
+    if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) throw new Error(gl.getShaderInfoLog(s));
+    gl.attachShader(p, s);
+  }
+  gl.linkProgram(p);
+  if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(p));
+  return p;
+}
+
+// A float texture on `unit`, looked up texel by texel (nearest, no wrap-around).
+function floatTexture(gl, unit, w, h, data, format) {
+  const t = gl.createTexture();
+  gl.activeTexture(gl.TEXTURE0 + unit);
+  gl.bindTexture(gl.TEXTURE_2D, t);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  gl.texImage2D(gl.TEXTURE_2D, 0, format || gl.RGBA32F, w, h, 0, format === gl.R32F ? gl.RED : gl.RGBA, gl.FLOAT, data);
+  for (const p of [gl.TEXTURE_MIN_FILTER, gl.TEXTURE_MAG_FILTER]) gl.texParameteri(gl.TEXTURE_2D, p, gl.NEAREST);
+  for (const p of [gl.TEXTURE_WRAP_S, gl.TEXTURE_WRAP_T]) gl.texParameteri(gl.TEXTURE_2D, p, gl.CLAMP_TO_EDGE);
+  return t;
+}
+
+// BRDF_GLSL's inputs for `prog` (in use): the RBF's centres on units `unit`, `unit + 1` and its
+// polynomial, metric and shift; the lobe's parameters (`w x h` texels a layer) on `unit + 2`.
+function loadBrdf(gl, prog, rbf, lobe, unit, w, h) {
+  const U = (n) => gl.getUniformLocation(prog, n);
+  const n = rbf ? rbf.n : 0, rows = Math.max(1, Math.ceil(n / ROW));
+  floatTexture(gl, unit, ROW, rows, rbf ? floats(rbf.c0) : new Float32Array(4 * ROW));
+  floatTexture(gl, unit + 1, ROW, rows, rbf ? floats(rbf.c1) : new Float32Array(4 * ROW));
+  gl.uniform1i(U("uC0"), unit); gl.uniform1i(U("uC1"), unit + 1);
+  const pad = (a, k) => { const o = new Float32Array(k); if (a) o.set(a); return o; };
+  gl.uniform1fv(U("uPoly"), pad(rbf && rbf.poly, 18));
+  gl.uniform1fv(U("uMetric"), pad(rbf && rbf.metric, 5));
+  gl.uniform1fv(U("uShift"), pad(rbf && rbf.shift, 5));
+  gl.uniform1i(U("uN"), n);
+  gl.uniform1i(U("uDim"), rbf ? rbf.dim : 0);
+  const layers = lobe ? lobe.layers : 1;
+  gl.activeTexture(gl.TEXTURE0 + unit + 2);
+  gl.bindTexture(gl.TEXTURE_2D_ARRAY, gl.createTexture());
+  gl.texImage3D(gl.TEXTURE_2D_ARRAY, 0, gl.RGBA32F, w, h, layers, 0, gl.RGBA, gl.FLOAT,
+    lobe ? floats(lobe.params) : new Float32Array(4 * w * h));
+  for (const p of [gl.TEXTURE_MIN_FILTER, gl.TEXTURE_MAG_FILTER]) gl.texParameteri(gl.TEXTURE_2D_ARRAY, p, gl.NEAREST);
+  gl.uniform1i(U("uLobe"), unit + 2);
+  gl.uniform1i(U("uFamily"), lobe ? lobe.family : 0);
+  gl.uniform1i(U("uLobes"), lobe ? lobe.lobes : 0);
+}
