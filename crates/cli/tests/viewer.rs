@@ -246,6 +246,7 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
         ("lambertian", &[], "0.5,0.3,0.6", "dir:0.5,0.3,0.6", "2.5"),
         ("cook-torrance", &[], "point:-1.5,2.0,2.5", "point:-1.5,2.0,2.5", "20"),
     ];
+    let mut drawn_mask: Option<Vec<bool>> = None;
     for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {
         let (model, page) = fit_and_view(&dir, &cap, kind, flags);
         let Some(browser) = &browser else { continue };
@@ -254,14 +255,28 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
             ["--camera", MESH_CAMERA, "--size", &size, "--light", render_light, "--exposure", exposure];
         let want = rendered(&model, &cap, &flags, &png);
         let hash = format!("camera={MESH_CAMERA}&size={size}&light={page_light}&exposure={exposure}");
+        // The page's own silhouette (`show=mask` draws the object white) against the ray cast's.
+        let drawn = drawn_mask.get_or_insert_with(|| {
+            let shot = dir.join("mask-shot.png");
+            let white = screenshot_of(browser, &page, &format!("{hash}&show=mask"), &shot, MESH_SIZE);
+            let drawn: Vec<bool> = white.iter().map(|p| p[0] > 127).collect();
+            let union = drawn.iter().zip(&mask).filter(|(&d, &m)| m || d).count();
+            let same = drawn.iter().zip(&mask).filter(|(&d, &m)| m && d).count();
+            eprintln!("mesh mask: {same} of {union} pixels of either silhouette in both");
+            assert!(same as f64 >= 0.99 * union as f64, "mesh mask: {same} of {union}");
+            drawn
+        });
         let shot = dir.join(format!("{kind}-shot.png"));
         let got = screenshot_of(browser, &page, &hash, &shot, MESH_SIZE);
         let (close, worst) = agreement(&got, &want, &mask);
-        let flips = black_against_lit(&got, &want, &mask);
-        let shadowed = want.iter().zip(&mask).filter(|(w, &m)| m && **w == [0; 3]).count();
+        // Differences where both silhouettes have the object are the shadow map's.
+        let both: Vec<bool> = mask.iter().zip(drawn.iter()).map(|(&m, &d)| m && d).collect();
+        let shadow_edges = black_against_lit(&got, &want, &both);
+        let silhouette = black_against_lit(&got, &want, &mask) - shadow_edges;
+        let shadowed = want.iter().zip(&both).filter(|(w, &m)| m && **w == [0; 3]).count();
         eprintln!(
-            "mesh {kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255); \
-             {flips} object pixels black on one side only ({shadowed} black in render)",
+            "mesh {kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255); black on one \
+             side only: {shadow_edges} at shadow edges ({shadowed} black in render), {silhouette} on the silhouette",
             100.0 * close
         );
         assert!(
@@ -277,20 +292,11 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
             assert!(close_off < 0.95, "mesh {kind}: the cast shadows change nothing ({close_off})");
         }
         // Outside the object black, but for silhouette pixels the rasteriser covers and the ray
-        // cast misses (the mask comparison below bounds them).
+        // cast misses (bounded by the mask comparison).
         let stray = got.iter().zip(&mask).filter(|(g, &m)| !m && **g != [0; 3]).count();
         let object = mask.iter().filter(|&&m| m).count();
         eprintln!("mesh {kind}: {stray} lit pixels outside render's mask of {object}");
         assert!(stray as f64 <= 0.01 * object as f64, "mesh {kind}: {stray} background pixels not black");
-        if i == 0 {
-            // The page's own silhouette (`show=mask` draws the object white) against the ray cast's.
-            let shot = dir.join("mask-shot.png");
-            let drawn = screenshot_of(browser, &page, &format!("{hash}&show=mask"), &shot, MESH_SIZE);
-            let union = drawn.iter().zip(&mask).filter(|(d, &m)| m || d[0] > 127).count();
-            let same = drawn.iter().zip(&mask).filter(|(d, &m)| m && d[0] > 127).count();
-            eprintln!("mesh mask: {same} of {union} pixels of either silhouette in both");
-            assert!(same as f64 >= 0.99 * union as f64, "mesh mask: {same} of {union}");
-        }
     }
     // Kinds without a mesh form are refused naming the ones with one.
     let per_point = dir.join("ct-per-point.rsm");
