@@ -3,7 +3,8 @@
 //! `refshare render`'s PNG of the same light and exposure within 2/255 per channel at ≥ 99 % of
 //! the object's pixels, for every kind with a GPU form, and with cast shadows on the `bump` scene
 //! and (when `../shared/data` is beside the repository) on the real DiLiGenT cat. Bad inputs to
-//! `view` are clear errors.
+//! `view` are clear errors. On a multi-view capture the mesh page, at a camera that is none of
+//! the capture's views, must match `render --camera` the same way, cast shadows included.
 //!
 //! Needs `chromium` (Debian: `scripts/setup-browser.sh`); `REFSHARE_CHROMIUM` names another
 //! binary; `REFSHARE_SKIP_BROWSER=1` skips the browser part (docs/viewer.md).
@@ -65,6 +66,26 @@ fn screenshot(
 
 fn code8(p: [f32; 3]) -> [u8; 3] {
     p.map(|c| (c * 255.0).round() as u8)
+}
+
+/// Fit `kind` with `flags` to `cap`, write its page; the page must load nothing from anywhere.
+fn fit_and_view(dir: &Path, cap: &Path, kind: &str, flags: &[&str]) -> (PathBuf, PathBuf) {
+    let model = dir.join(format!("{kind}.rsm"));
+    ok(&[&["fit", "--capture", s(cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
+    let page = dir.join(format!("{kind}.html"));
+    ok(&["view", "--model", s(&model), "--capture", s(cap), "--out", s(&page)]);
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        !html.contains("http://") && !html.contains("https://") && !html.contains("<script src"),
+        "{kind}: the page loads something"
+    );
+    (model, page)
+}
+
+/// `refshare render` of `model` at `cap` with `flags`, written to `png` and read back as 8-bit codes.
+fn rendered(model: &Path, cap: &Path, flags: &[&str], png: &Path) -> Vec<[u8; 3]> {
+    ok(&[&["render", "--model", s(model), "--capture", s(cap)][..], flags, &["--out", s(png)]].concat());
+    image_io::read_image(png, image_io::Encoding::Linear).unwrap().pixels.into_iter().map(code8).collect()
 }
 
 /// Fraction of mask pixels within 2/255 in every channel, and the largest difference.
@@ -199,36 +220,10 @@ fn matches_render(
     light: &str,
     exposure: &str,
 ) -> Option<Shot> {
-    let model = dir.join(format!("{kind}.rsm"));
-    ok(&[&["fit", "--capture", s(cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
-    let page = dir.join(format!("{kind}.html"));
-    ok(&["view", "--model", s(&model), "--capture", s(cap), "--out", s(&page)]);
-    let html = std::fs::read_to_string(&page).unwrap();
-    assert!(
-        !html.contains("http://") && !html.contains("https://") && !html.contains("<script src"),
-        "{kind}: the page loads something"
-    );
+    let (model, page) = fit_and_view(dir, cap, kind, flags);
     let browser = browser?;
     let png = dir.join(format!("{kind}-render.png"));
-    ok(&[
-        "render",
-        "--model",
-        s(&model),
-        "--capture",
-        s(cap),
-        "--light",
-        light,
-        "--exposure",
-        exposure,
-        "--out",
-        s(&png),
-    ]);
-    let want: Vec<[u8; 3]> = image_io::read_image(&png, image_io::Encoding::Linear)
-        .unwrap()
-        .pixels
-        .into_iter()
-        .map(code8)
-        .collect();
+    let want = rendered(&model, cap, &["--light", light, "--exposure", exposure], &png);
     let shot = dir.join(format!("{kind}-shot.png"));
     let got = screenshot(browser, &page, &format!("light={light}&exposure={exposure}"), &shot, object.size);
     let (close, worst) = agreement(&got, &want, &object.mask);
@@ -315,5 +310,113 @@ fn view_refuses_kinds_without_a_gpu_form_and_bad_models() {
     ok(&["view", "--model", s(&spatial), "--capture", s(&cap), "--out", s(&page)]);
     let err = fails(&["view", "--model", s(&spatial), "--capture", s(&cap), "--out", s(&page)]);
     assert!(err.contains("already exists"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Object pixels black in exactly one of the two images (a cast shadow, or the silhouette, on
+/// one side only).
+fn black_against_lit(got: &[[u8; 3]], want: &[[u8; 3]], mask: &[bool]) -> usize {
+    got.iter().zip(want).zip(mask).filter(|((g, w), &m)| m && ((**g == [0; 3]) != (**w == [0; 3]))).count()
+}
+
+/// A camera none of S3's views has (they are at elevation 50°, distance 4, 36°).
+const MESH_CAMERA: &str = "look-at:2.5,-2.0,3.0,0,0,0,0,0,1,40";
+const MESH_SIZE: (usize, usize) = (64, 64);
+
+/// `render --camera MESH_CAMERA`'s object pixels, from the same ray cast.
+fn mesh_mask(cap: &Path) -> Vec<bool> {
+    use refshare::capture::{load_multiview, multiview, Pinhole};
+    use refshare_core::Vec3;
+    let mv = load_multiview(cap).unwrap();
+    let camera = Pinhole::look_at(
+        Vec3::new(2.5, -2.0, 3.0),
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(0.0, 0.0, 1.0),
+        40.0,
+        MESH_SIZE.0,
+        MESH_SIZE.1,
+    )
+    .unwrap();
+    multiview::cast_view(&mv.mesh, &mv.bvh, "test", &camera, MESH_SIZE, mv.domain, &mv.source)
+        .unwrap()
+        .capture
+        .geometry
+        .mask
+}
+
+#[test]
+fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
+    let dir = scratch("viewer-mesh");
+    let cap = dir.join("s3");
+    ok(&["synth", "--scene", "s3", "--size", "48", "--lights", "8", "--test-lights", "2", "--out", s(&cap)]);
+    let mask = mesh_mask(&cap);
+    let browser = chromium();
+    let size = format!("{},{}", MESH_SIZE.0, MESH_SIZE.1);
+    // A low point light (the crater's wall and ridge cast shadows) and a directional one.
+    let cases: &[(&str, &[&str], &str, &str, &str)] = &[
+        ("albedo", &["--centres", "300"], "point:2.5,1.5,1.2", "point:2.5,1.5,1.2", "30"),
+        ("lambertian", &[], "0.5,0.3,0.6", "dir:0.5,0.3,0.6", "2.5"),
+        ("cook-torrance", &[], "point:-1.5,2.0,2.5", "point:-1.5,2.0,2.5", "20"),
+        // Fitted with its default cast shadows (on a mesh capture: the mesh's shadow rays).
+        ("diffuse-base", &[], "point:2.5,1.5,1.2", "point:2.5,1.5,1.2", "30"),
+    ];
+    let mut drawn_mask: Option<Vec<bool>> = None;
+    for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {
+        let (model, page) = fit_and_view(&dir, &cap, kind, flags);
+        let Some(browser) = &browser else { continue };
+        let png = dir.join(format!("{kind}-render.png"));
+        let flags =
+            ["--camera", MESH_CAMERA, "--size", &size, "--light", render_light, "--exposure", exposure];
+        let want = rendered(&model, &cap, &flags, &png);
+        let hash = format!("camera={MESH_CAMERA}&size={size}&light={page_light}&exposure={exposure}");
+        // The page's own silhouette (`show=mask` draws the object white) against the ray cast's.
+        let drawn = drawn_mask.get_or_insert_with(|| {
+            let shot = dir.join("mask-shot.png");
+            let white = screenshot(browser, &page, &format!("{hash}&show=mask"), &shot, MESH_SIZE);
+            let drawn: Vec<bool> = white.iter().map(|p| p[0] > 127).collect();
+            let union = drawn.iter().zip(&mask).filter(|(&d, &m)| m || d).count();
+            let same = drawn.iter().zip(&mask).filter(|(&d, &m)| m && d).count();
+            eprintln!("mesh mask: {same} of {union} pixels of either silhouette in both");
+            assert!(same as f64 >= 0.99 * union as f64, "mesh mask: {same} of {union}");
+            drawn
+        });
+        let shot = dir.join(format!("{kind}-shot.png"));
+        let got = screenshot(browser, &page, &hash, &shot, MESH_SIZE);
+        let (close, worst) = agreement(&got, &want, &mask);
+        // Differences where both silhouettes have the object are the shadow map's.
+        let both: Vec<bool> = mask.iter().zip(drawn.iter()).map(|(&m, &d)| m && d).collect();
+        let shadow_edges = black_against_lit(&got, &want, &both);
+        let silhouette = black_against_lit(&got, &want, &mask) - shadow_edges;
+        let shadowed = want.iter().zip(&both).filter(|(w, &m)| m && **w == [0; 3]).count();
+        eprintln!(
+            "mesh {kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255); black on one \
+             side only: {shadow_edges} at shadow edges ({shadowed} black in render), {silhouette} on the silhouette",
+            100.0 * close
+        );
+        assert!(
+            close >= 0.99,
+            "mesh {kind}: only {:.2} % of the object within 2/255 of render",
+            100.0 * close
+        );
+        if i == 0 {
+            // Without the shadow map the page is visibly not render: the shadows are what agrees.
+            let off = screenshot(browser, &page, &format!("{hash}&shadows=off"), &shot, MESH_SIZE);
+            let (close_off, _) = agreement(&off, &want, &mask);
+            eprintln!("mesh {kind} without cast shadows: {:.2} % within 2/255", 100.0 * close_off);
+            assert!(close_off < 0.95, "mesh {kind}: the cast shadows change nothing ({close_off})");
+        }
+        // Outside the object black, but for silhouette pixels the rasteriser covers and the ray
+        // cast misses (bounded by the mask comparison).
+        let stray = got.iter().zip(&mask).filter(|(g, &m)| !m && **g != [0; 3]).count();
+        let object = mask.iter().filter(|&&m| m).count();
+        eprintln!("mesh {kind}: {stray} lit pixels outside render's mask of {object}");
+        assert!(stray as f64 <= 0.01 * object as f64, "mesh {kind}: {stray} background pixels not black");
+    }
+    // Kinds without a mesh form are refused naming the ones with one.
+    let per_point = dir.join("ct-per-point.rsm");
+    ok(&["fit", "--capture", s(&cap), "--model", "cook-torrance", "--per-point", "--out", s(&per_point)]);
+    let err =
+        fails(&["view", "--model", s(&per_point), "--capture", s(&cap), "--out", s(&dir.join("x.html"))]);
+    assert!(err.contains("--per-point") && err.contains("mesh captures") && err.contains("albedo"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,0 +1,152 @@
+// What both viewer pages share (viewer.html: the capture's fixed view; viewer_mesh.html: the mesh
+// from any camera), one copy: the BRDF shader code — refshare-core's lobes, the paper's (u, v, w)
+// and the RBF evaluated as refshare_rbf::Evaluator does, in f32 (docs/viewer.md) — which both
+// fragment shaders insert after their own uniforms (`px` is the texel of the lobe parameters),
+// and the script that loads the model's textures and uniforms for it.
+"use strict";
+// Texels per row of the centre textures (view.rs's ROW).
+const ROW = 1024;
+const BRDF_GLSL = `
+uniform sampler2D uC0, uC1;
+uniform highp sampler2DArray uLobe;
+uniform float uPoly[18], uMetric[5], uShift[5];
+uniform int uN, uDim, uFamily, uLobes;
+const float PI = 3.14159265358979, INV_PI = 0.318309886183791;
+// Parameter k of the pixel's lobe (gpu_form.rs's natural layout, 4 a layer).
+float par(ivec2 px, int k) {
+  vec4 t = texelFetch(uLobe, ivec3(px, k >> 2), 0);
+  int c = k & 3;
+  return c == 0 ? t.x : c == 1 ? t.y : c == 2 ? t.z : t.w;
+}
+vec3 par3(ivec2 px, int k) { return vec3(par(px, k), par(px, k + 1), par(px, k + 2)); }
+// refshare-core's Ward, Cook-Torrance and Lafortune (crates/core/src/models/) without a local
+// frame: lz = n.l, vz = n.v, tangential parts by cross products (no cancellation near the peak).
+vec3 lobe(ivec2 px, vec3 n, vec3 l, vec3 v) {
+  float lz = dot(n, l), vz = dot(n, v);
+  vec3 f = par3(px, 0) * INV_PI;
+  if (uFamily == 0) {
+    vec3 h = l + v, c = cross(n, h);
+    float al = par(px, 6), a2 = max(al * al, 1e-12), hz = dot(n, h), hz2 = max(hz * hz, 1e-30);
+    float t = dot(c, c) / hz2;
+    float s = t > 700.0 * a2 ? 0.0 : (1.0 + t) / (PI * a2 * hz2) * exp(-t / a2);
+    f += par3(px, 3) * s;
+  } else if (uFamily == 1) {
+    vec3 h = l + v;
+    h = h / sqrt(dot(h, h));
+    vec3 c = cross(n, h);
+    float nh = dot(n, h), vh = dot(v, h), m = par(px, 6), m2 = max(m * m, 1e-12), f0 = par(px, 7);
+    float nh2 = nh * nh, e = -dot(c, c) / (nh2 * m2), s = 0.0;
+    if (e >= -700.0) {
+      float d = exp(e) / (PI * m2 * nh2 * nh2);
+      float g = min(min(1.0 / (lz * vz), 2.0 * nh / (vh * lz)), 2.0 * nh / (vh * vz));
+      float x = max(1.0 - vh, 0.0);
+      s = d * (f0 + (1.0 - f0) * (x * x * x * x * x)) * g / 4.0;
+    }
+    f += par3(px, 3) * s;
+  } else {
+    float txy = dot(l - lz * n, v - vz * n);
+    for (int j = 0; j < uLobes; j++) {
+      int k = 3 + 6 * j;
+      float base = par(px, k) * txy + par(px, k + 1) * lz * vz;
+      if (base > 0.0) f += par3(px, k + 3) * exp2(par(px, k + 2) * log2(base));
+    }
+  }
+  return f;
+}
+vec3 uvw(vec3 n, vec3 l, vec3 v) {
+  vec3 h = normalize(l + v);
+  float ch = dot(n, h);
+  vec3 b = cross(n, h);
+  float sh = length(b);
+  vec3 t = h * ch - n;
+  float dx = dot(l, t), dy = dot(l, b), r2 = dx * dx + dy * dy;
+  float c2 = 1.0, s2 = 0.0;
+  if (r2 > 1e-20) { c2 = (dx * dx - dy * dy) / r2; s2 = 2.0 * dx * dy / r2; }
+  float td = atan(length(l - v), length(l + v));
+  return vec3(sh * c2, sh * s2, td / 1.5707963267948966);
+}
+vec3 rbf(float q[5]) {
+  vec3 f = vec3(uPoly[0], uPoly[1], uPoly[2]);
+  for (int j = 0; j < 5; j++) if (j < uDim) f += q[j] * vec3(uPoly[3 + 3 * j], uPoly[4 + 3 * j], uPoly[5 + 3 * j]);
+  vec4 s = vec4(0.0); float s4 = 0.0;
+  for (int j = 0; j < 4; j++) if (j < uDim) s[j] = q[j] * uMetric[j] - uShift[j];
+  if (uDim > 4) s4 = q[4] * uMetric[4] - uShift[4];
+  // Blocks of 128 centres in f32, blocks added with compensation (the CPU adds them in f64).
+  vec3 sum = vec3(0.0), carry = vec3(0.0), block = vec3(0.0);
+  for (int i = 0; i < uN; i++) {
+    ivec2 at = ivec2(i % ${ROW}, i / ${ROW});
+    vec4 c0 = texelFetch(uC0, at, 0), c1 = texelFetch(uC1, at, 0);
+    vec4 d = s - c0; float d4 = s4 - c1.x;
+    block += c1.yzw * sqrt(dot(d, d) + d4 * d4);
+    if ((i & 127) == 127 || i == uN - 1) {
+      vec3 y = block - carry, t = sum + y;
+      carry = (t - sum) - y; sum = t; block = vec3(0.0);
+    }
+  }
+  return f + sum;
+}
+float srgb(float c) {
+  c = clamp(c, 0.0, 1.0);
+  return c <= 0.0031308 ? c * 12.92 : 1.055 * pow(c, 1.0 / 2.4) - 0.055;
+}
+`;
+
+const TONES = { srgb: 0, reinhard: 1, linear: 2 };
+
+// The f32 values of a base64 string (little-endian, as view.rs writes them).
+function floats(b64) {
+  const bin = atob(b64), bytes = new Uint8Array(bin.length);
+  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  return new Float32Array(bytes.buffer);
+}
+
+// A linked program of two shader sources; a compile or link error is thrown with its log.
+function linkProgram(gl, vs, fs) {
+  const p = gl.createProgram();
+  for (const [type, src] of [[gl.VERTEX_SHADER, vs], [gl.FRAGMENT_SHADER, fs]]) {
+    const s = gl.createShader(type);
+    gl.shaderSource(s, src); gl.compileShader(s);
+    if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) throw new Error(gl.getShaderInfoLog(s));
+    gl.attachShader(p, s);
+  }
+  gl.linkProgram(p);
+  if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(p));
+  return p;
+}
+
+// A float texture on `unit`, looked up texel by texel (nearest, no wrap-around).
+function floatTexture(gl, unit, w, h, data, format) {
+  const t = gl.createTexture();
+  gl.activeTexture(gl.TEXTURE0 + unit);
+  gl.bindTexture(gl.TEXTURE_2D, t);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  gl.texImage2D(gl.TEXTURE_2D, 0, format || gl.RGBA32F, w, h, 0, format === gl.R32F ? gl.RED : gl.RGBA, gl.FLOAT, data);
+  for (const p of [gl.TEXTURE_MIN_FILTER, gl.TEXTURE_MAG_FILTER]) gl.texParameteri(gl.TEXTURE_2D, p, gl.NEAREST);
+  for (const p of [gl.TEXTURE_WRAP_S, gl.TEXTURE_WRAP_T]) gl.texParameteri(gl.TEXTURE_2D, p, gl.CLAMP_TO_EDGE);
+  return t;
+}
+
+// BRDF_GLSL's inputs for `prog` (in use): the RBF's centres on units `unit`, `unit + 1` and its
+// polynomial, metric and shift; the lobe's parameters (`w x h` texels a layer) on `unit + 2`.
+function loadBrdf(gl, prog, rbf, lobe, unit, w, h) {
+  const U = (n) => gl.getUniformLocation(prog, n);
+  const n = rbf ? rbf.n : 0, rows = Math.max(1, Math.ceil(n / ROW));
+  floatTexture(gl, unit, ROW, rows, rbf ? floats(rbf.c0) : new Float32Array(4 * ROW));
+  floatTexture(gl, unit + 1, ROW, rows, rbf ? floats(rbf.c1) : new Float32Array(4 * ROW));
+  gl.uniform1i(U("uC0"), unit); gl.uniform1i(U("uC1"), unit + 1);
+  const pad = (a, k) => { const o = new Float32Array(k); if (a) o.set(a); return o; };
+  gl.uniform1fv(U("uPoly"), pad(rbf && rbf.poly, 18));
+  gl.uniform1fv(U("uMetric"), pad(rbf && rbf.metric, 5));
+  gl.uniform1fv(U("uShift"), pad(rbf && rbf.shift, 5));
+  gl.uniform1i(U("uN"), n);
+  gl.uniform1i(U("uDim"), rbf ? rbf.dim : 0);
+  const layers = lobe ? lobe.layers : 1;
+  gl.activeTexture(gl.TEXTURE0 + unit + 2);
+  gl.bindTexture(gl.TEXTURE_2D_ARRAY, gl.createTexture());
+  gl.texImage3D(gl.TEXTURE_2D_ARRAY, 0, gl.RGBA32F, w, h, layers, 0, gl.RGBA, gl.FLOAT,
+    lobe ? floats(lobe.params) : new Float32Array(4 * w * h));
+  for (const p of [gl.TEXTURE_MIN_FILTER, gl.TEXTURE_MAG_FILTER]) gl.texParameteri(gl.TEXTURE_2D_ARRAY, p, gl.NEAREST);
+  gl.uniform1i(U("uLobe"), unit + 2);
+  gl.uniform1i(U("uFamily"), lobe ? lobe.family : 0);
+  gl.uniform1i(U("uLobes"), lobe ? lobe.lobes : 0);
+}
