@@ -240,11 +240,13 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
     let mask = mesh_mask(&cap);
     let browser = chromium();
     let size = format!("{},{}", MESH_SIZE.0, MESH_SIZE.1);
-    // A low point light (the crater's wall and ridge cast shadows) and a directional one.
+    // Low point lights (the crater's wall and ridge cast shadows) and a directional one;
+    // diffuse-base adds its ambient map.
     let cases: &[(&str, &[&str], &str, &str, &str)] = &[
         ("albedo", &["--centres", "300"], "point:2.5,1.5,1.2", "point:2.5,1.5,1.2", "30"),
         ("lambertian", &[], "0.5,0.3,0.6", "dir:0.5,0.3,0.6", "2.5"),
         ("cook-torrance", &[], "point:-1.5,2.0,2.5", "point:-1.5,2.0,2.5", "20"),
+        ("diffuse-base", &[], "point:0.5,3.0,1.0", "point:0.5,3.0,1.0", "30"),
     ];
     let mut drawn_mask: Option<Vec<bool>> = None;
     for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {

@@ -77,12 +77,8 @@ pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> R
         }
         _ => return Err(unsupported(file, "")),
     };
-    if model.casts_shadows() {
-        return Err(Error::invalid(
-            format!("model kind `{}`", file.kind),
-            "it was fitted with height-field cast shadows, which the mesh viewer does not trace; refit on the mesh capture",
-        ));
-    }
+    // `casts_shadows` asks for the single-view height field; on a mesh capture render (and this
+    // page, by its shadow map) shades every kind with the mesh's own cast shadows instead.
     check_centres(file, form.rbf.as_ref())?;
     if let Some(t) = &form.texels {
         check_grid(file, t.grid)?;
