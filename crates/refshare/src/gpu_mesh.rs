@@ -181,3 +181,83 @@ fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
         points: Some(points),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fitting::{FitSettings, ModelKind};
+    use crate::synth::s3::{synthesize_s3, S3Spec};
+    use refshare_capture::multiview::MultiView;
+    use serde_json::json;
+
+    fn capture() -> MultiView {
+        let spec = S3Spec {
+            size: 24,
+            cells: 24,
+            input_views: 2,
+            heldout_views: 0,
+            input_lights: 4,
+            test_lights: 1,
+            seed: 0,
+        };
+        synthesize_s3(&spec).unwrap().0
+    }
+
+    fn fitted(mv: &MultiView, settings: FitSettings) -> (ModelFile, Box<dyn Reflectance>) {
+        let inputs: Vec<(usize, usize)> = mv
+            .all_images()
+            .into_iter()
+            .filter(|&(v, i)| mv.views[v].capture.images[i].role == refshare_capture::ImageRole::Input)
+            .collect();
+        let (model, _) = crate::multiview::fit(mv, &inputs, &settings, &mut |_| {}).unwrap();
+        let file = model.to_file();
+        let loaded = crate::registry::model_from_file(&file).unwrap();
+        (file, loaded)
+    }
+
+    #[test]
+    fn per_point_data_stays_on_the_texel_grid_the_model_looks_up() {
+        let mv = capture();
+        let grid = crate::multiview::texel_grid(&mv);
+        let (file, model) = fitted(&mv, FitSettings::new(ModelKind::Albedo).with("centres", json!(40)));
+        let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
+        assert_eq!(form.program, Program::TimesRbf);
+        let map = AlbedoMap::from_file(&file, "albedo").unwrap();
+        assert_eq!(form.texels.as_ref(), Some(&map), "the albedo map as the model reads it");
+
+        // A per-texel Lambertian: every fitted point on its own texel, with ρ/π as the model gives.
+        let (file, model) = fitted(&mv, FitSettings::new(ModelKind::Lambertian));
+        let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
+        let (points, values) = (form.points.unwrap(), form.texels.unwrap());
+        assert!(points.iter().flatten().count() > 0, "no fitted point");
+        for (t, p) in points.iter().enumerate() {
+            let Some(p) = p else { continue };
+            let q = refshare_core::ShadingPoint {
+                xy: [p[0] as f64, p[1] as f64],
+                n: refshare_core::Vec3::Z,
+                l: refshare_core::Vec3::Z,
+                v: refshare_core::Vec3::Z,
+            };
+            let mut f = [[0.0f32; 3]];
+            model.eval_batch(&[q], &mut f);
+            assert_eq!(values.texels[t], f[0], "texel {t}");
+        }
+        // On a coarser grid two points share a texel: refused, naming the model.
+        let coarse = Grid { width: grid.width / 3, height: grid.height / 3 };
+        let err = mesh_gpu_form(&file, model.as_ref(), coarse).unwrap_err().to_string();
+        assert!(err.contains("two fitted points") && err.contains("fitted on this capture"), "{err}");
+    }
+
+    #[test]
+    fn kinds_without_a_mesh_form_are_refused_naming_the_ones_with() {
+        let mv = capture();
+        let grid = crate::multiview::texel_grid(&mv);
+        let settings = FitSettings::new(ModelKind::CookTorrance).with("per_point", json!(true));
+        let (file, model) = fitted(&mv, settings);
+        let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
+        assert!(err.contains("--per-point") && err.contains(&MESH_GPU_KINDS.join(", ")), "{err}");
+        let (file, model) = fitted(&mv, FitSettings::new(ModelKind::Dichromatic));
+        let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
+        assert!(err.contains("`dichromatic`") && err.contains("mesh captures"), "{err}");
+    }
+}
