@@ -72,14 +72,20 @@ fn code8(p: [f32; 3]) -> [u8; 3] {
 fn fit_and_view(dir: &Path, cap: &Path, kind: &str, flags: &[&str]) -> (PathBuf, PathBuf) {
     let model = dir.join(format!("{kind}.rsm"));
     ok(&[&["fit", "--capture", s(cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
+    let page = view_page(dir, cap, kind, &model);
+    (model, page)
+}
+
+/// The page of `model` at `cap`; it must load nothing from anywhere.
+fn view_page(dir: &Path, cap: &Path, kind: &str, model: &Path) -> PathBuf {
     let page = dir.join(format!("{kind}.html"));
-    ok(&["view", "--model", s(&model), "--capture", s(cap), "--out", s(&page)]);
+    ok(&["view", "--model", s(model), "--capture", s(cap), "--out", s(&page)]);
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(
         !html.contains("http://") && !html.contains("https://") && !html.contains("<script src"),
         "{kind}: the page loads something"
     );
-    (model, page)
+    page
 }
 
 /// `refshare render` of `model` at `cap` with `flags`, written to `png` and read back as 8-bit codes.
@@ -124,11 +130,24 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
     ];
     for (i, (kind, flags)) in kinds.iter().enumerate() {
         let exposure = if i % 2 == 0 { "2" } else { "3.5" };
-        let shot = matches_render(browser.as_deref(), &dir, &cap, &object, kind, flags, LIGHT, exposure);
+        let shot =
+            matches_render(browser.as_deref(), &dir, &cap, &object, kind, Model::Fit(flags), LIGHT, exposure);
         if let (0, Some(shot), Ok(keep)) = (i, shot, std::env::var("REFSHARE_VIEWER_SCREENSHOT")) {
             std::fs::copy(shot.path, keep).unwrap();
         }
     }
+    // The dichromatic model from a diffuse/specular pair (S2 for both, which `fit` does not
+    // offer): separated by colour, grey S2's specular RBF would be zero and test nothing.
+    let pair = dir.join("dichromatic-pair.rsm");
+    let capture = refshare::capture::load_capture(&cap).unwrap();
+    let inputs = capture.with_role(refshare::capture::ImageRole::Input);
+    let kind = refshare::registry::ModelKind::Dichromatic;
+    let settings = refshare::registry::FitSettings::new(kind).with("centres", 300);
+    let (fitted, _) =
+        refshare::registry::fit_dichromatic_pair(&capture, &capture, &inputs, &settings, &mut |_| {})
+            .unwrap();
+    fitted.to_file().save(&pair).unwrap();
+    matches_render(browser.as_deref(), &dir, &cap, &object, "dichromatic", Model::File(&pair), LIGHT, "2");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -192,7 +211,8 @@ fn shadows_match_render(
     let browser = chromium();
     let light = format!("{},{},{}", l[0], l[1], l[2]);
     for (kind, flags) in kinds {
-        let Some(shot) = matches_render(browser.as_deref(), dir, cap, &object, kind, flags, &light, exposure)
+        let Some(shot) =
+            matches_render(browser.as_deref(), dir, cap, &object, kind, Model::Fit(flags), &light, exposure)
         else {
             continue;
         };
@@ -216,11 +236,14 @@ fn matches_render(
     cap: &Path,
     object: &Object,
     kind: &str,
-    flags: &[&str],
+    model: Model<'_>,
     light: &str,
     exposure: &str,
 ) -> Option<Shot> {
-    let (model, page) = fit_and_view(dir, cap, kind, flags);
+    let (model, page) = match model {
+        Model::Fit(flags) => fit_and_view(dir, cap, kind, flags),
+        Model::File(file) => (file.to_path_buf(), view_page(dir, cap, kind, file)),
+    };
     let browser = browser?;
     let png = dir.join(format!("{kind}-render.png"));
     let want = rendered(&model, cap, &["--light", light, "--exposure", exposure], &png);
@@ -236,6 +259,12 @@ fn matches_render(
     // Outside the object the page is black, as render's PNG.
     assert!(got.iter().zip(&object.mask).all(|(g, &m)| m || *g == [0; 3]), "{kind}: background not black");
     Some(Shot { path: shot, got, want })
+}
+
+/// The model a page shows: fitted by `refshare fit` with these flags, or a file made otherwise.
+enum Model<'a> {
+    Fit(&'a [&'a str]),
+    File(&'a Path),
 }
 
 /// What a page is compared on: a capture's object mask and image size.

@@ -21,6 +21,7 @@
 //! | [`Program::PerPixel`] | `lambertian` | `P_k` |
 //! | [`Program::Lobe`] | `ward`, `cook-torrance` (homogeneous or per point), `lafortune` | `max(lobe_k, 0)` |
 //! | [`Program::LobePlusRbf`] | `hybrid` | `max(max(lobe_k, 0) + (P_k + rbf_k(u, v, w)), 0)` |
+//! | [`Program::Dichromatic`] | `dichromatic` | `max(max(P_k · rbf_k(q), 0) + max(g(q), 0), 0)`, `g` the one-channel specular RBF |
 //!
 //! with `P` the baked per-pixel factor and `lobe` one of ([`LobeFamily`]; refshare-core's models,
 //! written without a local frame: `lz = n·l`, `vz = n·v`, `h = l + v`):
@@ -75,6 +76,8 @@ pub enum Program {
     Lobe,
     /// `max(max(lobe, 0) + (P + rbf), 0)`.
     LobePlusRbf,
+    /// `max(max(P · rbf, 0) + max(specular, 0), 0)`.
+    Dichromatic,
 }
 
 impl Program {
@@ -87,6 +90,7 @@ impl Program {
             Program::PerPixel => "per-pixel",
             Program::Lobe => "lobe",
             Program::LobePlusRbf => "lobe-plus-rbf",
+            Program::Dichromatic => "dichromatic",
         }
     }
 }
@@ -186,6 +190,8 @@ pub struct GpuModel {
     pub lobe: Option<GpuLobe>,
     /// The height field of the cast shadows, for a model that renders with them.
     pub shadows: Option<GpuShadows>,
+    /// The dichromatic model's specular RBF (one channel, handed over as the first of three).
+    pub specular: Option<GpuRbf>,
 }
 
 /// A capture's height field as the shader marches it (module documentation).
@@ -229,6 +235,7 @@ pub const GPU_KINDS: &[&str] = &[
     "cook-torrance",
     "lafortune",
     "hybrid",
+    "dichromatic",
 ];
 
 /// The GPU form of `model` (loaded from `file`) at `geometry` seen by `camera` (orthographic:
@@ -259,13 +266,32 @@ pub fn gpu_form(
     };
     let ambient =
         model.has_ambient().then(|| per_pixel(geometry, |xy| model.ambient_at(xy).map(|a| a.max(0.0))));
-    let make =
-        |program, rbf, per_pixel, lobe| GpuModel { program, rbf, per_pixel, ambient, lobe, shadows: None };
+    let make = |program, rbf, per_pixel, lobe| GpuModel {
+        program,
+        rbf,
+        per_pixel,
+        ambient: ambient.clone(),
+        lobe,
+        shadows: None,
+        specular: None,
+    };
     let mut form = match file.kind.as_str() {
         "homogeneous" | "spatial" => make(Program::Rbf, Some(rbf(file, "rbf.")?), None, None),
         "albedo" => {
             let p = texel_map(file, "albedo", geometry)?;
             make(Program::TimesRbf, Some(rbf(file, "rbf.")?), Some(p), None)
+        }
+        "dichromatic" => {
+            let p = texel_map(file, "albedo", geometry)?;
+            let form = make(Program::Dichromatic, Some(rbf(file, "diffuse.")?), Some(p), None);
+            let specular = rbf_of(file, "specular.", 1)?;
+            if form.rbf.as_ref().is_some_and(|d| d.dim != specular.dim) {
+                return Err(Error::format(
+                    &file.path,
+                    "the diffuse and specular RBFs have different dimensions",
+                ));
+            }
+            GpuModel { specular: Some(specular), ..form }
         }
         "diffuse-base" => {
             let p = texel_map(file, "diffuse", geometry)?;
@@ -301,6 +327,7 @@ pub fn gpu_form(
         form.shadows = Some(GpuShadows::of(&field, geometry.len()));
     }
     check_centres(file, form.rbf.as_ref())?;
+    check_centres(file, form.specular.as_ref())?;
     Ok(form)
 }
 
@@ -317,6 +344,13 @@ pub(crate) fn check_centres(file: &ModelFile, rbf: Option<&GpuRbf>) -> Result<()
 
 /// The RBF stored under `prefix`, in the evaluator's pre-scaled form.
 pub(crate) fn rbf(file: &ModelFile, prefix: &str) -> Result<GpuRbf> {
+    rbf_of(file, prefix, 3)
+}
+
+/// The RBF of `channels` (1 or 3) stored under `prefix`, in the evaluator's pre-scaled form; a
+/// one-channel RBF is handed over as three channels, the second and third zero (the shader
+/// evaluates three, and the first is the same sum).
+fn rbf_of(file: &ModelFile, prefix: &str, channels: usize) -> Result<GpuRbf> {
     let (shape, centres) = file.get_f64(&format!("{prefix}centres"), &[None, None])?;
     let (n, dim) = (shape[0], shape[1]);
     if dim != 3 && dim != 5 {
@@ -325,13 +359,18 @@ pub(crate) fn rbf(file: &ModelFile, prefix: &str) -> Result<GpuRbf> {
             format!("tensor `{prefix}centres` has {dim} columns, expected 3 or 5"),
         ));
     }
-    let (_, lambda) = file.get_f64(&format!("{prefix}lambda"), &[Some(n), Some(3)])?;
-    let (_, poly) = file.get_f64(&format!("{prefix}poly"), &[Some(dim + 1), Some(3)])?;
+    let (_, lambda) = file.get_f64(&format!("{prefix}lambda"), &[Some(n), Some(channels)])?;
+    let (_, poly) = file.get_f64(&format!("{prefix}poly"), &[Some(dim + 1), Some(channels)])?;
     let (_, metric) = file.get_f64(&format!("{prefix}metric"), &[Some(dim)])?;
     let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
-    let (lambda32, poly32, metric32) = (f32s(&lambda), f32s(&poly), f32s(&metric));
+    let rgb = |v: &[f64]| -> Vec<f32> {
+        v.chunks_exact(channels)
+            .flat_map(|row| (0..3).map(|k| row.get(k).map_or(0.0, |&x| x as f32)))
+            .collect()
+    };
+    let (lambda32, poly32, metric32) = (rgb(&lambda), rgb(&poly), f32s(&metric));
     // The evaluator's own scaling and shift, so that the shader computes exactly what it does.
-    let interp = refshare_rbf::Interpolant::from_parts(dim, 3, metric, centres, lambda, poly)
+    let interp = refshare_rbf::Interpolant::from_parts(dim, channels, metric, centres, lambda, poly)
         .map_err(|e| Error::format(&file.path, format!("RBF `{prefix}`: {e}")))?;
     let evaluator = interp.evaluator();
     Ok(GpuRbf {
@@ -467,19 +506,7 @@ mod tests {
                     Some(5) => vec![xy[0], xy[1], uvw[0] as f32, uvw[1] as f32, uvw[2] as f32],
                     _ => vec![uvw[0] as f32, uvw[1] as f32, uvw[2] as f32],
                 };
-                let value = |k: usize| -> f32 {
-                    let Some(r) = &form.rbf else { return 0.0 };
-                    let s: Vec<f32> = (0..r.dim).map(|j| q[j] * r.metric[j] - r.shift[j]).collect();
-                    let mut v = r.poly[k];
-                    for (j, qj) in q.iter().enumerate().take(r.dim) {
-                        v += r.poly[(1 + j) * 3 + k] * qj;
-                    }
-                    for c in 0..r.len() {
-                        let d2: f32 = (0..r.dim).map(|j| (s[j] - r.centres[c * r.dim + j]).powi(2)).sum();
-                        v += r.lambda[c * 3 + k] * d2.sqrt();
-                    }
-                    v
-                };
+                let value = |k: usize| form.rbf.as_ref().map_or(0.0, |r| rbf_value(r, &q, k));
                 let n32 = n.to_array().map(|c| c as f32);
                 let lobe = form
                     .lobe
@@ -494,11 +521,29 @@ mod tests {
                         Program::PerPixel => p,
                         Program::Lobe => lobe[k].max(0.0),
                         Program::LobePlusRbf => (lobe[k].max(0.0) + (p + value(k))).max(0.0),
+                        Program::Dichromatic => {
+                            let g = form.specular.as_ref().map_or(0.0, |r| rbf_value(r, &q, 0));
+                            ((p * value(k)).max(0.0) + g.max(0.0)).max(0.0)
+                        }
                     };
                     f * cos as f32 + amb[k]
                 })
             })
             .collect()
+    }
+
+    /// Channel `k` of the RBF at `q`, in f32 as the shader sums it.
+    fn rbf_value(r: &GpuRbf, q: &[f32], k: usize) -> f32 {
+        let s: Vec<f32> = (0..r.dim).map(|j| q[j] * r.metric[j] - r.shift[j]).collect();
+        let mut v = r.poly[k];
+        for (j, qj) in q.iter().enumerate().take(r.dim) {
+            v += r.poly[(1 + j) * 3 + k] * qj;
+        }
+        for c in 0..r.len() {
+            let d2: f32 = (0..r.dim).map(|j| (s[j] - r.centres[c * r.dim + j]).powi(2)).sum();
+            v += r.lambda[c * 3 + k] * d2.sqrt();
+        }
+        v
     }
 
     /// The shader's `occluded()` (viewer.html), in f32, line by line.
@@ -665,7 +710,6 @@ mod tests {
         let spec = SynthSpec { scene: Scene::S2, size: 24, input_lights: 8, test_lights: 1, seed: 0 };
         let (capture, _) = synthesize(&spec).unwrap();
         let l = Vec3::new(0.3, 0.4, 0.866).normalize();
-        let light = refshare_capture::Light::directional(l, [1.0; 3]);
         let kinds: &[(&str, &[(&str, serde_json::Value)])] = &[
             ("spatial", &[("centres", json!(60))]),
             ("homogeneous", &[("centres", json!(60))]),
@@ -690,15 +734,55 @@ mod tests {
         for (kind, params) in kinds {
             let (file, model) = fitted(&capture, kind, params);
             let form = gpu_form(&file, model.as_ref(), &capture.geometry, &capture.camera).unwrap();
-            let want =
-                crate::render::render(model.as_ref(), &capture.camera, &capture.geometry, &light, None);
-            let got = shade(&form, &capture.geometry, l);
-            let peak = want.iter().flatten().fold(0.0f32, |a, &b| a.max(b));
-            for (g, w) in got.iter().zip(&want) {
-                for k in 0..3 {
-                    assert!((g[k] - w[k]).abs() <= 1e-4 * peak, "{kind} {params:?}: {g:?} vs {w:?}");
-                }
+            assert_shades_as_render(&form, model.as_ref(), &capture, l, &format!("{kind} {params:?}"));
+        }
+    }
+
+    /// `form` shaded in f32 as the shader does is `render`'s image within 10⁻⁴ of its peak.
+    fn assert_shades_as_render(
+        form: &GpuModel,
+        model: &dyn Reflectance,
+        capture: &refshare_capture::Capture,
+        l: Vec3,
+        what: &str,
+    ) {
+        let light = refshare_capture::Light::directional(l, [1.0; 3]);
+        let want = crate::render::render(model, &capture.camera, &capture.geometry, &light, None);
+        let got = shade(form, &capture.geometry, l);
+        let peak = want.iter().flatten().fold(0.0f32, |a, &b| a.max(b));
+        for (g, w) in got.iter().zip(&want) {
+            for k in 0..3 {
+                assert!((g[k] - w[k]).abs() <= 1e-4 * peak, "{what}: {g:?} vs {w:?}");
             }
         }
+    }
+
+    /// The dichromatic model's two RBFs. Fitted from a diffuse and a specular capture (here S2
+    /// for both), its specular RBF is as large as the diffuse one (S2 is grey: separated by colour
+    /// the specular part would be zero and test nothing).
+    #[test]
+    fn the_dichromatic_gpu_form_in_f32_reproduces_the_renderer() {
+        let spec = SynthSpec { scene: Scene::S2, size: 24, input_lights: 8, test_lights: 1, seed: 0 };
+        let (capture, _) = synthesize(&spec).unwrap();
+        let inputs: Vec<usize> = capture.with_role(refshare_capture::ImageRole::Input);
+        let kind = crate::fitting::ModelKind::from_name("dichromatic").unwrap();
+        let settings = crate::fitting::FitSettings::new(kind).with("centres", json!(60));
+        let (fitted, _) =
+            crate::registry::fit_dichromatic_pair(&capture, &capture, &inputs, &settings, &mut |_| {})
+                .unwrap();
+        let file = fitted.to_file();
+        let model = crate::registry::model_from_file(&file).unwrap();
+        let form = gpu_form(&file, model.as_ref(), &capture.geometry, &capture.camera).unwrap();
+        let specular = form.specular.as_ref().expect("a specular RBF");
+        let l = Vec3::new(0.3, 0.4, 0.866).normalize();
+        // Without its specular part the image is visibly another (the comparison below sees it).
+        let alone = shade(&GpuModel { specular: None, ..form.clone() }, &capture.geometry, l);
+        let full = shade(&form, &capture.geometry, l);
+        let peak = full.iter().flatten().fold(0.0f32, |a, &b| a.max(b));
+        let gap =
+            alone.iter().flatten().zip(full.iter().flatten()).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+        assert!(gap > 0.05 * peak, "the specular part changes the image by at most {gap} of {peak}");
+        assert!(specular.lambda.chunks_exact(3).all(|c| c[1] == 0.0 && c[2] == 0.0));
+        assert_shades_as_render(&form, model.as_ref(), &capture, l, "dichromatic");
     }
 }

@@ -163,6 +163,7 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "perPixel": form.per_pixel.as_ref().map(|p| rgba(p, 0.0)),
         "ambient": form.ambient.as_ref().map(|p| rgba(p, 0.0)),
         "rbf": form.rbf.as_ref().map(centre_textures),
+        "specular": form.specular.as_ref().map(centre_textures),
         "lobe": form.lobe.as_ref().map(lobe_layers),
         "shadows": form.shadows.as_ref().map(height_texture),
         "view": view,
@@ -189,6 +190,7 @@ fn program_number(program: Program) -> u32 {
         Program::PerPixel => 3,
         Program::Lobe => 4,
         Program::LobePlusRbf => 5,
+        Program::Dichromatic => 6,
     }
 }
 

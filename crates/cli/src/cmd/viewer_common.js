@@ -7,10 +7,10 @@
 // Texels per row of the centre textures (view.rs's ROW).
 const ROW = 1024;
 const BRDF_GLSL = `
-uniform sampler2D uC0, uC1;
+uniform sampler2D uC0, uC1, uS0, uS1;
 uniform highp sampler2DArray uLobe;
-uniform float uPoly[18], uMetric[5], uShift[5];
-uniform int uN, uDim, uFamily, uLobes;
+uniform float uPoly[18], uMetric[5], uShift[5], uSPoly[18], uSMetric[5], uSShift[5];
+uniform int uN, uDim, uSN, uFamily, uLobes;
 const float PI = 3.14159265358979, INV_PI = 0.318309886183791;
 // Parameter k of the pixel's lobe (gpu_form.rs's natural layout, 4 a layer).
 float par(ivec2 px, int k) {
@@ -65,26 +65,30 @@ vec3 uvw(vec3 n, vec3 l, vec3 v) {
   float td = atan(length(l - v), length(l + v));
   return vec3(sh * c2, sh * s2, td / 1.5707963267948966);
 }
-vec3 rbf(float q[5]) {
-  vec3 f = vec3(uPoly[0], uPoly[1], uPoly[2]);
-  for (int j = 0; j < 5; j++) if (j < uDim) f += q[j] * vec3(uPoly[3 + 3 * j], uPoly[4 + 3 * j], uPoly[5 + 3 * j]);
+// An RBF (its centres on c0t, c1t) as refshare_rbf::Evaluator sums it.
+vec3 rbfOf(float q[5], sampler2D c0t, sampler2D c1t, int n, float poly[18], float metric[5], float shift[5]) {
+  vec3 f = vec3(poly[0], poly[1], poly[2]);
+  for (int j = 0; j < 5; j++) if (j < uDim) f += q[j] * vec3(poly[3 + 3 * j], poly[4 + 3 * j], poly[5 + 3 * j]);
   vec4 s = vec4(0.0); float s4 = 0.0;
-  for (int j = 0; j < 4; j++) if (j < uDim) s[j] = q[j] * uMetric[j] - uShift[j];
-  if (uDim > 4) s4 = q[4] * uMetric[4] - uShift[4];
+  for (int j = 0; j < 4; j++) if (j < uDim) s[j] = q[j] * metric[j] - shift[j];
+  if (uDim > 4) s4 = q[4] * metric[4] - shift[4];
   // Blocks of 128 centres in f32, blocks added with compensation (the CPU adds them in f64).
   vec3 sum = vec3(0.0), carry = vec3(0.0), block = vec3(0.0);
-  for (int i = 0; i < uN; i++) {
+  for (int i = 0; i < n; i++) {
     ivec2 at = ivec2(i % ${ROW}, i / ${ROW});
-    vec4 c0 = texelFetch(uC0, at, 0), c1 = texelFetch(uC1, at, 0);
+    vec4 c0 = texelFetch(c0t, at, 0), c1 = texelFetch(c1t, at, 0);
     vec4 d = s - c0; float d4 = s4 - c1.x;
     block += c1.yzw * sqrt(dot(d, d) + d4 * d4);
-    if ((i & 127) == 127 || i == uN - 1) {
+    if ((i & 127) == 127 || i == n - 1) {
       vec3 y = block - carry, t = sum + y;
       carry = (t - sum) - y; sum = t; block = vec3(0.0);
     }
   }
   return f + sum;
 }
+vec3 rbf(float q[5]) { return rbfOf(q, uC0, uC1, uN, uPoly, uMetric, uShift); }
+// The dichromatic model's one-channel specular RBF (handed over in the first of three channels).
+float specular(float q[5]) { return rbfOf(q, uS0, uS1, uSN, uSPoly, uSMetric, uSShift).x; }
 float srgb(float c) {
   c = clamp(c, 0.0, 1.0);
   return c <= 0.0031308 ? c * 12.92 : 1.055 * pow(c, 1.0 / 2.4) - 0.055;
@@ -126,19 +130,27 @@ function floatTexture(gl, unit, w, h, data, format) {
   return t;
 }
 
-// BRDF_GLSL's inputs for `prog` (in use): the RBF's centres on units `unit`, `unit + 1` and its
-// polynomial, metric and shift; the lobe's parameters (`w x h` texels a layer) on `unit + 2`.
-function loadBrdf(gl, prog, rbf, lobe, unit, w, h) {
+// An RBF's inputs for `prog` (in use): its centres on units `unit`, `unit + 1`, its polynomial,
+// metric, shift and count; `tag` "" for the model's RBF, "S" for the dichromatic specular one.
+function loadRbf(gl, prog, rbf, tag, unit) {
   const U = (n) => gl.getUniformLocation(prog, n);
   const n = rbf ? rbf.n : 0, rows = Math.max(1, Math.ceil(n / ROW));
   floatTexture(gl, unit, ROW, rows, rbf ? floats(rbf.c0) : new Float32Array(4 * ROW));
   floatTexture(gl, unit + 1, ROW, rows, rbf ? floats(rbf.c1) : new Float32Array(4 * ROW));
-  gl.uniform1i(U("uC0"), unit); gl.uniform1i(U("uC1"), unit + 1);
+  const texName = tag ? "u" + tag : "uC";
+  gl.uniform1i(U(texName + "0"), unit); gl.uniform1i(U(texName + "1"), unit + 1);
   const pad = (a, k) => { const o = new Float32Array(k); if (a) o.set(a); return o; };
-  gl.uniform1fv(U("uPoly"), pad(rbf && rbf.poly, 18));
-  gl.uniform1fv(U("uMetric"), pad(rbf && rbf.metric, 5));
-  gl.uniform1fv(U("uShift"), pad(rbf && rbf.shift, 5));
-  gl.uniform1i(U("uN"), n);
+  gl.uniform1fv(U("u" + tag + "Poly"), pad(rbf && rbf.poly, 18));
+  gl.uniform1fv(U("u" + tag + "Metric"), pad(rbf && rbf.metric, 5));
+  gl.uniform1fv(U("u" + tag + "Shift"), pad(rbf && rbf.shift, 5));
+  gl.uniform1i(U("u" + tag + "N"), n);
+}
+
+// BRDF_GLSL's inputs for `prog` (in use): the RBF's centres on units `unit`, `unit + 1` and its
+// polynomial, metric and shift; the lobe's parameters (`w x h` texels a layer) on `unit + 2`.
+function loadBrdf(gl, prog, rbf, lobe, unit, w, h) {
+  const U = (n) => gl.getUniformLocation(prog, n);
+  loadRbf(gl, prog, rbf, "", unit);
   gl.uniform1i(U("uDim"), rbf ? rbf.dim : 0);
   const layers = lobe ? lobe.layers : 1;
   gl.activeTexture(gl.TEXTURE0 + unit + 2);
