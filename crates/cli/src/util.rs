@@ -115,6 +115,18 @@ pub fn parse_direction(flag: &str, text: &str) -> Result<Vec3> {
     parse_vec3(flag, text)?.try_normalize().with_context(|| format!("{flag}: `{text}` is the zero vector"))
 }
 
+/// Parse a light of `intensity`: `point:X,Y,Z` (a point light there), `dir:X,Y,Z` or `X,Y,Z` (a
+/// directional light towards that direction, normalized) — the syntax the viewer pages share.
+pub fn parse_light(flag: &str, text: &str, intensity: [f32; 3]) -> Result<refshare::capture::Light> {
+    use refshare::capture::{Light, LightKind};
+    Ok(match text.strip_prefix("point:") {
+        Some(p) => Light { kind: LightKind::Point { position: parse_vec3(flag, p)? }, intensity },
+        None => {
+            Light::directional(parse_direction(flag, text.strip_prefix("dir:").unwrap_or(text))?, intensity)
+        }
+    })
+}
+
 /// Refuse to replace an existing file unless `force`; check that its folder exists.
 pub fn check_output_file(path: &Path, force: bool, flag: &str) -> Result<()> {
     if path.is_dir() {

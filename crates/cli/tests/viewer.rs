@@ -151,14 +151,11 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// The kinds that render with the capture's cast shadows (diffuse-base and the hybrid fitted with
-/// them, their defaults) on the `bump` scene, whose bump shadows the plate: the page marches the
-/// same height field as render.
-#[test]
-fn the_viewer_draws_the_height_field_cast_shadows_as_render_does() {
-    let dir = scratch("viewer-shadows");
+/// A scratch folder `name` with a `bump` capture of `SIZE²` and `lights` input images in it.
+fn bump_capture(name: &str, lights: usize) -> (PathBuf, PathBuf) {
+    let dir = scratch(name);
     let cap = dir.join("bump");
-    let size = SIZE.to_string();
+    let (size, lights) = (SIZE.to_string(), lights.to_string());
     ok(&[
         "synth",
         "--scene",
@@ -166,14 +163,63 @@ fn the_viewer_draws_the_height_field_cast_shadows_as_render_does() {
         "--size",
         &size,
         "--lights",
-        "10",
+        &lights,
         "--test-lights",
         "1",
         "--out",
         s(&cap),
     ]);
+    (dir, cap)
+}
+
+/// The kinds that render with the capture's cast shadows (diffuse-base and the hybrid fitted with
+/// them, their defaults) on the `bump` scene, whose bump shadows the plate: the page marches the
+/// same height field as render.
+#[test]
+fn the_viewer_draws_the_height_field_cast_shadows_as_render_does() {
+    let (dir, cap) = bump_capture("viewer-shadows", 10);
     let kinds = [("diffuse-base", &[][..]), ("hybrid", &["--set", "base={\"centres\":200}"][..])];
     shadows_match_render(&dir, &cap, &kinds, [0.8, 0.3, 0.5], "2.5", 50);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Point lights on a single-view capture: each pixel's own direction, `1/d²` and cast-shadow ray
+/// (the bump scene with its images' lights made point lights; the fit is only something to show).
+#[test]
+fn the_viewer_lights_single_view_captures_with_point_lights_as_render_does() {
+    let (dir, cap) = bump_capture("viewer-point", 8);
+    let manifest = cap.join("capture.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifest).unwrap()).unwrap();
+    for (i, image) in json["images"].as_array_mut().unwrap().iter_mut().enumerate() {
+        let a = i as f64 * 2.4;
+        image["light"] =
+            serde_json::json!({"type": "point", "position": [2.0 * a.cos(), 2.0 * a.sin(), 1.8]});
+    }
+    std::fs::write(&manifest, serde_json::to_string_pretty(&json).unwrap()).unwrap();
+    let (object, capture) = Object::of(&cap);
+    // The low light casts the bump's shadow on the plate (as render finds it, per pixel).
+    let position = refshare_core::Vec3::new(1.6, 0.7, 0.9);
+    let light = refshare::capture::Light {
+        kind: refshare::capture::LightKind::Point { position },
+        intensity: [1.0; 3],
+    };
+    let field = refshare::shadows::HeightField::from_geometry(&capture.geometry, &capture.camera).unwrap();
+    let shadowed = field.shadow_mask(&capture.geometry, &light).iter().filter(|&&s| s).count();
+    assert!(shadowed >= 30, "only {shadowed} pixels in cast shadow");
+    let browser = chromium();
+    for (kind, flags) in [("diffuse-base", &[][..]), ("albedo", &["--centres", "200"][..])] {
+        matches_render(
+            browser.as_deref(),
+            &dir,
+            &cap,
+            &object,
+            kind,
+            Model::Fit(flags),
+            "point:1.6,0.7,0.9",
+            "4",
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -272,13 +272,7 @@ pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
             kind: refshare::capture::LightKind::Point { position: util::parse_vec3("--point-light", p)? },
             intensity,
         },
-        (Some(text), _) => match text.strip_prefix("point:") {
-            Some(p) => Light {
-                kind: refshare::capture::LightKind::Point { position: util::parse_vec3("--light", p)? },
-                intensity,
-            },
-            None => Light::directional(util::parse_direction("--light", text)?, intensity),
-        },
+        (Some(text), _) => util::parse_light("--light", text, intensity)?,
         (None, None) => default_light(&mv, &file)?,
     };
     if !refshare::capture::checks::lights_any_pixel(&view.capture.geometry, &light) {

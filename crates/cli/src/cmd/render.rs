@@ -20,8 +20,9 @@ pub struct Args {
     /// Capture directory that provides camera and geometry (and the default light).
     #[arg(long)]
     pub capture: PathBuf,
-    /// Direction towards a directional light of irradiance 1, X,Y,Z (normalized). Default: the
-    /// light of the capture's first test image (as `eval --images test` chooses them).
+    /// Direction towards a directional light of irradiance 1, X,Y,Z or dir:X,Y,Z (normalized), or
+    /// point:X,Y,Z for a point light there (as --point-light). Default: the light of the
+    /// capture's first test image (as `eval --images test` chooses them).
     #[arg(long, allow_hyphen_values = true)]
     pub light: Option<String>,
     /// Direction towards an orthographic camera, X,Y,Z (normalized). A synthetic capture's object
@@ -227,7 +228,7 @@ fn lights_of(args: &Args, scene: &CaptureGeometry, inputs: &[String]) -> Result<
     let intensity = relight::parse_intensity(args.intensity.as_deref())?;
     let describe = refshare::capture::checks::describe_light;
     let one = if let Some(text) = &args.light {
-        let light = Light::directional(util::parse_direction("--light", text)?, intensity);
+        let light = util::parse_light("--light", text, intensity)?;
         relight::NamedLight { from: describe(&light.kind), light }
     } else if let Some(text) = &args.point_light {
         let light = Light {

@@ -146,6 +146,10 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         [n[0], n[1], n[2], if g.mask[i] { 1.0 } else { 0.0 }]
     }));
     let surface = b64(g.surface.iter().flat_map(|s| [s[0], s[1], 0.0, 0.0]));
+    // Point lights: each pixel's own direction and distance, as `Light::towards`.
+    let position = b64(g.position.iter().flat_map(|p| [p[0], p[1], p[2], 0.0]));
+    let centre = object_centre(g);
+    let light = default_light(capture);
     let view = match capture.camera {
         refshare::capture::Camera::Orthographic { direction } => direction.to_array(),
         refshare::capture::Camera::Perspective { .. } => {
@@ -166,10 +170,13 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "specular": form.specular.as_ref().map(centre_textures),
         "lobe": form.lobe.as_ref().map(lobe_layers),
         "shadows": form.shadows.as_ref().map(height_texture),
+        "position": position,
+        "centre": centre.to_array(),
         "view": view,
-        "light": default_light(capture),
+        "light": light_text(&light),
+        "intensity": light.intensity,
         "exposure": exposure,
-        "photos": photos(capture, exposure)?,
+        "photos": photos(capture, centre, exposure)?,
     });
     Ok(fill(TEMPLATE, &data))
 }
@@ -225,12 +232,7 @@ fn mesh_page(
         c.t[2]
     );
     let intensity = light.intensity;
-    let light = match light.kind {
-        LightKind::Point { position } => format!("point:{},{},{}", position.x, position.y, position.z),
-        LightKind::Directional { direction } => {
-            format!("dir:{},{},{}", direction.x, direction.y, direction.z)
-        }
-    };
+    let light = light_text(light);
     let (lo, hi) = mv.mesh.bounds();
     let centre = (lo + hi) * 0.5;
     let radius = mv.mesh.positions.iter().map(|p| (*p - centre).length()).fold(0.0, f64::max);
@@ -331,19 +333,35 @@ fn lobe_layers(lobe: &GpuLobe) -> serde_json::Value {
     json!({"family": family, "lobes": lobes, "layers": layers, "params": texels})
 }
 
-/// The first test image's light when it is directional, else straight from the camera's side.
-fn default_light(capture: &Capture) -> [f64; 3] {
+/// The first test image's light and intensity (what `render` uses without `--light`; the first
+/// image when none is marked test).
+fn default_light(capture: &Capture) -> refshare::capture::Light {
     let test = capture.with_role(refshare::capture::ImageRole::Test);
-    let first = test.first().copied().unwrap_or(0);
-    match capture.images[first].light.kind {
-        LightKind::Directional { direction } => direction.to_array(),
-        LightKind::Point { position } => position.try_normalize().map_or([0.0, 0.0, 1.0], |d| d.to_array()),
+    capture.images[test.first().copied().unwrap_or(0)].light
+}
+
+/// `light` in `render --light`'s syntax (`point:x,y,z` or `dir:x,y,z`), as the pages read it.
+pub(crate) fn light_text(light: &refshare::capture::Light) -> String {
+    match light.kind {
+        LightKind::Point { position } => format!("point:{},{},{}", position.x, position.y, position.z),
+        LightKind::Directional { direction } => {
+            format!("dir:{},{},{}", direction.x, direction.y, direction.z)
+        }
     }
 }
 
+/// The mean position of the object's pixels (where a dragged point light stays at its distance
+/// from, and where photos' point lights are seen from).
+fn object_centre(g: &refshare::capture::Geometry) -> refshare_core::Vec3 {
+    let inside: Vec<refshare_core::Vec3> =
+        (0..g.len()).filter(|&i| g.mask[i]).map(|i| refshare_core::Vec3::from_f32(g.position[i])).collect();
+    inside.iter().fold(refshare_core::Vec3::new(0.0, 0.0, 0.0), |a, &p| a + p)
+        * (1.0 / inside.len().max(1) as f64)
+}
+
 /// Up to [`MAX_PHOTOS`] photographs (spread over the lights) as PNG previews at `exposure`, each
-/// with its light direction (a point light's from the object's centre).
-fn photos(capture: &Capture, exposure: f32) -> Result<Vec<serde_json::Value>> {
+/// with its light direction (a point light's from the object's `centre`).
+fn photos(capture: &Capture, centre: refshare_core::Vec3, exposure: f32) -> Result<Vec<serde_json::Value>> {
     let all: Vec<usize> = (0..capture.images.len()).collect();
     let chosen = if all.len() > MAX_PHOTOS {
         refshare::capture::spread_lights(capture, &all, MAX_PHOTOS, 0)
@@ -358,7 +376,7 @@ fn photos(capture: &Capture, exposure: f32) -> Result<Vec<serde_json::Value>> {
             let png = refshare::capture::image_io::png_preview_bytes(w, h, &im.pixels, exposure)?;
             let light = match im.light.kind {
                 LightKind::Directional { direction } => direction,
-                LightKind::Point { position } => position.try_normalize().unwrap_or(refshare_core::Vec3::Z),
+                LightKind::Point { position } => (position - centre).try_normalize().unwrap_or(refshare_core::Vec3::Z),
             };
             Ok(json!({"name": im.name, "light": light.to_array(), "png": base64::engine::general_purpose::STANDARD.encode(png)}))
         })

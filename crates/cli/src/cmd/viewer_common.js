@@ -97,6 +97,27 @@ float srgb(float c) {
 
 const TONES = { srgb: 0, reinhard: 1, linear: 2 };
 
+// ---- lights and intensities in render's --light / --intensity syntax ----
+const fmt = (v) => v.map((c) => +c.toFixed(5)).join(",");
+function unit(v) { const l = Math.hypot(v[0], v[1], v[2]); return l > 0 && Number.isFinite(l) ? v.map((c) => c / l) : null; }
+// `point:x,y,z`, `dir:x,y,z` or `x,y,z` (a direction towards the light, normalized).
+function parseLight(text) {
+  const point = text.startsWith("point:"), body = text.replace(/^(point|dir):/, "");
+  const v = body.split(",").map(Number);
+  if (v.length !== 3 || !v.every(Number.isFinite)) throw new Error("#light: expected point:x,y,z, dir:x,y,z or x,y,z");
+  if (point) return { point: true, p: v };
+  const d = unit(v);
+  if (!d) throw new Error("#light: a direction must not be zero");
+  return { point: false, p: d };
+}
+const lightText = (L) => (L.point ? "point:" : "dir:") + fmt(L.p);
+// One number or r,g,b, each >= 0.
+function parseIntensity(text) {
+  const v = text.split(",").map(Number);
+  if (!((v.length === 1 || v.length === 3) && v.every((c) => Number.isFinite(c) && c >= 0))) throw new Error("#intensity: expected r,g,b or one number, each >= 0");
+  return v.length === 1 ? [v[0], v[0], v[0]] : v;
+}
+
 // The f32 values of a base64 string (little-endian, as view.rs writes them).
 function floats(b64) {
   const bin = atob(b64), bytes = new Uint8Array(bin.length);
