@@ -400,23 +400,60 @@ const MESH_SIZE: (usize, usize) = (64, 64);
 
 /// `render --camera MESH_CAMERA`'s object pixels, from the same ray cast.
 fn mesh_mask(cap: &Path) -> Vec<bool> {
-    use refshare::capture::{load_multiview, multiview, Pinhole};
+    mask_at(cap, &mesh_pinhole())
+}
+
+/// MESH_CAMERA as a pinhole.
+fn mesh_pinhole() -> refshare::capture::Pinhole {
     use refshare_core::Vec3;
+    let (eye, target, up) = (Vec3::new(2.5, -2.0, 3.0), Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 1.0));
+    refshare::capture::Pinhole::look_at(eye, target, up, 40.0, MESH_SIZE.0, MESH_SIZE.1).unwrap()
+}
+
+/// The object pixels `render --camera` sees through `camera` at MESH_SIZE, from the same ray cast.
+fn mask_at(cap: &Path, camera: &refshare::capture::Pinhole) -> Vec<bool> {
+    use refshare::capture::{load_multiview, multiview};
     let mv = load_multiview(cap).unwrap();
-    let camera = Pinhole::look_at(
-        Vec3::new(2.5, -2.0, 3.0),
-        Vec3::new(0.0, 0.0, 0.0),
-        Vec3::new(0.0, 0.0, 1.0),
-        40.0,
-        MESH_SIZE.0,
-        MESH_SIZE.1,
-    )
-    .unwrap();
-    multiview::cast_view(&mv.mesh, &mv.bvh, "test", &camera, MESH_SIZE, mv.domain, &mv.source)
+    multiview::cast_view(&mv.mesh, &mv.bvh, "test", camera, MESH_SIZE, mv.domain, &mv.source)
         .unwrap()
         .capture
         .geometry
         .mask
+}
+
+/// A `krt:` camera with non-square pixels and its principal point off the image centre: the
+/// page's projection is the pinhole's, not a symmetric frustum.
+#[test]
+fn the_mesh_viewer_takes_krt_cameras_with_an_off_centre_principal_point() {
+    let dir = scratch("viewer-krt");
+    let cap = dir.join("s3");
+    ok(&["synth", "--scene", "s3", "--size", "32", "--lights", "6", "--test-lights", "1", "--out", s(&cap)]);
+    let mut camera = mesh_pinhole();
+    camera.fx *= 1.15;
+    camera.cx += 6.0;
+    camera.cy -= 4.0;
+    let mut krt = vec![camera.fx, camera.fy, camera.cx, camera.cy];
+    krt.extend(camera.r.iter().flatten());
+    krt.extend(camera.t);
+    let krt = format!("krt:{}", krt.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","));
+    let mask = mask_at(&cap, &camera);
+    let (model, page) = fit_and_view(&dir, &cap, "lambertian", &[]);
+    let Some(browser) = chromium() else { return };
+    let size = format!("{},{}", MESH_SIZE.0, MESH_SIZE.1);
+    let light = "dir:0.5,0.3,0.6";
+    let png = dir.join("krt-render.png");
+    let want = rendered(
+        &model,
+        &cap,
+        &["--camera", &krt, "--size", &size, "--light", light, "--exposure", "2.5"],
+        &png,
+    );
+    let hash = format!("camera={krt}&size={size}&light={light}&exposure=2.5");
+    let got = screenshot(&browser, &page, &hash, &dir.join("krt-shot.png"), MESH_SIZE);
+    let (close, worst) = agreement(&got, &want, &mask);
+    eprintln!("mesh krt: {:.2} % of the object within 2/255 (largest difference {worst}/255)", 100.0 * close);
+    assert!(close >= 0.99, "mesh krt: only {:.2} % within 2/255", 100.0 * close);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
