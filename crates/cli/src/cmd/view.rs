@@ -353,10 +353,10 @@ pub(crate) fn light_text(light: &refshare::capture::Light) -> String {
 /// The mean position of the object's pixels (where a dragged point light stays at its distance
 /// from, and where photos' point lights are seen from).
 fn object_centre(g: &refshare::capture::Geometry) -> refshare_core::Vec3 {
-    let inside: Vec<refshare_core::Vec3> =
-        (0..g.len()).filter(|&i| g.mask[i]).map(|i| refshare_core::Vec3::from_f32(g.position[i])).collect();
-    inside.iter().fold(refshare_core::Vec3::new(0.0, 0.0, 0.0), |a, &p| a + p)
-        * (1.0 / inside.len().max(1) as f64)
+    let inside = (0..g.len()).filter(|&i| g.mask[i]).map(|i| refshare_core::Vec3::from_f32(g.position[i]));
+    let zero = refshare_core::Vec3::new(0.0, 0.0, 0.0);
+    let (sum, count) = inside.fold((zero, 0usize), |(s, n), p| (s + p, n + 1));
+    sum * (1.0 / count.max(1) as f64)
 }
 
 /// Up to [`MAX_PHOTOS`] photographs (spread over the lights) as PNG previews at `exposure`, each
