@@ -353,12 +353,36 @@ fn the_memory_estimate_is_within_1_5x_of_the_measured_peak() {
             _ => panic!("{unit}"),
         }
     };
-    let est_line = o.lines().find(|l| l.contains("memory estimate")).unwrap();
-    let samples = mib(est_line, "samples ");
-    let dense = mib(est_line.split(" + ").nth(1).unwrap(), "dense system ");
-    let peak = mib(o.lines().find(|l| l.contains("peak memory")).unwrap(), "(resident): ");
-    let ratio = (samples + dense) / peak;
-    assert!((1.0 / 1.5..=1.5).contains(&ratio), "estimate {samples} + {dense} MiB vs peak {peak} MiB:\n{o}");
+    // Estimate and peak of one fit's output; the peak includes the process's own baseline (the
+    // binary, its libraries, thread stacks), which a tiny fit measures and is taken off.
+    let split = |o: &str| {
+        let est_line = o.lines().find(|l| l.contains("memory estimate")).unwrap();
+        let samples = mib(est_line, "samples ");
+        let dense = mib(est_line.split(" + ").nth(1).unwrap(), "dense system ");
+        let peak = mib(o.lines().find(|l| l.contains("peak memory")).unwrap(), "(resident): ");
+        (samples + dense, peak)
+    };
+    let tiny = dir.join("tiny");
+    ok(&["synth", "--scene", "s2", "--size", "16", "--lights", "4", "--test-lights", "1", "--out", s(&tiny)]);
+    let (t, _) = ok(&[
+        "fit",
+        "--capture",
+        s(&tiny),
+        "--model",
+        "spatial",
+        "--centres",
+        "20",
+        "--out",
+        s(&dir.join("t.rsm")),
+    ]);
+    let (tiny_est, tiny_peak) = split(&t);
+    let baseline = tiny_peak - tiny_est;
+    let (est, peak) = split(&o);
+    let ratio = est / (peak - baseline);
+    assert!(
+        (1.0 / 1.5..=1.5).contains(&ratio),
+        "estimate {est} MiB vs peak {peak} MiB less the process's baseline {baseline} MiB:\n{o}"
+    );
 }
 
 #[test]
