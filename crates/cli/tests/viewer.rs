@@ -70,9 +70,14 @@ fn code8(p: [f32; 3]) -> [u8; 3] {
 
 /// Fit `kind` with `flags` to `cap`, write its page; the page must load nothing from anywhere.
 fn fit_and_view(dir: &Path, cap: &Path, kind: &str, flags: &[&str]) -> (PathBuf, PathBuf) {
-    let model = dir.join(format!("{kind}.rsm"));
+    fit_and_view_as(dir, cap, kind, kind, flags)
+}
+
+/// As [`fit_and_view`], the files named `name` (two fits of one kind in one folder).
+fn fit_and_view_as(dir: &Path, cap: &Path, name: &str, kind: &str, flags: &[&str]) -> (PathBuf, PathBuf) {
+    let model = dir.join(format!("{name}.rsm"));
     ok(&[&["fit", "--capture", s(cap), "--model", kind][..], flags, &["--out", s(&model)]].concat());
-    let page = view_page(dir, cap, kind, &model);
+    let page = view_page(dir, cap, name, &model);
     (model, page)
 }
 
@@ -471,10 +476,30 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
         ("lambertian", &[], "0.5,0.3,0.6", "dir:0.5,0.3,0.6", "2.5"),
         ("cook-torrance", &[], "point:-1.5,2.0,2.5", "point:-1.5,2.0,2.5", "20"),
         ("diffuse-base", &[], "point:0.5,3.0,1.0", "point:0.5,3.0,1.0", "30"),
+        // Per-point models answer with the nearest fitted point's lobe.
+        ("cook-torrance", &["--per-point"], "point:1.0,-3.0,1.5", "point:1.0,-3.0,1.5", "20"),
+        (
+            "hybrid",
+            &[
+                "--set",
+                "lobe=\"cook-torrance\"",
+                "--set",
+                "lobe_settings={\"per_point\":true}",
+                "--set",
+                "base={\"centres\":200}",
+            ],
+            "point:-1.5,2.0,2.5",
+            "point:-1.5,2.0,2.5",
+            "20",
+        ),
+        ("dichromatic", &[], "point:2.5,1.5,1.2", "point:2.5,1.5,1.2", "30"),
     ];
     let mut drawn_mask: Option<Vec<bool>> = None;
     for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {
-        let (model, page) = fit_and_view(&dir, &cap, kind, flags);
+        let per_point = flags.iter().any(|f| f.contains("per-point") || f.contains("per_point"));
+        let name = if per_point { format!("{kind}-per-point") } else { kind.to_string() };
+        let (model, page) = fit_and_view_as(&dir, &cap, &name, kind, flags);
+        let kind = name.as_str();
         let Some(browser) = &browser else { continue };
         let png = dir.join(format!("{kind}-render.png"));
         let flags =
@@ -525,10 +550,10 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
         assert!(stray as f64 <= 0.01 * object as f64, "mesh {kind}: {stray} background pixels not black");
     }
     // Kinds without a mesh form are refused naming the ones with one.
-    let per_point = dir.join("ct-per-point.rsm");
-    ok(&["fit", "--capture", s(&cap), "--model", "cook-torrance", "--per-point", "--out", s(&per_point)]);
+    let no_sharing = dir.join("no-sharing.rsm");
+    ok(&["fit", "--capture", s(&cap), "--model", "no-sharing", "--out", s(&no_sharing)]);
     let err =
-        fails(&["view", "--model", s(&per_point), "--capture", s(&cap), "--out", s(&dir.join("x.html"))]);
-    assert!(err.contains("--per-point") && err.contains("mesh captures") && err.contains("albedo"), "{err}");
+        fails(&["view", "--model", s(&no_sharing), "--capture", s(&cap), "--out", s(&dir.join("x.html"))]);
+    assert!(err.contains("`no-sharing`") && err.contains("mesh captures") && err.contains("hybrid"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -283,14 +283,8 @@ pub fn gpu_form(
         }
         "dichromatic" => {
             let p = texel_map(file, "albedo", geometry)?;
-            let form = make(Program::Dichromatic, Some(rbf(file, "diffuse.")?), Some(p), None);
-            let specular = rbf_of(file, "specular.", 1)?;
-            if form.rbf.as_ref().is_some_and(|d| d.dim != specular.dim) {
-                return Err(Error::format(
-                    &file.path,
-                    "the diffuse and specular RBFs have different dimensions",
-                ));
-            }
+            let (diffuse, specular) = dichromatic_rbfs(file)?;
+            let form = make(Program::Dichromatic, Some(diffuse), Some(p), None);
             GpuModel { specular: Some(specular), ..form }
         }
         "diffuse-base" => {
@@ -306,12 +300,7 @@ pub fn gpu_form(
             make(Program::Lobe, None, None, Some(lobe(file, geometry)?))
         }
         "hybrid" => {
-            // The parts as the hybrid's loader takes them apart (sharing/hybrid.rs).
-            let part_meta = |key: &str| file.meta.get(key).cloned().unwrap_or_default();
-            let lobe_kind = part_meta("lobe_kind");
-            let lobe_kind = lobe_kind.as_str().unwrap_or_default();
-            let lobe_file = file.part("lobe/", lobe_kind, part_meta("lobe_meta"));
-            let rest = file.part("rest/", "diffuse-base", part_meta("rest_meta"));
+            let (lobe_file, rest) = hybrid_parts(file);
             let p = texel_map(&rest, "diffuse", geometry)?;
             make(
                 Program::LobePlusRbf,
@@ -329,6 +318,26 @@ pub fn gpu_form(
     check_centres(file, form.rbf.as_ref())?;
     check_centres(file, form.specular.as_ref())?;
     Ok(form)
+}
+
+/// A dichromatic model's diffuse (3 channels) and specular (1 channel) RBFs, of one dimension.
+pub(crate) fn dichromatic_rbfs(file: &ModelFile) -> Result<(GpuRbf, GpuRbf)> {
+    let (diffuse, specular) = (rbf(file, "diffuse.")?, rbf_of(file, "specular.", 1)?);
+    if diffuse.dim != specular.dim {
+        return Err(Error::format(&file.path, "the diffuse and specular RBFs have different dimensions"));
+    }
+    Ok((diffuse, specular))
+}
+
+/// A hybrid's lobe and its diffuse-base rest, as the hybrid's loader takes them apart
+/// (sharing/hybrid.rs).
+pub(crate) fn hybrid_parts(file: &ModelFile) -> (ModelFile, ModelFile) {
+    let part_meta = |key: &str| file.meta.get(key).cloned().unwrap_or_default();
+    let lobe_kind = part_meta("lobe_kind");
+    let lobe_kind = lobe_kind.as_str().unwrap_or_default();
+    let lobe_file = file.part("lobe/", lobe_kind, part_meta("lobe_meta"));
+    let rest = file.part("rest/", "diffuse-base", part_meta("rest_meta"));
+    (lobe_file, rest)
 }
 
 /// At most [`MAX_CENTRES`] centres in the shader's loop.

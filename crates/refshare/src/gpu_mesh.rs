@@ -11,23 +11,28 @@
 //! |---|---|---|
 //! | `homogeneous`, `spatial` | — | `max(rbf(q), 0)` |
 //! | `albedo` | the albedo map | `max(A · rbf(q), 0)` |
+//! | `dichromatic` | the albedo map | `max(max(A · d(q), 0) + max(g(q), 0), 0)`: diffuse RBF `d`, one-channel specular RBF `g` |
 //! | `diffuse-base` | the diffuse map, the ambient map | `max(a + rbf(u, v, w), 0)`, ambient |
 //! | `lambertian` | each fitted point (at most one a texel) and its `ρ/π` | the nearest point's `ρ/π` |
 //! | `ward`, `cook-torrance`, `lafortune` (homogeneous) | — | the lobe with its one parameter set |
+//! | the same fitted `--per-point` | each fitted point (at most one a texel) and its parameters | the nearest point's lobe |
+//! | `hybrid` | the diffuse and ambient maps; a per-point lobe's points and parameters | `max(max(lobe, 0) + (a + rbf(u, v, w)), 0)`, ambient |
 //!
-//! A per-texel Lambertian answers with its **nearest** fitted point (not the texel's), so the
-//! shader searches the grid in rings around the query's texel as the model's own point map does.
+//! Per-point models (a per-texel Lambertian, per-point lobes) answer with their **nearest**
+//! fitted point (not the texel's), so the shader searches the grid in rings around the query's
+//! texel as the models' own point map does.
 
-use crate::gpu_form::{check_centres, lobe_family, rbf, GpuLobe, GpuRbf, Program};
+use crate::gpu_form::{
+    check_centres, dichromatic_rbfs, hybrid_parts, lobe_family, rbf, GpuLobe, GpuRbf, Program, GPU_KINDS,
+};
 use crate::model_file::ModelFile;
 use crate::sharing::albedo::AlbedoMap;
 use crate::texture::{Grid, TexelMap};
 use crate::Reflectance;
 use refshare_core::{Error, Result};
 
-/// The kinds [`mesh_gpu_form`] takes.
-pub const MESH_GPU_KINDS: &[&str] =
-    &["homogeneous", "spatial", "albedo", "diffuse-base", "lambertian", "ward", "cook-torrance", "lafortune"];
+/// The kinds [`mesh_gpu_form`] takes: those of the single-view form.
+pub const MESH_GPU_KINDS: &[&str] = GPU_KINDS;
 
 /// Largest texel grid side (a WebGL2 texture of 4096 texels is supported everywhere).
 pub const MAX_GRID_SIDE: usize = 4096;
@@ -39,15 +44,22 @@ pub struct MeshGpuModel {
     pub program: Program,
     /// The RBF, for the programs that have one.
     pub rbf: Option<GpuRbf>,
+    /// The dichromatic model's one-channel specular RBF (its weights in the first channel).
+    pub specular: Option<GpuRbf>,
     /// `P` per texel: the albedo or diffuse map, or a Lambertian's `ρ/π` at the texel's point.
     pub texels: Option<TexelMap<[f32; 3]>>,
     /// Ambient radiance per unit light per texel, as the renderer adds it (`max(a, 0)`, 0 if not
     /// finite), on the grid of `texels`.
     pub ambient: Option<TexelMap<[f32; 3]>>,
-    /// The parametric lobe: one parameter set (`params.len() == family.params()`).
+    /// The parametric lobe: one parameter set (`params.len() == family.params()`), or with
+    /// `lobe_grid` one per texel of that grid (the texel's fitted point's; zeros where none).
     pub lobe: Option<GpuLobe>,
-    /// Lambertian: the fitted point in each texel of `texels.grid`, `None` where there is none.
-    pub points: Option<Vec<Option<[f32; 2]>>>,
+    /// The grid of a per-point lobe's parameters and `points` (the page's grid when there are
+    /// no `texels`).
+    pub lobe_grid: Option<Grid>,
+    /// Per-point models (Lambertian, per-point lobes): the fitted point in each texel of the grid,
+    /// `None` where there is none.
+    pub points: Option<FittedPoints>,
 }
 
 /// The GPU form of `model` (loaded from `file`) for a mesh capture whose per-point models live on
@@ -57,9 +69,11 @@ pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> R
     let none = MeshGpuModel {
         program: Program::Rbf,
         rbf: None,
+        specular: None,
         texels: None,
         ambient: None,
         lobe: None,
+        lobe_grid: None,
         points: None,
     };
     let form = match file.kind.as_str() {
@@ -70,18 +84,41 @@ pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> R
             texels: Some(texel_map(file, "albedo")?),
             ..none
         },
+        "dichromatic" => {
+            let (diffuse, specular) = dichromatic_rbfs(file)?;
+            MeshGpuModel {
+                program: Program::Dichromatic,
+                rbf: Some(diffuse),
+                specular: Some(specular),
+                texels: Some(texel_map(file, "albedo")?),
+                ..none
+            }
+        }
         "diffuse-base" => diffuse_base(file, model)?,
         "lambertian" => lambertian(file, grid)?,
         "ward" | "cook-torrance" | "lafortune" => {
-            MeshGpuModel { program: Program::Lobe, lobe: Some(homogeneous_lobe(file)?), ..none }
+            let (lobe, lobe_grid, points) = mesh_lobe(file, grid)?;
+            MeshGpuModel { program: Program::Lobe, lobe: Some(lobe), lobe_grid, points, ..none }
+        }
+        "hybrid" => {
+            let (lobe_file, rest) = hybrid_parts(file);
+            let rest = diffuse_base(&rest, model)?;
+            // The lobe's points go on the diffuse map's grid: one grid for every look-up.
+            let on = rest.texels.as_ref().map_or(grid, |t| t.grid);
+            let (lobe, lobe_grid, points) = mesh_lobe(&lobe_file, on)?;
+            MeshGpuModel { program: Program::LobePlusRbf, lobe: Some(lobe), lobe_grid, points, ..rest }
         }
         _ => return Err(unsupported(file, "")),
     };
     // `casts_shadows` asks for the single-view height field; on a mesh capture render (and this
     // page, by its shadow map) shades every kind with the mesh's own cast shadows instead.
     check_centres(file, form.rbf.as_ref())?;
+    check_centres(file, form.specular.as_ref())?;
     if let Some(t) = &form.texels {
         check_grid(file, t.grid)?;
+    }
+    if let Some(g) = form.lobe_grid {
+        check_grid(file, g)?;
     }
     Ok(form)
 }
@@ -130,35 +167,49 @@ fn diffuse_base(file: &ModelFile, model: &dyn Reflectance) -> Result<MeshGpuMode
     Ok(MeshGpuModel {
         program: Program::PlusRbf,
         rbf: Some(rbf(file, "residual.")?),
+        specular: None,
         texels: Some(texels),
         ambient,
         lobe: None,
+        lobe_grid: None,
         points: None,
     })
 }
 
-/// A homogeneous parametric model's one parameter set (per-point ones are refused: their
-/// nearest-point maps are not on a texel grid).
-fn homogeneous_lobe(file: &ModelFile) -> Result<GpuLobe> {
+/// Per texel of a grid, the fitted point of a per-point model in it, if any.
+pub type FittedPoints = Vec<Option<[f32; 2]>>;
+
+/// A lobe, the grid of its per-point parameters, the fitted points on that grid.
+type MeshLobe = (GpuLobe, Option<Grid>, Option<FittedPoints>);
+
+/// A parametric model's lobe: its one parameter set, or (fitted per point) each fitted point on
+/// its texel of `grid` with its parameters, for the shader's nearest-point search.
+fn mesh_lobe(file: &ModelFile, grid: Grid) -> Result<MeshLobe> {
     let (meta, family) = lobe_family(file)?;
-    if meta.per_point {
-        return Err(unsupported(file, " fitted --per-point"));
+    let stride = family.params();
+    if !meta.per_point {
+        let (_, p) = file.get_f64("params", &[Some(stride)])?;
+        return Ok((GpuLobe { family, params: p.iter().map(|&v| v as f32).collect() }, None, None));
     }
-    let (_, p) = file.get_f64("params", &[Some(family.params())])?;
-    Ok(GpuLobe { family, params: p.iter().map(|&v| v as f32).collect() })
+    check_grid(file, grid)?;
+    let (points, texel) = place_points(file, grid)?;
+    let (_, p) = file.get_f64("params", &[Some(texel.len()), Some(stride)])?;
+    let mut params = vec![0.0f32; grid.len() * stride];
+    for (i, &t) in texel.iter().enumerate() {
+        for j in 0..stride {
+            params[t * stride + j] = p[i * stride + j] as f32;
+        }
+    }
+    Ok((GpuLobe { family, params }, Some(grid), Some(points)))
 }
 
-/// A per-texel Lambertian: each fitted point on its texel of `grid` with `ρ/π` (as the model
-/// divides), so that the shader can search the nearest one in rings of texels.
-fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
-    check_grid(file, grid)?;
+/// The fitted points of a per-point model, each on its texel of `grid` (at most one a texel, as
+/// when the model was fitted on this capture), and the texel of each.
+fn place_points(file: &ModelFile, grid: Grid) -> Result<(FittedPoints, Vec<usize>)> {
     let (_, xy) = file.get_f32("points", &[None, Some(2)])?;
-    let n = xy.len() / 2;
-    let (_, albedo) = file.get_f32("albedo", &[Some(n), Some(3)])?;
     let mut points = vec![None; grid.len()];
-    let mut values = vec![[0.0f32; 3]; grid.len()];
-    for i in 0..n {
-        let p = [xy[2 * i], xy[2 * i + 1]];
+    let mut texel = Vec::with_capacity(xy.len() / 2);
+    for p in xy.chunks_exact(2) {
         let t = grid.texel_of([p[0] as f64, p[1] as f64]);
         if points[t].is_some() {
             return Err(Error::invalid(
@@ -169,15 +220,30 @@ fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
                 ),
             ));
         }
-        points[t] = Some(p);
+        points[t] = Some([p[0], p[1]]);
+        texel.push(t);
+    }
+    Ok((points, texel))
+}
+
+/// A per-texel Lambertian: each fitted point on its texel of `grid` with `ρ/π` (as the model
+/// divides), so that the shader can search the nearest one in rings of texels.
+fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
+    check_grid(file, grid)?;
+    let (points, texel) = place_points(file, grid)?;
+    let (_, albedo) = file.get_f32("albedo", &[Some(texel.len()), Some(3)])?;
+    let mut values = vec![[0.0f32; 3]; grid.len()];
+    for (i, &t) in texel.iter().enumerate() {
         values[t] = std::array::from_fn(|k| albedo[3 * i + k] / std::f32::consts::PI);
     }
     Ok(MeshGpuModel {
         program: Program::PerPixel,
         rbf: None,
+        specular: None,
         texels: Some(TexelMap { grid, texels: values }),
         ambient: None,
         lobe: None,
+        lobe_grid: None,
         points: Some(points),
     })
 }
@@ -249,15 +315,66 @@ mod tests {
     }
 
     #[test]
+    fn per_point_lobes_put_each_fitted_points_parameters_on_its_texel() {
+        let mv = capture();
+        let grid = crate::multiview::texel_grid(&mv);
+        let lobe = json!({"per_point": true});
+        let kinds = [
+            FitSettings::new(ModelKind::CookTorrance).with("per_point", json!(true)),
+            FitSettings::new(ModelKind::Hybrid)
+                .with("lobe", json!("cook-torrance"))
+                .with("lobe_settings", lobe)
+                .with("base", json!({"centres": 40})),
+        ];
+        for settings in kinds {
+            let (file, model) = fitted(&mv, settings);
+            let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
+            let lobe_file = if file.kind == "hybrid" { hybrid_parts(&file).0 } else { file.clone() };
+            let (_, xy) = lobe_file.get_f32("points", &[None, Some(2)]).unwrap();
+            let (_, params) = lobe_file.get_f64("params", &[Some(xy.len() / 2), Some(8)]).unwrap();
+            let (lobe, points) = (form.lobe.unwrap(), form.points.unwrap());
+            assert_eq!(form.lobe_grid, Some(grid), "{}", file.kind);
+            assert_eq!(points.iter().flatten().count(), xy.len() / 2, "every fitted point placed");
+            for (i, p) in xy.chunks_exact(2).enumerate() {
+                let t = grid.texel_of([p[0] as f64, p[1] as f64]);
+                assert_eq!(points[t], Some([p[0], p[1]]));
+                let want: Vec<f32> = params[8 * i..8 * (i + 1)].iter().map(|&v| v as f32).collect();
+                assert_eq!(lobe.at(t), &want[..], "{} point {i}", file.kind);
+            }
+            if file.kind == "hybrid" {
+                assert_eq!(form.program, Program::LobePlusRbf);
+                let diffuse = AlbedoMap::from_file(&hybrid_parts(&file).1, "diffuse").unwrap();
+                assert_eq!(form.texels.as_ref(), Some(&diffuse), "the rest's diffuse map");
+                assert_eq!(form.rbf.as_ref().map(|r| r.dim), Some(3), "the residual over (u, v, w)");
+            } else {
+                assert_eq!(form.program, Program::Lobe);
+            }
+        }
+    }
+
+    #[test]
     fn kinds_without_a_mesh_form_are_refused_naming_the_ones_with() {
         let mv = capture();
         let grid = crate::multiview::texel_grid(&mv);
-        let settings = FitSettings::new(ModelKind::CookTorrance).with("per_point", json!(true));
-        let (file, model) = fitted(&mv, settings);
-        let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
-        assert!(err.contains("--per-point") && err.contains(&MESH_GPU_KINDS.join(", ")), "{err}");
+        let (_, model) = fitted(&mv, FitSettings::new(ModelKind::Lambertian));
+        for kind in ["no-sharing", "single-image", "regions"] {
+            let file = ModelFile::new(kind, json!({}));
+            let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
+            assert!(err.contains(&format!("`{kind}`")) && err.contains("mesh captures"), "{err}");
+            assert!(err.contains(&MESH_GPU_KINDS.join(", ")), "{err}");
+        }
+    }
+
+    #[test]
+    fn the_dichromatic_form_keeps_its_albedo_map_and_both_rbfs() {
+        let mv = capture();
+        let grid = crate::multiview::texel_grid(&mv);
         let (file, model) = fitted(&mv, FitSettings::new(ModelKind::Dichromatic));
-        let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
-        assert!(err.contains("`dichromatic`") && err.contains("mesh captures"), "{err}");
+        let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
+        assert_eq!(form.program, Program::Dichromatic);
+        assert_eq!(form.texels, Some(AlbedoMap::from_file(&file, "albedo").unwrap()));
+        let (d, g) = (form.rbf.unwrap(), form.specular.unwrap());
+        assert_eq!((d.dim, g.dim), (5, 5));
+        assert!(g.lambda.chunks_exact(3).all(|l| l[1] == 0.0 && l[2] == 0.0), "one channel");
     }
 }

@@ -236,7 +236,7 @@ fn mesh_page(
     let (lo, hi) = mv.mesh.bounds();
     let centre = (lo + hi) * 0.5;
     let radius = mv.mesh.positions.iter().map(|p| (*p - centre).length()).fold(0.0, f64::max);
-    let grid = form.texels.as_ref().map(|t| [t.grid.width, t.grid.height]);
+    let grid = form.texels.as_ref().map(|t| t.grid).or(form.lobe_grid).map(|g| [g.width, g.height]);
     let points = form.points.as_ref().map(|points| {
         b64(points.iter().flat_map(|p| match p {
             Some(xy) => [xy[0], xy[1], 1.0, 0.0],
@@ -264,7 +264,9 @@ fn mesh_page(
         "ambient": form.ambient.as_ref().map(|t| rgba(&t.texels, 0.0)),
         "points": points,
         "rbf": form.rbf.as_ref().map(centre_textures),
+        "specular": form.specular.as_ref().map(centre_textures),
         "lobe": form.lobe.as_ref().map(lobe_layers),
+        "lobeOnGrid": form.lobe_grid.is_some(),
     });
     Ok(fill(MESH_TEMPLATE, &data))
 }
