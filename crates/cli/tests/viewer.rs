@@ -132,6 +132,7 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
         ("cook-torrance", &["--per-point"]),
         ("lafortune", &["--lobes", "2"]),
         ("hybrid", &["--cast-shadows", "off", "--set", "base={\"centres\":200}"]),
+        ("single-image", &["--centres", "300"]),
     ];
     for (i, (kind, flags)) in kinds.iter().enumerate() {
         let exposure = if i % 2 == 0 { "2" } else { "3.5" };
@@ -493,6 +494,7 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
             "20",
         ),
         ("dichromatic", &[], "point:2.5,1.5,1.2", "point:2.5,1.5,1.2", "30"),
+        ("single-image", &[], "point:0.5,3.0,1.0", "point:0.5,3.0,1.0", "30"),
     ];
     let mut drawn_mask: Option<Vec<bool>> = None;
     for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {

@@ -22,6 +22,7 @@
 //! | [`Program::Lobe`] | `ward`, `cook-torrance` (homogeneous or per point), `lafortune` | `max(lobe_k, 0)` |
 //! | [`Program::LobePlusRbf`] | `hybrid` | `max(max(lobe_k, 0) + (P_k + rbf_k(u, v, w)), 0)` |
 //! | [`Program::Dichromatic`] | `dichromatic` | `max(max(P_k · rbf_k(q), 0) + max(g(q), 0), 0)`, `g` the one-channel specular RBF |
+//! | [`Program::PlusGloss`] | `single-image` | `max(P_k + max(g(x, y, u, v), 0), 0)`, `P_k = a_k/π`, `g` the one-channel RBF |
 //!
 //! with `P` the baked per-pixel factor and `lobe` one of ([`LobeFamily`]; refshare-core's models,
 //! written without a local frame: `lz = n·l`, `vz = n·v`, `h = l + v`):
@@ -78,6 +79,8 @@ pub enum Program {
     LobePlusRbf,
     /// `max(max(P · rbf, 0) + max(specular, 0), 0)`.
     Dichromatic,
+    /// `max(P + max(rbf₀, 0), 0)`: the single-image model, its one-channel RBF in channel 0.
+    PlusGloss,
 }
 
 impl Program {
@@ -91,6 +94,7 @@ impl Program {
             Program::Lobe => "lobe",
             Program::LobePlusRbf => "lobe-plus-rbf",
             Program::Dichromatic => "dichromatic",
+            Program::PlusGloss => "plus-gloss",
         }
     }
 }
@@ -150,7 +154,7 @@ impl GpuLobe {
 /// An RBF in the evaluator's form: `f(q) = poly(q) + Σ λ_i ‖(q·m − shift) − c_i‖`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GpuRbf {
-    /// 3 (`u, v, w`) or 5 (`x, y, u, v, w`).
+    /// 3 (`u, v, w`), 4 (`x, y, u, v`: the single-image model) or 5 (`x, y, u, v, w`).
     pub dim: usize,
     /// Centres scaled by the metric and shifted, `n × dim`.
     pub centres: Vec<f32>,
@@ -236,6 +240,7 @@ pub const GPU_KINDS: &[&str] = &[
     "lafortune",
     "hybrid",
     "dichromatic",
+    "single-image",
 ];
 
 /// The GPU form of `model` (loaded from `file`) at `geometry` seen by `camera` (orthographic:
@@ -286,6 +291,11 @@ pub fn gpu_form(
             let (diffuse, specular) = dichromatic_rbfs(file)?;
             let form = make(Program::Dichromatic, Some(diffuse), Some(p), None);
             GpuModel { specular: Some(specular), ..form }
+        }
+        "single-image" => {
+            let p = texel_map(file, "albedo", geometry)?;
+            let p = p.into_iter().map(|a| a.map(|a| a * std::f32::consts::FRAC_1_PI)).collect();
+            make(Program::PlusGloss, Some(rbf_of(file, "specular.", 1)?), Some(p), None)
         }
         "diffuse-base" => {
             let p = texel_map(file, "diffuse", geometry)?;
@@ -359,13 +369,13 @@ pub(crate) fn rbf(file: &ModelFile, prefix: &str) -> Result<GpuRbf> {
 /// The RBF of `channels` (1 or 3) stored under `prefix`, in the evaluator's pre-scaled form; a
 /// one-channel RBF is handed over as three channels, the second and third zero (the shader
 /// evaluates three, and the first is the same sum).
-fn rbf_of(file: &ModelFile, prefix: &str, channels: usize) -> Result<GpuRbf> {
+pub(crate) fn rbf_of(file: &ModelFile, prefix: &str, channels: usize) -> Result<GpuRbf> {
     let (shape, centres) = file.get_f64(&format!("{prefix}centres"), &[None, None])?;
     let (n, dim) = (shape[0], shape[1]);
-    if dim != 3 && dim != 5 {
+    if !(3..=5).contains(&dim) {
         return Err(Error::format(
             &file.path,
-            format!("tensor `{prefix}centres` has {dim} columns, expected 3 or 5"),
+            format!("tensor `{prefix}centres` has {dim} columns, expected 3, 4 or 5"),
         ));
     }
     let (_, lambda) = file.get_f64(&format!("{prefix}lambda"), &[Some(n), Some(channels)])?;
@@ -513,6 +523,7 @@ mod tests {
                 let xy = geometry.surface[i];
                 let q: Vec<f32> = match form.rbf.as_ref().map(|r| r.dim) {
                     Some(5) => vec![xy[0], xy[1], uvw[0] as f32, uvw[1] as f32, uvw[2] as f32],
+                    Some(4) => vec![xy[0], xy[1], uvw[0] as f32, uvw[1] as f32],
                     _ => vec![uvw[0] as f32, uvw[1] as f32, uvw[2] as f32],
                 };
                 let value = |k: usize| form.rbf.as_ref().map_or(0.0, |r| rbf_value(r, &q, k));
@@ -534,6 +545,7 @@ mod tests {
                             let g = form.specular.as_ref().map_or(0.0, |r| rbf_value(r, &q, 0));
                             ((p * value(k)).max(0.0) + g.max(0.0)).max(0.0)
                         }
+                        Program::PlusGloss => (p + value(0).max(0.0)).max(0.0),
                     };
                     f * cos as f32 + amb[k]
                 })
@@ -730,6 +742,7 @@ mod tests {
             ("cook-torrance", &[]),
             ("cook-torrance", &[("per_point", json!(true))]),
             ("lafortune", &[("lobes", json!(2))]),
+            ("single-image", &[]),
             ("hybrid", &[("base", json!({"centres": 60}))]),
             (
                 "hybrid",

@@ -11,6 +11,7 @@
 //! |---|---|---|
 //! | `homogeneous`, `spatial` | — | `max(rbf(q), 0)` |
 //! | `albedo` | the albedo map | `max(A · rbf(q), 0)` |
+//! | `single-image` | the albedo map divided by π | `max(a/π + max(g(x, y, u, v), 0), 0)`, `g` one channel |
 //! | `dichromatic` | the albedo map | `max(max(A · d(q), 0) + max(g(q), 0), 0)`: diffuse RBF `d`, one-channel specular RBF `g` |
 //! | `diffuse-base` | the diffuse map, the ambient map | `max(a + rbf(u, v, w), 0)`, ambient |
 //! | `lambertian` | each fitted point (at most one a texel) and its `ρ/π` | the nearest point's `ρ/π` |
@@ -23,7 +24,8 @@
 //! texel as the models' own point map does.
 
 use crate::gpu_form::{
-    check_centres, dichromatic_rbfs, hybrid_parts, lobe_family, rbf, GpuLobe, GpuRbf, Program, GPU_KINDS,
+    check_centres, dichromatic_rbfs, hybrid_parts, lobe_family, rbf, rbf_of, GpuLobe, GpuRbf, Program,
+    GPU_KINDS,
 };
 use crate::model_file::ModelFile;
 use crate::sharing::albedo::AlbedoMap;
@@ -91,6 +93,16 @@ pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> R
                 rbf: Some(diffuse),
                 specular: Some(specular),
                 texels: Some(texel_map(file, "albedo")?),
+                ..none
+            }
+        }
+        "single-image" => {
+            let map = texel_map(file, "albedo")?;
+            let texels = map.texels.iter().map(|a| a.map(|a| a * std::f32::consts::FRAC_1_PI)).collect();
+            MeshGpuModel {
+                program: Program::PlusGloss,
+                rbf: Some(rbf_of(file, "specular.", 1)?),
+                texels: Some(TexelMap { grid: map.grid, texels }),
                 ..none
             }
         }
@@ -357,7 +369,7 @@ mod tests {
         let mv = capture();
         let grid = crate::multiview::texel_grid(&mv);
         let (_, model) = fitted(&mv, FitSettings::new(ModelKind::Lambertian));
-        for kind in ["no-sharing", "single-image", "regions"] {
+        for kind in ["no-sharing", "regions"] {
             let file = ModelFile::new(kind, json!({}));
             let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
             assert!(err.contains(&format!("`{kind}`")) && err.contains("mesh captures"), "{err}");

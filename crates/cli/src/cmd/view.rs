@@ -198,6 +198,7 @@ fn program_number(program: Program) -> u32 {
         Program::Lobe => 4,
         Program::LobePlusRbf => 5,
         Program::Dichromatic => 6,
+        Program::PlusGloss => 7,
     }
 }
 

@@ -87,6 +87,12 @@ vec3 rbfOf(float q[5], sampler2D c0t, sampler2D c1t, int n, float poly[18], floa
   return f + sum;
 }
 vec3 rbf(float q[5]) { return rbfOf(q, uC0, uC1, uN, uPoly, uMetric, uShift); }
+// The RBF's query at surface point xy under the angles a = uvw(): (x, y, u, v, w) for 5-D RBFs,
+// (x, y, u, v) for the single-image model's 4-D one (rbfOf reads uDim coordinates), (u, v, w).
+void rbfQuery(vec2 xy, vec3 a, out float q[5]) {
+  if (uDim == 3) { q[0] = a.x; q[1] = a.y; q[2] = a.z; q[3] = 0.0; q[4] = 0.0; }
+  else { q[0] = xy.x; q[1] = xy.y; q[2] = a.x; q[3] = a.y; q[4] = a.z; }
+}
 // The dichromatic model's one-channel specular RBF (handed over in the first of three channels).
 float specular(float q[5]) { return rbfOf(q, uS0, uS1, uSN, uSPoly, uSMetric, uSShift).x; }
 float srgb(float c) {
