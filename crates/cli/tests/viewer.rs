@@ -427,6 +427,37 @@ fn mask_at(cap: &Path, camera: &refshare::capture::Pinhole) -> Vec<bool> {
         .mask
 }
 
+/// A mesh shared over `spherical` surface coordinates (the default for meshes without UVs, as
+/// DiLiGenT-MV's): the page computes them from the position as the ray cast does.
+#[test]
+fn the_mesh_viewer_shares_over_spherical_surface_coordinates_as_render_does() {
+    let dir = scratch("viewer-spherical");
+    let cap = dir.join("s3");
+    ok(&["synth", "--scene", "s3", "--size", "32", "--lights", "6", "--test-lights", "1", "--out", s(&cap)]);
+    let manifest = cap.join("capture.json");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    assert!(text.contains("\"surface\": \"uv\""), "S3's manifest names its surface coordinates");
+    std::fs::write(&manifest, text.replace("\"surface\": \"uv\"", "\"surface\": \"spherical\"")).unwrap();
+    let mask = mesh_mask(&cap);
+    // The albedo model: a per-texel map and a 5-D RBF, both looked up at the surface coordinates.
+    let (model, page) = fit_and_view(&dir, &cap, "albedo", &["--centres", "200"]);
+    let Some(browser) = chromium() else { return };
+    let size = format!("{},{}", MESH_SIZE.0, MESH_SIZE.1);
+    let light = "dir:0.5,0.3,0.6";
+    let png = dir.join("spherical-render.png");
+    let flags = ["--camera", MESH_CAMERA, "--size", &size, "--light", light, "--exposure", "6"];
+    let want = rendered(&model, &cap, &flags, &png);
+    let hash = format!("camera={MESH_CAMERA}&size={size}&light={light}&exposure=6");
+    let got = screenshot(&browser, &page, &hash, &dir.join("spherical-shot.png"), MESH_SIZE);
+    let (close, worst) = agreement(&got, &want, &mask);
+    eprintln!(
+        "mesh spherical: {:.2} % of the object within 2/255 (largest difference {worst}/255)",
+        100.0 * close
+    );
+    assert!(close >= 0.99, "mesh spherical: only {:.2} % within 2/255", 100.0 * close);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A `krt:` camera with non-square pixels and its principal point off the image centre: the
 /// page's projection is the pinhole's, not a symmetric frustum.
 #[test]
