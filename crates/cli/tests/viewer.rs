@@ -133,11 +133,20 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
         ("lafortune", &["--lobes", "2"]),
         ("hybrid", &["--cast-shadows", "off", "--set", "base={\"centres\":200}"]),
         ("single-image", &["--centres", "300"]),
+        // Two clustered materials, a diffuse-base model each: every pixel takes its region's RBF.
+        ("regions", &["--set", "region_settings={\"centres\":150}"]),
     ];
     for (i, (kind, flags)) in kinds.iter().enumerate() {
         let exposure = if i % 2 == 0 { "2" } else { "3.5" };
         let shot =
             matches_render(browser.as_deref(), &dir, &cap, &object, kind, Model::Fit(flags), LIGHT, exposure);
+        if let (true, Some(shot)) = (*kind == "regions", &shot) {
+            // S2 is one material: its two regions' models differ little, and the page giving every
+            // pixel the first region's RBF still leaves 99.44 % within 2/255 (largest 5/255). The
+            // right RBF per pixel gives all of them.
+            let (close, worst) = agreement(&shot.got, &shot.want, &object.mask);
+            assert!(close >= 0.999, "regions: {:.2} % within 2/255 (largest {worst})", 100.0 * close);
+        }
         if let (0, Some(shot), Ok(keep)) = (i, shot, std::env::var("REFSHARE_VIEWER_SCREENSHOT")) {
             std::fs::copy(shot.path, keep).unwrap();
         }
@@ -526,6 +535,13 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
         ),
         ("dichromatic", &[], "point:2.5,1.5,1.2", "point:2.5,1.5,1.2", "30"),
         ("single-image", &[], "point:0.5,3.0,1.0", "point:0.5,3.0,1.0", "30"),
+        (
+            "regions",
+            &["--set", "region_settings={\"centres\":150}"],
+            "point:0.5,3.0,1.0",
+            "point:0.5,3.0,1.0",
+            "30",
+        ),
     ];
     let mut drawn_mask: Option<Vec<bool>> = None;
     for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {

@@ -48,6 +48,7 @@ use crate::baselines::files::{get_points, ParametricMeta};
 use crate::baselines::point_map::PointMap;
 use crate::model_file::ModelFile;
 use crate::shadows::HeightField;
+use crate::sharing::regions::RegionsModel;
 use crate::texture::Grid;
 use crate::{Reflectance, ShadingPoint};
 use refshare_capture::{Camera, Geometry};
@@ -61,6 +62,9 @@ pub const MAX_SIDE: usize = 4096;
 /// Most Lafortune lobes a GPU form takes (each lobe is 6 parameters per pixel in the shader's
 /// parameter texture).
 pub const MAX_LOBES: usize = 8;
+
+/// Most regions of a `regions` model a GPU form takes (the shader's uniform arrays).
+pub const MAX_REGIONS: usize = 8;
 
 /// Which formula the shader applies (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -196,6 +200,33 @@ pub struct GpuModel {
     pub shadows: Option<GpuShadows>,
     /// The dichromatic model's specular RBF (one channel, handed over as the first of three).
     pub specular: Option<GpuRbf>,
+    /// A `regions` model: which region answers at each pixel, and each region's RBF (then `rbf`
+    /// is `None`).
+    pub regions: Option<GpuRegions>,
+}
+
+/// A `regions` model's parts for the shader.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GpuRegions {
+    /// Per pixel (single view) or per texel (mesh): the index into `rbfs` of the region whose model
+    /// answers there (0 outside the mask).
+    pub index: Vec<u8>,
+    /// Each region's RBF, all of one dimension; empty when the regions' kind has none.
+    pub rbfs: Vec<GpuRbf>,
+}
+
+impl GpuRegions {
+    /// The RBFs a shader picks from by region: the regions', or else the one RBF.
+    pub fn rbfs_or<'a>(regions: Option<&'a GpuRegions>, rbf: Option<&'a GpuRbf>) -> Vec<&'a GpuRbf> {
+        regions.map_or_else(|| rbf.into_iter().collect(), |r| r.rbfs.iter().collect())
+    }
+}
+
+impl GpuModel {
+    /// The RBFs the shader picks from by region: the regions', or the one RBF.
+    pub fn rbfs(&self) -> Vec<&GpuRbf> {
+        GpuRegions::rbfs_or(self.regions.as_ref(), self.rbf.as_ref())
+    }
 }
 
 /// A capture's height field as the shader marches it (module documentation).
@@ -241,6 +272,7 @@ pub const GPU_KINDS: &[&str] = &[
     "hybrid",
     "dichromatic",
     "single-image",
+    "regions",
 ];
 
 /// The GPU form of `model` (loaded from `file`) at `geometry` seen by `camera` (orthographic:
@@ -263,6 +295,18 @@ pub fn gpu_form(
             ),
         ));
     }
+    let mut form = kind_form(file, model, geometry)?;
+    if model.casts_shadows() {
+        let field = HeightField::from_geometry(geometry, camera)?;
+        form.shadows = Some(GpuShadows::of(&field, geometry.len()));
+    }
+    check_centres(file, &form.rbfs())?;
+    check_centres(file, &form.specular.iter().collect::<Vec<_>>())?;
+    Ok(form)
+}
+
+/// The form of one kind, without cast shadows.
+fn kind_form(file: &ModelFile, model: &dyn Reflectance, geometry: &Geometry) -> Result<GpuModel> {
     let unsupported = || {
         Error::invalid(
             format!("model kind `{}`", file.kind),
@@ -279,8 +323,9 @@ pub fn gpu_form(
         lobe,
         shadows: None,
         specular: None,
+        regions: None,
     };
-    let mut form = match file.kind.as_str() {
+    Ok(match file.kind.as_str() {
         "homogeneous" | "spatial" => make(Program::Rbf, Some(rbf(file, "rbf.")?), None, None),
         "albedo" => {
             let p = texel_map(file, "albedo", geometry)?;
@@ -319,15 +364,81 @@ pub fn gpu_form(
                 Some(lobe(&lobe_file, geometry)?),
             )
         }
+        "regions" => GpuModel { ambient, ..regions_form(file, geometry)? },
         _ => return Err(unsupported()),
-    };
-    if model.casts_shadows() {
-        let field = HeightField::from_geometry(geometry, camera)?;
-        form.shadows = Some(GpuShadows::of(&field, geometry.len()));
+    })
+}
+
+/// A `regions` model: every region's own form, each pixel taking its region's per-pixel values
+/// and lobe parameters, and the shader its region's RBF. The regions share one kind (the fit
+/// makes them so), hence one program.
+fn regions_form(file: &ModelFile, geometry: &Geometry) -> Result<GpuModel> {
+    let (model, forms) = region_forms(file, |sub, m| kind_form(sub, m, geometry))?;
+    let bad = |what: String| Error::invalid(format!("model {}", file.path.display()), what);
+    let first = &forms[0];
+    let shape = |f: &GpuModel| (f.program, f.lobe.as_ref().map(|l| l.family), f.rbf.as_ref().map(|r| r.dim));
+    if forms.iter().any(|f| shape(f) != shape(first)) {
+        return Err(bad("its regions' models differ in kind, lobe or dimension".into()));
     }
-    check_centres(file, form.rbf.as_ref())?;
-    check_centres(file, form.specular.as_ref())?;
-    Ok(form)
+    if first.specular.is_some() {
+        return Err(bad("regions of `dichromatic` models have no GPU form".into()));
+    }
+    let index: Vec<u8> = (0..geometry.len())
+        .map(|i| {
+            let xy = geometry.surface[i];
+            if geometry.mask[i] {
+                model.region_at([xy[0] as f64, xy[1] as f64]) as u8
+            } else {
+                0
+            }
+        })
+        .collect();
+    let per_pixel = first.per_pixel.as_ref().map(|_| {
+        index.iter().enumerate().map(|(i, &r)| forms[r as usize].per_pixel.as_ref().unwrap()[i]).collect()
+    });
+    let lobe = first.lobe.as_ref().map(|l| GpuLobe {
+        family: l.family,
+        params: index
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &r)| forms[r as usize].lobe.as_ref().unwrap().at(i))
+            .copied()
+            .collect(),
+    });
+    let rbfs: Option<Vec<GpuRbf>> = forms.iter().map(|f| f.rbf.clone()).collect();
+    Ok(GpuModel {
+        program: first.program,
+        rbf: None,
+        per_pixel,
+        ambient: None,
+        lobe,
+        shadows: None,
+        specular: None,
+        regions: Some(GpuRegions { index, rbfs: rbfs.unwrap_or_default() }),
+    })
+}
+
+/// A `regions` model of at most [`MAX_REGIONS`] regions and each region's form by `form_of` (an
+/// error names the region).
+pub(crate) fn region_forms<F>(
+    file: &ModelFile,
+    form_of: impl Fn(&ModelFile, &dyn Reflectance) -> Result<F>,
+) -> Result<(RegionsModel, Vec<F>)> {
+    let model = RegionsModel::from_file(file, &|f| crate::registry::model_from_file(f))?;
+    let bad = |what: String| Error::invalid(format!("model {}", file.path.display()), what);
+    if model.regions.len() > MAX_REGIONS {
+        return Err(bad(format!("{} regions is more than the viewer's {MAX_REGIONS}", model.regions.len())));
+    }
+    let forms = model
+        .regions
+        .iter()
+        .map(|(label, sub, _)| {
+            let mut sub_file = sub.to_file();
+            sub_file.path = file.path.clone();
+            form_of(&sub_file, sub.as_ref()).map_err(|e| bad(format!("region {label}: {e}")))
+        })
+        .collect::<Result<Vec<F>>>()?;
+    Ok((model, forms))
 }
 
 /// A dichromatic model's diffuse (3 channels) and specular (1 channel) RBFs, of one dimension.
@@ -350,15 +461,16 @@ pub(crate) fn hybrid_parts(file: &ModelFile) -> (ModelFile, ModelFile) {
     (lobe_file, rest)
 }
 
-/// At most [`MAX_CENTRES`] centres in the shader's loop.
-pub(crate) fn check_centres(file: &ModelFile, rbf: Option<&GpuRbf>) -> Result<()> {
-    match rbf {
-        Some(r) if r.len() > MAX_CENTRES => Err(Error::invalid(
+/// At most [`MAX_CENTRES`] centres in the shader's texture of `rbfs` (one, or a regions model's).
+pub(crate) fn check_centres(file: &ModelFile, rbfs: &[&GpuRbf]) -> Result<()> {
+    let total: usize = rbfs.iter().map(|r| r.len()).sum();
+    if total > MAX_CENTRES {
+        return Err(Error::invalid(
             format!("model {}", file.path.display()),
-            format!("{} centres is more than the viewer's {MAX_CENTRES}", r.len()),
-        )),
-        _ => Ok(()),
+            format!("{total} centres is more than the viewer's {MAX_CENTRES}"),
+        ));
     }
+    Ok(())
 }
 
 /// The RBF stored under `prefix`, in the evaluator's pre-scaled form.
@@ -521,12 +633,15 @@ mod tests {
                 }
                 let uvw = refshare_core::angles::uvw_from_directions(n, l, Vec3::Z).unwrap();
                 let xy = geometry.surface[i];
-                let q: Vec<f32> = match form.rbf.as_ref().map(|r| r.dim) {
+                // A `regions` model's pixel takes its region's RBF.
+                let rbf =
+                    form.regions.as_ref().map_or(form.rbf.as_ref(), |r| r.rbfs.get(r.index[i] as usize));
+                let q: Vec<f32> = match rbf.map(|r| r.dim) {
                     Some(5) => vec![xy[0], xy[1], uvw[0] as f32, uvw[1] as f32, uvw[2] as f32],
                     Some(4) => vec![xy[0], xy[1], uvw[0] as f32, uvw[1] as f32],
                     _ => vec![uvw[0] as f32, uvw[1] as f32, uvw[2] as f32],
                 };
-                let value = |k: usize| form.rbf.as_ref().map_or(0.0, |r| rbf_value(r, &q, k));
+                let value = |k: usize| rbf.map_or(0.0, |r| rbf_value(r, &q, k));
                 let n32 = n.to_array().map(|c| c as f32);
                 let lobe = form
                     .lobe
@@ -743,6 +858,8 @@ mod tests {
             ("cook-torrance", &[("per_point", json!(true))]),
             ("lafortune", &[("lobes", json!(2))]),
             ("single-image", &[]),
+            ("regions", &[("region_settings", json!({"centres": 60}))]),
+            ("regions", &[("region_model", json!("ward"))]),
             ("hybrid", &[("base", json!({"centres": 60}))]),
             (
                 "hybrid",

@@ -24,8 +24,8 @@
 //! texel as the models' own point map does.
 
 use crate::gpu_form::{
-    check_centres, dichromatic_rbfs, hybrid_parts, lobe_family, rbf, rbf_of, GpuLobe, GpuRbf, Program,
-    GPU_KINDS,
+    check_centres, dichromatic_rbfs, hybrid_parts, lobe_family, rbf, rbf_of, region_forms, GpuLobe, GpuRbf,
+    GpuRegions, Program, GPU_KINDS,
 };
 use crate::model_file::ModelFile;
 use crate::sharing::albedo::AlbedoMap;
@@ -62,12 +62,38 @@ pub struct MeshGpuModel {
     /// Per-point models (Lambertian, per-point lobes): the fitted point in each texel of the grid,
     /// `None` where there is none.
     pub points: Option<FittedPoints>,
+    /// A `regions` model: the region of each texel of `texels.grid` and each region's RBF (then
+    /// `rbf` is `None`).
+    pub regions: Option<GpuRegions>,
+}
+
+impl MeshGpuModel {
+    /// The RBFs the shader picks from by region: the regions', or the one RBF.
+    pub fn rbfs(&self) -> Vec<&GpuRbf> {
+        GpuRegions::rbfs_or(self.regions.as_ref(), self.rbf.as_ref())
+    }
 }
 
 /// The GPU form of `model` (loaded from `file`) for a mesh capture whose per-point models live on
 /// `grid` (the capture's texel grid, `refshare::multiview::texel_grid`; a Lambertian's points are
 /// placed on it). Kinds without a form are an error naming the ones with.
 pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<MeshGpuModel> {
+    let form = kind_form(file, model, grid)?;
+    // `casts_shadows` asks for the single-view height field; on a mesh capture render (and this
+    // page, by its shadow map) shades every kind with the mesh's own cast shadows instead.
+    check_centres(file, &form.rbfs())?;
+    check_centres(file, &form.specular.iter().collect::<Vec<_>>())?;
+    if let Some(t) = &form.texels {
+        check_grid(file, t.grid)?;
+    }
+    if let Some(g) = form.lobe_grid {
+        check_grid(file, g)?;
+    }
+    Ok(form)
+}
+
+/// The form of one kind.
+fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<MeshGpuModel> {
     let none = MeshGpuModel {
         program: Program::Rbf,
         rbf: None,
@@ -77,8 +103,9 @@ pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> R
         lobe: None,
         lobe_grid: None,
         points: None,
+        regions: None,
     };
-    let form = match file.kind.as_str() {
+    Ok(match file.kind.as_str() {
         "homogeneous" | "spatial" => MeshGpuModel { rbf: Some(rbf(file, "rbf.")?), ..none },
         "albedo" => MeshGpuModel {
             program: Program::TimesRbf,
@@ -120,19 +147,72 @@ pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> R
             let (lobe, lobe_grid, points) = mesh_lobe(&lobe_file, on)?;
             MeshGpuModel { program: Program::LobePlusRbf, lobe: Some(lobe), lobe_grid, points, ..rest }
         }
+        "regions" => regions(file, model, grid)?,
         _ => return Err(unsupported(file, "")),
-    };
-    // `casts_shadows` asks for the single-view height field; on a mesh capture render (and this
-    // page, by its shadow map) shades every kind with the mesh's own cast shadows instead.
-    check_centres(file, form.rbf.as_ref())?;
-    check_centres(file, form.specular.as_ref())?;
-    if let Some(t) = &form.texels {
-        check_grid(file, t.grid)?;
+    })
+}
+
+/// A `regions` model whose regions' kind is one of the RBF kinds with per-texel maps (its
+/// default, `diffuse-base`, among them): every texel takes its region's map values and the
+/// shader its region's RBF. Regions of lobes or per-point models are refused.
+fn regions(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<MeshGpuModel> {
+    let (regions, forms) = region_forms(file, |sub, m| kind_form(sub, m, grid))?;
+    let bad = |what: String| Error::invalid(format!("model {}", file.path.display()), what);
+    let first = &forms[0];
+    if forms.iter().any(|f| f.lobe.is_some() || f.points.is_some() || f.specular.is_some() || f.rbf.is_none())
+    {
+        return Err(unsupported(file, " of lobes, per-point or dichromatic models"));
     }
-    if let Some(g) = form.lobe_grid {
-        check_grid(file, g)?;
+    let labels = regions.labels.grid;
+    let shape =
+        |f: &MeshGpuModel| (f.program, f.rbf.as_ref().map(|r| r.dim), f.texels.as_ref().map(|t| t.grid));
+    if forms.iter().any(|f| shape(f) != shape(first))
+        || first.texels.as_ref().is_some_and(|t| t.grid != labels)
+    {
+        return Err(bad(
+            "its regions' models differ in kind, dimension or texel grid from its label map".into()
+        ));
     }
-    Ok(form)
+    let index: Vec<u8> =
+        (0..labels.len()).map(|t| regions.region_at(texel_centre(labels, t)) as u8).collect();
+    let texels = first.texels.as_ref().map(|_| TexelMap {
+        grid: labels,
+        texels: index
+            .iter()
+            .enumerate()
+            .map(|(t, &r)| forms[r as usize].texels.as_ref().unwrap().texels[t])
+            .collect(),
+    });
+    let ambient = model.has_ambient().then(|| ambient_map(model, labels));
+    let rbfs = forms.iter().filter_map(|f| f.rbf.clone()).collect();
+    Ok(MeshGpuModel {
+        program: first.program,
+        rbf: None,
+        specular: None,
+        texels,
+        ambient,
+        lobe: None,
+        lobe_grid: None,
+        points: None,
+        regions: Some(GpuRegions { index, rbfs }),
+    })
+}
+
+/// The surface coordinates of texel `t`'s centre.
+fn texel_centre(grid: Grid, t: usize) -> [f64; 2] {
+    let (row, col) = grid.row_col(t);
+    [(col as f64 + 0.5) / grid.width as f64, 1.0 - (row as f64 + 0.5) / grid.height as f64]
+}
+
+/// The model's ambient term at each texel centre of `grid`, as the renderer adds it (`max(a, 0)`,
+/// 0 if not finite).
+fn ambient_map(model: &dyn Reflectance, grid: Grid) -> TexelMap<[f32; 3]> {
+    let texels = (0..grid.len())
+        .map(|t| {
+            model.ambient_at(texel_centre(grid, t)).map(|a| if a.is_finite() { a.max(0.0) } else { 0.0 })
+        })
+        .collect();
+    TexelMap { grid, texels }
 }
 
 fn unsupported(file: &ModelFile, why: &str) -> Error {
@@ -164,18 +244,7 @@ fn check_grid(file: &ModelFile, grid: Grid) -> Result<()> {
 /// baked as the renderer adds it.
 fn diffuse_base(file: &ModelFile, model: &dyn Reflectance) -> Result<MeshGpuModel> {
     let texels = texel_map(file, "diffuse")?;
-    let ambient = model.has_ambient().then(|| {
-        let grid = texels.grid;
-        let texels = (0..grid.len())
-            .map(|t| {
-                let (row, col) = grid.row_col(t);
-                let centre =
-                    [(col as f64 + 0.5) / grid.width as f64, 1.0 - (row as f64 + 0.5) / grid.height as f64];
-                model.ambient_at(centre).map(|a| if a.is_finite() { a.max(0.0) } else { 0.0 })
-            })
-            .collect();
-        TexelMap { grid, texels }
-    });
+    let ambient = model.has_ambient().then(|| ambient_map(model, texels.grid));
     Ok(MeshGpuModel {
         program: Program::PlusRbf,
         rbf: Some(rbf(file, "residual.")?),
@@ -185,6 +254,7 @@ fn diffuse_base(file: &ModelFile, model: &dyn Reflectance) -> Result<MeshGpuMode
         lobe: None,
         lobe_grid: None,
         points: None,
+        regions: None,
     })
 }
 
@@ -257,6 +327,7 @@ fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
         lobe: None,
         lobe_grid: None,
         points: Some(points),
+        regions: None,
     })
 }
 
@@ -264,6 +335,7 @@ fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
 mod tests {
     use super::*;
     use crate::fitting::{FitSettings, ModelKind};
+    use crate::sharing::regions::RegionsModel;
     use crate::synth::s3::{synthesize_s3, S3Spec};
     use refshare_capture::multiview::MultiView;
     use serde_json::json;
@@ -369,12 +441,36 @@ mod tests {
         let mv = capture();
         let grid = crate::multiview::texel_grid(&mv);
         let (_, model) = fitted(&mv, FitSettings::new(ModelKind::Lambertian));
-        for kind in ["no-sharing", "regions"] {
-            let file = ModelFile::new(kind, json!({}));
-            let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
-            assert!(err.contains(&format!("`{kind}`")) && err.contains("mesh captures"), "{err}");
-            assert!(err.contains(&MESH_GPU_KINDS.join(", ")), "{err}");
+        let file = ModelFile::new("no-sharing", json!({}));
+        let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
+        assert!(err.contains("`no-sharing`") && err.contains("mesh captures"), "{err}");
+        assert!(err.contains(&MESH_GPU_KINDS.join(", ")), "{err}");
+    }
+
+    #[test]
+    fn a_regions_model_gives_each_texel_its_regions_map_value_and_rbf() {
+        let mv = capture();
+        let grid = crate::multiview::texel_grid(&mv);
+        let settings = FitSettings::new(ModelKind::Regions).with("region_settings", json!({"centres": 30}));
+        let (file, model) = fitted(&mv, settings);
+        let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
+        let loaded = RegionsModel::from_file(&file, &|f| crate::registry::model_from_file(f)).unwrap();
+        let regions = form.regions.as_ref().unwrap();
+        assert_eq!(regions.rbfs.len(), loaded.regions.len());
+        assert!(regions.rbfs.len() >= 2, "S3's stripes are two materials");
+        assert_eq!(form.program, Program::PlusRbf, "diffuse-base regions");
+        let texels = form.texels.as_ref().unwrap();
+        for t in 0..texels.grid.len() {
+            let r = loaded.region_at(texel_centre(texels.grid, t));
+            assert_eq!(regions.index[t] as usize, r, "texel {t}");
+            let diffuse = AlbedoMap::from_file(&loaded.regions[r].1.to_file(), "diffuse").unwrap();
+            assert_eq!(texels.texels[t], diffuse.texels[t], "texel {t}: its region's diffuse map");
         }
+        // Regions of per-point models would need a nearest-point search per region: refused.
+        let settings = FitSettings::new(ModelKind::Regions).with("region_model", json!("lambertian"));
+        let (file, model) = fitted(&mv, settings);
+        let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
+        assert!(err.contains("`regions` of lobes, per-point") && err.contains("mesh captures"), "{err}");
     }
 
     #[test]

@@ -166,8 +166,9 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "surface": surface,
         "perPixel": form.per_pixel.as_ref().map(|p| rgba(p, 0.0)),
         "ambient": form.ambient.as_ref().map(|p| rgba(p, 0.0)),
-        "rbf": form.rbf.as_ref().map(centre_textures),
-        "specular": form.specular.as_ref().map(centre_textures),
+        "rbf": centre_textures(&form.rbfs()),
+        "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),
+        "regions": form.regions.as_ref().map(|r| b64(r.index.iter().flat_map(|&i| [i as f32, 0.0, 0.0, 0.0]))),
         "lobe": form.lobe.as_ref().map(lobe_layers),
         "shadows": form.shadows.as_ref().map(height_texture),
         "position": position,
@@ -264,8 +265,9 @@ fn mesh_page(
         "texels": form.texels.as_ref().map(|t| rgba(&t.texels, 0.0)),
         "ambient": form.ambient.as_ref().map(|t| rgba(&t.texels, 0.0)),
         "points": points,
-        "rbf": form.rbf.as_ref().map(centre_textures),
-        "specular": form.specular.as_ref().map(centre_textures),
+        "rbf": centre_textures(&form.rbfs()),
+        "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),
+        "regions": form.regions.as_ref().map(|r| b64(r.index.iter().flat_map(|&i| [i as f32, 0.0, 0.0, 0.0]))),
         "lobe": form.lobe.as_ref().map(lobe_layers),
         "lobeOnGrid": form.lobe_grid.is_some(),
     });
@@ -293,16 +295,36 @@ fn mesh_vertices(mv: &MultiView) -> String {
     }))
 }
 
-/// Centres as two RGBA f32 textures of [`ROW`] texels a row: `(c0, c1, c2, c3)` and
-/// `(c4, λr, λg, λb)`, coordinates past the dimension 0 (they add nothing to a distance).
-fn centre_textures(r: &GpuRbf) -> serde_json::Value {
-    let n = r.len();
-    let texels = n.div_ceil(ROW).max(1) * ROW;
-    let coord = |i: usize, j: usize| if i < n && j < r.dim { r.centres[i * r.dim + j] } else { 0.0 };
-    let lam = |i: usize, k: usize| if i < n { r.lambda[i * 3 + k] } else { 0.0 };
-    let c0 = b64((0..texels).flat_map(|i| [coord(i, 0), coord(i, 1), coord(i, 2), coord(i, 3)]));
-    let c1 = b64((0..texels).flat_map(|i| [coord(i, 4), lam(i, 0), lam(i, 1), lam(i, 2)]));
-    json!({"n": n, "dim": r.dim, "c0": c0, "c1": c1, "poly": r.poly, "metric": r.metric, "shift": r.shift})
+/// RBFs (one, or a `regions` model's one a region, all of one dimension) for the shader: their
+/// centres one after the other as two RGBA f32 textures of [`ROW`] texels a row, `(c0, c1, c2,
+/// c3)` and `(c4, λr, λg, λb)` (coordinates past the dimension 0: they add nothing to a
+/// distance), each one's first centre and count, and per RBF 32 floats of parameters
+/// (viewer_common.js's `uRbfPar`): the polynomial (18, zero-padded) at 0, the metric at 20 and
+/// the shift at 25. `None` without an RBF.
+fn centre_textures(rbfs: &[&GpuRbf]) -> Option<serde_json::Value> {
+    let first = rbfs.first()?;
+    let total: usize = rbfs.iter().map(|r| r.len()).sum();
+    let texels = total.div_ceil(ROW).max(1) * ROW;
+    let mut c0 = Vec::with_capacity(4 * texels);
+    let mut c1 = Vec::with_capacity(4 * texels);
+    let mut params = Vec::with_capacity(32 * rbfs.len());
+    for r in rbfs {
+        let coord = |i: usize, j: usize| if j < r.dim { r.centres[i * r.dim + j] } else { 0.0 };
+        for i in 0..r.len() {
+            c0.extend([coord(i, 0), coord(i, 1), coord(i, 2), coord(i, 3)]);
+            c1.extend([coord(i, 4), r.lambda[i * 3], r.lambda[i * 3 + 1], r.lambda[i * 3 + 2]]);
+        }
+        let mut block = [0.0f32; 32];
+        block[..r.poly.len()].copy_from_slice(&r.poly);
+        block[20..20 + r.dim].copy_from_slice(&r.metric);
+        block[25..25 + r.dim].copy_from_slice(&r.shift);
+        params.extend(block);
+    }
+    c0.resize(4 * texels, 0.0);
+    c1.resize(4 * texels, 0.0);
+    let n: Vec<usize> = rbfs.iter().map(|r| r.len()).collect();
+    let start: Vec<usize> = n.iter().scan(0, |at, &k| Some(std::mem::replace(at, *at + k))).collect();
+    Some(json!({"n": n, "start": start, "dim": first.dim, "c0": b64(c0), "c1": b64(c1), "params": params}))
 }
 
 /// The cast shadows' heights as an RGBA f32 texture (height in red), with the march's constants.
@@ -415,5 +437,33 @@ mod tests {
             text.contains("big/m.obj") && text.contains("1000001 triangles") && text.contains("1000000"),
             "{text}"
         );
+    }
+
+    #[test]
+    fn the_pages_constants_are_the_rust_ones() {
+        assert!(COMMON_SCRIPT.contains(&format!("const ROW = {ROW};")));
+        let regions = refshare::gpu_form::MAX_REGIONS;
+        assert!(COMMON_SCRIPT.contains(&format!("const MAX_REGIONS = {regions};")));
+    }
+
+    #[test]
+    fn centre_textures_put_the_rbfs_one_after_the_other() {
+        let rbf = |n: usize, v: f32| GpuRbf {
+            dim: 3,
+            centres: vec![v; 3 * n],
+            lambda: vec![v; 3 * n],
+            poly: vec![v; 12],
+            metric: vec![1.0; 3],
+            shift: vec![v; 3],
+        };
+        let (a, b) = (rbf(2, 1.0), rbf(3, 2.0));
+        let t = centre_textures(&[&a, &b]).unwrap();
+        assert_eq!(t["n"], json!([2, 3]));
+        assert_eq!(t["start"], json!([0, 2]));
+        let params: Vec<f32> = serde_json::from_value(t["params"].clone()).unwrap();
+        assert_eq!(params.len(), 64);
+        assert_eq!((params[11], params[12], params[20], params[25]), (1.0, 0.0, 1.0, 1.0));
+        assert_eq!((params[32 + 11], params[32 + 25], params[32 + 28]), (2.0, 2.0, 0.0));
+        assert!(centre_textures(&[]).is_none());
     }
 }

@@ -6,11 +6,18 @@
 "use strict";
 // Texels per row of the centre textures (view.rs's ROW).
 const ROW = 1024;
+// Most RBFs, one a region (gpu_form.rs's MAX_REGIONS).
+const MAX_REGIONS = 8;
 const BRDF_GLSL = `
 uniform sampler2D uC0, uC1, uS0, uS1;
 uniform highp sampler2DArray uLobe;
-uniform float uPoly[18], uMetric[5], uShift[5], uSPoly[18], uSMetric[5], uSShift[5];
-uniform int uN, uDim, uSN, uFamily, uLobes;
+// The model's RBFs (one, or one a region of a regions model): per RBF its first centre, its
+// count and 8 vec4 of parameters (view.rs's centre_textures); gRegion picks one (main() sets it).
+uniform vec4 uRbfPar[8 * ${MAX_REGIONS}];
+uniform int uRbfStart[${MAX_REGIONS}], uRbfN[${MAX_REGIONS}];
+uniform float uSPoly[18], uSMetric[5], uSShift[5];
+uniform int uDim, uSN, uFamily, uLobes;
+int gRegion = 0;
 const float PI = 3.14159265358979, INV_PI = 0.318309886183791;
 // Parameter k of the pixel's lobe (gpu_form.rs's natural layout, 4 a layer).
 float par(ivec2 px, int k) {
@@ -65,8 +72,8 @@ vec3 uvw(vec3 n, vec3 l, vec3 v) {
   float td = atan(length(l - v), length(l + v));
   return vec3(sh * c2, sh * s2, td / 1.5707963267948966);
 }
-// An RBF (its centres on c0t, c1t) as refshare_rbf::Evaluator sums it.
-vec3 rbfOf(float q[5], sampler2D c0t, sampler2D c1t, int n, float poly[18], float metric[5], float shift[5]) {
+// An RBF (its n centres from index start on c0t, c1t) as refshare_rbf::Evaluator sums it.
+vec3 rbfOf(float q[5], sampler2D c0t, sampler2D c1t, int start, int n, float poly[18], float metric[5], float shift[5]) {
   vec3 f = vec3(poly[0], poly[1], poly[2]);
   for (int j = 0; j < 5; j++) if (j < uDim) f += q[j] * vec3(poly[3 + 3 * j], poly[4 + 3 * j], poly[5 + 3 * j]);
   vec4 s = vec4(0.0); float s4 = 0.0;
@@ -75,7 +82,8 @@ vec3 rbfOf(float q[5], sampler2D c0t, sampler2D c1t, int n, float poly[18], floa
   // Blocks of 128 centres in f32, blocks added with compensation (the CPU adds them in f64).
   vec3 sum = vec3(0.0), carry = vec3(0.0), block = vec3(0.0);
   for (int i = 0; i < n; i++) {
-    ivec2 at = ivec2(i % ${ROW}, i / ${ROW});
+    int k = start + i;
+    ivec2 at = ivec2(k % ${ROW}, k / ${ROW});
     vec4 c0 = texelFetch(c0t, at, 0), c1 = texelFetch(c1t, at, 0);
     vec4 d = s - c0; float d4 = s4 - c1.x;
     block += c1.yzw * sqrt(dot(d, d) + d4 * d4);
@@ -86,7 +94,17 @@ vec3 rbfOf(float q[5], sampler2D c0t, sampler2D c1t, int n, float poly[18], floa
   }
   return f + sum;
 }
-vec3 rbf(float q[5]) { return rbfOf(q, uC0, uC1, uN, uPoly, uMetric, uShift); }
+float rbfPar(int k) {
+  vec4 t = uRbfPar[8 * gRegion + (k >> 2)];
+  int c = k & 3;
+  return c == 0 ? t.x : c == 1 ? t.y : c == 2 ? t.z : t.w;
+}
+vec3 rbf(float q[5]) {
+  float p[18], m[5], s[5];
+  for (int k = 0; k < 18; k++) p[k] = rbfPar(k);
+  for (int k = 0; k < 5; k++) { m[k] = rbfPar(20 + k); s[k] = rbfPar(25 + k); }
+  return rbfOf(q, uC0, uC1, uRbfStart[gRegion], uRbfN[gRegion], p, m, s);
+}
 // The RBF's query at surface point xy under the angles a = uvw(): (x, y, u, v, w) for 5-D RBFs,
 // (x, y, u, v) for the single-image model's 4-D one (rbfOf reads uDim coordinates), (u, v, w).
 void rbfQuery(vec2 xy, vec3 a, out float q[5]) {
@@ -94,7 +112,7 @@ void rbfQuery(vec2 xy, vec3 a, out float q[5]) {
   else { q[0] = xy.x; q[1] = xy.y; q[2] = a.x; q[3] = a.y; q[4] = a.z; }
 }
 // The dichromatic model's one-channel specular RBF (handed over in the first of three channels).
-float specular(float q[5]) { return rbfOf(q, uS0, uS1, uSN, uSPoly, uSMetric, uSShift).x; }
+float specular(float q[5]) { return rbfOf(q, uS0, uS1, 0, uSN, uSPoly, uSMetric, uSShift).x; }
 float srgb(float c) {
   c = clamp(c, 0.0, 1.0);
   return c <= 0.0031308 ? c * 12.92 : 1.055 * pow(c, 1.0 / 2.4) - 0.055;
@@ -157,20 +175,30 @@ function floatTexture(gl, unit, w, h, data, format) {
   return t;
 }
 
-// An RBF's inputs for `prog` (in use): its centres on units `unit`, `unit + 1`, its polynomial,
-// metric, shift and count; `tag` "" for the model's RBF, "S" for the dichromatic specular one.
+// An RBF's inputs for `prog` (in use), from view.rs's centre_textures: the centres on units `unit`,
+// `unit + 1`; `tag` "" for the model's RBFs (uRbfPar, uRbfStart, uRbfN: one a region), "S" for the
+// dichromatic specular one (its parameters as uSPoly, uSMetric, uSShift, uSN).
 function loadRbf(gl, prog, rbf, tag, unit) {
   const U = (n) => gl.getUniformLocation(prog, n);
-  const n = rbf ? rbf.n : 0, rows = Math.max(1, Math.ceil(n / ROW));
+  const counts = rbf ? rbf.n : [], total = counts.reduce((a, b) => a + b, 0);
+  const rows = Math.max(1, Math.ceil(total / ROW));
   floatTexture(gl, unit, ROW, rows, rbf ? floats(rbf.c0) : new Float32Array(4 * ROW));
   floatTexture(gl, unit + 1, ROW, rows, rbf ? floats(rbf.c1) : new Float32Array(4 * ROW));
   const texName = tag ? "u" + tag : "uC";
   gl.uniform1i(U(texName + "0"), unit); gl.uniform1i(U(texName + "1"), unit + 1);
-  const pad = (a, k) => { const o = new Float32Array(k); if (a) o.set(a); return o; };
-  gl.uniform1fv(U("u" + tag + "Poly"), pad(rbf && rbf.poly, 18));
-  gl.uniform1fv(U("u" + tag + "Metric"), pad(rbf && rbf.metric, 5));
-  gl.uniform1fv(U("u" + tag + "Shift"), pad(rbf && rbf.shift, 5));
-  gl.uniform1i(U("u" + tag + "N"), n);
+  const params = new Float32Array(32 * MAX_REGIONS);
+  if (rbf) params.set(rbf.params);
+  const ints = (a) => { const o = new Int32Array(MAX_REGIONS); o.set(a); return o; };
+  if (tag) {
+    gl.uniform1fv(U("u" + tag + "Poly"), params.subarray(0, 18));
+    gl.uniform1fv(U("u" + tag + "Metric"), params.subarray(20, 25));
+    gl.uniform1fv(U("u" + tag + "Shift"), params.subarray(25, 30));
+    gl.uniform1i(U("u" + tag + "N"), total);
+  } else {
+    gl.uniform4fv(U("uRbfPar"), params);
+    gl.uniform1iv(U("uRbfStart"), ints(rbf ? rbf.start : []));
+    gl.uniform1iv(U("uRbfN"), ints(counts));
+  }
 }
 
 // BRDF_GLSL's inputs for `prog` (in use): the RBF's centres on units `unit`, `unit + 1` and its

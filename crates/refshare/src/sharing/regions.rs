@@ -72,6 +72,12 @@ impl RegionsModel {
         RegionsModel { labels, regions, lookup }
     }
 
+    /// The index into [`RegionsModel::regions`] of the model that answers at `xy` (the label's,
+    /// or the largest region's for a label without one).
+    pub fn region_at(&self, xy: [f64; 2]) -> usize {
+        self.lookup[self.labels.lookup(xy) as usize]
+    }
+
     /// Fit one model of `settings.kind` per label with `fit_one`; `labels` must have the
     /// samples' grid. Regions with fewer than `min_samples` samples get no model of their own.
     pub fn fit(
@@ -183,8 +189,7 @@ impl Reflectance for RegionsModel {
     }
 
     fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
-        let which: Vec<usize> =
-            queries.iter().map(|q| self.lookup[self.labels.lookup(q.xy) as usize]).collect();
+        let which: Vec<usize> = queries.iter().map(|q| self.region_at(q.xy)).collect();
         let mut sub_q = Vec::new();
         let mut sub_out = Vec::new();
         for (r, (_, model, _)) in self.regions.iter().enumerate() {
@@ -208,7 +213,7 @@ impl Reflectance for RegionsModel {
     }
 
     fn ambient_at(&self, xy: [f64; 2]) -> [f32; 3] {
-        let (_, model, _) = &self.regions[self.lookup[self.labels.lookup(xy) as usize]];
+        let (_, model, _) = &self.regions[self.region_at(xy)];
         model.ambient_at(xy)
     }
 
