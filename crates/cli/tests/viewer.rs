@@ -436,35 +436,82 @@ fn mask_at(cap: &Path, camera: &refshare::capture::Pinhole) -> Vec<bool> {
         .mask
 }
 
+/// S3 at 32² in `dir` (its manifest passed through `edit`), `albedo` (200 centres: a per-texel
+/// map and a 5-D RBF) fitted, and its page.
+struct SmallS3 {
+    dir: PathBuf,
+    cap: PathBuf,
+    model: PathBuf,
+    page: PathBuf,
+    mask: Vec<bool>,
+}
+
+impl SmallS3 {
+    fn new(name: &str, edit: impl Fn(String) -> String) -> SmallS3 {
+        let dir = scratch(name);
+        let cap = dir.join("s3");
+        let synth = ["synth", "--scene", "s3", "--size", "32", "--lights", "6", "--test-lights", "1"];
+        ok(&[&synth[..], &["--out", s(&cap)]].concat());
+        let manifest = cap.join("capture.json");
+        std::fs::write(&manifest, edit(std::fs::read_to_string(&manifest).unwrap())).unwrap();
+        let mask = mesh_mask(&cap);
+        let (model, page) = fit_and_view(&dir, &cap, "albedo", &["--centres", "200"]);
+        SmallS3 { dir, cap, model, page, mask }
+    }
+
+    /// The page's screenshot at the test camera under `light` (with `extra` in its hash), and
+    /// render's PNG; the share of the object within 2/255 and the largest difference.
+    fn compare(&self, browser: &Path, light: &str, exposure: &str, extra: &str) -> (Vec<[u8; 3]>, f64, u8) {
+        let size = format!("{},{}", MESH_SIZE.0, MESH_SIZE.1);
+        let png = self.dir.join("render.png");
+        for old in [png.clone(), png.with_extension("exr")] {
+            let _ = std::fs::remove_file(old); // the previous comparison's
+        }
+        let flags = ["--camera", MESH_CAMERA, "--size", &size, "--light", light, "--exposure", exposure];
+        let want = rendered(&self.model, &self.cap, &flags, &png);
+        let hash = format!("camera={MESH_CAMERA}&size={size}&light={light}&exposure={exposure}{extra}");
+        let got = screenshot(browser, &self.page, &hash, &self.dir.join("shot.png"), MESH_SIZE);
+        let (close, worst) = agreement(&got, &want, &self.mask);
+        (want, close, worst)
+    }
+}
+
+/// A point light inside the mesh's bounding sphere (low over the plate's corner, the crater's rim
+/// shadowing its floor): the page's six-face shadow map, not the one frustum around the sphere.
+#[test]
+fn the_mesh_viewer_shadows_a_point_light_inside_the_bounding_sphere_as_render_does() {
+    let s3 = SmallS3::new("viewer-inside", |m| m);
+    let Some(browser) = chromium() else { return };
+    let light = "point:0.9,0.6,0.45";
+    let (want, close, worst) = s3.compare(&browser, light, "4", "");
+    let shadowed = want.iter().zip(&s3.mask).filter(|(w, &m)| m && **w == [0; 3]).count();
+    eprintln!(
+        "mesh, point light inside: {:.2} % of the object within 2/255 (largest {worst}/255; {shadowed} black in render)",
+        100.0 * close
+    );
+    assert!(close >= 0.99, "point light inside: only {:.2} % within 2/255", 100.0 * close);
+    let (_, close_off, _) = s3.compare(&browser, light, "4", "&shadows=off");
+    eprintln!("mesh, point light inside, without cast shadows: {:.2} % within 2/255", 100.0 * close_off);
+    assert!(close_off < 0.97, "point light inside: the cast shadows change nothing ({close_off})");
+    std::fs::remove_dir_all(&s3.dir).unwrap();
+}
+
 /// A mesh shared over `spherical` surface coordinates (the default for meshes without UVs, as
 /// DiLiGenT-MV's): the page computes them from the position as the ray cast does.
 #[test]
 fn the_mesh_viewer_shares_over_spherical_surface_coordinates_as_render_does() {
-    let dir = scratch("viewer-spherical");
-    let cap = dir.join("s3");
-    ok(&["synth", "--scene", "s3", "--size", "32", "--lights", "6", "--test-lights", "1", "--out", s(&cap)]);
-    let manifest = cap.join("capture.json");
-    let text = std::fs::read_to_string(&manifest).unwrap();
-    assert!(text.contains("\"surface\": \"uv\""), "S3's manifest names its surface coordinates");
-    std::fs::write(&manifest, text.replace("\"surface\": \"uv\"", "\"surface\": \"spherical\"")).unwrap();
-    let mask = mesh_mask(&cap);
-    // The albedo model: a per-texel map and a 5-D RBF, both looked up at the surface coordinates.
-    let (model, page) = fit_and_view(&dir, &cap, "albedo", &["--centres", "200"]);
+    let s3 = SmallS3::new("viewer-spherical", |m| {
+        assert!(m.contains("\"surface\": \"uv\""), "S3's manifest names its surface coordinates");
+        m.replace("\"surface\": \"uv\"", "\"surface\": \"spherical\"")
+    });
     let Some(browser) = chromium() else { return };
-    let size = format!("{},{}", MESH_SIZE.0, MESH_SIZE.1);
-    let light = "dir:0.5,0.3,0.6";
-    let png = dir.join("spherical-render.png");
-    let flags = ["--camera", MESH_CAMERA, "--size", &size, "--light", light, "--exposure", "6"];
-    let want = rendered(&model, &cap, &flags, &png);
-    let hash = format!("camera={MESH_CAMERA}&size={size}&light={light}&exposure=6");
-    let got = screenshot(&browser, &page, &hash, &dir.join("spherical-shot.png"), MESH_SIZE);
-    let (close, worst) = agreement(&got, &want, &mask);
+    let (_, close, worst) = s3.compare(&browser, "dir:0.5,0.3,0.6", "6", "");
     eprintln!(
         "mesh spherical: {:.2} % of the object within 2/255 (largest difference {worst}/255)",
         100.0 * close
     );
     assert!(close >= 0.99, "mesh spherical: only {:.2} % within 2/255", 100.0 * close);
-    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&s3.dir).unwrap();
 }
 
 /// A `krt:` camera with non-square pixels and its principal point off the image centre: the
