@@ -589,11 +589,24 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
             "point:0.5,3.0,1.0",
             "30",
         ),
+        // Regions of a kind without maps: the page still looks regions up on the label grid.
+        (
+            "regions",
+            &["--set", "region_model=\"spatial\"", "--set", "region_settings={\"centres\":150}"],
+            "dir:0.5,0.3,0.6",
+            "dir:0.5,0.3,0.6",
+            "6",
+        ),
     ];
     let mut drawn_mask: Option<Vec<bool>> = None;
     for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {
         let per_point = flags.iter().any(|f| f.contains("per-point") || f.contains("per_point"));
-        let name = if per_point { format!("{kind}-per-point") } else { kind.to_string() };
+        let again = cases[..i].iter().any(|c| c.0 == kind);
+        let name = match (per_point, again) {
+            (true, _) => format!("{kind}-per-point"),
+            (false, true) => format!("{kind}-{i}"),
+            (false, false) => kind.to_string(),
+        };
         let (model, page) = fit_and_view_as(&dir, &cap, &name, kind, flags);
         let kind = name.as_str();
         let Some(browser) = &browser else { continue };

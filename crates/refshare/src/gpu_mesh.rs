@@ -175,12 +175,14 @@ fn regions(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Mesh
     }
     let index: Vec<u8> =
         (0..labels.len()).map(|t| regions.region_at(texel_centre(labels, t)) as u8).collect();
-    let texels = first.texels.as_ref().map(|_| TexelMap {
+    // Kinds without a map (homogeneous, spatial) get zeros, which their program ignores: the page
+    // takes its texel grid, and so the regions' look-up, from `texels`.
+    let texels = Some(TexelMap {
         grid: labels,
         texels: index
             .iter()
             .enumerate()
-            .map(|(t, &r)| forms[r as usize].texels.as_ref().unwrap().texels[t])
+            .map(|(t, &r)| forms[r as usize].texels.as_ref().map_or([0.0; 3], |m| m.texels[t]))
             .collect(),
     });
     let ambient = model.has_ambient().then(|| ambient_map(model, labels));
@@ -466,6 +468,13 @@ mod tests {
             let diffuse = AlbedoMap::from_file(&loaded.regions[r].1.to_file(), "diffuse").unwrap();
             assert_eq!(texels.texels[t], diffuse.texels[t], "texel {t}: its region's diffuse map");
         }
+        // Regions of a kind without maps still carry the label grid the page looks regions up on.
+        let settings = FitSettings::new(ModelKind::Regions)
+            .with("region_model", json!("spatial"))
+            .with("region_settings", json!({"centres": 30}));
+        let (file, model) = fitted(&mv, settings);
+        let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
+        assert_eq!((form.program, form.texels.map(|t| t.grid)), (Program::Rbf, Some(texels.grid)));
         // Regions of per-point models would need a nearest-point search per region: refused.
         let settings = FitSettings::new(ModelKind::Regions).with("region_model", json!("lambertian"));
         let (file, model) = fitted(&mv, settings);
