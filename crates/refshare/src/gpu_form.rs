@@ -24,6 +24,11 @@
 //! | [`Program::Dichromatic`] | `dichromatic` | `max(max(P_k · rbf_k(q), 0) + max(g(q), 0), 0)`, `g` the one-channel specular RBF |
 //! | [`Program::PlusGloss`] | `single-image` | `max(P_k + max(g(x, y, u, v), 0), 0)`, `P_k = a_k/π`, `g` the one-channel RBF |
 //!
+//!
+//! A `regions` model takes its regions' kind's program: every region's form is made by the same
+//! function, each pixel takes its region's `P` and lobe parameters ([`GpuRegions::index`]), and
+//! the shader its region's RBF.
+//!
 //! with `P` the baked per-pixel factor and `lobe` one of ([`LobeFamily`]; refshare-core's models,
 //! written without a local frame: `lz = n·l`, `vz = n·v`, `h = l + v`):
 //!
