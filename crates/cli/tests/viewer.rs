@@ -140,13 +140,6 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
         let exposure = if i % 2 == 0 { "2" } else { "3.5" };
         let shot =
             matches_render(browser.as_deref(), &dir, &cap, &object, kind, Model::Fit(flags), LIGHT, exposure);
-        if let (true, Some(shot)) = (*kind == "regions", &shot) {
-            // S2 is one material: its two regions' models differ little, and the page giving every
-            // pixel the first region's RBF still leaves 99.44 % within 2/255 (largest 5/255). The
-            // right RBF per pixel gives all of them.
-            let (close, worst) = agreement(&shot.got, &shot.want, &object.mask);
-            assert!(close >= 0.999, "regions: {:.2} % within 2/255 (largest {worst})", 100.0 * close);
-        }
         if let (0, Some(shot), Ok(keep)) = (i, shot, std::env::var("REFSHARE_VIEWER_SCREENSHOT")) {
             std::fs::copy(shot.path, keep).unwrap();
         }
@@ -249,7 +242,8 @@ fn the_viewer_draws_the_cast_shadows_of_the_real_diligent_cat_as_render_does() {
         return;
     }
     let dir = scratch("viewer-cat");
-    let kinds = [("diffuse-base", &["--k", "5", "--seed", "1"][..])];
+    let k5 = &["--k", "5", "--seed", "1"][..];
+    let kinds = [("diffuse-base", k5), ("hybrid", k5), ("regions", k5)];
     shadows_match_render(&dir, &cat, &kinds, [-0.45, 0.35, 0.82], "3", 200);
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -312,8 +306,12 @@ fn matches_render(
     let got = screenshot(browser, &page, &format!("light={light}&exposure={exposure}"), &shot, object.size);
     let (close, worst) = agreement(&got, &want, &object.mask);
     eprintln!("{kind}: {:.2} % of the object within 2/255 (largest difference {worst}/255)", 100.0 * close);
+    // A regions model's regions can be much alike (S2 is one material, the cat nearly): the page
+    // giving every pixel the first region's RBF still leaves 99.44 % (S2) and 99.28 % (the cat)
+    // within 2/255, so it must reach 99.9 % (the right RBF per pixel gives 100 %).
+    let bar = if kind == "regions" { 0.999 } else { 0.99 };
     assert!(
-        close >= 0.99,
+        close >= bar,
         "{kind}: only {:.2} % of the object within 2/255 of render (largest {worst})",
         100.0 * close
     );
