@@ -24,11 +24,6 @@
 //! | [`Program::Dichromatic`] | `dichromatic` | `max(max(P_k · rbf_k(q), 0) + max(g(q), 0), 0)`, `g` the one-channel specular RBF |
 //! | [`Program::PlusGloss`] | `single-image` | `max(P_k + max(g(x, y, u, v), 0), 0)`, `P_k = a_k/π`, `g` the one-channel RBF |
 //!
-//!
-//! A `regions` model takes its regions' kind's program: every region's form is made by the same
-//! function, each pixel takes its region's `P` and lobe parameters ([`GpuRegions::index`]), and
-//! the shader its region's RBF.
-//!
 //! with `P` the baked per-pixel factor and `lobe` one of ([`LobeFamily`]; refshare-core's models,
 //! written without a local frame: `lz = n·l`, `vz = n·v`, `h = l + v`):
 //!
@@ -40,6 +35,10 @@
 //!
 //! `f = 0` unless `n·l > 0` and `n·v > 0` and the pixel is not in cast shadow, and radiance
 //! `E_k (f_k cos θi + max(a_k, 0))`. Kinds without such a form are an error naming the ones with.
+//!
+//! A `regions` model takes its regions' kind's program: every region's form is made by the same
+//! function, each pixel takes its region's `P` and lobe parameters ([`GpuRegions::index`]), and
+//! the shader its region's RBF.
 //!
 //! **Cast shadows.** A model that renders with the capture's cast shadows (`diffuse-base` and
 //! `hybrid` fitted with them, [`Reflectance::casts_shadows`]) brings the capture's
