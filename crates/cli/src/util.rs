@@ -118,13 +118,19 @@ pub fn parse_direction(flag: &str, text: &str) -> Result<Vec3> {
 /// Parse a light of `intensity`: `point:X,Y,Z` (a point light there), `dir:X,Y,Z` or `X,Y,Z` (a
 /// directional light towards that direction, normalized) — the syntax the viewer pages share.
 pub fn parse_light(flag: &str, text: &str, intensity: [f32; 3]) -> Result<refshare::capture::Light> {
-    use refshare::capture::{Light, LightKind};
+    use refshare::capture::Light;
     Ok(match text.strip_prefix("point:") {
-        Some(p) => Light { kind: LightKind::Point { position: parse_vec3(flag, p)? }, intensity },
+        Some(p) => parse_point_light(flag, p, intensity)?,
         None => {
             Light::directional(parse_direction(flag, text.strip_prefix("dir:").unwrap_or(text))?, intensity)
         }
     })
+}
+
+/// Parse a point light of `intensity` at `X,Y,Z` (world units).
+pub fn parse_point_light(flag: &str, text: &str, intensity: [f32; 3]) -> Result<refshare::capture::Light> {
+    let position = parse_vec3(flag, text)?;
+    Ok(refshare::capture::Light { kind: refshare::capture::LightKind::Point { position }, intensity })
 }
 
 /// Refuse to replace an existing file unless `force`; check that its folder exists.

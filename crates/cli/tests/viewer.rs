@@ -598,13 +598,9 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
     ];
     let mut drawn_mask: Option<Vec<bool>> = None;
     for (i, &(kind, flags, render_light, page_light, exposure)) in cases.iter().enumerate() {
-        let per_point = flags.iter().any(|f| f.contains("per-point") || f.contains("per_point"));
+        // A kind's second fit gets its own files.
         let again = cases[..i].iter().any(|c| c.0 == kind);
-        let name = match (per_point, again) {
-            (true, _) => format!("{kind}-per-point"),
-            (false, true) => format!("{kind}-{i}"),
-            (false, false) => kind.to_string(),
-        };
+        let name = if again { format!("{kind}-{i}") } else { kind.to_string() };
         let (model, page) = fit_and_view_as(&dir, &cap, &name, kind, flags);
         let kind = name.as_str();
         let Some(browser) = &browser else { continue };

@@ -359,7 +359,7 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, geometry: &Geometry) -> 
             make(Program::Lobe, None, None, Some(lobe(file, geometry)?))
         }
         "hybrid" => {
-            let (lobe_file, rest) = hybrid_parts(file);
+            let (lobe_file, rest) = crate::sharing::hybrid::parts(file)?;
             let p = texel_map(&rest, "diffuse", geometry)?;
             make(
                 Program::LobePlusRbf,
@@ -452,17 +452,6 @@ pub(crate) fn dichromatic_rbfs(file: &ModelFile) -> Result<(GpuRbf, GpuRbf)> {
         return Err(Error::format(&file.path, "the diffuse and specular RBFs have different dimensions"));
     }
     Ok((diffuse, specular))
-}
-
-/// A hybrid's lobe and its diffuse-base rest, as the hybrid's loader takes them apart
-/// (sharing/hybrid.rs).
-pub(crate) fn hybrid_parts(file: &ModelFile) -> (ModelFile, ModelFile) {
-    let part_meta = |key: &str| file.meta.get(key).cloned().unwrap_or_default();
-    let lobe_kind = part_meta("lobe_kind");
-    let lobe_kind = lobe_kind.as_str().unwrap_or_default();
-    let lobe_file = file.part("lobe/", lobe_kind, part_meta("lobe_meta"));
-    let rest = file.part("rest/", "diffuse-base", part_meta("rest_meta"));
-    (lobe_file, rest)
 }
 
 /// At most [`MAX_CENTRES`] centres in the shader's texture of `rbfs` (one, or a regions model's).

@@ -24,8 +24,8 @@
 //! texel as the models' own point map does.
 
 use crate::gpu_form::{
-    check_centres, dichromatic_rbfs, hybrid_parts, lobe_family, rbf, rbf_of, region_forms, GpuLobe, GpuRbf,
-    GpuRegions, Program, GPU_KINDS,
+    check_centres, dichromatic_rbfs, lobe_family, rbf, rbf_of, region_forms, GpuLobe, GpuRbf, GpuRegions,
+    Program, GPU_KINDS,
 };
 use crate::model_file::ModelFile;
 use crate::sharing::albedo::AlbedoMap;
@@ -53,12 +53,13 @@ pub struct MeshGpuModel {
     /// Ambient radiance per unit light per texel, as the renderer adds it (`max(a, 0)`, 0 if not
     /// finite), on the grid of `texels`.
     pub ambient: Option<TexelMap<[f32; 3]>>,
-    /// The parametric lobe: one parameter set (`params.len() == family.params()`), or with
-    /// `lobe_grid` one per texel of that grid (the texel's fitted point's; zeros where none).
+    /// The parametric lobe: one parameter set (`params.len() == family.params()`), or for a
+    /// per-point lobe (with `points`) one per texel of `grid` (the texel's fitted point's; zeros
+    /// where none).
     pub lobe: Option<GpuLobe>,
-    /// The grid of a per-point lobe's parameters and `points` (the page's grid when there are
-    /// no `texels`).
-    pub lobe_grid: Option<Grid>,
+    /// The texel grid of every per-texel look-up: the maps (`texels`, `ambient`), the fitted
+    /// points and a per-point lobe's parameters, the regions. `None` without any.
+    pub grid: Option<Grid>,
     /// Per-point models (Lambertian, per-point lobes): the fitted point in each texel of the grid,
     /// `None` where there is none.
     pub points: Option<FittedPoints>,
@@ -72,6 +73,11 @@ impl MeshGpuModel {
     pub fn rbfs(&self) -> Vec<&GpuRbf> {
         GpuRegions::rbfs_or(self.regions.as_ref(), self.rbf.as_ref())
     }
+
+    /// Whether the lobe's parameters are per texel (a per-point lobe, found by the nearest point).
+    pub fn lobe_on_grid(&self) -> bool {
+        self.lobe.is_some() && self.points.is_some()
+    }
 }
 
 /// The GPU form of `model` (loaded from `file`) for a mesh capture whose per-point models live on
@@ -83,10 +89,7 @@ pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> R
     // page, by its shadow map) shades every kind with the mesh's own cast shadows instead.
     check_centres(file, &form.rbfs())?;
     check_centres(file, &form.specular.iter().collect::<Vec<_>>())?;
-    if let Some(t) = &form.texels {
-        check_grid(file, t.grid)?;
-    }
-    if let Some(g) = form.lobe_grid {
+    if let Some(g) = form.grid {
         check_grid(file, g)?;
     }
     Ok(form)
@@ -101,11 +104,11 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Me
         texels: None,
         ambient: None,
         lobe: None,
-        lobe_grid: None,
+        grid: None,
         points: None,
         regions: None,
     };
-    Ok(match file.kind.as_str() {
+    let form = match file.kind.as_str() {
         "homogeneous" | "spatial" => MeshGpuModel { rbf: Some(rbf(file, "rbf.")?), ..none },
         "albedo" => MeshGpuModel {
             program: Program::TimesRbf,
@@ -136,20 +139,22 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Me
         "diffuse-base" => diffuse_base(file, model)?,
         "lambertian" => lambertian(file, grid)?,
         "ward" | "cook-torrance" | "lafortune" => {
-            let (lobe, lobe_grid, points) = mesh_lobe(file, grid)?;
-            MeshGpuModel { program: Program::Lobe, lobe: Some(lobe), lobe_grid, points, ..none }
+            let (lobe, grid, points) = mesh_lobe(file, grid)?;
+            MeshGpuModel { program: Program::Lobe, lobe: Some(lobe), grid, points, ..none }
         }
         "hybrid" => {
-            let (lobe_file, rest) = hybrid_parts(file);
+            let (lobe_file, rest) = crate::sharing::hybrid::parts(file)?;
             let rest = diffuse_base(&rest, model)?;
             // The lobe's points go on the diffuse map's grid: one grid for every look-up.
             let on = rest.texels.as_ref().map_or(grid, |t| t.grid);
-            let (lobe, lobe_grid, points) = mesh_lobe(&lobe_file, on)?;
-            MeshGpuModel { program: Program::LobePlusRbf, lobe: Some(lobe), lobe_grid, points, ..rest }
+            let (lobe, _, points) = mesh_lobe(&lobe_file, on)?;
+            MeshGpuModel { program: Program::LobePlusRbf, lobe: Some(lobe), points, ..rest }
         }
         "regions" => regions(file, model, grid)?,
         _ => return Err(unsupported(file, "")),
-    })
+    };
+    // The maps' grid unless the form names its own.
+    Ok(MeshGpuModel { grid: form.grid.or(form.texels.as_ref().map(|t| t.grid)), ..form })
 }
 
 /// A `regions` model whose regions' kind is one of the RBF kinds with per-texel maps (its
@@ -175,14 +180,12 @@ fn regions(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Mesh
     }
     let index: Vec<u8> =
         (0..labels.len()).map(|t| regions.region_at(texel_centre(labels, t)) as u8).collect();
-    // Kinds without a map (homogeneous, spatial) get zeros, which their program ignores: the page
-    // takes its texel grid, and so the regions' look-up, from `texels`.
-    let texels = Some(TexelMap {
+    let texels = first.texels.as_ref().map(|_| TexelMap {
         grid: labels,
         texels: index
             .iter()
             .enumerate()
-            .map(|(t, &r)| forms[r as usize].texels.as_ref().map_or([0.0; 3], |m| m.texels[t]))
+            .map(|(t, &r)| forms[r as usize].texels.as_ref().expect("one kind, one shape").texels[t])
             .collect(),
     });
     let ambient = model.has_ambient().then(|| ambient_map(model, labels));
@@ -194,7 +197,7 @@ fn regions(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Mesh
         texels,
         ambient,
         lobe: None,
-        lobe_grid: None,
+        grid: Some(labels),
         points: None,
         regions: Some(GpuRegions { index, rbfs }),
     })
@@ -254,7 +257,7 @@ fn diffuse_base(file: &ModelFile, model: &dyn Reflectance) -> Result<MeshGpuMode
         texels: Some(texels),
         ambient,
         lobe: None,
-        lobe_grid: None,
+        grid: None,
         points: None,
         regions: None,
     })
@@ -327,7 +330,7 @@ fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
         texels: Some(TexelMap { grid, texels: values }),
         ambient: None,
         lobe: None,
-        lobe_grid: None,
+        grid: None,
         points: Some(points),
         regions: None,
     })
@@ -415,11 +418,15 @@ mod tests {
         for settings in kinds {
             let (file, model) = fitted(&mv, settings);
             let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
-            let lobe_file = if file.kind == "hybrid" { hybrid_parts(&file).0 } else { file.clone() };
+            let lobe_file = if file.kind == "hybrid" {
+                crate::sharing::hybrid::parts(&file).unwrap().0
+            } else {
+                file.clone()
+            };
             let (_, xy) = lobe_file.get_f32("points", &[None, Some(2)]).unwrap();
             let (_, params) = lobe_file.get_f64("params", &[Some(xy.len() / 2), Some(8)]).unwrap();
             let (lobe, points) = (form.lobe.unwrap(), form.points.unwrap());
-            assert_eq!(form.lobe_grid, Some(grid), "{}", file.kind);
+            assert_eq!(form.grid, Some(grid), "{}", file.kind);
             assert_eq!(points.iter().flatten().count(), xy.len() / 2, "every fitted point placed");
             for (i, p) in xy.chunks_exact(2).enumerate() {
                 let t = grid.texel_of([p[0] as f64, p[1] as f64]);
@@ -429,7 +436,9 @@ mod tests {
             }
             if file.kind == "hybrid" {
                 assert_eq!(form.program, Program::LobePlusRbf);
-                let diffuse = AlbedoMap::from_file(&hybrid_parts(&file).1, "diffuse").unwrap();
+                let diffuse =
+                    AlbedoMap::from_file(&crate::sharing::hybrid::parts(&file).unwrap().1, "diffuse")
+                        .unwrap();
                 assert_eq!(form.texels.as_ref(), Some(&diffuse), "the rest's diffuse map");
                 assert_eq!(form.rbf.as_ref().map(|r| r.dim), Some(3), "the residual over (u, v, w)");
             } else {
@@ -474,7 +483,7 @@ mod tests {
             .with("region_settings", json!({"centres": 30}));
         let (file, model) = fitted(&mv, settings);
         let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
-        assert_eq!((form.program, form.texels.map(|t| t.grid)), (Program::Rbf, Some(texels.grid)));
+        assert_eq!((form.program, form.grid), (Program::Rbf, Some(texels.grid)));
         // Regions of per-point models would need a nearest-point search per region: refused.
         let settings = FitSettings::new(ModelKind::Regions).with("region_model", json!("lambertian"));
         let (file, model) = fitted(&mv, settings);

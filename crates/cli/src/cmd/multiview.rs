@@ -268,10 +268,7 @@ pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
     let (view, view_from) = chosen_view(args, &mv)?;
     let intensity = relight::parse_intensity(args.intensity.as_deref())?;
     let light = match (&args.light, &args.point_light) {
-        (None, Some(p)) => Light {
-            kind: refshare::capture::LightKind::Point { position: util::parse_vec3("--point-light", p)? },
-            intensity,
-        },
+        (None, Some(p)) => util::parse_point_light("--point-light", p, intensity)?,
         (Some(text), _) => util::parse_light("--light", text, intensity)?,
         (None, None) => default_light(&mv, &file)?,
     };

@@ -4,7 +4,7 @@
 use super::relight;
 use crate::util;
 use anyhow::{bail, Result};
-use refshare::capture::{Camera, CaptureGeometry, Geometry, Light, LightKind};
+use refshare::capture::{Camera, CaptureGeometry, Geometry, Light};
 use refshare::model_file::ModelFile;
 use refshare::registry;
 use refshare::synth::{ball_view, Scene, Solid, SynthSpec};
@@ -231,10 +231,7 @@ fn lights_of(args: &Args, scene: &CaptureGeometry, inputs: &[String]) -> Result<
         let light = util::parse_light("--light", text, intensity)?;
         relight::NamedLight { from: describe(&light.kind), light }
     } else if let Some(text) = &args.point_light {
-        let light = Light {
-            kind: LightKind::Point { position: util::parse_vec3("--point-light", text)? },
-            intensity,
-        };
+        let light = util::parse_point_light("--point-light", text, intensity)?;
         relight::NamedLight { from: describe(&light.kind), light }
     } else {
         let tests =

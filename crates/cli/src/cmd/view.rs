@@ -168,7 +168,7 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "ambient": form.ambient.as_ref().map(|p| rgba(p, 0.0)),
         "rbf": centre_textures(&form.rbfs()),
         "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),
-        "regions": form.regions.as_ref().map(|r| b64(r.index.iter().flat_map(|&i| [i as f32, 0.0, 0.0, 0.0]))),
+        "regions": form.regions.as_ref().map(region_texture),
         "lobe": form.lobe.as_ref().map(lobe_layers),
         "shadows": form.shadows.as_ref().map(height_texture),
         "position": position,
@@ -238,7 +238,7 @@ fn mesh_page(
     let (lo, hi) = mv.mesh.bounds();
     let centre = (lo + hi) * 0.5;
     let radius = mv.mesh.positions.iter().map(|p| (*p - centre).length()).fold(0.0, f64::max);
-    let grid = form.texels.as_ref().map(|t| t.grid).or(form.lobe_grid).map(|g| [g.width, g.height]);
+    let grid = form.grid.map(|g| [g.width, g.height]);
     let points = form.points.as_ref().map(|points| {
         b64(points.iter().flat_map(|p| match p {
             Some(xy) => [xy[0], xy[1], 1.0, 0.0],
@@ -267,9 +267,9 @@ fn mesh_page(
         "points": points,
         "rbf": centre_textures(&form.rbfs()),
         "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),
-        "regions": form.regions.as_ref().map(|r| b64(r.index.iter().flat_map(|&i| [i as f32, 0.0, 0.0, 0.0]))),
+        "regions": form.regions.as_ref().map(region_texture),
         "lobe": form.lobe.as_ref().map(lobe_layers),
-        "lobeOnGrid": form.lobe_grid.is_some(),
+        "lobeOnGrid": form.lobe_on_grid(),
     });
     Ok(fill(MESH_TEMPLATE, &data))
 }
@@ -325,6 +325,11 @@ fn centre_textures(rbfs: &[&GpuRbf]) -> Option<serde_json::Value> {
     let n: Vec<usize> = rbfs.iter().map(|r| r.len()).collect();
     let start: Vec<usize> = n.iter().scan(0, |at, &k| Some(std::mem::replace(at, *at + k))).collect();
     Some(json!({"n": n, "start": start, "dim": first.dim, "c0": b64(c0), "c1": b64(c1), "params": params}))
+}
+
+/// A regions model's region index per pixel or texel as an RGBA f32 texture (index in red).
+fn region_texture(r: &refshare::gpu_form::GpuRegions) -> String {
+    b64(r.index.iter().flat_map(|&i| [i as f32, 0.0, 0.0, 0.0]))
 }
 
 /// The cast shadows' heights as an RGBA f32 texture (height in red), with the march's constants.

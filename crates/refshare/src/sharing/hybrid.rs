@@ -190,10 +190,14 @@ impl Kind for HybridKind {
     }
 
     fn load(file: &ModelFile, load_sub: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
-        let meta: HybridMeta = file.meta_as()?;
-        let lobe = load_sub(&file.part("lobe/", &meta.lobe_kind, meta.lobe_meta.clone()))?;
-        let rest =
-            DiffuseBaseModel::from_file(&file.part("rest/", ModelKind::DiffuseBase.name(), meta.rest_meta))?;
-        Ok(Box::new(HybridModel { lobe, rest }))
+        let (lobe, rest) = parts(file)?;
+        Ok(Box::new(HybridModel { lobe: load_sub(&lobe)?, rest: DiffuseBaseModel::from_file(&rest)? }))
     }
+}
+
+/// A hybrid model file's two parts: its lobe's file and its diffuse-base rest's.
+pub(crate) fn parts(file: &ModelFile) -> Result<(ModelFile, ModelFile)> {
+    let meta: HybridMeta = file.meta_as()?;
+    let lobe = file.part("lobe/", &meta.lobe_kind, meta.lobe_meta);
+    Ok((lobe, file.part("rest/", ModelKind::DiffuseBase.name(), meta.rest_meta)))
 }
