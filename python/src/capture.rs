@@ -189,6 +189,7 @@ pub fn geometry_capture(
         camera: Camera::Orthographic { direction },
         geometry: g,
         images: vec![],
+        notes: vec![],
     };
     Ok(PyCapture { inner: Arc::new(capture) })
 }

@@ -159,20 +159,25 @@ pub fn fit(
                 &mut on_progress,
             )?;
             let (model, report, table) = candidates;
-            Ok((model, report_json(&report, Some(table.lines())), table.settings))
+            let (lines, record) = (table.lines(), table.record());
+            Ok((model, report_json(&report, Some(lines)), table.settings, Some(record)))
         } else {
             registry::fit(&capture, &chosen, &settings, &mut on_progress)
-                .map(|(m, r)| (m, report_json(&r, None), settings))
+                .map(|(m, r)| (m, report_json(&r, None), settings, None))
         }
     });
     if let Some(e) = callback_error {
         return Err(e);
     }
-    let (fitted, report, settings) = result.map_err(to_py)?;
+    let (fitted, report, settings, auto_record) = result.map_err(to_py)?;
     let mut recorded = serde_json::to_value(&settings).map_err(|e| invalid("settings", e))?;
     recorded["params"] = registry::resolved_settings(&settings).map_err(to_py)?;
     let names = chosen.iter().map(|&i| capture.images[i].name.clone()).collect();
     let provenance = Provenance::now(capture.source.display().to_string(), names, recorded, settings.seed)
         .of_size(capture.width(), capture.height());
+    let provenance = match auto_record {
+        Some(record) => provenance.with_auto(record),
+        None => provenance,
+    };
     Ok(PyModel { inner: Arc::from(fitted), provenance, report: Some(report.to_string()) })
 }

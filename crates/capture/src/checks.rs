@@ -45,6 +45,49 @@ pub fn check_mask_and_normals(
     Ok(())
 }
 
+/// Below this length a normal is taken for "no normal here" rather than a wrong one: a zero
+/// vector stored as a 16-bit PNG decodes to a length of about 3e-5, and no normal of a real
+/// surface is this short, so the threshold only separates holes from normals.
+pub const NO_NORMAL_LENGTH: f64 = 1e-3;
+
+/// Take out of `mask` the pixels whose normal is zero-length (below [`NO_NORMAL_LENGTH`]) or not
+/// finite, and say how many there were, as a note naming `normal_path`, or `None` when there were
+/// none. For the DiLiGenT readers: DiLiGenT's own `Normal_gt.mat` files have such holes inside
+/// `mask.png` (pot2 has 73 among 35,278 pixels), and a published benchmark is read as published,
+/// whereas a refshare manifest is written by its user and stays strict
+/// ([`check_mask_and_normals`]). A mask left empty by this is an error naming `normal_path`.
+/// Normals of any other length are left for [`check_mask_and_normals`] to refuse.
+pub fn drop_missing_normals(
+    mask: &mut [bool],
+    normal: &[[f32; 3]],
+    mask_path: &Path,
+    normal_path: &Path,
+) -> Result<Option<String>> {
+    let inside = mask.iter().filter(|&&m| m).count();
+    let mut dropped = 0;
+    for (m, n) in mask.iter_mut().zip(normal) {
+        let len = Vec3::from_f32(*n).length();
+        // Negated as a whole so that a NaN length, which fails every comparison, counts as missing.
+        if *m && !(len.is_finite() && len >= NO_NORMAL_LENGTH) {
+            *m = false;
+            dropped += 1;
+        }
+    }
+    if dropped == 0 {
+        return Ok(None);
+    }
+    // The mask sits beside the normals; its file name is enough once the normals' path is given.
+    let mask_name =
+        mask_path.file_name().map_or(mask_path.display().to_string(), |n| n.to_string_lossy().into());
+    let what = format!(
+        "{dropped} of the {inside} pixels inside {mask_name} have a zero-length or non-finite normal"
+    );
+    if dropped == inside {
+        return Err(Error::format(normal_path, format!("{what}: no pixel with a normal is left")));
+    }
+    Ok(Some(format!("{}: {what}; they are left out of the mask", normal_path.display())))
+}
+
 /// Where an image of `capture` came from, for messages.
 pub(crate) fn image_path(capture: &Capture, index: usize) -> PathBuf {
     let im = &capture.images[index];

@@ -9,6 +9,10 @@
 //! - `Normal_gt.mat`: MATLAB v5, variable `Normal_gt`, `rows × cols × 3` doubles, column-major
 //!   (element `(i, j, k)` at `i + H·(j + W·k)`), unit normals inside the mask.
 //!
+//! A pixel of `mask.png` whose normal is zero-length or not finite (DiLiGenT's pot2 has 73) is
+//! left out of the mask, counted in [`Capture::notes`]
+//! ([`crate::checks::drop_missing_normals`]); a normal of any other length than 1 is an error.
+//!
 //! Conventions this reader applies (checked against the ball's photographs by the tests: pixels
 //! brighten where `n · l` is large only with these):
 //! - the normals' components are taken as stored: `x` right, `y` up, `z` towards the camera;
@@ -72,12 +76,14 @@ fn read_rows3(path: &Path) -> Result<Vec<[f64; 3]>> {
 pub use crate::normal_mat::read_normal_mat;
 
 /// What a DiLiGenT directory says besides its photographs: the image names, the normalized light
-/// directions, the intensity rows and the geometry. Errors name the file and line.
+/// directions, the intensity rows, the geometry and the notes for [`Capture::notes`]. Errors name
+/// the file and line.
 struct Layout {
     names: Vec<String>,
     lights: Vec<Light>,
     intensities: Vec<[f64; 3]>,
     geometry: Geometry,
+    notes: Vec<String>,
 }
 
 fn read_layout(dir: &Path) -> Result<Layout> {
@@ -118,10 +124,14 @@ fn read_named_layout(dir: &Path, names: Vec<String>, directions: &[[f64; 3]]) ->
     let normal_path = dir.join("Normal_gt.mat");
     let (w, h, normal) = read_normal_mat(&normal_path)?;
     let mask_path = dir.join("mask.png");
-    let (mw, mh, mask) = image_io::read_mask(&mask_path)?;
+    let (mw, mh, mut mask) = image_io::read_mask(&mask_path)?;
     if (mw, mh) != (w, h) {
         return Err(Error::format(&mask_path, format!("mask is {mw}x{mh} but Normal_gt.mat is {w}x{h}")));
     }
+    let notes: Vec<String> =
+        crate::checks::drop_missing_normals(&mut mask, &normal, &mask_path, &normal_path)?
+            .into_iter()
+            .collect();
     crate::checks::check_mask_and_normals(&mask, &normal, w, &mask_path, &normal_path)?;
     let mut lights = Vec::with_capacity(names.len());
     for (i, name) in names.iter().enumerate() {
@@ -136,7 +146,7 @@ fn read_named_layout(dir: &Path, names: Vec<String>, directions: &[[f64; 3]]) ->
         // Pixels are divided by the intensity, so each light is of intensity 1.
         lights.push(Light::directional(d / len, [1.0; 3]));
     }
-    Ok(Layout { names, lights, intensities, geometry: Geometry::image_plane(w, h, mask, normal) })
+    Ok(Layout { names, lights, intensities, geometry: Geometry::image_plane(w, h, mask, normal), notes })
 }
 
 /// Read the DiLiGenT directory `dir` (see the module documentation), validate it and check that
@@ -147,7 +157,7 @@ pub fn read(dir: &Path) -> Result<Capture> {
 
 /// The photographs a layout names, divided by their intensities, into a validated capture.
 fn read_photos(dir: &Path, layout: Layout) -> Result<Capture> {
-    let Layout { names, lights, intensities, geometry } = layout;
+    let Layout { names, lights, intensities, geometry, notes } = layout;
     let (w, h) = (geometry.width, geometry.height);
     let mut images = Vec::with_capacity(names.len());
     for (i, name) in names.iter().enumerate() {
@@ -157,13 +167,14 @@ fn read_photos(dir: &Path, layout: Layout) -> Result<Capture> {
         image.light = lights[i];
         images.push(image);
     }
-    orthographic_capture(dir, geometry, images)
+    let capture = orthographic_capture(dir, geometry, images)?;
+    Ok(Capture { notes, ..capture })
 }
 
 /// Everything of the DiLiGenT directory `dir` but its photographs ([`crate::geometry_only`]);
 /// the preview exposure is unknown without them.
 pub(crate) fn read_geometry_only(dir: &Path) -> Result<CaptureGeometry> {
-    let Layout { names, lights, geometry, .. } = read_layout(dir)?;
+    let Layout { names, lights, geometry, notes, .. } = read_layout(dir)?;
     geometry.validate(dir)?;
     let images = names
         .into_iter()
@@ -176,6 +187,7 @@ pub(crate) fn read_geometry_only(dir: &Path) -> Result<CaptureGeometry> {
         geometry,
         images,
         preview_exposure: None,
+        notes,
     })
 }
 

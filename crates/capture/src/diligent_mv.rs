@@ -54,6 +54,9 @@ pub struct MvView {
     /// The photographs, divided by their light intensities, each with a world-frame directional
     /// light of intensity 1.
     pub images: Vec<CaptureImage>,
+    /// The view folder's reader notes ([`crate::Capture::notes`]): pixels of `mask.png` without a
+    /// normal in `Normal_gt.mat`, left out of `mask`.
+    pub notes: Vec<String>,
 }
 
 /// True when `dir` looks like a DiLiGenT-MV object folder (`Calib_Results.mat` and `view_01/`).
@@ -103,6 +106,7 @@ pub fn read(dir: &Path) -> Result<MultiView> {
         let mut view = cast_view(&mesh, &bvh, &mv.name, &mv.camera, (mv.width, mv.height), domain, dir)?;
         report.push(keep_where_the_mask_agrees(&mut view, &mv, &dir.join(&mv.name))?);
         view.capture.images = mv.images;
+        view.capture.notes = mv.notes;
         for image in &mut view.capture.images {
             image.name = format!("{}/{}", mv.name, image.name);
         }
@@ -178,7 +182,16 @@ fn read_view(dir: &Path, camera: Pinhole) -> Result<MvView> {
         .map(|n| to_world(Vec3::new(n[0] as f64, n[1] as f64, n[2] as f64)).to_array().map(|c| c as f32))
         .collect();
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    Ok(MvView { name, camera, width: g.width, height: g.height, mask: g.mask, normal_gt, images })
+    Ok(MvView {
+        name,
+        camera,
+        width: g.width,
+        height: g.height,
+        mask: g.mask,
+        normal_gt,
+        images,
+        notes: ps.notes,
+    })
 }
 
 /// A direction in `camera`'s frame (x right, y down, z forward) in the world frame: `Rᵀ · d`.

@@ -36,6 +36,8 @@ pub struct CaptureGeometry {
     /// The exposure of the capture's previews ([`Capture::preview_exposure`]) when the directory
     /// records it (manifests written by refshare do); `None` when only the pixels can tell.
     pub preview_exposure: Option<f32>,
+    /// The reader's notes, as [`Capture::notes`].
+    pub notes: Vec<String>,
 }
 
 impl CaptureGeometry {
@@ -51,6 +53,7 @@ impl CaptureGeometry {
                 .map(|im| ImageInfo { name: im.name.clone(), role: im.role, light: im.light })
                 .collect(),
             preview_exposure: Some(capture.preview_exposure()),
+            notes: capture.notes.clone(),
         }
     }
 }

@@ -422,7 +422,7 @@ pub fn read(dir: &Path) -> Result<Capture> {
             saturation,
         });
     }
-    let capture = Capture { source: dir.to_path_buf(), camera, geometry, images };
+    let capture = Capture { source: dir.to_path_buf(), camera, geometry, images, notes: Vec::new() };
     capture.validate()?;
     check_images_usable(&capture)?;
     Ok(capture)
@@ -478,6 +478,7 @@ pub(crate) fn read_geometry_only(dir: &Path) -> Result<CaptureGeometry> {
         geometry,
         images,
         preview_exposure: manifest.preview_exposure,
+        notes: Vec::new(),
     })
 }
 

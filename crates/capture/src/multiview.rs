@@ -149,6 +149,7 @@ pub fn cast_view(
         camera: Camera::Perspective { position: camera.centre() },
         geometry: vg.geometry,
         images: Vec::new(),
+        notes: Vec::new(),
     };
     Ok(View { name: name.to_string(), camera: *camera, capture, triangle: vg.triangle })
 }

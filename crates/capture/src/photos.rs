@@ -167,7 +167,13 @@ pub(crate) fn orthographic_capture(
     geometry: Geometry,
     images: Vec<CaptureImage>,
 ) -> Result<Capture> {
-    let capture = Capture { source: source.to_path_buf(), camera: Camera::CANONICAL, geometry, images };
+    let capture = Capture {
+        source: source.to_path_buf(),
+        camera: Camera::CANONICAL,
+        geometry,
+        images,
+        notes: Vec::new(),
+    };
     capture.validate()?;
     check_images_usable(&capture)?;
     Ok(capture)

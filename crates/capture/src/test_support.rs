@@ -81,5 +81,11 @@ pub fn sphere_capture(w: usize, h: usize, lights: &[[f64; 3]]) -> Capture {
             }
         })
         .collect();
-    Capture { source: PathBuf::from("in-memory"), camera: Camera::CANONICAL, geometry, images }
+    Capture {
+        source: PathBuf::from("in-memory"),
+        camera: Camera::CANONICAL,
+        geometry,
+        images,
+        notes: Vec::new(),
+    }
 }

@@ -204,6 +204,9 @@ pub struct Capture {
     pub geometry: Geometry,
     /// The images.
     pub images: Vec<CaptureImage>,
+    /// What the reader left out or changed, in words for the user (e.g. DiLiGenT pixels without
+    /// a normal taken out of the mask); empty for most captures. Commands print them as warnings.
+    pub notes: Vec<String>,
 }
 
 impl Capture {

@@ -8,14 +8,20 @@ use refshare_core::Vec3;
 use std::io::IsTerminal;
 use std::path::Path;
 
-/// Load a capture directory (refshare manifest or DiLiGenT layout), with the path in the error.
+/// Load a capture directory (refshare manifest or DiLiGenT layout), with the path in the error;
+/// the reader's notes are printed as warnings.
 pub fn load_capture(dir: &Path) -> Result<Capture> {
-    refshare::capture::load_capture(dir).context("cannot load capture")
+    let capture = refshare::capture::load_capture(dir).context("cannot load capture")?;
+    capture.notes.iter().for_each(|note| warn(note));
+    Ok(capture)
 }
 
-/// Load a capture directory's geometry, camera and lights without its images.
+/// Load a capture directory's geometry, camera and lights without its images; the reader's notes
+/// are printed as warnings.
 pub fn load_capture_geometry(dir: &Path) -> Result<refshare::capture::CaptureGeometry> {
-    refshare::capture::load_capture_geometry(dir).context("cannot load capture")
+    let scene = refshare::capture::load_capture_geometry(dir).context("cannot load capture")?;
+    scene.notes.iter().for_each(|note| warn(note));
+    Ok(scene)
 }
 
 /// A few image names of `capture`, for error messages (`a, b, c, … (48 in all)`).

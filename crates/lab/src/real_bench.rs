@@ -165,6 +165,9 @@ pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErO
     // Read every capture first: a bad --data leaves no output folder behind.
     let captures: Vec<(String, Capture)> =
         opts.data.iter().map(|d| Ok((object_name(d), load_capture(d)?))).collect::<Result<_>>()?;
+    for (object, capture) in &captures {
+        capture.notes.iter().for_each(|note| on(&format!("{object}: {note}")));
+    }
     let dir = out.join("ER");
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let mut result = ErOutput { inputs: vec![], auto: vec![], rows: vec![], anchors: vec![], seconds: 0.0 };

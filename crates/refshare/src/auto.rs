@@ -1,21 +1,34 @@
 //! `auto`: choose the model for a capture by cross-validation over its input images only — never
-//! the test images — among a few candidates, then fit the winner on every input.
+//! the test images — among a few candidates, screen the choice, then keep its fit to every input.
 //!
 //! The candidates (see [`default_candidates`]) share one sample set: the inputs' samples with
 //! cast-shadowed pixels left out (the capture's height field, [`crate::shadows`]). The inputs are
 //! split into `min(K, 5)` folds by position (input `j` in fold `j mod folds`); each candidate is
 //! fitted to every fold's complement and predicts the fold's images, with the cast shadows its
 //! kind asks for. A candidate's score is the relative RMS error pooled over every held-back
-//! image (pixels saturated in the held-back image left out); the lowest wins, ties to the first.
-//! A candidate that fails on some fold scores `∞` and the note says why. A candidate that
-//! refines another ([`Candidate::refines`]) is validated only when that one leads so far.
+//! image (pixels saturated in the held-back image left out), and each held-back image's own
+//! error is kept. A candidate that fails on some fold scores `∞` and the note says why. A
+//! candidate that refines another ([`Candidate::refines`]) is validated only when that one leads.
 //!
-//! With fewer than 2 inputs there is nothing to hold back: the first candidate is fitted.
+//! **The rule** (one standard error): the candidates are listed safest first, and the first one
+//! in line is the reference. The lowest-scoring candidate replaces it only when it beats it by
+//! more than one standard error of their paired per-image differences (the fold noise); five
+//! folds cannot tell a 2 % difference from luck, and a shared residual that wins by luck can be
+//! wrong everywhere away from the inputs.
+//!
+//! **The screen** ([`crate::screen`]): every validated candidate is fitted to every input and its
+//! fit rendered at the fitted points under a dense set of directions; a fit that predicts
+//! implausible radiance or directional albedo there is rejected before the rule is applied, and
+//! the report says why. The chosen candidate's fit is the model returned.
+//!
+//! With fewer than 2 inputs there is nothing to hold back: the first candidate is fitted and
+//! screened.
 
 use crate::eval::{self, ErrorSums};
 use crate::fitting::{FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
 use crate::registry;
 use crate::samples::{self, SampleOptions, SampleSet};
+use crate::screen::{self, ScreenResult, ScreenSettings};
 use crate::shadows::HeightField;
 use crate::sharing::diffuse_base::{DiffuseBaseKind, DiffuseBaseParams};
 use refshare_capture::Capture;
@@ -65,12 +78,20 @@ pub fn sample_options() -> SampleOptions {
 }
 
 /// One row of `auto`'s table.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Scored {
     /// The candidate's label.
     pub label: String,
-    /// Cross-validated relative RMS error over the held-back input images (`∞`: a fold failed).
+    /// Cross-validated relative RMS error over the held-back input images (`∞`: a fold failed;
+    /// NaN: not validated).
     pub held_out_rms: f64,
+    /// Each held-back image's relative RMS error, in input order (empty when not validated).
+    pub per_image: Vec<f64>,
+    /// One standard error of the mean per-image difference to the reference (the first row that
+    /// passed): the fold noise the rule compares improvements with (NaN for the reference).
+    pub noise: f64,
+    /// The screen of its fit to every input (`None`: not screened, it was never in line to be chosen).
+    pub screen: Option<ScreenResult>,
 }
 
 /// What `auto` tried and chose.
@@ -82,15 +103,30 @@ pub struct AutoReport {
     pub rows: Vec<Scored>,
     /// Index of the chosen row.
     pub chosen: usize,
+    /// Why it was chosen, in words (the rule and its numbers).
+    pub reason: String,
+    /// The screen's constants.
+    pub screen: ScreenSettings,
     /// The chosen candidate's settings.
     #[serde(skip)]
     pub settings: FitSettings,
 }
 
 impl AutoReport {
+    /// The record a model file keeps ([`crate::model_file::Provenance::auto`]): this report as
+    /// JSON with the printed table under `lines`.
+    pub fn record(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).unwrap_or_default();
+        v["lines"] = self.lines().into();
+        v
+    }
+
     /// The table as text lines.
     pub fn lines(&self) -> Vec<String> {
-        let mut out = vec![format!("auto: {}-fold cross-validation over the input images", self.folds)];
+        let mut out = vec![format!(
+            "auto: {}-fold cross-validation over the input images, screen, one-standard-error rule",
+            self.folds
+        )];
         for (i, r) in self.rows.iter().enumerate() {
             let mark = if i == self.chosen { "  <- chosen" } else { "" };
             if r.held_out_rms.is_nan() {
@@ -99,21 +135,40 @@ impl AutoReport {
                     r.label
                 ));
             } else {
-                out.push(format!("  {:<36} held-out rel. RMS {:.4}{mark}", r.label, r.held_out_rms));
+                let noise = if r.noise.is_nan() { String::new() } else { format!(" ± {:.4}", r.noise) };
+                out.push(format!("  {:<36} held-out rel. RMS {:.4}{noise}{mark}", r.label, r.held_out_rms));
+            }
+            if let Some(s) = &r.screen {
+                out.push(format!("      {}", s.line()));
             }
         }
+        out.push(format!("  {}", self.reason));
         out
     }
 }
 
-/// Fit `auto` to the listed inputs of `capture` (module docs).
-pub fn fit(
+/// Every candidate validated, fitted to every input and screened: what the rule chooses from.
+pub struct Trial {
+    /// One row per candidate.
+    pub rows: Vec<Scored>,
+    /// Each row's fit to every input and its report (`None`: not validated, or it failed).
+    pub fits: Vec<Option<(Box<dyn SavedModel>, FitReport)>>,
+    /// The inputs' samples.
+    pub samples: SampleSet,
+    /// Number of folds.
+    pub folds: usize,
+    /// Failures worth telling.
+    pub notes: Vec<String>,
+}
+
+/// Validate, fit and screen every candidate (module docs) without choosing.
+pub fn trial(
     capture: &Capture,
     inputs: &[usize],
     candidates: &[Candidate],
+    screen_settings: &ScreenSettings,
     progress: &mut dyn FnMut(&FitProgress),
-) -> Result<(Box<dyn SavedModel>, FitReport, AutoReport)> {
-    let start = std::time::Instant::now();
+) -> Result<Trial> {
     if candidates.is_empty() {
         return Err(refshare_core::Error::invalid("--model auto", "no candidates"));
     }
@@ -125,37 +180,179 @@ pub fn fit(
     progress(&FitProgress::Stage("extracting samples".into()));
     let all = samples::extract_with(capture, inputs, &sample_options(), Some(&heights))?;
     let folds = inputs.len().min(MAX_FOLDS);
-    let mut rows = Vec::with_capacity(candidates.len());
     let mut notes = Vec::new();
+    let mut rows = validate_all(candidates, folds, progress, &mut notes, &mut |settings| {
+        cross_validate(capture, inputs, &all, settings, folds, &heights)
+    });
+    let mut fits = Vec::with_capacity(rows.len());
+    for (row, c) in rows.iter_mut().zip(candidates) {
+        fits.push(fit_and_screen(row, &c.settings, &all, screen_settings, progress, &mut notes));
+    }
+    Ok(Trial { rows, fits, samples: all, folds, notes })
+}
+
+/// Fit `auto` to the listed inputs of `capture` (module docs).
+pub fn fit(
+    capture: &Capture,
+    inputs: &[usize],
+    candidates: &[Candidate],
+    progress: &mut dyn FnMut(&FitProgress),
+) -> Result<(Box<dyn SavedModel>, FitReport, AutoReport)> {
+    let start = std::time::Instant::now();
+    let screen_settings = ScreenSettings::default();
+    let Trial { mut rows, mut fits, samples: all, folds, mut notes } =
+        trial(capture, inputs, candidates, &screen_settings, progress)?;
+    let (chosen, reason) = choose(&mut rows);
+    let (model, mut report) = match chosen.and_then(|i| fits[i].take()) {
+        Some(fit) => fit,
+        None => {
+            // Nothing passed: the first candidate, said loudly.
+            notes.push(format!("auto: no candidate passed the screen; fitted {} anyway", rows[0].label));
+            let settings = FitSettings { samples: sample_options(), ..candidates[0].settings.clone() };
+            let mut report = FitReport::default();
+            (registry::fit_samples(&all, &settings, &mut report, progress)?, report)
+        }
+    };
+    let chosen = chosen.unwrap_or(0);
+    let settings = FitSettings { samples: sample_options(), ..candidates[chosen].settings.clone() };
+    report.samples = all.report;
+    let auto = AutoReport {
+        folds: if folds < 2 { 0 } else { folds },
+        rows,
+        chosen,
+        reason,
+        screen: screen_settings,
+        settings,
+    };
+    report.notes.extend(notes);
+    report.notes.extend(auto.rows.iter().filter_map(|r| {
+        let s = r.screen.as_ref()?;
+        s.rejected.as_ref().map(|why| format!("auto: screen rejected {}: {why}", r.label))
+    }));
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok((model, report, auto))
+}
+
+/// Fit a validated candidate to every input and screen the fit (`None`: not in line, or the fit
+/// failed, which the row's score then says).
+fn fit_and_screen(
+    row: &mut Scored,
+    settings: &FitSettings,
+    all: &SampleSet,
+    screen_settings: &ScreenSettings,
+    progress: &mut dyn FnMut(&FitProgress),
+    notes: &mut Vec<String>,
+) -> Option<(Box<dyn SavedModel>, FitReport)> {
+    if !row.held_out_rms.is_finite() {
+        return None;
+    }
+    progress(&FitProgress::Stage(format!("fitting {} to every input", row.label)));
+    let settings = FitSettings { samples: sample_options(), ..settings.clone() };
+    let mut report = FitReport { samples: all.report, ..FitReport::default() };
+    match registry::fit_samples(all, &settings, &mut report, progress) {
+        Ok(model) => {
+            progress(&FitProgress::Stage(format!("screening {}", row.label)));
+            row.screen = Some(screen::screen(model.as_ref(), all, screen_settings));
+            Some((model, report))
+        }
+        Err(e) => {
+            notes.push(format!("auto: {} failed on every input: {e}", row.label));
+            row.held_out_rms = f64::INFINITY;
+            None
+        }
+    }
+}
+
+/// Per-image held-back errors of one candidate (`Err`: a fold failed).
+type Validation = Result<(f64, Vec<f64>)>;
+
+/// Validate every candidate in order (a refinement only when what it refines leads).
+fn validate_all(
+    candidates: &[Candidate],
+    folds: usize,
+    progress: &mut dyn FnMut(&FitProgress),
+    notes: &mut Vec<String>,
+    validate: &mut dyn FnMut(&FitSettings) -> Validation,
+) -> Vec<Scored> {
+    let mut rows: Vec<Scored> = Vec::with_capacity(candidates.len());
     for c in candidates {
-        if c.refines.is_some_and(|i| !leads(i, &rows)) || (folds < 2 && !rows.is_empty()) {
-            rows.push(Scored { label: c.label.clone(), held_out_rms: f64::NAN });
+        let mut row = Scored {
+            label: c.label.clone(),
+            held_out_rms: f64::NAN,
+            per_image: vec![],
+            noise: f64::NAN,
+            screen: None,
+        };
+        if folds < 2 {
+            // Nothing to hold back: only the first candidate is in line.
+            if rows.is_empty() {
+                row.held_out_rms = 0.0;
+            }
+            rows.push(row);
+            continue;
+        }
+        if c.refines.is_some_and(|i| !leads(i, &rows)) {
+            rows.push(row);
             continue;
         }
         progress(&FitProgress::Stage(format!("validating {}", c.label)));
-        let score = if folds < 2 {
-            Ok(f64::NAN)
-        } else {
-            cross_validate(capture, inputs, &all, &c.settings, folds, &heights)
-        };
-        let held_out_rms = score.unwrap_or_else(|e| {
-            notes.push(format!("auto: {} failed in validation: {e}", c.label));
-            f64::INFINITY
-        });
-        rows.push(Scored { label: c.label.clone(), held_out_rms });
+        match validate(&c.settings) {
+            Ok((pooled, per_image)) => {
+                row.held_out_rms = pooled;
+                row.per_image = per_image;
+            }
+            Err(e) => {
+                notes.push(format!("auto: {} failed in validation: {e}", c.label));
+                row.held_out_rms = f64::INFINITY;
+            }
+        }
+        rows.push(row);
     }
-    let chosen = (0..rows.len())
-        .filter(|&i| rows[i].held_out_rms.is_finite())
+    rows
+}
+
+/// The one-standard-error rule over the rows not rejected by the screen: the reference is the
+/// first such row (candidates are listed simplest and safest first); the lowest-scoring row
+/// replaces it only when it beats it by more than one standard error of their paired per-image
+/// differences. Sets each row's `noise`; `None` when no row is left.
+pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
+    let open = |r: &Scored| r.held_out_rms.is_finite() && r.screen.as_ref().is_none_or(|s| s.passed());
+    let Some(reference) = rows.iter().position(open) else {
+        return (None, "no candidate left: every one failed validation or the screen".into());
+    };
+    let base = rows[reference].per_image.clone();
+    for (i, r) in rows.iter_mut().enumerate() {
+        r.noise = if i == reference { f64::NAN } else { paired_standard_error(&r.per_image, &base) };
+    }
+    let best = (0..rows.len())
+        .filter(|&i| open(&rows[i]))
         .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms).then(a.cmp(&b)))
-        .unwrap_or(0);
-    progress(&FitProgress::Stage(format!("fitting {} to every input", rows[chosen].label)));
-    let settings = FitSettings { samples: sample_options(), ..candidates[chosen].settings.clone() };
-    let mut report = FitReport { samples: all.report, ..FitReport::default() };
-    let model = registry::fit_samples(&all, &settings, &mut report, progress)?;
-    let auto = AutoReport { folds: if folds < 2 { 0 } else { folds }, rows, chosen, settings };
-    report.notes.extend(notes);
-    report.seconds = start.elapsed().as_secs_f64();
-    Ok((model, report, auto))
+        .expect("the reference is open");
+    let (r, b) = (&rows[reference], &rows[best]);
+    if best == reference {
+        return (Some(reference), format!("rule: {} has the lowest held-out error", r.label));
+    }
+    let gain = r.held_out_rms - b.held_out_rms;
+    if gain > b.noise {
+        (Some(best), format!("rule: {} beats {} by {gain:.4} > fold noise {:.4}", b.label, r.label, b.noise))
+    } else {
+        (
+            Some(reference),
+            format!("rule: {} is within fold noise of the best ({gain:.4} ≤ {:.4}): kept", r.label, b.noise),
+        )
+    }
+}
+
+/// One standard error of the mean of `a − b` (paired; NaN with fewer than 2 pairs).
+fn paired_standard_error(a: &[f64], b: &[f64]) -> f64 {
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    if d.len() < 2 || a.len() != b.len() {
+        return f64::NAN;
+    }
+    let n = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / n;
+    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (var / n).sqrt()
 }
 
 /// Whether row `i` has the lowest score among the rows validated so far (NaN: not validated).
@@ -173,8 +370,9 @@ fn cross_validate(
     settings: &FitSettings,
     folds: usize,
     heights: &HeightField,
-) -> Result<f64> {
+) -> Validation {
     let mut total = ErrorSums::default();
+    let mut per_image = vec![f64::NAN; inputs.len()];
     for fold in 0..folds {
         let held: Vec<usize> =
             inputs.iter().enumerate().filter(|(j, _)| j % folds == fold).map(|(_, &i)| i).collect();
@@ -184,8 +382,11 @@ fn cross_validate(
         let shadows = model.casts_shadows().then_some(heights);
         let predicted = eval::predict_with(model.as_ref(), capture, &held, shadows)?;
         for (&i, p) in held.iter().zip(&predicted) {
-            total.merge(&eval::image_sums(capture, i, p).counted);
+            let sums = eval::image_sums(capture, i, p).counted;
+            total.merge(&sums);
+            let slot = inputs.iter().position(|&j| j == i).expect("held images are inputs");
+            per_image[slot] = sums.relative_rms();
         }
     }
-    Ok(total.relative_rms())
+    Ok((total.relative_rms(), per_image))
 }

@@ -408,6 +408,7 @@ mod tests {
                 image("a", vec![[0.5; 3], [1.0, 0.2, 0.2], [0.5; 3], [9.0; 3]], Some([1.0; 3])),
                 image("b", vec![[0.5; 3]; 4], None),
             ],
+            notes: Vec::new(),
         }
     }
 
@@ -492,7 +493,8 @@ mod tests {
                 }
             })
             .collect();
-        let cap = Capture { source: "mem".into(), camera: Camera::CANONICAL, geometry, images };
+        let cap =
+            Capture { source: "mem".into(), camera: Camera::CANONICAL, geometry, images, notes: Vec::new() };
         assert_eq!(evaluate(&truth, &cap, &[0, 1]).unwrap().relative_rms, 0.0);
         // A model 10 % too bright everywhere: exactly 0.1 (up to f32 rounding of the pixels).
         let bright = Lambertian { albedo: [0.55, 0.44, 0.33] };

@@ -33,6 +33,7 @@ pub mod render;
 pub mod render_env;
 pub mod robust;
 pub mod samples;
+pub mod screen;
 pub mod segment;
 pub mod shadows;
 pub mod sharing;

@@ -60,6 +60,10 @@ pub struct Provenance {
     /// variable [`RECORD_DATE_ENV`]`=1`, so that refitting gives a bit-identical file.
     #[serde(default)]
     pub date: String,
+    /// What `--model auto` tried, screened and chose, when it chose the model (its report as
+    /// JSON, with the printed table under `lines`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub auto: Option<Value>,
 }
 
 /// Set this environment variable to `1` to record the wall-clock time in [`Provenance::date`].
@@ -83,6 +87,7 @@ impl Provenance {
             } else {
                 String::new()
             },
+            auto: None,
         }
     }
 }
@@ -91,6 +96,11 @@ impl Provenance {
     /// With the capture's pixel grid recorded.
     pub fn of_size(self, width: usize, height: usize) -> Provenance {
         Provenance { capture_size: Some([width, height]), ..self }
+    }
+
+    /// The provenance with `auto`'s record (see [`Provenance::auto`]).
+    pub fn with_auto(self, auto: Value) -> Provenance {
+        Provenance { auto: Some(auto), ..self }
     }
 }
 

@@ -66,10 +66,11 @@ fn cook_torrance_recovers_its_own_parameters() {
 
 #[test]
 fn lafortune_one_lobe_recovers_its_own_brdf() {
-    // An unnormalized lobe (|C| ≠ 1): the fit finds the equivalent normalized one.
+    // An unnormalized lobe (|C| ≠ 1): the fit finds the equivalent normalized one. Its ratio
+    // cxy/cz is inside the fitted family's [−1, 1] (a lobe with |cxy| > cz is not in it).
     let truth = Lafortune {
         kd: [0.3, 0.25, 0.2],
-        lobes: vec![LafortuneLobe { cxy: -0.8, cz: 0.75, exponent: 18.0, rho: [0.9, 1.0, 1.1] }],
+        lobes: vec![LafortuneLobe { cxy: -0.7, cz: 0.75, exponent: 18.0, rho: [0.9, 1.0, 1.1] }],
     };
     let samples = scene(24, 10, 3, |_, l, v| truth.eval_local(l, v));
     let family = LafortuneFamily::new(1).unwrap();
@@ -77,7 +78,7 @@ fn lafortune_one_lobe_recovers_its_own_brdf() {
     assert!((fit.model.lobes[0].exponent - 18.0).abs() < 1e-5, "{:?}", fit.model);
     let c = &fit.model.lobes[0];
     let ratio = c.cxy / c.cz;
-    assert!((ratio - (-0.8 / 0.75)).abs() < 1e-6, "lobe direction {c:?}");
+    assert!((ratio - (-0.7 / 0.75)).abs() < 1e-6, "lobe direction {c:?}");
     assert_same_brdf(&family, &fit.model, |l, v| truth.eval_local(l, v), 1e-5);
     assert!(report.weighted_rms < 1e-6, "{report:?}");
 }

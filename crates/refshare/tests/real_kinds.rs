@@ -133,3 +133,95 @@ fn auto_chooses_by_the_inputs_alone() {
     let (_, _, again) = auto::fit(&scrambled, &inputs(&cap), &candidates, &mut |_| {}).unwrap();
     assert_eq!(again.lines(), report.lines(), "scores (NaN for a candidate not validated) differ");
 }
+
+/// Two materials split down the middle of the sphere: a bright, mildly glossy one on the left
+/// (`n.x < 0`) and a dark one with a broad lobe on the right.
+struct TwoMaterials;
+
+impl Reflectance for TwoMaterials {
+    fn name(&self) -> String {
+        "two-materials".into()
+    }
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        for (q, o) in queries.iter().zip(out) {
+            if q.n.dot(q.l) <= 0.0 || q.n.dot(q.v) <= 0.0 {
+                *o = [0.0; 3];
+                continue;
+            }
+            let h = (q.l + q.v).normalize();
+            let (albedo, ks, e) =
+                if q.n.x < 0.0 { ([0.7, 0.6, 0.5], 0.3, 10.0) } else { ([0.15, 0.12, 0.1], 0.3, 8.0) };
+            let spec = ks * (e + 2.0) / (2.0 * PI) * q.n.dot(h).max(0.0).powf(e);
+            *o = albedo.map(|a: f64| (a / PI + spec) as f32);
+        }
+    }
+}
+
+/// The two-material sphere under 5 input lights all on the left (`l.x < −0.15`: the right
+/// material's highlight, at half-vectors with `h.x > 0`, is never seen), with 2 % noise; 12 test
+/// lights from everywhere, noise-free.
+fn leave_one_out_fooling_capture() -> Capture {
+    let mut cap = support::capture(&TwoMaterials, 40, 0, 12);
+    let left: Vec<_> = support::spiral_lights(400, 20.0, 0.0).into_iter().filter(|l| l.x < -0.15).collect();
+    let lights: Vec<_> = left.iter().copied().step_by(left.len() / 5).take(5).collect();
+    // A small LCG: uniform noise of standard deviation 2 % of 0.2 (about the diffuse peak).
+    let mut state = 7u64;
+    let mut uniform = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f32 / (1u64 << 53) as f32
+    };
+    let mut images: Vec<_> = lights
+        .into_iter()
+        .enumerate()
+        .map(|(j, l)| {
+            let mut pixels = support::render(&TwoMaterials, &cap.geometry, l, [1.0; 3]);
+            for p in pixels.iter_mut() {
+                *p = p.map(|c| (c + 0.02 * 0.2 * (uniform() - 0.5) * 3.46).max(0.0));
+            }
+            refshare::capture::CaptureImage {
+                name: format!("input-{j:02}.exr"),
+                path: Default::default(),
+                role: ImageRole::Input,
+                light: refshare::capture::Light::directional(l, [1.0; 3]),
+                pixels,
+                saturation: None,
+            }
+        })
+        .collect();
+    images.append(&mut cap.images);
+    cap.images = images;
+    cap
+}
+
+/// Whether a candidate shares one albedo over the whole object.
+fn one_albedo(label: &str) -> bool {
+    label.contains("one albedo")
+}
+
+#[test]
+fn auto_is_not_fooled_into_one_material_on_a_two_material_object() {
+    let cap = leave_one_out_fooling_capture();
+    let candidates = auto::default_candidates(1);
+    let (model, _, report) = auto::fit(&cap, &inputs(&cap), &candidates, &mut |_| {}).unwrap();
+    eprintln!("{}", report.lines().join("\n"));
+    // The capture does fool leave-one-out: the lowest held-out error, the rule before the screen
+    // and the one-standard-error rule, is a one-albedo kind's ...
+    let lowest = (0..report.rows.len())
+        .filter(|&i| report.rows[i].held_out_rms.is_finite())
+        .min_by(|&a, &b| report.rows[a].held_out_rms.total_cmp(&report.rows[b].held_out_rms))
+        .unwrap();
+    let lowest_label = &report.rows[lowest].label;
+    assert!(
+        one_albedo(lowest_label),
+        "the folds' lowest is {lowest_label}: this capture no longer fools them"
+    );
+    // ... which predicts the new lights worse than what auto chose.
+    let (lowest_test, chosen_test) = (
+        test_error(fitted(&cap, &candidates[lowest].settings).as_ref(), &cap),
+        test_error(model.as_ref(), &cap),
+    );
+    eprintln!("lowest on the folds ({lowest_label}): test {lowest_test:.4}; chosen: test {chosen_test:.4}");
+    assert!(chosen_test < 0.9 * lowest_test, "chosen {chosen_test:.4}, lowest on the folds {lowest_test:.4}");
+    let label = &report.rows[report.chosen].label;
+    assert!(!one_albedo(label), "auto chose {label}");
+}

@@ -237,3 +237,60 @@ fn empty_filenames_is_reported() {
     let msg = err(&dir);
     assert!(msg.contains("filenames.txt") && msg.contains("no images"), "{msg}");
 }
+
+#[test]
+fn pixels_without_a_normal_are_left_out_of_the_mask_and_counted() {
+    let dir = mini_copy("holes");
+    let (w, h, mut normals) = read_normal_mat(&dir.join("Normal_gt.mat")).unwrap();
+    let before = read(&dir).unwrap();
+    assert!(before.notes.is_empty(), "{:?}", before.notes);
+    let inside: Vec<usize> = (0..w * h).filter(|&p| before.geometry.mask[p]).collect();
+    // Holes spread over the mask: zero vectors, as DiLiGenT's pot2 has, and one NaN normal.
+    let holes: Vec<usize> = inside.iter().copied().step_by(97).collect();
+    assert!(holes.len() > 3);
+    for &p in &holes {
+        normals[p] = [0.0; 3];
+    }
+    normals[holes[0]] = [f32::NAN, 0.0, 1.0];
+    write_normal_mat(&dir.join("Normal_gt.mat"), w, h, &normals);
+
+    let cap = read(&dir).unwrap();
+    let expected: Vec<bool> = (0..w * h).map(|p| before.geometry.mask[p] && !holes.contains(&p)).collect();
+    assert_eq!(cap.geometry.mask, expected);
+    assert_eq!(cap.notes.len(), 1, "{:?}", cap.notes);
+    let note = &cap.notes[0];
+    let counts = format!("{} of the {} pixels", holes.len(), inside.len());
+    assert!(note.contains("Normal_gt.mat") && note.contains(&counts) && note.contains("left out"), "{note}");
+    // The pixels kept are read as before, and rendering's geometry-only read agrees.
+    let kept = inside.iter().find(|p| !holes.contains(p)).copied().unwrap();
+    assert_eq!(cap.images[0].pixels[kept], before.images[0].pixels[kept]);
+    let only = read_geometry_only(&dir).unwrap();
+    // (The NaN normal stays in the plane, outside the mask, so the geometries cannot be `==`.)
+    assert_eq!((&only.geometry.mask, &only.notes), (&cap.geometry.mask, &cap.notes));
+}
+
+#[test]
+fn a_mask_with_no_normal_at_all_is_an_error_naming_the_normals() {
+    let dir = mini_copy("allholes");
+    let (w, h, _) = read_normal_mat(&dir.join("Normal_gt.mat")).unwrap();
+    write_normal_mat(&dir.join("Normal_gt.mat"), w, h, &vec![[0.0; 3]; w * h]);
+    let msg = err(&dir);
+    assert!(msg.contains("Normal_gt.mat") && msg.contains("no pixel with a normal is left"), "{msg}");
+}
+
+/// DiLiGenT's pot2 (when `../shared` holds it) has 73 zero normals inside its mask of 35,278
+/// pixels: it reads, without them.
+#[test]
+fn shared_pot2_reads_without_its_zero_normals() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/diligent8-pot2");
+    if !is_diligent_dir(&dir) {
+        eprintln!("skipping: {} not found", dir.display());
+        return;
+    }
+    let cap = read(&dir).unwrap();
+    let inside = cap.geometry.mask.iter().filter(|&&m| m).count();
+    assert_eq!(inside, 35_278 - 73);
+    assert_eq!(cap.notes.len(), 1);
+    assert!(cap.notes[0].contains("73 of the 35278 pixels"), "{}", cap.notes[0]);
+    eprintln!("{}: {} images; {}", dir.display(), cap.images.len(), cap.notes[0]);
+}

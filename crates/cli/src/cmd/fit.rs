@@ -299,6 +299,7 @@ pub fn run(args: Args) -> Result<()> {
         names.join(", ")
     );
     let start = Instant::now();
+    let mut auto_record = None;
     let (model, report, settings) = if args.model == ModelArg::Auto {
         let bar = util::Progress::new(0, "auto");
         let candidates = refshare::auto::default_candidates(args.seed);
@@ -308,6 +309,7 @@ pub fn run(args: Args) -> Result<()> {
         for line in auto.lines() {
             println!("{line}");
         }
+        auto_record = Some(auto.record());
         (model, report, auto.settings)
     } else {
         let (model, report) = fit_with_progress(&capture, &inputs, &settings)?;
@@ -320,6 +322,10 @@ pub fn run(args: Args) -> Result<()> {
         settings.seed,
     )
     .of_size(capture.width(), capture.height());
+    let provenance = match auto_record {
+        Some(record) => provenance.with_auto(record),
+        None => provenance,
+    };
     registry::save_model(model.as_ref(), &provenance, &args.out)?;
     if let Some(path) = &args.labels_out {
         write_labels(model.as_ref(), path)?;

@@ -58,6 +58,11 @@ pub fn run(args: Args) -> Result<()> {
         println!("command:   {}", p.command);
     }
     println!("fit settings: {}", serde_json::to_string(&p.settings)?);
+    if let Some(lines) = p.auto.as_ref().and_then(|a| a["lines"].as_array()) {
+        for line in lines.iter().filter_map(|l| l.as_str()) {
+            println!("{line}");
+        }
+    }
     println!("tensors:");
     for (name, t) in &file.tensors {
         println!("  {name:<24} {:<14} {}", format!("{:?}", t.shape), t.meaning);

@@ -24,6 +24,7 @@ pub(crate) fn load(dir: &Path) -> Result<MultiView> {
     let start = std::time::Instant::now();
     let mv = refshare::capture::load_multiview(dir)
         .with_context(|| format!("reading the multi-view capture {}", dir.display()))?;
+    mv.views.iter().flat_map(|v| &v.capture.notes).for_each(|note| util::warn(note));
     let images: usize = mv.views.iter().map(|v| v.capture.images.len()).sum();
     eprintln!(
         "read {}: {} views, {} images, mesh {} triangles ({} surface coordinates), geometry cast in {:.2} s",

@@ -3,14 +3,24 @@
 //! `f = kd/π + Σⱼ ρⱼ · (cxyⱼ (lx vx + ly vy) + czⱼ lz vz)₊^nⱼ` (refshare-core's [`Lafortune`]).
 //!
 //! A lobe's scale trades off exactly against `ρ` (scaling `C` by `s` scales the lobe by `sⁿ`),
-//! so the fit fixes `cz = 1` and keeps the ratio `k = cxy/cz` (unconstrained; `k = −1` is the
-//! mirror direction, `|k| < 1` tilts the lobe towards the normal, `k > 0` is retro-reflective);
-//! `ρ` carries the magnitude. With `cz = 1` the mirror lobe peaks at exactly 1, which keeps `ρ` of
-//! the order of the data for any exponent (a unit-length `C` would need `ρ ~ √3ⁿ`). Lobes with
-//! `cz ≤ 0` (lit only at grazing angles) are outside the family. The exponent is bounded,
-//! `n ∈ (0.5, 5000)`, by a logistic in log space. Starts: every lobe on the mirror direction with
-//! exponents spread log-evenly over `[3, 300]`; the same with alternate lobes tilted towards the
-//! normal (off-specular, `k = −0.8`); then seeded random ones.
+//! so the fit fixes `cz = 1` and keeps the ratio `k = cxy/cz` (`k = −1` is the mirror direction,
+//! `|k| < 1` tilts the lobe towards the normal, `k > 0` is retro-reflective); `ρ` carries the
+//! magnitude. With `cz = 1` the mirror lobe peaks at exactly 1, which keeps `ρ` of the order of
+//! the data for any exponent (a unit-length `C` would need `ρ ~ √3ⁿ`). Lobes with `cz ≤ 0` (lit
+//! only at grazing angles) are outside the family.
+//!
+//! The ratio is bounded, `k ∈ [−1, 1]`, through `k = sin t`. Then `|k (lx vx + ly vy) + lz vz| ≤
+//! |l_xy| |v_xy| + lz vz ≤ 1` (Cauchy–Schwarz), so every lobe is at most `ρ` in every direction
+//! and the model at most `kd/π + Σρ`, reached at `l = v = n` (where photometric captures
+//! sample; for `k = −1` along the whole mirror direction). Unbounded, a fit from a few photographs could pick `|k| > 1`, a lobe growing like
+//! `|k|ⁿ` towards grazing angles no sample sees (relative RMS 1e17 on DiLiGenT's cat from three
+//! photographs). This leaves out lobes with `|cxy| > cz` (off-specular peaks towards grazing).
+//! The sine, unlike a logistic, reaches the mirror `k = −1` at a finite `t` where the cost is
+//! smooth in `t`, so a boundary optimum converges instead of creeping towards `t → −∞`.
+//! The exponent is bounded, `n ∈ (0.5, 5000)`, by a logistic in log space. Starts: every lobe
+//! just inside the mirror direction (at the mirror itself `dk/dt = 0`, and LM could not leave it)
+//! with exponents spread log-evenly over `[3, 300]`; the same with alternate lobes tilted
+//! towards the normal (off-specular, `k = −0.8`); then seeded random ones.
 
 use super::analytic::{bounded_from_unconstrained, unconstrained_from_bounded};
 use super::data::{LocalSamples, SplitMix64};
@@ -27,8 +37,20 @@ use serde::{Deserialize, Serialize};
 /// Bounds of a lobe's exponent.
 pub const EXPONENT_BOUNDS: (f64, f64) = (0.5, 5000.0);
 
-/// `k = cxy/cz` of the mirror direction.
-const MIRROR: f64 = -1.0;
+/// `k = cxy/cz` of the starts on the mirror direction: just inside `k = −1`, where `dk/dt` is
+/// not 0 (0.14).
+const MIRROR_START: f64 = -0.99;
+
+/// `k = sin t`: the lobe ratio in `[−1, 1]` from its unconstrained parameter.
+pub fn ratio_from_unconstrained(t: f64) -> f64 {
+    t.sin()
+}
+
+/// The inverse of [`ratio_from_unconstrained`] on `[−π/2, π/2]` (ratios outside `[−1, 1]` are
+/// clamped to it).
+pub fn unconstrained_from_ratio(k: f64) -> f64 {
+    k.clamp(-1.0, 1.0).asin()
+}
 
 /// Lafortune with `lobes` lobes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,7 +83,7 @@ impl Family for LafortuneFamily {
     fn build(&self, coeffs: &[[f64; 3]], shape: &[f64]) -> Lafortune {
         let lobes = (0..self.lobes)
             .map(|j| LafortuneLobe {
-                cxy: shape[2 * j],
+                cxy: ratio_from_unconstrained(shape[2 * j]),
                 cz: 1.0,
                 exponent: bounded_from_unconstrained(shape[2 * j + 1], EXPONENT_BOUNDS),
                 rho: coeffs[1 + j],
@@ -75,7 +97,7 @@ impl Family for LafortuneFamily {
         for lobe in &m.lobes {
             let cz = lobe.cz.max(1e-6);
             coeffs.push(lobe.rho.map(|r| r * cz.powf(lobe.exponent)));
-            shape.push(lobe.cxy / cz);
+            shape.push(unconstrained_from_ratio(lobe.cxy / cz));
             shape.push(unconstrained_from_bounded(lobe.exponent, EXPONENT_BOUNDS));
         }
         (coeffs, shape)
@@ -99,10 +121,11 @@ impl Family for LafortuneFamily {
         let n = self.lobes;
         let exponent = |j: usize| if n == 1 { 30.0 } else { 3.0 * 100f64.powf(j as f64 / (n - 1) as f64) };
         let mut starts = Vec::new();
-        for tilted in [MIRROR, -0.8] {
+        for tilted in [MIRROR_START, -0.8] {
             let mut s = Vec::with_capacity(2 * n);
             for j in 0..n {
-                s.push(if j % 2 == 1 || n == 1 { tilted } else { MIRROR });
+                let k = if j % 2 == 1 || n == 1 { tilted } else { MIRROR_START };
+                s.push(unconstrained_from_ratio(k));
                 s.push(unconstrained_from_bounded(exponent(j), EXPONENT_BOUNDS));
             }
             starts.push(s);
@@ -110,7 +133,7 @@ impl Family for LafortuneFamily {
         for _ in 0..random {
             let mut s = Vec::with_capacity(2 * n);
             for _ in 0..n {
-                s.push(rng.range(-1.3, -0.5));
+                s.push(unconstrained_from_ratio(rng.range(-1.0, -0.5)));
                 let e = rng.range(2f64.ln(), 500f64.ln()).exp();
                 s.push(unconstrained_from_bounded(e, EXPONENT_BOUNDS));
             }
@@ -187,5 +210,111 @@ impl Kind for LafortuneKind {
     }
     fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
         parametric_from_file::<LafortuneFamily>(file)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::baselines::lm::LmOptions;
+    use crate::baselines::parametric::fit_family;
+    use std::f64::consts::PI;
+
+    /// A unit vector uniform over the cap `z ≥ cos(max_angle)` (the hemisphere for 90°).
+    fn cap(rng: &mut SplitMix64, max_angle: f64) -> Vec3 {
+        let z = 1.0 - rng.unit_f64() * (1.0 - max_angle.cos());
+        let phi = 2.0 * PI * rng.unit_f64();
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    }
+
+    /// `count` samples of `truth` with `l` and `v` both within `max_angle` of the normal.
+    fn samples(truth: &Lafortune, count: usize, max_angle: f64, seed: u64) -> LocalSamples {
+        let mut rng = SplitMix64::new(seed);
+        let mut data = LocalSamples::default();
+        for _ in 0..count {
+            let (l, v) = (cap(&mut rng, max_angle), cap(&mut rng, max_angle));
+            data.l.push(l);
+            data.v.push(v);
+            data.value.push(truth.eval_local(l, v));
+            data.weight.push(l.z);
+        }
+        data
+    }
+
+    fn fit(lobes: usize, data: &LocalSamples) -> Lafortune {
+        let family = LafortuneFamily::new(lobes).unwrap();
+        fit_family(&family, data, &[], 4, 4, 1, &LmOptions::default()).unwrap().model
+    }
+
+    /// The closed-form bound `kd/π + Σρ` per channel.
+    fn bound(m: &Lafortune) -> [f64; 3] {
+        std::array::from_fn(|c| m.kd[c] / PI + m.lobes.iter().map(|lobe| lobe.rho[c]).sum::<f64>())
+    }
+
+    /// Largest value of `m` over `count` random pairs of the whole hemisphere, per channel.
+    fn hemisphere_max(m: &Lafortune, count: usize, seed: u64) -> [f64; 3] {
+        let mut rng = SplitMix64::new(seed);
+        let mut max = [0.0f64; 3];
+        for _ in 0..count {
+            let f = m.eval_local(cap(&mut rng, PI / 2.0), cap(&mut rng, PI / 2.0));
+            for c in 0..3 {
+                max[c] = max[c].max(f[c]);
+            }
+        }
+        max
+    }
+
+    #[test]
+    fn the_ratio_map_covers_exactly_minus_one_to_one_and_inverts() {
+        for k in [-1.0, -0.99, -0.3, 0.0, 0.7, 1.0] {
+            assert!((ratio_from_unconstrained(unconstrained_from_ratio(k)) - k).abs() < 1e-12, "{k}");
+        }
+        assert_eq!(unconstrained_from_ratio(-1.7), unconstrained_from_ratio(-1.0));
+        let mut rng = SplitMix64::new(3);
+        assert!((0..1000).all(|_| ratio_from_unconstrained(rng.range(-1e3, 1e3)).abs() <= 1.0));
+    }
+
+    #[test]
+    fn a_fitted_model_never_exceeds_its_closed_form_bound() {
+        // Data from a lobe whose normalized ratio is −0.8/0.75 ≈ −1.07: a fit free to copy it
+        // would grow like 1.07¹⁸ ≈ 3.2 towards grazing mirror directions, above kd/π + Σρ.
+        let truth = Lafortune {
+            kd: [0.3, 0.25, 0.2],
+            lobes: vec![LafortuneLobe { cxy: -0.8, cz: 0.75, exponent: 18.0, rho: [0.9, 1.0, 1.1] }],
+        };
+        for lobes in [1, 2] {
+            let m = fit(lobes, &samples(&truth, 3000, 80f64.to_radians(), 7));
+            for lobe in &m.lobes {
+                assert!(lobe.cxy.abs() <= lobe.cz && lobe.rho.iter().all(|&r| r >= 0.0), "{m:?}");
+            }
+            assert!(m.kd.iter().all(|&k| k >= 0.0), "{m:?}");
+            let (max, bound) = (hemisphere_max(&m, 200_000, 11), bound(&m));
+            for c in 0..3 {
+                assert!(max[c] <= bound[c] * (1.0 + 1e-12), "channel {c}: {max:?} above {bound:?}, {m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_fit_on_a_small_cone_stays_bounded_outside_it() {
+        // Inside 25° of the normal this lobe (ratio −1.2) is a modest highlight; copied, it would
+        // reach 1.2²⁰ ≈ 38 times its peak at grazing mirror directions no sample sees.
+        let truth = Lafortune {
+            kd: [0.4, 0.35, 0.3],
+            lobes: vec![LafortuneLobe { cxy: -1.2, cz: 1.0, exponent: 20.0, rho: [0.5, 0.5, 0.6] }],
+        };
+        let data = samples(&truth, 2000, 25f64.to_radians(), 5);
+        let m = fit(2, &data);
+        let seen = data.value.iter().flatten().fold(0.0f64, |a, &b| a.max(b));
+        let max = hemisphere_max(&m, 200_000, 13);
+        assert!(max.iter().all(|&f| f <= 1.5 * seen), "max {max:?} over the hemisphere, {seen} seen, {m:?}");
+        // And it still fits what it saw, as well as a bounded lobe can: the truth is outside
+        // the family (|k| > 1), so the fit cannot be exact (measured: 5.0 % of the peak).
+        let rms = (crate::baselines::data::radiance_cost(&data, |l, v| m.eval_local(l, v))
+            / (3 * data.len()) as f64)
+            .sqrt();
+        eprintln!("cone fit: weighted rms {rms:.2e}, data peak {seen:.3}, {m:?}");
+        assert!(rms < 0.08 * seen, "rms {rms} against a data peak {seen}");
     }
 }

@@ -23,6 +23,7 @@
 //! | `fit_samples` | random subset of samples the RBF is fitted on | 60 000 |
 //! | `keep_highlights_deg` | samples with `θh` below this always in the subset (the others importance-weighted) | 0 |
 //! | `rounds` | backfitting rounds | 4 |
+//! | `anchor_radius` | zero anchors ([`super::anchors`]) in the part of `(u, v, w)` farther than this from every sample, so the residual tapers to the base there (0: none) | 0.15 |
 //!
 //! **Fit.** `a` starts as a trimmed per-point least-squares Lambertian fit (with ≥ 4 samples the
 //! brightest and the darkest go: a highlight and a shadow), `e = 0`. Each round: (1) `r` is the
@@ -36,6 +37,7 @@
 //! the input images (docs/protocol.md); `--model auto` picks `per-pixel` or `global` per capture.
 
 use super::albedo::AlbedoMap;
+use super::anchors::zero_anchors;
 use super::shared::{clamp_brdf, Domain, RbfPart};
 use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
 use crate::model_file::ModelFile;
@@ -44,6 +46,9 @@ use crate::texture::Grid;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
 use refshare_rbf::{farthest_points, fit_least_squares, Interpolant, SplitMix64};
 use serde::{Deserialize, Serialize};
+
+/// The default [`Recipe::anchor_radius`].
+pub const ANCHOR_RADIUS: f64 = 0.15;
 
 /// Where the albedo varies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -90,6 +95,8 @@ pub struct DiffuseBaseParams {
     pub keep_highlights_deg: Option<f64>,
     /// Backfitting rounds.
     pub rounds: Option<usize>,
+    /// Zero anchors farther than this from every sample (0: none).
+    pub anchor_radius: Option<f64>,
 }
 
 impl DiffuseBaseParams {
@@ -110,6 +117,7 @@ impl DiffuseBaseParams {
             fit_samples: self.fit_samples.unwrap_or(preset.fit_samples),
             keep_highlights_deg: self.keep_highlights_deg.unwrap_or(preset.keep_highlights_deg),
             rounds: self.rounds.unwrap_or(preset.rounds),
+            anchor_radius: self.anchor_radius.unwrap_or(preset.anchor_radius),
         }
     }
 
@@ -143,6 +151,9 @@ pub struct Recipe {
     pub keep_highlights_deg: f64,
     /// Backfitting rounds.
     pub rounds: usize,
+    /// Zero anchors ([`super::anchors`]) farther than this metric distance from every sample;
+    /// 0: none.
+    pub anchor_radius: f64,
 }
 
 impl Default for Recipe {
@@ -165,6 +176,7 @@ impl Recipe {
             fit_samples: 60_000,
             keep_highlights_deg: 0.0,
             rounds: 4,
+            anchor_radius: ANCHOR_RADIUS,
         }
     }
 
@@ -190,6 +202,12 @@ impl Recipe {
             }
         };
         positive("--m-w", self.m_w)?;
+        if !(self.anchor_radius.is_finite() && self.anchor_radius >= 0.0) {
+            return Err(Error::invalid(
+                "anchor_radius",
+                format!("{} must be finite and ≥ 0", self.anchor_radius),
+            ));
+        }
         if !(self.ridge.is_finite()
             && self.ridge >= 0.0
             && self.ambient_ridge.is_finite()
@@ -270,10 +288,15 @@ impl DiffuseBaseModel {
         let mut base = Base::initial(&data, grid, settings.albedo);
         let mut centres: Vec<f64> = Vec::new();
         let mut residual = None;
+        let mut sub_points: Vec<f64> =
+            subset.iter().flat_map(|&i| data.points[3 * i..3 * i + 3].to_vec()).collect();
+        let anchors = zero_anchors(&sub_points, &metric, settings.anchor_radius, seed);
+        sub_points.extend_from_slice(&anchors);
         for round in 0..settings.rounds {
-            let (target, weight) = residual_targets(&data, &base, &subset, &importance);
-            let sub_points: Vec<f64> =
-                subset.iter().flat_map(|&i| data.points[3 * i..3 * i + 3].to_vec()).collect();
+            let (mut target, mut weight) = residual_targets(&data, &base, &subset, &importance);
+            let anchor_weight = weight.iter().sum::<f64>() / weight.len().max(1) as f64;
+            target.resize(target.len() + anchors.len(), 0.0);
+            weight.resize(weight.len() + anchors.len() / 3, anchor_weight);
             if round == 0 {
                 centres = choose_centres(&sub_points, &target, &weight, &metric, settings, seed)?;
             }

@@ -4,6 +4,7 @@
 //! re-exported here.
 
 pub mod albedo;
+pub mod anchors;
 pub mod dichromatic;
 pub mod diffuse_base;
 pub mod hybrid;

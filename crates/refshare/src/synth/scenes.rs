@@ -150,6 +150,7 @@ pub fn synthesize(spec: &SynthSpec) -> Result<(Capture, Box<dyn Reflectance>)> {
         camera,
         geometry,
         images,
+        notes: Vec::new(),
     };
     capture.validate()?;
     Ok((capture, model))

@@ -89,7 +89,13 @@ pub fn capture(model: &dyn Reflectance, size: usize, inputs: usize, tests: usize
             });
         }
     }
-    Capture { source: "in-memory-sphere".into(), camera: Camera::CANONICAL, geometry: g, images }
+    Capture {
+        source: "in-memory-sphere".into(),
+        camera: Camera::CANONICAL,
+        geometry: g,
+        images,
+        notes: Vec::new(),
+    }
 }
 
 /// Relative RMS radiance error of `model` against the listed images (docs/method.md §4).
