@@ -138,3 +138,18 @@ fn bad_meshes_and_manifests_of_version_2_are_errors() {
     let e = fails(&["eval", "--model", s(&model), "--capture", s(&cap)]);
     assert!(e.contains("fx") && e.contains("capture.json"), "{e}");
 }
+
+#[test]
+fn auto_on_a_version_2_capture_validates_over_its_views_and_info_shows_the_table() {
+    let dir = scratch("auto");
+    let cap = dir.join("s3");
+    let small =
+        ["--size", "32", "--views", "2", "--heldout-views", "1", "--lights", "6", "--test-lights", "1"];
+    ok(&[&["synth", "--scene", "s3", "--out", s(&cap)][..], &small[..]].concat());
+    let model = dir.join("m.rsm");
+    let fit = ok(&["fit", "--capture", s(&cap), "--out", s(&model)]);
+    assert!(fit.contains("5-fold cross-validation") && fit.contains("albedo (per texel)"), "{fit}");
+    assert!(fit.contains("screen") && fit.contains("rule:"), "{fit}");
+    let info = ok(&["info", s(&model)]);
+    assert!(info.contains("rule:") && info.contains("held-out rel. RMS"), "{info}");
+}

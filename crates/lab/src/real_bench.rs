@@ -149,14 +149,17 @@ pub struct ErOutput {
     pub rows: Vec<ErRow>,
     /// The dense anchors.
     pub anchors: Vec<AnchorRow>,
+    /// `(object, k, method, error)` of every method that could not be fitted.
+    pub failures: Vec<(String, usize, String, String)>,
     /// Wall-clock seconds.
     pub seconds: f64,
 }
 
-/// The object's name: its folder's name without a `diligent-` prefix.
+/// The object's name: its folder's name without a `diligent-` or `diligent8-` prefix.
 fn object_name(dir: &Path) -> String {
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "capture".into());
-    name.strip_prefix("diligent-").unwrap_or(&name).to_string()
+    let name = name.strip_prefix("diligent-").unwrap_or(&name);
+    name.strip_prefix("diligent8-").unwrap_or(name).to_string()
 }
 
 /// Run ER, writing `out/ER/` (module docs). `on` hears one line per step.
@@ -170,7 +173,14 @@ pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErO
     }
     let dir = out.join("ER");
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-    let mut result = ErOutput { inputs: vec![], auto: vec![], rows: vec![], anchors: vec![], seconds: 0.0 };
+    let mut result = ErOutput {
+        inputs: vec![],
+        auto: vec![],
+        rows: vec![],
+        anchors: vec![],
+        failures: vec![],
+        seconds: 0.0,
+    };
     let methods = methods(opts.seed);
     for (object, capture) in &captures {
         let all: Vec<usize> = (0..capture.images.len()).collect();
@@ -189,14 +199,26 @@ pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErO
             for m in &methods {
                 on(&format!("{object}, k = {k}: {}", m.label));
                 let t = Instant::now();
-                let model = match &m.fit {
+                let fitted = match &m.fit {
                     Fit::Auto => {
                         let (model, _, report) =
                             auto::fit(capture, &inputs, &auto::default_candidates(opts.seed), &mut |_| {})?;
                         result.auto.push((object.clone(), k, report));
-                        model
+                        Ok(model)
                     }
-                    Fit::Kind(settings) => registry::fit(capture, &inputs, settings, &mut |_| {})?.0,
+                    Fit::Kind(settings) => {
+                        registry::fit(capture, &inputs, settings, &mut |_| {}).map(|f| f.0)
+                    }
+                };
+                // A method that cannot fit these inputs is a result, not the end of the run.
+                let model = match fitted {
+                    Ok(model) => model,
+                    Err(e) => {
+                        on(&format!("{object}, k = {k}: {} failed: {e}", m.label));
+                        result.failures.push((object.clone(), k, m.label.to_string(), e.to_string()));
+                        shown.push(vec![[0.0; 3]; capture.geometry.len()]);
+                        continue;
+                    }
                 };
                 let fit_seconds = t.elapsed().as_secs_f64();
                 let (ev, predicted) = eval::evaluate_keeping(model.as_ref(), capture, &tests)?;
@@ -321,14 +343,30 @@ fn write_csv(r: &ErOutput, dir: &Path) -> Result<()> {
         ]
     });
     crate::csv_file::write(&dir.join("anchors.csv"), &header, rows)?;
-    let header = ["object", "k", "candidate", "held_out_relative_rms", "chosen", "folds"];
+    let header = [
+        "object",
+        "k",
+        "candidate",
+        "held_out_relative_rms",
+        "fold_noise",
+        "screen_over_radiance",
+        "screen_over_albedo",
+        "screen_rejected",
+        "chosen",
+        "folds",
+    ];
     let rows = r.auto.iter().flat_map(|(object, k, a)| {
         a.rows.iter().enumerate().map(move |(i, row)| {
+            let screen = row.screen.clone().unwrap_or_default();
             vec![
                 object.clone(),
                 k.to_string(),
                 row.label.clone(),
                 format!("{:.6}", row.held_out_rms),
+                format!("{:.6}", row.noise),
+                format!("{:.5}", screen.over_radiance),
+                format!("{:.5}", screen.over_albedo),
+                row.screen.as_ref().map_or("not screened".into(), |s| s.rejected.clone().unwrap_or_default()),
                 (i == a.chosen).to_string(),
                 a.folds.to_string(),
             ]
@@ -346,6 +384,41 @@ fn error_of(r: &ErOutput, object: &str, k: usize, method: &str, censored: bool) 
             row.eval.relative_rms
         }
     })
+}
+
+/// The baselines `auto` is held against (issue 22's target: `auto` ≤ 0.97× the best of them and
+/// never above per-pixel Lambertian).
+pub const BASELINES: [&str; 5] =
+    ["lambertian (per point)", "ward", "cook-torrance", "lafortune (3 lobes)", "no sharing"];
+
+/// One line per (object, k): `auto`, the best baseline, and the two ratios.
+fn summary(r: &ErOutput, objects: &[String], ks: &[usize], s: &mut String) {
+    let _ = writeln!(s, "### auto against the baselines\n");
+    let _ = writeln!(
+        s,
+        "| object | k | auto | best baseline | auto / best | auto / lambertian | chosen |\n|---|---|---|---|---|---|---|"
+    );
+    for object in objects {
+        for &k in ks {
+            let Some(auto) = error_of(r, object, k, "auto", false) else { continue };
+            let best = BASELINES
+                .iter()
+                .filter_map(|m| error_of(r, object, k, m, false).map(|e| (e, *m)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let lambertian = error_of(r, object, k, BASELINES[0], false);
+            let chosen = r
+                .auto
+                .iter()
+                .find(|(o, kk, _)| o == object && *kk == k)
+                .map_or(String::new(), |(_, _, a)| a.rows[a.chosen].label.clone());
+            let (best_cell, ratio) = best.map_or(("–".into(), "–".into()), |(e, m)| {
+                (format!("{e:.4} ({m})"), format!("{:.3}", auto / e))
+            });
+            let lam = lambertian.map_or("–".into(), |e| format!("{:.3}", auto / e));
+            let _ = writeln!(s, "| {object} | {k} | {auto:.4} | {best_cell} | {ratio} | {lam} | {chosen} |");
+        }
+    }
+    let _ = writeln!(s);
 }
 
 /// The markdown of ER's block in docs/RESULTS.md; `figures` is the folder of the copied maps.
@@ -369,6 +442,7 @@ pub fn markdown(r: &ErOutput, figures: &str) -> String {
         }
         v
     });
+    summary(r, &objects, &ks, &mut s);
     for object in &objects {
         let _ = writeln!(s, "### {object}\n");
         let mut head = "| method |".to_string();
@@ -411,11 +485,20 @@ pub fn markdown(r: &ErOutput, figures: &str) -> String {
                 a.rows.iter().map(|row| format!("{} {}", row.label, held_out(row.held_out_rms))).collect();
             let _ = writeln!(
                 s,
-                "- `auto`, {o} k = {k} ({}-fold): {} → **{}**",
+                "- `auto`, {o} k = {k} ({}-fold): {} → **{}** ({})",
                 a.folds,
                 tried.join("; "),
-                a.rows[a.chosen].label
+                a.rows[a.chosen].label,
+                a.reason
             );
+            for row in &a.rows {
+                if let Some(why) = row.screen.as_ref().and_then(|x| x.rejected.as_ref()) {
+                    let _ = writeln!(s, "  - screen rejected {}: {why}", row.label);
+                }
+            }
+        }
+        for (_, k, method, why) in r.failures.iter().filter(|(o, ..)| o == object) {
+            let _ = writeln!(s, "- {method} at k = {k} failed: {why}");
         }
         for (o, k, names) in r.inputs.iter().filter(|(o, _, _)| o == object) {
             let _ = writeln!(s, "- inputs, {o} k = {k}: {}", names.join(", "));

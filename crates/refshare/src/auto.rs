@@ -12,7 +12,8 @@
 //!
 //! **The rule** (one standard error): the candidates are listed safest first, and the first one
 //! in line is the reference. The lowest-scoring candidate replaces it only when it beats it by
-//! more than one standard error of their paired per-image differences (the fold noise); five
+//! more than [`NOISE_MULTIPLE`] standard errors of their paired per-image differences (the fold
+//! noise); five
 //! folds cannot tell a 2 % difference from luck, and a shared residual that wins by luck can be
 //! wrong everywhere away from the inputs.
 //!
@@ -36,6 +37,10 @@ use refshare_core::Result;
 
 /// Largest number of cross-validation folds.
 pub const MAX_FOLDS: usize = 5;
+
+/// How many fold-noise standard errors a candidate must beat the reference by to replace it
+/// (chosen by leave-one-object-out over the DiLiGenT objects, docs/RESULTS.md "auto's rule").
+pub const NOISE_MULTIPLE: f64 = 1.0;
 
 /// One candidate of `auto`.
 #[derive(Clone, Debug)]
@@ -70,6 +75,28 @@ pub fn default_candidates(seed: u64) -> Vec<Candidate> {
             ..candidate("hybrid: ward + one albedo", FitSettings::new(ModelKind::Hybrid).seeded(seed))
         },
     ]
+}
+
+/// `auto`'s candidates on a multi-view capture (a mesh seen from calibrated views): as
+/// [`default_candidates`] with the mesh's settings ([`crate::multiview::mesh_settings`]: no
+/// light-independent term), then the per-texel albedo under one shared RBF (`albedo`, the kind
+/// that shares best on S3); the hybrid is validated whatever leads, since on a mesh the views
+/// sample the lobe from many more directions than one camera does.
+pub fn multiview_candidates(seed: u64) -> Vec<Candidate> {
+    let mut candidates = default_candidates(seed);
+    for c in &mut candidates {
+        c.settings = crate::multiview::mesh_settings(&c.settings);
+        c.refines = None;
+    }
+    candidates.insert(
+        3,
+        Candidate {
+            label: "albedo (per texel) + shared RBF".into(),
+            settings: FitSettings::new(ModelKind::Albedo).seeded(seed),
+            refines: None,
+        },
+    );
+    candidates
 }
 
 /// The sample options of `auto`: the defaults with cast shadows left out.
@@ -153,18 +180,80 @@ pub struct Trial {
     pub rows: Vec<Scored>,
     /// Each row's fit to every input and its report (`None`: not validated, or it failed).
     pub fits: Vec<Option<(Box<dyn SavedModel>, FitReport)>>,
-    /// The inputs' samples.
-    pub samples: SampleSet,
     /// Number of folds.
     pub folds: usize,
     /// Failures worth telling.
     pub notes: Vec<String>,
 }
 
+/// What `auto` validates on: the input images' samples, and each input predicted where it was
+/// taken. A single-view capture ([`CaptureInputs`]) and a multi-view one
+/// ([`crate::multiview::ViewInputs`]) differ only here.
+pub trait Inputs: Sync {
+    /// Number of input images.
+    fn count(&self) -> usize;
+    /// Every input's samples.
+    fn samples(&self) -> &SampleSet;
+    /// The value of [`SampleSet::image`] for the samples of input `j`.
+    fn sample_image(&self, j: usize) -> u32;
+    /// The sample options the samples were extracted with (recorded in the chosen settings).
+    fn sample_options(&self) -> SampleOptions;
+    /// The error of `model` on input `j`, predicted at its view under its light with the cast
+    /// shadows the model asks for.
+    fn held_out_sums(&self, model: &dyn SavedModel, j: usize) -> Result<ErrorSums>;
+}
+
+/// The inputs of a single-view capture: cast-shadowed pixels left out of the samples by its
+/// height field, and predicted with it for the kinds that cast shadows.
+pub struct CaptureInputs<'a> {
+    capture: &'a Capture,
+    inputs: Vec<usize>,
+    heights: HeightField,
+    samples: SampleSet,
+}
+
+impl<'a> CaptureInputs<'a> {
+    /// Check the inputs, integrate the height field and extract the samples.
+    pub fn new(
+        capture: &'a Capture,
+        inputs: &[usize],
+        progress: &mut dyn FnMut(&FitProgress),
+    ) -> Result<CaptureInputs<'a>> {
+        for &i in inputs.iter().filter(|&&i| i < capture.images.len()) {
+            refshare_capture::checks::check_input_usable(capture, i)?;
+        }
+        progress(&FitProgress::Stage("integrating the height field".into()));
+        let heights = HeightField::from_geometry(&capture.geometry, &capture.camera)?;
+        progress(&FitProgress::Stage("extracting samples".into()));
+        let samples = samples::extract_with(capture, inputs, &sample_options(), Some(&heights))?;
+        Ok(CaptureInputs { capture, inputs: inputs.to_vec(), heights, samples })
+    }
+}
+
+impl Inputs for CaptureInputs<'_> {
+    fn count(&self) -> usize {
+        self.inputs.len()
+    }
+    fn samples(&self) -> &SampleSet {
+        &self.samples
+    }
+    fn sample_image(&self, j: usize) -> u32 {
+        self.inputs[j] as u32
+    }
+    fn sample_options(&self) -> SampleOptions {
+        sample_options()
+    }
+    fn held_out_sums(&self, model: &dyn SavedModel, j: usize) -> Result<ErrorSums> {
+        let shadows = model.casts_shadows().then_some(&self.heights);
+        let i = self.inputs[j];
+        let predicted = eval::predict_with(model, self.capture, &[i], shadows)?;
+        Ok(eval::image_sums(self.capture, i, &predicted[0]).counted)
+    }
+}
+
 /// Validate, fit and screen every candidate (module docs) without choosing.
 pub fn trial(
-    capture: &Capture,
-    inputs: &[usize],
+    inputs: &dyn Inputs,
     candidates: &[Candidate],
     screen_settings: &ScreenSettings,
     progress: &mut dyn FnMut(&FitProgress),
@@ -172,23 +261,17 @@ pub fn trial(
     if candidates.is_empty() {
         return Err(refshare_core::Error::invalid("--model auto", "no candidates"));
     }
-    for &i in inputs.iter().filter(|&&i| i < capture.images.len()) {
-        refshare_capture::checks::check_input_usable(capture, i)?;
-    }
-    progress(&FitProgress::Stage("integrating the height field".into()));
-    let heights = HeightField::from_geometry(&capture.geometry, &capture.camera)?;
-    progress(&FitProgress::Stage("extracting samples".into()));
-    let all = samples::extract_with(capture, inputs, &sample_options(), Some(&heights))?;
-    let folds = inputs.len().min(MAX_FOLDS);
+    let folds = inputs.count().min(MAX_FOLDS);
     let mut notes = Vec::new();
     let mut rows = validate_all(candidates, folds, progress, &mut notes, &mut |settings| {
-        cross_validate(capture, inputs, &all, settings, folds, &heights)
+        cross_validate(inputs, &FitSettings { samples: inputs.sample_options(), ..settings.clone() }, folds)
     });
     let mut fits = Vec::with_capacity(rows.len());
     for (row, c) in rows.iter_mut().zip(candidates) {
-        fits.push(fit_and_screen(row, &c.settings, &all, screen_settings, progress, &mut notes));
+        let settings = FitSettings { samples: inputs.sample_options(), ..c.settings.clone() };
+        fits.push(fit_and_screen(row, &settings, inputs.samples(), screen_settings, progress, &mut notes));
     }
-    Ok(Trial { rows, fits, samples: all, folds, notes })
+    Ok(Trial { rows, fits, folds, notes })
 }
 
 /// Fit `auto` to the listed inputs of `capture` (module docs).
@@ -199,22 +282,36 @@ pub fn fit(
     progress: &mut dyn FnMut(&FitProgress),
 ) -> Result<(Box<dyn SavedModel>, FitReport, AutoReport)> {
     let start = std::time::Instant::now();
+    let on = CaptureInputs::new(capture, inputs, progress)?;
+    let (model, mut report, auto) = fit_on(&on, candidates, progress)?;
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok((model, report, auto))
+}
+
+/// Fit `auto` on any [`Inputs`] (module docs).
+pub fn fit_on(
+    inputs: &dyn Inputs,
+    candidates: &[Candidate],
+    progress: &mut dyn FnMut(&FitProgress),
+) -> Result<(Box<dyn SavedModel>, FitReport, AutoReport)> {
+    let start = std::time::Instant::now();
     let screen_settings = ScreenSettings::default();
-    let Trial { mut rows, mut fits, samples: all, folds, mut notes } =
-        trial(capture, inputs, candidates, &screen_settings, progress)?;
+    let Trial { mut rows, mut fits, folds, mut notes } =
+        trial(inputs, candidates, &screen_settings, progress)?;
     let (chosen, reason) = choose(&mut rows);
+    let all = inputs.samples();
     let (model, mut report) = match chosen.and_then(|i| fits[i].take()) {
         Some(fit) => fit,
         None => {
             // Nothing passed: the first candidate, said loudly.
             notes.push(format!("auto: no candidate passed the screen; fitted {} anyway", rows[0].label));
-            let settings = FitSettings { samples: sample_options(), ..candidates[0].settings.clone() };
+            let settings = FitSettings { samples: inputs.sample_options(), ..candidates[0].settings.clone() };
             let mut report = FitReport::default();
-            (registry::fit_samples(&all, &settings, &mut report, progress)?, report)
+            (registry::fit_samples(all, &settings, &mut report, progress)?, report)
         }
     };
     let chosen = chosen.unwrap_or(0);
-    let settings = FitSettings { samples: sample_options(), ..candidates[chosen].settings.clone() };
+    let settings = FitSettings { samples: inputs.sample_options(), ..candidates[chosen].settings.clone() };
     report.samples = all.report;
     let auto = AutoReport {
         folds: if folds < 2 { 0 } else { folds },
@@ -247,9 +344,8 @@ fn fit_and_screen(
         return None;
     }
     progress(&FitProgress::Stage(format!("fitting {} to every input", row.label)));
-    let settings = FitSettings { samples: sample_options(), ..settings.clone() };
     let mut report = FitReport { samples: all.report, ..FitReport::default() };
-    match registry::fit_samples(all, &settings, &mut report, progress) {
+    match registry::fit_samples(all, settings, &mut report, progress) {
         Ok(model) => {
             progress(&FitProgress::Stage(format!("screening {}", row.label)));
             row.screen = Some(screen::screen(model.as_ref(), all, screen_settings));
@@ -332,13 +428,22 @@ pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
     if best == reference {
         return (Some(reference), format!("rule: {} has the lowest held-out error", r.label));
     }
-    let gain = r.held_out_rms - b.held_out_rms;
-    if gain > b.noise {
-        (Some(best), format!("rule: {} beats {} by {gain:.4} > fold noise {:.4}", b.label, r.label, b.noise))
+    let (gain, margin) = (r.held_out_rms - b.held_out_rms, NOISE_MULTIPLE * b.noise);
+    if gain > margin {
+        (
+            Some(best),
+            format!(
+                "rule: {} beats {} by {gain:.4} > {NOISE_MULTIPLE} x fold noise {:.4}",
+                b.label, r.label, b.noise
+            ),
+        )
     } else {
         (
             Some(reference),
-            format!("rule: {} is within fold noise of the best ({gain:.4} ≤ {:.4}): kept", r.label, b.noise),
+            format!(
+                "rule: {} is within {NOISE_MULTIPLE} x fold noise of the best ({gain:.4} ≤ {margin:.4}): kept",
+                r.label
+            ),
         )
     }
 }
@@ -363,29 +468,20 @@ fn leads(i: usize, rows: &[Scored]) -> bool {
 }
 
 /// The pooled held-back relative RMS error of `settings` over `folds` folds of the inputs.
-fn cross_validate(
-    capture: &Capture,
-    inputs: &[usize],
-    all: &SampleSet,
-    settings: &FitSettings,
-    folds: usize,
-    heights: &HeightField,
-) -> Validation {
+fn cross_validate(inputs: &dyn Inputs, settings: &FitSettings, folds: usize) -> Validation {
+    let all = inputs.samples();
     let mut total = ErrorSums::default();
-    let mut per_image = vec![f64::NAN; inputs.len()];
+    let mut per_image = vec![f64::NAN; inputs.count()];
     for fold in 0..folds {
-        let held: Vec<usize> =
-            inputs.iter().enumerate().filter(|(j, _)| j % folds == fold).map(|(_, &i)| i).collect();
-        let train = all.select(|s| !held.contains(&(all.image[s] as usize)));
+        let held: Vec<usize> = (0..inputs.count()).filter(|j| j % folds == fold).collect();
+        let held_ids: Vec<u32> = held.iter().map(|&j| inputs.sample_image(j)).collect();
+        let train = all.select(|s| !held_ids.contains(&all.image[s]));
         let mut report = FitReport::default();
         let model = registry::fit_samples(&train, settings, &mut report, &mut |_| {})?;
-        let shadows = model.casts_shadows().then_some(heights);
-        let predicted = eval::predict_with(model.as_ref(), capture, &held, shadows)?;
-        for (&i, p) in held.iter().zip(&predicted) {
-            let sums = eval::image_sums(capture, i, p).counted;
+        for j in held {
+            let sums = inputs.held_out_sums(model.as_ref(), j)?;
             total.merge(&sums);
-            let slot = inputs.iter().position(|&j| j == i).expect("held images are inputs");
-            per_image[slot] = sums.relative_rms();
+            per_image[j] = sums.relative_rms();
         }
     }
     Ok((total.relative_rms(), per_image))

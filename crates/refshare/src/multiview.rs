@@ -122,6 +122,7 @@ pub fn fit(
     progress: &mut dyn FnMut(&FitProgress),
 ) -> Result<(Box<dyn SavedModel>, FitReport)> {
     let start = std::time::Instant::now();
+    let settings = &mesh_settings(settings);
     crate::registry::resolved_settings(settings)?;
     for &(v, i) in images {
         refshare_capture::checks::check_input_usable(&mv.views[v].capture, i)?;
@@ -208,5 +209,78 @@ pub fn shadowed_fraction(mv: &MultiView, view: &View, light: &Light) -> f64 {
         1.0
     } else {
         shadowed as f64 / lit as f64
+    }
+}
+
+/// The settings a fit on a mesh uses: `settings` without the light-independent term `e(x)` of
+/// the diffuse-base kinds (diffuse-base, and the hybrid's rest) unless it was set explicitly,
+/// and without the height field's cast shadows (the mesh's shadow rays replace them).
+///
+/// Why: `e(x)` is fitted where a texel is lit and added to it in every view and under every
+/// light, cast shadow included; on a mesh the views' own shadows and the view-dependent
+/// highlights it absorbs make it wrong there (S3: diffuse-base 0.203 with it, 0.066 without,
+/// per-texel Lambertian 0.101).
+pub fn mesh_settings(settings: &FitSettings) -> FitSettings {
+    let mut s = settings.clone();
+    s.samples.cast_shadows = false;
+    match s.kind {
+        crate::fitting::ModelKind::DiffuseBase if !s.params.contains_key("ambient") => {
+            s.params.insert("ambient".into(), false.into());
+        }
+        crate::fitting::ModelKind::Hybrid => {
+            let mut params: crate::sharing::hybrid::HybridParams =
+                serde_json::from_value(serde_json::Value::Object(s.params.clone())).unwrap_or_default();
+            if params.base.ambient.is_none() {
+                params.base.ambient = Some(false);
+                if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(&params) {
+                    s.params = map;
+                }
+            }
+        }
+        _ => {}
+    }
+    s
+}
+
+/// The input images of a multi-view capture, as `auto` validates on them
+/// ([`crate::auto::Inputs`]): the samples of every input view, mesh cast shadows excluded, each
+/// input predicted at its own view with the mesh's shadow rays.
+pub struct ViewInputs<'a> {
+    mv: &'a MultiView,
+    inputs: Vec<(usize, usize)>,
+    samples: SampleSet,
+}
+
+impl<'a> ViewInputs<'a> {
+    /// Check the inputs and extract their samples.
+    pub fn new(mv: &'a MultiView, inputs: &[(usize, usize)]) -> Result<ViewInputs<'a>> {
+        for &(v, i) in inputs {
+            refshare_capture::checks::check_input_usable(&mv.views[v].capture, i)?;
+        }
+        let settings = mesh_settings(&FitSettings::new(crate::fitting::ModelKind::Lambertian));
+        let samples = extract(mv, inputs, &settings)?;
+        Ok(ViewInputs { mv, inputs: inputs.to_vec(), samples })
+    }
+}
+
+impl crate::auto::Inputs for ViewInputs<'_> {
+    fn count(&self) -> usize {
+        self.inputs.len()
+    }
+    fn samples(&self) -> &SampleSet {
+        &self.samples
+    }
+    fn sample_image(&self, j: usize) -> u32 {
+        let (v, i) = self.inputs[j];
+        global_index(self.mv, v, i) as u32
+    }
+    fn sample_options(&self) -> crate::samples::SampleOptions {
+        mesh_settings(&FitSettings::new(crate::fitting::ModelKind::Lambertian)).samples
+    }
+    fn held_out_sums(&self, model: &dyn SavedModel, j: usize) -> Result<crate::eval::ErrorSums> {
+        let (v, i) = self.inputs[j];
+        let view = &self.mv.views[v];
+        let predicted = render_view(model, self.mv, view, &view.capture.images[i].light);
+        Ok(image_sums(&view.capture, i, &predicted).counted)
     }
 }

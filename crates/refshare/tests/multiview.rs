@@ -57,6 +57,48 @@ fn a_fit_from_two_views_predicts_a_third_better_than_per_texel_lambertian() {
     assert!(shared < lambert, "albedo {shared} vs lambertian {lambert}");
 }
 
+/// `(view, image)` pairs.
+type Images = Vec<(usize, usize)>;
+
+/// The input images of `mv` and the held-out view's images.
+fn inputs_and_heldout(mv: &MultiView) -> (Images, Images) {
+    let inputs = mv
+        .all_images()
+        .into_iter()
+        .filter(|&(v, i)| mv.views[v].capture.images[i].role == refshare::capture::ImageRole::Input)
+        .collect();
+    (inputs, (0..mv.views[2].capture.images.len()).map(|i| (2, i)).collect())
+}
+
+#[test]
+fn diffuse_base_and_auto_on_a_mesh_beat_per_texel_lambertian_on_a_held_out_view() {
+    // S3 has no light-independent term: with e(x) fitted on a mesh (lit texels, added in every
+    // view's shadows too) diffuse-base lost to Lambertian (0.203 against 0.101 on the default S3).
+    let (mv, _) = synthesize_s3(&small()).unwrap();
+    let (inputs, heldout) = inputs_and_heldout(&mv);
+    let score = |s: &FitSettings| {
+        let (model, _) = mvfit::fit(&mv, &inputs, s, &mut |_| {}).unwrap();
+        mvfit::evaluate(model.as_ref(), &mv, &heldout).unwrap().relative_rms
+    };
+    let lambert = score(&FitSettings::new(ModelKind::Lambertian));
+    let base = score(&FitSettings::new(ModelKind::DiffuseBase));
+    let on = mvfit::ViewInputs::new(&mv, &inputs).unwrap();
+    let (model, _, report) =
+        refshare::auto::fit_on(&on, &refshare::auto::multiview_candidates(1), &mut |_| {}).unwrap();
+    let auto = mvfit::evaluate(model.as_ref(), &mv, &heldout).unwrap().relative_rms;
+    eprintln!("{}", report.lines().join("\n"));
+    eprintln!("held-out view: lambertian {lambert:.4}, diffuse-base {base:.4}, auto {auto:.4}");
+    assert_eq!(report.folds, 5);
+    assert!(
+        report.rows.iter().all(|r| r.held_out_rms.is_finite() && r.screen.is_some()),
+        "every candidate validated and screened"
+    );
+    assert!(base < lambert, "diffuse-base {base} vs lambertian {lambert}");
+    // On this small S3 (48 px, 2 input views): 0.064 and 0.066 against 0.073; on the default S3
+    // auto is at 0.39x Lambertian (docs/RESULTS.md).
+    assert!(auto < lambert, "auto {auto} vs lambertian {lambert}");
+}
+
 #[test]
 fn s3_writes_and_reads_back_as_a_version_2_capture() {
     let (mv, _) =

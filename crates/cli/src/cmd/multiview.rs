@@ -8,7 +8,7 @@ use refshare::capture::multiview::{self, MultiView};
 use refshare::capture::{ImageRole, Light, Pinhole};
 use refshare::model_file::{ModelFile, Provenance};
 use refshare::multiview as mvfit;
-use refshare::registry::{self, ModelKind};
+use refshare::registry::{self, FitSettings, ModelKind};
 use refshare_core::Vec3;
 use std::path::Path;
 
@@ -64,16 +64,13 @@ pub fn fit(args: &fit::Args) -> Result<()> {
     if args.k.is_some() {
         bail!("--k: not available for multi-view captures; mark inputs in the manifest or name them with --inputs");
     }
-    let mut settings = if args.model == fit::ModelArg::Auto {
-        // Cross-validation across views is not implemented: the kind that shares best on S3.
-        eprintln!(
-            "note: --model auto on a multi-view capture fits albedo (no cross-validation across views yet)"
-        );
-        fit::settings_from(&fit::Args { model: fit::ModelArg::Kind(ModelKind::Albedo), ..args.clone() })?
+    let auto = args.model == fit::ModelArg::Auto;
+    let settings = if auto {
+        // Placeholder for the report line; auto's choice replaces it.
+        FitSettings::new(ModelKind::DiffuseBase).seeded(args.seed)
     } else {
-        fit::settings_from(args)?
+        mvfit::mesh_settings(&fit::settings_from(args)?)
     };
-    settings.samples.cast_shadows = false; // the mesh's shadow rays replace the height field
     util::check_output_file(&args.out, args.force, "--out")?;
     let mv = load(&args.capture)?;
     let inputs = match &args.inputs {
@@ -89,22 +86,33 @@ pub fn fit(args: &fit::Args) -> Result<()> {
         inputs.iter().map(|&(v, _)| mv.views[v].name.as_str()).collect();
     println!(
         "fitting {} to {} input image(s) from {} view(s) of {}",
-        settings.kind,
+        if auto { "auto" } else { settings.kind.name() },
         inputs.len(),
         views.len(),
         args.capture.display()
     );
     let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
-    let bar = util::Progress::new(budget as u64, settings.kind.name());
-    let result = mvfit::fit(&mv, &inputs, &settings, &mut fit::on_fit_progress(&bar));
+    let bar = util::Progress::new(budget as u64, if auto { "auto" } else { settings.kind.name() });
+    let result = if auto {
+        fit_auto(&mv, &inputs, args.seed, &mut fit::on_fit_progress(&bar))
+    } else {
+        mvfit::fit(&mv, &inputs, &settings, &mut fit::on_fit_progress(&bar))
+            .map(|(m, r)| (m, r, settings, None))
+    };
     bar.finish();
-    let (model, report) = result?;
-    let provenance = Provenance::now(
+    let (model, report, settings, auto_report) = result?;
+    if let Some(a) = &auto_report {
+        a.lines().iter().for_each(|l| println!("{l}"));
+    }
+    let mut provenance = Provenance::now(
         args.capture.display().to_string(),
         names,
         fit::provenance_settings(&settings)?,
         settings.seed,
     );
+    if let Some(a) = &auto_report {
+        provenance = provenance.with_auto(a.record());
+    }
     registry::save_model(model.as_ref(), &provenance, &args.out)?;
     println!("samples: {} (cast shadows found by shadow rays at the mesh)", report.samples);
     print!(
@@ -113,6 +121,27 @@ pub fn fit(args: &fit::Args) -> Result<()> {
     );
     println!("wrote {} ({})", args.out.display(), model.name());
     Ok(())
+}
+
+/// `--model auto` on a multi-view capture: cross-validation over the input images of every view
+/// among [`refshare::auto::multiview_candidates`], screened.
+type AutoFit = (
+    Box<dyn refshare::registry::SavedModel>,
+    refshare::registry::FitReport,
+    FitSettings,
+    Option<refshare::auto::AutoReport>,
+);
+
+fn fit_auto(
+    mv: &MultiView,
+    inputs: &[(usize, usize)],
+    seed: u64,
+    progress: &mut dyn FnMut(&refshare::registry::FitProgress),
+) -> refshare_core::Result<AutoFit> {
+    let on = mvfit::ViewInputs::new(mv, inputs)?;
+    let (model, report, auto) =
+        refshare::auto::fit_on(&on, &refshare::auto::multiview_candidates(seed), progress)?;
+    Ok((model, report, auto.settings.clone(), Some(auto)))
 }
 
 fn select(mv: &MultiView, spec: &str, model_inputs: &[String]) -> Result<Vec<(usize, usize)>> {
