@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Choose the multiple of the fold noise in auto's rule by leave-one-object-out, from ER's CSVs.
+"""Choose auto's rule (the multiple of the fold noise, the relative margin) and the screen's
+radiance share by leave-one-object-out, from ER's CSVs.
 
     refshare experiment ER --data DIR ... --k 3,5,10 --seed 1 --no-anchors --out OUT
     python3 scripts/auto_loo.py OUT/ER
@@ -8,11 +9,13 @@ ER's auto.csv holds, per (object, k) and candidate, the fold score, the fold noi
 error of the paired per-image difference to the reference, the first candidate the screen left
 open) and the screen's verdict; table.csv holds each candidate's error on the test photographs
 (fitted alone, as `refshare fit --model KIND` fits it). The rule (crates/refshare/src/auto.rs) is
-replayed on every (object, k) for each multiple `m` on a grid: the lowest-scoring open candidate
-replaces the reference only when it beats it by more than `m` x its noise. A case's loss is the
+replayed on every (object, k) for each multiple `m`, margin and radiance share on a grid (a candidate is
+open when its share of evaluations over the radiance bound is at most the share): the lowest-scoring open candidate
+replaces the reference only when it beats it by more than `m` x its noise and by more than the
+margin x the reference's score. A case's loss is the
 log of the chosen candidate's test error over the best candidate's. Each object in turn is held
-out; the multiple with the lowest summed loss over the *other* objects (ties: the larger, safer
-one) is applied to it. Printed: per held-out object the multiple chosen without it and what it
+out; the setting with the lowest summed loss over the *other* objects (ties: the larger multiple,
+the stricter share) is applied to it. Printed: per held-out object the multiple chosen without it and what it
 picks; the multiple chosen on all objects; and, for the screen, every candidate it rejected with
 that candidate's test error against the chosen one's.
 """
@@ -23,6 +26,11 @@ from collections import defaultdict
 from pathlib import Path
 
 MULTIPLES = [0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0]
+# The screen's allowed share of evaluations over the radiance bound (1.01: no radiance test). The
+# directional-albedo test and the non-finite test are kept as recorded.
+SHARES = [0.02, 0.05, 0.10, 0.20, 0.30, 1.01]
+# The relative margin: the share of the reference's fold score a candidate must also beat it by.
+MARGINS = [0.0, 0.05, 0.10, 0.15, 0.20, 0.25, 0.30, 0.35]
 # auto's candidate labels -> ER's method labels (the same settings fitted alone).
 METHOD = {
     "diffuse-base, per-pixel albedo": "diffuse-base (per-pixel albedo)",
@@ -46,7 +54,10 @@ def load(folder):
                     "label": row["candidate"],
                     "fold": float(row["held_out_relative_rms"]),
                     "noise": float(row["fold_noise"]),
-                    "open": row["screen_rejected"] == "",
+                    "over": float(row["screen_over_radiance"]),
+                    "albedo_or_nan": row["screen_rejected"] not in ("", "not screened")
+                    and "radiance bound" not in row["screen_rejected"]
+                    and "brightest observation" not in row["screen_rejected"],
                     "rejected": row["screen_rejected"],
                     "test": test[key + (METHOD[row["candidate"]],)],
                     "chosen": row["chosen"] == "true",
@@ -55,48 +66,57 @@ def load(folder):
     return cases, test
 
 
-def choose(cands, multiple):
-    open_rows = [c for c in cands if math.isfinite(c["fold"]) and c["open"]]
+def is_open(c, share):
+    return math.isfinite(c["fold"]) and not c["albedo_or_nan"] and c["over"] <= share
+
+
+def choose(cands, setting):
+    multiple, margin, share = setting
+    open_rows = [c for c in cands if is_open(c, share)]
     if not open_rows:
         return cands[0]
     ref = open_rows[0]
     best = min(open_rows, key=lambda c: c["fold"])
     if best is ref or not math.isfinite(best["noise"]):
         return ref
-    return best if ref["fold"] - best["fold"] > multiple * best["noise"] else ref
+    gain = ref["fold"] - best["fold"]
+    return best if gain > max(multiple * best["noise"], margin * ref["fold"]) else ref
 
 
-def loss(cases, keys, multiple):
+def loss(cases, keys, setting):
     total = 0.0
     for key in keys:
         oracle = min(c["test"] for c in cases[key])
-        total += math.log(choose(cases[key], multiple)["test"] / oracle)
+        total += math.log(choose(cases[key], setting)["test"] / oracle)
     return total
 
 
 def main():
-    cases, test = load(Path(sys.argv[1]))
+    cases, _ = load(Path(sys.argv[1]))
     objects = sorted({o for o, _ in cases})
-    pick = lambda keys: min(MULTIPLES, key=lambda m: (loss(cases, keys, m), -m))
-    print("held out      m   k: chosen candidate -> test (best candidate's test)")
+    grid = [(m, r, sh) for m in MULTIPLES for r in MARGINS for sh in SHARES]
+    # Ties: the larger multiple and margin, the stricter screen (the safer setting).
+    pick = lambda keys: min(grid, key=lambda g: (round(loss(cases, keys, g), 9), -g[0], -g[1], g[2]))
+    print("held out   (m, margin, share)   k: chosen candidate -> test (best candidate's test)")
     for held in objects:
-        m = pick([k for k in cases if k[0] != held])
+        g = pick([k for k in cases if k[0] != held])
         picks = []
         for key in sorted(k for k in cases if k[0] == held):
-            c = choose(cases[key], m)
+            c = choose(cases[key], g)
             best = min(c2["test"] for c2 in cases[key])
             picks.append(f"{key[1]}: {c['label']} -> {c['test']:.4f} ({best:.4f})")
-        print(f"{held:<12} {m:<4} " + "; ".join(picks))
-    m = pick(list(cases))
-    print(f"all objects: m = {m}, summed log-loss {loss(cases, list(cases), m):.4f}")
-    for mm in MULTIPLES:
-        print(f"  m = {mm:<4} summed log-loss {loss(cases, list(cases), mm):.4f}")
+        print(f"{held:<10} {str(g):<18} " + "; ".join(picks))
+    g = pick(list(cases))
+    print(f"all objects: (m, margin, share) = {g}, summed log-loss {loss(cases, list(cases), g):.4f}")
+    print("summed log-loss at share 0.10, m (rows) by margin (columns " + " ".join(map(str, MARGINS)) + "):")
+    for m in MULTIPLES:
+        print(f"  m = {m:<4} " + " ".join(f"{loss(cases, list(cases), (m, r, 0.10)):.3f}" for r in MARGINS))
     print("screen rejections (candidate's test error vs the chosen one's):")
     for key in sorted(cases):
         chosen = next((c for c in cases[key] if c["chosen"]), cases[key][0])
         for c in cases[key]:
-            if c["rejected"] and c["rejected"] != "not screened":
-                print(f"  {key[0]} k={key[1]}: {c['label']} test {c['test']:.4f} vs chosen {chosen['test']:.4f}: {c['rejected']}")
+            if not math.isnan(c["over"]) and (c["over"] > 0.10 or c["albedo_or_nan"]):
+                print(f"  {key[0]} k={key[1]}: {c['label']} over {100 * c['over']:.1f} %, test {c['test']:.4f} vs chosen {chosen['test']:.4f}")
 
 
 if __name__ == "__main__":

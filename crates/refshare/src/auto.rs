@@ -10,12 +10,12 @@
 //! error is kept. A candidate that fails on some fold scores `∞` and the note says why. A
 //! candidate that refines another ([`Candidate::refines`]) is validated only when that one leads.
 //!
-//! **The rule** (one standard error): the candidates are listed safest first, and the first one
+//! **The rule** (a noise margin): the candidates are listed safest first, and the first one
 //! in line is the reference. The lowest-scoring candidate replaces it only when it beats it by
 //! more than [`NOISE_MULTIPLE`] standard errors of their paired per-image differences (the fold
-//! noise); five
-//! folds cannot tell a 2 % difference from luck, and a shared residual that wins by luck can be
-//! wrong everywhere away from the inputs.
+//! noise) and by more than [`RELATIVE_MARGIN`] of the reference's score. Five folds cannot tell
+//! a 2 % difference from luck, folds of K − 1 inputs are harder on per-pixel fits than the fit to
+//! all K, and a shared residual that wins by luck can be wrong everywhere away from the inputs.
 //!
 //! **The screen** ([`crate::screen`]): every validated candidate is fitted to every input and its
 //! fit rendered at the fitted points under a dense set of directions; a fit that predicts
@@ -38,9 +38,17 @@ use refshare_core::Result;
 /// Largest number of cross-validation folds.
 pub const MAX_FOLDS: usize = 5;
 
-/// How many fold-noise standard errors a candidate must beat the reference by to replace it
-/// (chosen by leave-one-object-out over the DiLiGenT objects, docs/RESULTS.md "auto's rule").
-pub const NOISE_MULTIPLE: f64 = 1.0;
+/// How many fold-noise standard errors a candidate must beat the reference by to replace it.
+/// With [`RELATIVE_MARGIN`], chosen by leave-one-object-out over the eight DiLiGenT objects at
+/// K ∈ {3, 5, 10} (docs/RESULTS.md, "auto's rule"): inside the settings that choose the best
+/// candidate on every object, away from their edges.
+pub const NOISE_MULTIPLE: f64 = 3.0;
+
+/// The share of the reference's fold error a candidate must also beat it by. Folds fit K − 1
+/// inputs: at K = 3 a per-pixel albedo fitted from two photographs leaves pixels lit by one, so
+/// the folds favour a shared albedo by more than their noise where the full fit does not need it
+/// (DiLiGenT buddha at K = 3: 12 % better on the folds, 23 % worse on new lights).
+pub const RELATIVE_MARGIN: f64 = 0.25;
 
 /// One candidate of `auto`.
 #[derive(Clone, Debug)]
@@ -151,7 +159,7 @@ impl AutoReport {
     /// The table as text lines.
     pub fn lines(&self) -> Vec<String> {
         let mut out = vec![format!(
-            "auto: {}-fold cross-validation over the input images, screen, one-standard-error rule",
+            "auto: {}-fold cross-validation over the input images, screen, noise-margin rule",
             self.folds
         )];
         for (i, r) in self.rows.iter().enumerate() {
@@ -407,10 +415,10 @@ fn validate_all(
     rows
 }
 
-/// The one-standard-error rule over the rows not rejected by the screen: the reference is the
-/// first such row (candidates are listed simplest and safest first); the lowest-scoring row
-/// replaces it only when it beats it by more than one standard error of their paired per-image
-/// differences. Sets each row's `noise`; `None` when no row is left.
+/// The rule over the rows not rejected by the screen: the reference is the first such row
+/// (candidates are listed simplest and safest first); the lowest-scoring row replaces it only
+/// when it beats it by more than [`NOISE_MULTIPLE`] standard errors of their paired per-image
+/// differences and by more than [`RELATIVE_MARGIN`] of the reference's score. Sets each row's `noise`; `None` when no row is left.
 pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
     let open = |r: &Scored| r.held_out_rms.is_finite() && r.screen.as_ref().is_none_or(|s| s.passed());
     let Some(reference) = rows.iter().position(open) else {
@@ -428,23 +436,21 @@ pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
     if best == reference {
         return (Some(reference), format!("rule: {} has the lowest held-out error", r.label));
     }
-    let (gain, margin) = (r.held_out_rms - b.held_out_rms, NOISE_MULTIPLE * b.noise);
-    if gain > margin {
-        (
-            Some(best),
-            format!(
-                "rule: {} beats {} by {gain:.4} > {NOISE_MULTIPLE} x fold noise {:.4}",
-                b.label, r.label, b.noise
-            ),
-        )
+    let gain = r.held_out_rms - b.held_out_rms;
+    // Too few held-back images for a noise estimate: nothing can show the gain is real.
+    let margin = if b.noise.is_nan() {
+        f64::INFINITY
     } else {
-        (
-            Some(reference),
-            format!(
-                "rule: {} is within {NOISE_MULTIPLE} x fold noise of the best ({gain:.4} ≤ {margin:.4}): kept",
-                r.label
-            ),
-        )
+        (NOISE_MULTIPLE * b.noise).max(RELATIVE_MARGIN * r.held_out_rms)
+    };
+    let terms = format!(
+        "max({NOISE_MULTIPLE} x fold noise {:.4}, {RELATIVE_MARGIN} x {:.4}) = {margin:.4}",
+        b.noise, r.held_out_rms
+    );
+    if gain > margin {
+        (Some(best), format!("rule: {} beats {} by {gain:.4} > {terms}", b.label, r.label))
+    } else {
+        (Some(reference), format!("rule: {} kept: the best, {}, gains {gain:.4} ≤ {terms}", r.label, b.label))
     }
 }
 
@@ -485,4 +491,55 @@ fn cross_validate(inputs: &dyn Inputs, settings: &FitSettings, folds: usize) -> 
         }
     }
     Ok((total.relative_rms(), per_image))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(label: &str, per_image: &[f64], rejected: bool) -> Scored {
+        let pooled = per_image.iter().sum::<f64>() / per_image.len() as f64;
+        let screen = ScreenResult { rejected: rejected.then(|| "test".to_string()), ..Default::default() };
+        Scored {
+            label: label.into(),
+            held_out_rms: pooled,
+            per_image: per_image.to_vec(),
+            noise: f64::NAN,
+            screen: Some(screen),
+        }
+    }
+
+    #[test]
+    fn a_steady_gain_below_the_relative_margin_keeps_the_reference() {
+        // 20 % better on every image (noise tiny), but the margin asks for 25 %.
+        let mut rows = vec![
+            row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
+            row("b", &[0.8, 0.88, 0.72, 0.8, 0.8], false),
+        ];
+        assert_eq!(choose(&mut rows).0, Some(0));
+        assert!(rows[1].noise < 0.05, "{}", rows[1].noise);
+    }
+
+    #[test]
+    fn a_large_steady_gain_replaces_the_reference_and_a_noisy_one_does_not() {
+        let mut steady = vec![
+            row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
+            row("b", &[0.6, 0.66, 0.54, 0.6, 0.6], false),
+        ];
+        assert_eq!(choose(&mut steady).0, Some(1));
+        // 40 % better on average, all of it from one image: within 3 standard errors.
+        let mut noisy =
+            vec![row("ref", &[1.0, 1.0, 1.0, 1.0, 3.0], false), row("b", &[1.0, 1.0, 1.0, 1.0, 0.1], false)];
+        assert_eq!(choose(&mut noisy).0, Some(0));
+    }
+
+    #[test]
+    fn a_screened_out_reference_passes_the_reference_role_on_and_none_left_is_none() {
+        let mut rows =
+            vec![row("ref", &[0.5; 5], true), row("b", &[1.0; 5], false), row("c", &[0.95; 5], false)];
+        let (chosen, reason) = choose(&mut rows);
+        assert_eq!(chosen, Some(1), "{reason}");
+        let mut none = vec![row("ref", &[0.5; 5], true)];
+        assert_eq!(choose(&mut none).0, None);
+    }
 }
