@@ -15,7 +15,7 @@
 use crate::eval::{image_sums, score_sums, EvalReport};
 use crate::fitting::{FitProgress, FitReport, FitSettings, SavedModel};
 use crate::render::{render_with, Progress, RenderSettings};
-use crate::render_env::{render_env, EnvSettings};
+use crate::render_env::{render_env_stats, EnvSettings};
 use crate::samples::{extract_image, SampleSet};
 use crate::shadows::Occluder;
 use crate::texture::Grid;
@@ -158,9 +158,21 @@ pub fn render_view_env(
     settings: &EnvSettings,
     progress: Option<Progress<'_>>,
 ) -> Vec<[f32; 3]> {
+    render_view_env_stats(model, mv, view, map, settings, progress).0
+}
+
+/// [`render_view_env`], with what the sampling did.
+pub fn render_view_env_stats(
+    model: &dyn Reflectance,
+    mv: &MultiView,
+    view: &View,
+    map: &EnvMap,
+    settings: &EnvSettings,
+    progress: Option<Progress<'_>>,
+) -> (Vec<[f32; 3]>, crate::render_env::EnvStats) {
     let c = &view.capture;
     let shadows = MeshShadows::towards_directions(&mv.bvh, &c.geometry);
-    render_env(model, &c.camera, &c.geometry, map, settings, Some(&shadows), progress)
+    render_env_stats(model, &c.camera, &c.geometry, map, settings, Some(&shadows), progress)
 }
 
 /// Score `model` on the listed `(view, image)` pairs: each predicted at its view under its light

@@ -14,6 +14,15 @@
 //! positive angle turns `+z` towards `+x`). Directions below the horizon (`n·l ≤ 0`) and, with an
 //! occluder, directions in cast shadow contribute 0. A model's light-independent term (its
 //! "ambient", defined per unit directional light) is not added under an environment.
+//!
+//! **Adaptive sampling** ([`EnvSettings::noise`]): tiles of [`TILE`] pixels render in passes of
+//! [`PASS_SAMPLES`] samples, each pass an independent estimate from its own streams (seeded by
+//! `(seed, pixel, pass)`). After [`MIN_PASSES`] passes of every tile, the image's mean luminance
+//! `m` is known; a tile then stops when `Σ Var(mean) ≤ t² · max(Σ mean², n (FLOOR_SHARE·m)²)`
+//! over its `n` pixels (luminance; `Var(mean)` the variance of the pass estimates divided by the
+//! passes), or at the cap. The estimate pools each tile's pixels, so one noisy pixel does not hold a tile; the
+//! floor keeps a tile in deep shadow from sampling to the cap for noise nobody can see. The
+//! achieved noise is reported ([`EnvStats`]).
 
 use crate::render::AboutY;
 use crate::shadows::Occluder;
@@ -154,13 +163,46 @@ pub struct EnvSettings {
     /// mean weight is kept with probability `weight / (roulette × mean)` and its weight divided
     /// by that probability (unbiased). 0 keeps every sample.
     pub roulette: f64,
+    /// Target relative noise: `Some(t)` renders in passes of [`PASS_SAMPLES`] until each tile's
+    /// estimated relative noise is at most `t` (module docs, "Adaptive sampling"), `samples`
+    /// being the cap; `None` draws exactly `samples` per pixel.
+    pub noise: Option<f64>,
 }
 
 impl EnvSettings {
-    /// `samples` per pixel, no rotation, seed 0, roulette [`DEFAULT_ROULETTE`] (off).
+    /// `samples` per pixel, no rotation, seed 0, roulette [`DEFAULT_ROULETTE`] (off), a fixed
+    /// count (no noise target).
     pub fn new(samples: usize) -> EnvSettings {
-        EnvSettings { samples, rotate: 0.0, seed: 0, roulette: DEFAULT_ROULETTE }
+        EnvSettings { samples, rotate: 0.0, seed: 0, roulette: DEFAULT_ROULETTE, noise: None }
     }
+
+    /// Adaptive: until the relative noise is at most `noise`, at most `cap` samples per pixel.
+    pub fn converged(noise: f64, cap: usize) -> EnvSettings {
+        EnvSettings { noise: Some(noise), ..EnvSettings::new(cap) }
+    }
+}
+
+/// Samples per pixel in one pass of an adaptive render.
+pub const PASS_SAMPLES: usize = 16;
+/// Passes before an adaptive render trusts its noise estimate.
+pub const MIN_PASSES: usize = 4;
+/// A tile's noise is relative to `max(its RMS luminance, FLOOR_SHARE × the image's mean)`: a
+/// tile in deep shadow is done when its noise is small against the image, not against itself.
+pub const FLOOR_SHARE: f64 = 0.1;
+
+/// What a render under an environment did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnvStats {
+    /// Mean samples per object pixel.
+    pub mean_samples: f64,
+    /// Most samples of any pixel.
+    pub max_samples: usize,
+    /// Estimated relative RMS noise of the image: the pooled variance of each object pixel's
+    /// mean luminance over the mean squared luminance, square-rooted (NaN: a fixed-count render,
+    /// which has no estimate).
+    pub noise: f64,
+    /// Share of the tiles (with object pixels) that stopped at the cap above the target.
+    pub capped: f64,
 }
 
 /// The default roulette threshold: off. Measured on S2 under the synthetic sky, 0.5 saved 9 % of
@@ -179,6 +221,19 @@ pub fn render_env(
     shadows: Option<&dyn Occluder>,
     progress: Option<crate::render::Progress<'_>>,
 ) -> Vec<[f32; 3]> {
+    render_env_stats(model, camera, geometry, map, settings, shadows, progress).0
+}
+
+/// [`render_env`], with what it did: samples drawn and the noise reached.
+pub fn render_env_stats(
+    model: &dyn Reflectance,
+    camera: &Camera,
+    geometry: &Geometry,
+    map: &EnvMap,
+    settings: &EnvSettings,
+    shadows: Option<&dyn Occluder>,
+    progress: Option<crate::render::Progress<'_>>,
+) -> (Vec<[f32; 3]>, EnvStats) {
     let sampler = EnvSampler::new(map);
     let scene = Scene {
         camera,
@@ -189,31 +244,37 @@ pub fn render_env(
         to_world: AboutY::new(settings.rotate),
         to_map: AboutY::new(-settings.rotate),
     };
-    let total = geometry.len();
+    match settings.noise {
+        None => {
+            let image = render_fixed(model, &scene, progress);
+            let stats = EnvStats {
+                mean_samples: settings.samples as f64,
+                max_samples: settings.samples,
+                noise: f64::NAN,
+                capped: 0.0,
+            };
+            (image, stats)
+        }
+        Some(target) => render_adaptive(model, &scene, target, progress),
+    }
+}
+
+/// Pixels per batch: enough queries per model call (16 × samples) for the SIMD evaluator to run
+/// at its block rate, few enough for tiles to spread over the threads.
+const TILE: usize = 16;
+
+/// Exactly `samples` per pixel.
+fn render_fixed(
+    model: &dyn Reflectance,
+    scene: &Scene<'_>,
+    progress: Option<crate::render::Progress<'_>>,
+) -> Vec<[f32; 3]> {
+    let total = scene.geometry.len();
     let mut image = vec![[0.0f32; 3]; total];
     let done = AtomicUsize::new(0);
-    // Pixels per batch: enough queries per model call (16 × samples) for the SIMD evaluator to
-    // run at its block rate, few enough for tiles to spread over the threads.
-    const TILE: usize = 16;
     image.par_chunks_mut(TILE).enumerate().for_each_init(Batch::default, |batch, (t, out)| {
-        batch.clear();
-        for offset in 0..out.len() {
-            draw_pixel(&scene, t * TILE + offset, offset, batch);
-        }
-        batch.brdf.resize(batch.queries.len(), [0.0; 3]);
-        if !batch.queries.is_empty() {
-            model.eval_batch(&batch.queries, &mut batch.brdf);
-        }
-        batch.sums.clear();
-        batch.sums.resize(out.len(), [0.0; 3]);
-        for ((f, w), &o) in batch.brdf.iter().zip(&batch.weights).zip(&batch.owner) {
-            for k in 0..3 {
-                if f[k].is_finite() {
-                    batch.sums[o as usize][k] += (f[k].max(0.0) * w[k]) as f64;
-                }
-            }
-        }
-        for (p, s) in out.iter_mut().zip(&batch.sums) {
+        let sums = tile_pass(model, scene, batch, t * TILE, out.len(), scene.settings.samples, 0);
+        for (p, s) in out.iter_mut().zip(sums) {
             *p = s.map(|x| x as f32);
         }
         if let Some(report) = progress {
@@ -221,6 +282,171 @@ pub fn render_env(
         }
     });
     image
+}
+
+/// One pass over the `len` pixels from `first`: `count` samples each from pass `pass`'s streams;
+/// each pixel's estimate.
+fn tile_pass<'b>(
+    model: &dyn Reflectance,
+    scene: &Scene<'_>,
+    batch: &'b mut Batch,
+    first: usize,
+    len: usize,
+    count: usize,
+    pass: u64,
+) -> &'b [[f64; 3]] {
+    batch.clear();
+    for offset in 0..len {
+        draw_pixel(scene, first + offset, offset, count, pass, batch);
+    }
+    batch.brdf.resize(batch.queries.len(), [0.0; 3]);
+    if !batch.queries.is_empty() {
+        model.eval_batch(&batch.queries, &mut batch.brdf);
+    }
+    batch.sums.clear();
+    batch.sums.resize(len, [0.0; 3]);
+    for ((f, w), &o) in batch.brdf.iter().zip(&batch.weights).zip(&batch.owner) {
+        for k in 0..3 {
+            if f[k].is_finite() {
+                batch.sums[o as usize][k] += (f[k].max(0.0) * w[k]) as f64;
+            }
+        }
+    }
+    &batch.sums
+}
+
+/// A tile's running sums over its passes: per pixel the RGB sum of the pass estimates and the
+/// sum and sum of squares of their luminance.
+#[derive(Clone, Default)]
+struct TileRun {
+    rgb: Vec<[f64; 3]>,
+    lum: Vec<f64>,
+    lum2: Vec<f64>,
+    passes: usize,
+}
+
+impl TileRun {
+    fn add(&mut self, estimates: &[[f64; 3]]) {
+        if self.rgb.is_empty() {
+            self.rgb = vec![[0.0; 3]; estimates.len()];
+            self.lum = vec![0.0; estimates.len()];
+            self.lum2 = vec![0.0; estimates.len()];
+        }
+        for (j, e) in estimates.iter().enumerate() {
+            let l = (0..3).map(|k| LUMINANCE[k] * e[k]).sum::<f64>();
+            (0..3).for_each(|k| self.rgb[j][k] += e[k]);
+            self.lum[j] += l;
+            self.lum2[j] += l * l;
+        }
+        self.passes += 1;
+    }
+
+    /// `(Σ variance of each pixel's mean luminance, Σ mean luminance²)` over the tile.
+    fn noise_terms(&self) -> (f64, f64) {
+        let n = self.passes as f64;
+        if self.passes < 2 {
+            return (f64::NAN, 0.0);
+        }
+        let mut var = 0.0;
+        let mut signal = 0.0;
+        for (&s, &s2) in self.lum.iter().zip(&self.lum2) {
+            let mean = s / n;
+            var += ((s2 - s * mean) / (n - 1.0)).max(0.0) / n;
+            signal += mean * mean;
+        }
+        (var, signal)
+    }
+
+    /// Whether the tile's relative noise is at most `target`, against `floor` per pixel.
+    fn converged(&self, target: f64, floor: f64) -> bool {
+        let (var, signal) = self.noise_terms();
+        let reference = signal.max(floor * floor * self.lum.len() as f64);
+        reference <= 0.0 || var <= target * target * reference
+    }
+}
+
+/// Passes of [`PASS_SAMPLES`] until every tile's noise is at most `target` or the cap is reached
+/// (module docs, "Adaptive sampling").
+fn render_adaptive(
+    model: &dyn Reflectance,
+    scene: &Scene<'_>,
+    target: f64,
+    progress: Option<crate::render::Progress<'_>>,
+) -> (Vec<[f32; 3]>, EnvStats) {
+    let total = scene.geometry.len();
+    let count = PASS_SAMPLES.min(scene.settings.samples.max(1));
+    let cap = (scene.settings.samples / count).max(1);
+    let tiles = total.div_ceil(TILE);
+    let lit = |t: usize| (t * TILE..((t + 1) * TILE).min(total)).any(|i| scene.geometry.mask[i]);
+    let run_tile = |batch: &mut Batch, t: usize, run: &mut TileRun, until: &dyn Fn(&TileRun) -> bool| {
+        let len = ((t + 1) * TILE).min(total) - t * TILE;
+        while run.passes < cap && !until(run) {
+            let estimates = tile_pass(model, scene, batch, t * TILE, len, count, run.passes as u64);
+            run.add(estimates);
+        }
+    };
+    // First every tile's minimum passes, for the image's mean luminance (the noise floor).
+    let mut runs = vec![TileRun::default(); tiles];
+    runs.par_iter_mut()
+        .enumerate()
+        .filter(|(t, _)| lit(*t))
+        .for_each_init(Batch::default, |batch, (t, run)| {
+            run_tile(batch, t, run, &|r| r.passes >= MIN_PASSES)
+        });
+    let (sum, pixels) = runs
+        .iter()
+        .filter(|r| r.passes > 0)
+        .fold((0.0, 0usize), |(s, c), r| (s + r.lum.iter().sum::<f64>() / r.passes as f64, c + r.lum.len()));
+    let floor = FLOOR_SHARE * sum / pixels.max(1) as f64;
+    let done = AtomicUsize::new(0);
+    runs.par_iter_mut().enumerate().for_each_init(Batch::default, |batch, (t, run)| {
+        if lit(t) {
+            run_tile(batch, t, run, &|r| r.converged(target, floor));
+        }
+        if let Some(report) = progress {
+            let len = ((t + 1) * TILE).min(total) - t * TILE;
+            report(done.fetch_add(len, Ordering::Relaxed) + len, total);
+        }
+    });
+    assemble(scene, &runs, target, floor, count)
+}
+
+/// The image and its statistics from the tiles' runs.
+fn assemble(
+    scene: &Scene<'_>,
+    runs: &[TileRun],
+    target: f64,
+    floor: f64,
+    count: usize,
+) -> (Vec<[f32; 3]>, EnvStats) {
+    let total = scene.geometry.len();
+    let mut image = vec![[0.0f32; 3]; total];
+    let (mut var, mut signal, mut samples, mut pixels, mut capped, mut lit) =
+        (0.0, 0.0, 0usize, 0usize, 0usize, 0usize);
+    let mut max_samples = 0;
+    for (t, run) in runs.iter().enumerate().filter(|(_, r)| r.passes > 0) {
+        for (j, rgb) in run.rgb.iter().enumerate() {
+            image[t * TILE + j] = rgb.map(|c| (c / run.passes as f64) as f32);
+        }
+        let (v, s) = run.noise_terms();
+        if v.is_finite() {
+            var += v;
+            signal += s;
+        }
+        let masked = (t * TILE..t * TILE + run.rgb.len()).filter(|&i| scene.geometry.mask[i]).count();
+        samples += masked * run.passes * count;
+        pixels += masked;
+        max_samples = max_samples.max(run.passes * count);
+        lit += 1;
+        capped += !run.converged(target, floor) as usize;
+    }
+    let stats = EnvStats {
+        mean_samples: samples as f64 / pixels.max(1) as f64,
+        max_samples,
+        noise: if signal > 0.0 { (var / signal).sqrt() } else { f64::NAN },
+        capped: capped as f64 / lit.max(1) as f64,
+    };
+    (image, stats)
 }
 
 /// The queries of a tile of pixels, with their MIS weights and the pixel each belongs to.
@@ -256,10 +482,11 @@ struct Scene<'a> {
     to_map: AboutY,
 }
 
-/// Pixel `i`'s sample directions into `batch` (as pixel `slot` of the tile), each with its
+/// Pixel `i`'s `count` sample directions of pass `pass` into `batch` (as pixel `slot` of the
+/// tile), each with its
 /// weight `L(l) (n·l) / (N_e p_e + N_c p_c)`; directions below the horizon or in cast shadow are
 /// left out (they contribute 0).
-fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, batch: &mut Batch) {
+fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64, batch: &mut Batch) {
     let Scene { camera, geometry, sampler, settings, shadows, to_world, to_map } = *scene;
     if !geometry.mask[i] {
         return;
@@ -271,12 +498,16 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, batch: &mut Batch) {
     let frame = Frame::from_normal(n);
     // Not `seed ^ i·γ`: with SplitMix64's own increment γ, neighbouring pixels would draw the same
     // stream shifted by one number, and their errors would not average out.
-    let start = settings.seed.wrapping_add((i as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
+    // Pass 0 is the fixed-count render's stream; later passes are offset by a second odd constant.
+    let start = settings
+        .seed
+        .wrapping_add((i as u64).wrapping_mul(0xD1B5_4A32_D192_ED03))
+        .wrapping_add(pass.wrapping_mul(0x8CB9_2BA7_2F3D_8DD7));
     let mut rng = SplitMix64::new(SplitMix64::new(start).next_u64());
-    let n_env = settings.samples.div_ceil(2);
-    let n_cos = settings.samples - n_env;
+    let n_env = count.div_ceil(2);
+    let n_cos = count - n_env;
     let first = batch.queries.len();
-    for j in 0..settings.samples {
+    for j in 0..count {
         let (l, pdf_env, radiance) = if j < n_env {
             let (d, texel, pdf) = sampler.sample(rng.unit_f64(), rng.unit_f64(), rng.unit_f64());
             (to_world.apply(d), pdf, sampler.radiance(texel))

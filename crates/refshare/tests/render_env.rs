@@ -130,3 +130,66 @@ fn renders_are_reproducible_and_the_sampler_density_integrates_to_one() {
     }
     assert!((sum / n as f64 - 1.0).abs() < 0.01, "{}", sum / n as f64);
 }
+
+/// A sky with a gradient and a small bright sun: noisy to integrate.
+fn sunny_sky() -> EnvMap {
+    let (w, h) = (64, 32);
+    let texels = (0..w * h)
+        .map(|i| {
+            let (row, col) = (i / w, i % w);
+            if (row, col) == (6, 20) {
+                [400.0, 380.0, 300.0]
+            } else {
+                let up = 1.0 - row as f32 / h as f32;
+                [0.3 + up, 0.4 + up, 0.6 + up]
+            }
+        })
+        .collect();
+    EnvMap::new(w, h, texels, Path::new("sunny")).unwrap()
+}
+
+/// Relative RMS difference of the luminance of two images.
+fn relative_difference(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
+    let lum = |p: &[f32; 3]| 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64;
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (lum(x) - lum(y)).powi(2)).sum();
+    let den: f64 = a.iter().map(|x| lum(x).powi(2)).sum();
+    (num / den).sqrt()
+}
+
+#[test]
+fn the_adaptive_render_s_noise_estimate_matches_the_noise_between_two_independent_renders() {
+    use refshare::render_env::render_env_stats;
+    let g = support::sphere_geometry(32);
+    let sky = sunny_sky();
+    let model = support::TexturedLambertian(albedo);
+    let render = |seed| {
+        let s = EnvSettings { seed, ..EnvSettings::converged(1e-6, 256) };
+        render_env_stats(&model, &Camera::CANONICAL, &g, &sky, &s, None, None)
+    };
+    let ((a, sa), (b, sb)) = (render(1), render(2));
+    // An unreachable target: every tile stops at the cap, and says so.
+    assert_eq!((sa.max_samples, sa.capped), (256, 1.0));
+    assert!((sa.mean_samples - 256.0).abs() < 1e-9, "{sa:?}");
+    // Two independent renders differ by √2 × each one's noise.
+    let measured = relative_difference(&a, &b) / 2f64.sqrt();
+    let estimated = 0.5 * (sa.noise + sb.noise);
+    eprintln!("noise: estimated {estimated:.4}, measured {measured:.4}");
+    assert!((estimated / measured - 1.0).abs() < 0.25, "estimated {estimated}, measured {measured}");
+}
+
+#[test]
+fn an_adaptive_render_stops_at_its_target_and_is_as_close_to_a_long_render_as_it_says() {
+    use refshare::render_env::render_env_stats;
+    let g = support::sphere_geometry(32);
+    let sky = sunny_sky();
+    let model = support::TexturedLambertian(albedo);
+    let reference = render_env(&model, &Camera::CANONICAL, &g, &sky, &settings(8192), None, None);
+    let s = EnvSettings { seed: 9, ..EnvSettings::converged(0.02, 4096) };
+    let (image, stats) = render_env_stats(&model, &Camera::CANONICAL, &g, &sky, &s, None, None);
+    let error = relative_difference(&image, &reference);
+    eprintln!("{stats:?}; against 8192 spp: {error:.4}");
+    assert_eq!(stats.capped, 0.0, "{stats:?}");
+    assert!(stats.noise <= 0.02 && stats.mean_samples < 4096.0, "{stats:?}");
+    // The reference has noise of its own (about 2 % × √(mean / 8192)).
+    assert!(error < 0.02 * 1.3, "{error} against the long render, {stats:?}");
+}

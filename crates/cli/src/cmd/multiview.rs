@@ -344,7 +344,7 @@ fn render_envmap(args: &render::Args, path: &Path, exposure: relight::Exposure) 
     let mv = load(&args.capture)?;
     let (view, view_from) = chosen_view(args, &mv)?;
     let shade = |progress: Option<refshare::render::Progress<'_>>| {
-        mvfit::render_view_env(model.as_ref(), &mv, &view, &map, &settings, progress)
+        mvfit::render_view_env_stats(model.as_ref(), &mv, &view, &map, &settings, progress)
     };
     let view_from = format!("{view_from}, mesh shadow rays per sample");
     render::write_env_render(

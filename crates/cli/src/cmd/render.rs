@@ -47,9 +47,14 @@ pub struct Args {
     /// With --envmap: rotate the map about +y by this many degrees (+z turns towards +x).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, requires = "envmap")]
     pub rotate: f64,
-    /// With --envmap: samples per pixel (half from the map, half cosine-weighted).
-    #[arg(long, default_value_t = 64, requires = "envmap")]
+    /// With --envmap: the most samples per pixel (half from the map, half cosine-weighted); with
+    /// --noise 0, exactly this many.
+    #[arg(long, default_value_t = 1024, requires = "envmap")]
     pub samples: usize,
+    /// With --envmap: sample each tile until its estimated relative noise is at most this (0: a
+    /// fixed --samples per pixel).
+    #[arg(long, default_value_t = 0.01, requires = "envmap")]
+    pub noise: f64,
     /// With --envmap: seed of the sampling.
     #[arg(long, default_value_t = 0, requires = "envmap")]
     pub seed: u64,
@@ -272,9 +277,28 @@ fn render_under_envmap(
     let (camera, geometry, view_from) = view_of(scene.camera, scene.geometry, &args.capture, view)?;
     let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
     let shade = |progress: Option<refshare::render::Progress<'_>>| {
-        refshare::render_env::render_env(model, &camera, &geometry, &map, &settings, occluder, progress)
+        refshare::render_env::render_env_stats(model, &camera, &geometry, &map, &settings, occluder, progress)
     };
     write_env_render(args, path, &map, &model.name(), &geometry, exposure, view_from, &shade)
+}
+
+/// A render under an environment given the progress callback: the image and what the sampling did.
+pub type EnvShade<'a> =
+    dyn Fn(Option<refshare::render::Progress<'_>>) -> (Vec<[f32; 3]>, refshare::render_env::EnvStats) + 'a;
+
+/// What the sampling did, in words: the samples drawn and the noise reached.
+fn sampling_line(args: &Args, stats: &refshare::render_env::EnvStats) -> String {
+    if args.noise > 0.0 {
+        format!(
+            "{:.0} samples per pixel on average (at most {}), estimated noise {:.2} % (target {} %)",
+            stats.mean_samples,
+            stats.max_samples,
+            100.0 * stats.noise,
+            100.0 * args.noise
+        )
+    } else {
+        format!("{} samples per pixel", args.samples)
+    }
 }
 
 /// The sampling settings of `--envmap`, checked.
@@ -288,11 +312,15 @@ pub fn env_settings(args: &Args) -> Result<refshare::render_env::EnvSettings> {
     if !args.rotate.is_finite() {
         bail!("--rotate: {} must be a finite number of degrees", args.rotate);
     }
+    if !(args.noise.is_finite() && args.noise >= 0.0) {
+        bail!("--noise: {} must be a finite number ≥ 0 (0: exactly --samples per pixel)", args.noise);
+    }
     Ok(refshare::render_env::EnvSettings {
         samples: args.samples,
         rotate: args.rotate,
         seed: args.seed,
         roulette: args.roulette,
+        noise: (args.noise > 0.0).then_some(args.noise),
     })
 }
 
@@ -308,12 +336,12 @@ pub fn write_env_render(
     geometry: &Geometry,
     exposure: relight::Exposure,
     view_from: &str,
-    shade: &dyn Fn(Option<refshare::render::Progress<'_>>) -> Vec<[f32; 3]>,
+    shade: &EnvShade<'_>,
 ) -> Result<()> {
     let bar = util::Progress::new(geometry.len() as u64, "rendering");
     let progress = |done: usize, _total: usize| bar.set_position(done as u64);
     let start = std::time::Instant::now();
-    let pixels = shade(Some(&progress));
+    let (pixels, stats) = shade(Some(&progress));
     let seconds = start.elapsed().as_secs_f64();
     bar.finish();
     let exposure = match exposure {
@@ -322,16 +350,24 @@ pub fn write_env_render(
     };
     let (exr, png) = util::write_image_pair(&args.out, geometry.width, geometry.height, &pixels, exposure)?;
     println!(
-        "rendered {model_name} {}x{} under the environment {} ({}x{}, rotated {}°, {} samples per pixel, seed {}), view: {view_from} ({seconds:.3} s)",
+        "rendered {model_name} {}x{} under the environment {} ({}x{}, rotated {}°, {}, seed {}), view: {view_from} ({seconds:.3} s)",
         geometry.width,
         geometry.height,
         path.display(),
         map.width,
         map.height,
         args.rotate,
-        args.samples,
+        sampling_line(args, &stats),
         args.seed
     );
+    if stats.capped > 0.0 {
+        util::warn(&format!(
+            "{:.0} % of the tiles reached --samples {} before --noise {}: the render is noisier than asked (raise --samples)",
+            100.0 * stats.capped,
+            args.samples,
+            args.noise
+        ));
+    }
     println!("wrote {} and {} (preview exposure {exposure:.4})", exr.display(), png.display());
     Ok(())
 }
