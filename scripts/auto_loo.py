@@ -37,6 +37,7 @@ METHOD = {
     "diffuse-base, one albedo": "diffuse-base (one albedo)",
     "lambertian (per pixel)": "lambertian (per point)",
     "hybrid: ward + one albedo": "hybrid (ward + one albedo)",
+    "hybrid: lafortune + one albedo": "hybrid (lafortune + one albedo)",
 }
 
 

@@ -64,8 +64,9 @@ pub struct Candidate {
 
 /// `auto`'s candidates: diffuse-base with a per-pixel albedo (textured, multi-material objects),
 /// diffuse-base with one albedo (a single glossy material), per-pixel Lambertian; when the
-/// one-albedo candidate leads, the hybrid (a Ward lobe under the one-albedo rest), whose
-/// lobe extrapolates highlights clipped in every input.
+/// one-albedo candidate leads, the hybrids (a Ward or a 3-lobe Lafortune lobe under the
+/// one-albedo rest), whose lobe extrapolates highlights clipped in every input. Lafortune's lobes
+/// are bounded ([`crate::baselines::lafortune`]); the folds choose between the two lobes.
 ///
 /// Regions over clustered materials ([`crate::segment`]) were a candidate refining the per-pixel
 /// albedo and were taken out: on the DiLiGenT cat at K = 5 the folds preferred them (0.1520
@@ -81,6 +82,13 @@ pub fn default_candidates(seed: u64) -> Vec<Candidate> {
         Candidate {
             refines: Some(1),
             ..candidate("hybrid: ward + one albedo", FitSettings::new(ModelKind::Hybrid).seeded(seed))
+        },
+        Candidate {
+            refines: Some(1),
+            ..candidate(
+                "hybrid: lafortune + one albedo",
+                FitSettings::new(ModelKind::Hybrid).with("lobe", ModelKind::Lafortune).seeded(seed),
+            )
         },
     ]
 }
@@ -395,7 +403,7 @@ fn validate_all(
             rows.push(row);
             continue;
         }
-        if c.refines.is_some_and(|i| !leads(i, &rows)) {
+        if c.refines.is_some_and(|i| !leads(i, &rows, candidates)) {
             rows.push(row);
             continue;
         }
@@ -466,10 +474,12 @@ fn paired_standard_error(a: &[f64], b: &[f64]) -> f64 {
     (var / n).sqrt()
 }
 
-/// Whether row `i` has the lowest score among the rows validated so far (NaN: not validated).
-fn leads(i: usize, rows: &[Scored]) -> bool {
+/// Whether row `i` has the lowest score among the rows validated so far (NaN: not validated),
+/// refinements left out (two refinements of one candidate are both validated when it leads).
+fn leads(i: usize, rows: &[Scored], candidates: &[Candidate]) -> bool {
+    let compared = |j: &usize| candidates[*j].refines.is_none() && !rows[*j].held_out_rms.is_nan();
     let lowest =
-        |r: &Scored| rows.iter().all(|o| o.held_out_rms.is_nan() || r.held_out_rms <= o.held_out_rms);
+        |r: &Scored| (0..rows.len()).filter(compared).all(|j| r.held_out_rms <= rows[j].held_out_rms);
     rows.get(i).is_some_and(lowest)
 }
 

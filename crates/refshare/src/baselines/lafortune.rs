@@ -17,6 +17,12 @@
 //! photographs). This leaves out lobes with `|cxy| > cz` (off-specular peaks towards grazing).
 //! The sine, unlike a logistic, reaches the mirror `k = −1` at a finite `t` where the cost is
 //! smooth in `t`, so a boundary optimum converges instead of creeping towards `t → −∞`.
+//! The magnitudes conserve energy in the capture's unit: `kd ≤ A` and each lobe's `ρ ≤ A (n + 2)/(2π)`
+//! (its directional albedo at normal view at most `A`), with `A = max(1, π f_max)` and `f_max`
+//! the largest BRDF value the samples observed (the unit a white Lambertian surface as bright as
+//! the brightest observation would have; the screen of `auto` uses the same unit). Without it a
+//! lobe of exponent ~5000 aimed exactly at `l = v = n`, which no photograph samples, took
+//! `ρ ≈ 10¹⁷` (DiLiGenT ball, 5 photographs: relative error 2.5·10¹¹ on new lights).
 //! The exponent is bounded, `n ∈ (0.5, 5000)`, by a logistic in log space. Starts: every lobe
 //! just inside the mirror direction (at the mirror itself `dk/dt = 0`, and LM could not leave it)
 //! with exponents spread log-evenly over `[3, 300]`; the same with alternate lobes tilted
@@ -57,16 +63,30 @@ pub fn unconstrained_from_ratio(k: f64) -> f64 {
 pub struct LafortuneFamily {
     /// Number of lobes (≥ 1).
     pub lobes: usize,
+    /// The largest directional albedo of the diffuse term and of each lobe, in the capture's
+    /// radiance unit (module docs); infinite when not fitting.
+    pub albedo_limit: f64,
 }
 
 impl LafortuneFamily {
-    /// A family of `lobes` lobes; at least one.
+    /// A family of `lobes` lobes; at least one. No albedo limit.
     pub fn new(lobes: usize) -> Result<Self> {
         if lobes == 0 {
             return Err(Error::invalid("--lobes", "Lafortune needs at least one lobe"));
         }
-        Ok(LafortuneFamily { lobes })
+        Ok(LafortuneFamily { lobes, albedo_limit: f64::INFINITY })
     }
+
+    /// With the albedo limit `max(1, π · f_max)`, `f_max` the largest BRDF value observed.
+    pub fn limited_by(self, f_max: f64) -> Self {
+        LafortuneFamily { albedo_limit: (std::f64::consts::PI * f_max).max(1.0), ..self }
+    }
+}
+
+/// The largest `ρ` of a lobe of exponent `n` whose directional albedo at normal view,
+/// `ρ ∫ (cos θ)ⁿ cos θ dω = ρ · 2π/(n + 2)`, is at most `albedo_limit`.
+pub fn max_rho(exponent: f64, albedo_limit: f64) -> f64 {
+    albedo_limit * (exponent + 2.0) / (2.0 * std::f64::consts::PI)
 }
 
 impl Family for LafortuneFamily {
@@ -82,14 +102,18 @@ impl Family for LafortuneFamily {
     }
     fn build(&self, coeffs: &[[f64; 3]], shape: &[f64]) -> Lafortune {
         let lobes = (0..self.lobes)
-            .map(|j| LafortuneLobe {
-                cxy: ratio_from_unconstrained(shape[2 * j]),
-                cz: 1.0,
-                exponent: bounded_from_unconstrained(shape[2 * j + 1], EXPONENT_BOUNDS),
-                rho: coeffs[1 + j],
+            .map(|j| {
+                let exponent = bounded_from_unconstrained(shape[2 * j + 1], EXPONENT_BOUNDS);
+                let cap = max_rho(exponent, self.albedo_limit);
+                LafortuneLobe {
+                    cxy: ratio_from_unconstrained(shape[2 * j]),
+                    cz: 1.0,
+                    exponent,
+                    rho: coeffs[1 + j].map(|c| c.min(cap)),
+                }
             })
             .collect();
-        Lafortune { kd: coeffs[0], lobes }
+        Lafortune { kd: coeffs[0].map(|c| c.min(self.albedo_limit)), lobes }
     }
     fn split(&self, m: &Lafortune) -> (Vec<[f64; 3]>, Vec<f64>) {
         let mut coeffs = vec![m.kd];
@@ -206,7 +230,9 @@ impl Kind for LafortuneKind {
             max_fit_samples: settings.fit_samples,
             ..ParametricOptions::default()
         };
-        fit_parametric(LafortuneFamily::new(settings.lobes)?, samples, false, &opts, ctx)
+        let f_max = samples.value.iter().flatten().fold(0f64, |m, &v| m.max(v as f64));
+        let family = LafortuneFamily::new(settings.lobes)?.limited_by(f_max);
+        fit_parametric(family, samples, false, &opts, ctx)
     }
     fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
         parametric_from_file::<LafortuneFamily>(file)
