@@ -232,12 +232,21 @@ pub fn report_text(report: &FitReport, settings: &FitSettings) -> String {
     );
     if settings.kind.is_sharing() {
         let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
-        out += &format!(
-            "centres: {} (budget {budget}), greedy rounds: {}, weighted RMS radiance residual: {:.4e}\n",
-            report.centres,
-            report.rounds.len(),
-            report.weighted_rms
-        );
+        // Kinds fitted without greedy rounds (diffuse-base, hybrid) report no residual: say so
+        // rather than print 0 rounds and a zero residual, which read as a perfect fit.
+        out += &if report.rounds.is_empty() {
+            format!(
+                "centres: {} (budget {budget}), chosen without greedy rounds (no residual reported)\n",
+                report.centres
+            )
+        } else {
+            format!(
+                "centres: {} (budget {budget}), greedy rounds: {}, weighted RMS radiance residual: {:.4e}\n",
+                report.centres,
+                report.rounds.len(),
+                report.weighted_rms
+            )
+        };
     }
     if let Some(cost) = report.final_cost {
         out += &format!("final least-squares cost: {cost:.6e}\n");
