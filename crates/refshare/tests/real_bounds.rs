@@ -47,3 +47,13 @@ fn one_albedo_from_ten_photographs_of_the_cat_stays_bounded_on_the_others() {
     eprintln!("diffuse-base one albedo, cat, K = 10: {error:.4}");
     assert!(error < 0.5, "{error}");
 }
+
+#[test]
+fn lafortune_from_ten_photographs_of_the_cat_keeps_its_peaks_to_what_was_seen() {
+    let Some(cat) = shared("diligent-cat") else { return };
+    // Energy conservation alone let a lobe of exponent ~5000 aimed at l = v = n peak at 44x on
+    // the other 38 photographs; with peaks at most 3x the brightest observation: 0.469.
+    let error = test_error(&cat, 10, &FitSettings::new(ModelKind::Lafortune).seeded(1));
+    eprintln!("lafortune, cat, K = 10: {error:.4}");
+    assert!(error < 0.6, "{error}");
+}

@@ -22,7 +22,10 @@
 //! the largest BRDF value the samples observed (the unit a white Lambertian surface as bright as
 //! the brightest observation would have; the screen of `auto` uses the same unit). Without it a
 //! lobe of exponent ~5000 aimed exactly at `l = v = n`, which no photograph samples, took
-//! `ρ ≈ 10¹⁷` (DiLiGenT ball, 5 photographs: relative error 2.5·10¹¹ on new lights).
+//! `ρ ≈ 10¹⁷` (DiLiGenT ball, 5 photographs: relative error 2.5·10¹¹ on new lights). Such a lobe
+//! still conserves energy at `ρ ≈ 800 A`, so a lobe's peak `ρ` is also at most
+//! [`PEAK_FACTOR`]` · f_max`, the screen's radiance bound (DiLiGenT cat, 10 photographs: 44 on new
+//! lights with the energy bound alone, 0.47 with both; the ball unchanged at 0.078–0.080).
 //! The exponent is bounded, `n ∈ (0.5, 5000)`, by a logistic in log space. Starts: every lobe
 //! just inside the mirror direction (at the mirror itself `dk/dt = 0`, and LM could not leave it)
 //! with exponents spread log-evenly over `[3, 300]`; the same with alternate lobes tilted
@@ -66,7 +69,13 @@ pub struct LafortuneFamily {
     /// The largest directional albedo of the diffuse term and of each lobe, in the capture's
     /// radiance unit (module docs); infinite when not fitting.
     pub albedo_limit: f64,
+    /// The largest peak `ρ` of a lobe (module docs); infinite when not fitting.
+    pub peak_limit: f64,
 }
+
+/// A lobe's peak is at most this many times the largest BRDF value observed: the screen's
+/// radiance bound ([`crate::screen::ScreenSettings::radiance_factor`]).
+pub const PEAK_FACTOR: f64 = 3.0;
 
 impl LafortuneFamily {
     /// A family of `lobes` lobes; at least one. No albedo limit.
@@ -74,12 +83,17 @@ impl LafortuneFamily {
         if lobes == 0 {
             return Err(Error::invalid("--lobes", "Lafortune needs at least one lobe"));
         }
-        Ok(LafortuneFamily { lobes, albedo_limit: f64::INFINITY })
+        Ok(LafortuneFamily { lobes, albedo_limit: f64::INFINITY, peak_limit: f64::INFINITY })
     }
 
-    /// With the albedo limit `max(1, π · f_max)`, `f_max` the largest BRDF value observed.
+    /// With the albedo limit `max(1, π · f_max)` and the peak limit `PEAK_FACTOR · f_max`,
+    /// `f_max` the largest BRDF value observed.
     pub fn limited_by(self, f_max: f64) -> Self {
-        LafortuneFamily { albedo_limit: (std::f64::consts::PI * f_max).max(1.0), ..self }
+        LafortuneFamily {
+            albedo_limit: (std::f64::consts::PI * f_max).max(1.0),
+            peak_limit: PEAK_FACTOR * f_max,
+            ..self
+        }
     }
 }
 
@@ -104,7 +118,7 @@ impl Family for LafortuneFamily {
         let lobes = (0..self.lobes)
             .map(|j| {
                 let exponent = bounded_from_unconstrained(shape[2 * j + 1], EXPONENT_BOUNDS);
-                let cap = max_rho(exponent, self.albedo_limit);
+                let cap = max_rho(exponent, self.albedo_limit).min(self.peak_limit);
                 LafortuneLobe {
                     cxy: ratio_from_unconstrained(shape[2 * j]),
                     cz: 1.0,
