@@ -21,8 +21,11 @@
 //!   have). A model above it at more than [`ScreenSettings::over_share`] of the points is rejected.
 //! - **finite**: any non-finite or negative-infinite prediction rejects.
 //!
-//! The constants were chosen by leave-one-object-out over the DiLiGenT objects (docs/RESULTS.md,
-//! "auto's screen").
+//! The constants could not be chosen by leave-one-object-out: on the eight DiLiGenT objects no
+//! anchored candidate comes near them, and replaying the radiance share from 2 % to off changes
+//! nothing (docs/RESULTS.md, "auto's screen"). They catch the failures the folds missed before
+//! the anchors (38 % of evaluations over the bound on the cat at K = 10), with room for
+//! highlights no input saw.
 
 use crate::samples::SampleSet;
 use refshare_core::{Frame, Reflectance, ShadingPoint, Vec3};

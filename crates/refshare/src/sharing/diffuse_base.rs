@@ -47,7 +47,9 @@ use refshare_core::{Error, Reflectance, Result, ShadingPoint};
 use refshare_rbf::{farthest_points, fit_least_squares, Interpolant, SplitMix64};
 use serde::{Deserialize, Serialize};
 
-/// The default [`Recipe::anchor_radius`].
+/// The default [`Recipe::anchor_radius`]: set on the DiLiGenT cat at K = 10 during development
+/// (one albedo 2.71 → 0.37 on new lights), not chosen by leave-one-object-out; on the eight
+/// DiLiGenT objects with it no candidate fails the screen (docs/RESULTS.md, "auto's screen").
 pub const ANCHOR_RADIUS: f64 = 0.15;
 
 /// Where the albedo varies.
