@@ -205,7 +205,7 @@ fn auto_is_not_fooled_into_one_material_on_a_two_material_object() {
     let (model, _, report) = auto::fit(&cap, &inputs(&cap), &candidates, &mut |_| {}).unwrap();
     eprintln!("{}", report.lines().join("\n"));
     // The capture does fool leave-one-out: the lowest held-out error, the rule before the screen
-    // and the one-standard-error rule, is a one-albedo kind's ...
+    // and the noise-margin rule, is a one-albedo kind's ...
     let lowest = (0..report.rows.len())
         .filter(|&i| report.rows[i].held_out_rms.is_finite())
         .min_by(|&a, &b| report.rows[a].held_out_rms.total_cmp(&report.rows[b].held_out_rms))
