@@ -156,6 +156,11 @@ impl SampleSet {
         self.value.is_empty()
     }
 
+    /// The largest BRDF value of any sample and channel (0 when empty).
+    pub fn largest_value(&self) -> f64 {
+        self.value.iter().flatten().fold(0f64, |m, &v| m.max(v as f64))
+    }
+
     fn push(&mut self, s: &OneSample) {
         self.xy.push(s.xy);
         self.uvw.push(s.uvw);

@@ -31,6 +31,9 @@ use crate::samples::SampleSet;
 use refshare_core::{Frame, Reflectance, ShadingPoint, Vec3};
 use std::f64::consts::PI;
 
+/// The default `k` of the radiance bound; Lafortune's peak bound uses it too.
+pub const RADIANCE_FACTOR: f64 = 3.0;
+
 /// How strictly a model is screened (module docs).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ScreenSettings {
@@ -51,7 +54,7 @@ impl Default for ScreenSettings {
         ScreenSettings {
             directions: 256,
             max_points: 3000,
-            radiance_factor: 3.0,
+            radiance_factor: RADIANCE_FACTOR,
             over_share: 0.10,
             albedo_slack: 1.5,
         }

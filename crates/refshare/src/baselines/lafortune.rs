@@ -74,8 +74,8 @@ pub struct LafortuneFamily {
 }
 
 /// A lobe's peak is at most this many times the largest BRDF value observed: the screen's
-/// radiance bound ([`crate::screen::ScreenSettings::radiance_factor`]).
-pub const PEAK_FACTOR: f64 = 3.0;
+/// radiance bound.
+pub const PEAK_FACTOR: f64 = crate::screen::RADIANCE_FACTOR;
 
 impl LafortuneFamily {
     /// A family of `lobes` lobes; at least one. No albedo limit.
@@ -244,8 +244,7 @@ impl Kind for LafortuneKind {
             max_fit_samples: settings.fit_samples,
             ..ParametricOptions::default()
         };
-        let f_max = samples.value.iter().flatten().fold(0f64, |m, &v| m.max(v as f64));
-        let family = LafortuneFamily::new(settings.lobes)?.limited_by(f_max);
+        let family = LafortuneFamily::new(settings.lobes)?.limited_by(samples.largest_value());
         fit_parametric(family, samples, false, &opts, ctx)
     }
     fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
