@@ -10,6 +10,7 @@
 //! - [`diligent`]: DiLiGenT's photometric-stereo layout.
 //! - [`checks`]: the usability checks every reader runs (dark, saturated, unlit images).
 //! - [`select`]: choosing spread-out input lights.
+//! - [`pairing`]: which photo of one folder belongs to which of another (by number or order).
 //!
 //! [`load_capture`] reads either kind of directory; [`load_capture_geometry`] reads it without
 //! its images (what rendering needs, [`geometry_only`]).
@@ -27,6 +28,7 @@ pub mod manifest;
 pub mod mesh;
 pub mod multiview;
 pub mod normal_mat;
+pub mod pairing;
 pub mod photos;
 pub mod pinhole;
 pub mod raycast;

@@ -22,6 +22,7 @@
 
 use crate::checks::check_images_usable;
 use crate::image_io::{self, Encoding};
+use crate::pairing::{self, PairedBy};
 use crate::types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light};
 use refshare_core::{Error, Result, Vec3};
 use std::path::{Path, PathBuf};
@@ -99,37 +100,98 @@ pub fn parse_lights_table(text: &str, path: &Path) -> Result<Vec<LightRow>> {
 
 /// Read the photos of `folder` (module docs) into a capture with every image unmarked.
 pub fn read(folder: &PhotoFolder) -> Result<Capture> {
-    let text = std::fs::read_to_string(&folder.lights).map_err(|e| Error::io(&folder.lights, e))?;
-    let rows = parse_lights_table(&text, &folder.lights)?;
+    read_with_lights(folder, &read_lights_table(&folder.lights)?)
+}
+
+/// [`read`] with the lights table's rows already at hand (`folder.lights` names their source in
+/// errors).
+pub fn read_with_lights(folder: &PhotoFolder, rows: &[LightRow]) -> Result<Capture> {
     let (w, h, normal) = image_io::read_normal_map(&folder.normals)?;
     let mask = match &folder.mask {
-        Some(path) => {
-            let (mw, mh, mask) = image_io::read_mask(path)?;
-            if (mw, mh) != (w, h) {
-                return Err(Error::format(path, format!("mask is {mw}x{mh}, the normal map {w}x{h}")));
-            }
-            mask
-        }
+        Some(path) => read_mask_sized(path, (w, h), &folder.normals)?,
         None => {
             normal.iter().map(|n| n.iter().all(|c| c.is_finite()) && n.iter().any(|&c| c != 0.0)).collect()
         }
     };
     let normal = normal.into_iter().zip(&mask).map(|(n, &m)| if m { n } else { [0.0; 3] }).collect();
+    let listed =
+        read_listed_photos(&folder.dir, rows, &folder.lights, folder.encoding, Some(folder.mask.as_deref()))?;
+    if listed.size != (w, h) {
+        let (pw, ph) = listed.size;
+        return Err(Error::format(&folder.normals, format!("normal map is {w}x{h}, the photos {pw}x{ph}")));
+    }
+    orthographic_capture(&folder.dir, Geometry::image_plane(w, h, mask, normal), listed.images)
+}
+
+/// Read and parse a lights table file.
+pub fn read_lights_table(path: &Path) -> Result<Vec<LightRow>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_lights_table(&text, path)
+}
+
+/// A mask that must be `size` (the size of `size_of`).
+pub fn read_mask_sized(path: &Path, size: (usize, usize), size_of: &Path) -> Result<Vec<bool>> {
+    let (mw, mh, mask) = image_io::read_mask(path)?;
+    if (mw, mh) != size {
+        return Err(Error::format(
+            path,
+            format!("mask is {mw}x{mh}, {} is {}x{}", size_of.display(), size.0, size.1),
+        ));
+    }
+    Ok(mask)
+}
+
+/// The photos a lights table lists, read, named and lit, all of one size.
+#[derive(Clone, Debug)]
+pub struct ListedPhotos {
+    /// The photos in table order, unmarked, divided by their intensity.
+    pub images: Vec<CaptureImage>,
+    /// Their size `(width, height)`.
+    pub size: (usize, usize),
+    /// How rows were matched to photos.
+    pub paired_by: PairedBy,
+    /// `(row's file, photo's file)` per row, for the record.
+    pub pairs: Vec<(String, String)>,
+}
+
+/// Read the photos of `dir` that `rows` (from `table`) light. A row names its photo when that
+/// file exists in `dir`; when some row's file does not (a table written for the mirror-ball
+/// frames), rows pair with `dir`'s photos by the number in the file names, else by sorted order
+/// ([`crate::pairing`]). `mask`: the folder's mask, left out of the photos (`Some(None)`: any
+/// file named `*mask*`).
+pub fn read_listed_photos(
+    dir: &Path,
+    rows: &[LightRow],
+    table: &Path,
+    encoding: Encoding,
+    mask: Option<Option<&Path>>,
+) -> Result<ListedPhotos> {
+    let named: Vec<PathBuf> = rows.iter().map(|r| dir.join(&r.file)).collect();
+    let (paths, paired_by) = if named.iter().all(|p| p.is_file()) {
+        (named, PairedBy::Name)
+    } else {
+        let photos = pairing::list_photos(dir, mask.flatten())?;
+        let photo_names: Vec<String> = photos.iter().map(|p| pairing::file_name(p)).collect();
+        let row_names: Vec<String> = rows.iter().map(|r| pairing::file_name(Path::new(&r.file))).collect();
+        let what = table.display().to_string();
+        let (pairs, by) = pairing::pair(&row_names, &photo_names, &what)?;
+        (pairs.into_iter().map(|j| photos[j].clone()).collect(), by)
+    };
     let mut images: Vec<CaptureImage> = Vec::with_capacity(rows.len());
-    for row in &rows {
-        let path = folder.dir.join(&row.file);
-        let size_of = folder.normals.display().to_string();
-        let mut image = read_photo(&path, folder.encoding, (w, h), &size_of, row.intensity)?;
-        let name =
-            Path::new(&row.file).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        if images.iter().any(|im| im.name == name) {
-            return Err(Error::format(&folder.lights, format!("two rows name a photo called {name}")));
-        }
-        image.name = name;
+    let mut size = None;
+    for (row, path) in rows.iter().zip(&paths) {
+        let first = images.first().map_or(String::new(), |im| im.path.display().to_string());
+        let photo = read_photo_sized(path, encoding, size.map(|s| (s, first.as_str())), row.intensity)?;
+        size.get_or_insert(photo.size);
+        let mut image = photo.image;
         image.light = Light::directional(row.direction, [1.0; 3]);
+        if images.iter().any(|im| im.name == image.name) {
+            return Err(Error::format(table, format!("two rows name a photo called {}", image.name)));
+        }
         images.push(image);
     }
-    orthographic_capture(&folder.dir, Geometry::image_plane(w, h, mask, normal), images)
+    let pairs = rows.iter().zip(&paths).map(|(r, p)| (r.file.clone(), pairing::file_name(p))).collect();
+    Ok(ListedPhotos { images, size: size.unwrap_or((0, 0)), paired_by, pairs })
 }
 
 /// One photograph of a `w × h` capture (`size_of` names what fixed the size), divided channel by
@@ -138,35 +200,49 @@ pub fn read(folder: &PhotoFolder) -> Result<Capture> {
 pub(crate) fn read_photo(
     path: &Path,
     encoding: Encoding,
-    (w, h): (usize, usize),
+    size: (usize, usize),
     size_of: &str,
     intensity: [f32; 3],
 ) -> Result<CaptureImage> {
+    Ok(read_photo_sized(path, encoding, Some((size, size_of)), intensity)?.image)
+}
+
+/// A photo read by [`read_photo_sized`], with its size.
+pub(crate) struct SizedPhoto {
+    pub(crate) image: CaptureImage,
+    pub(crate) size: (usize, usize),
+}
+
+/// [`read_photo`], its size checked only when `expected` is given.
+pub(crate) fn read_photo_sized(
+    path: &Path,
+    encoding: Encoding,
+    expected: Option<((usize, usize), &str)>,
+    intensity: [f32; 3],
+) -> Result<SizedPhoto> {
     let img = image_io::read_image(path, encoding)?;
-    if (img.width, img.height) != (w, h) {
+    if let Some(((w, h), size_of)) = expected.filter(|((w, h), _)| (img.width, img.height) != (*w, *h)) {
         return Err(Error::format(
             path,
             format!("image is {}x{}, expected {w}x{h} (the size of {size_of})", img.width, img.height),
         ));
     }
     let k = intensity;
-    Ok(CaptureImage {
+    let size = (img.width, img.height);
+    let image = CaptureImage {
         name: path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
         path: path.to_path_buf(),
         role: ImageRole::Unmarked,
         light: Light::directional(Vec3::Z, [1.0; 3]),
         pixels: img.pixels.iter().map(|p| [p[0] / k[0], p[1] / k[1], p[2] / k[2]]).collect(),
         saturation: img.bit_depth.default_saturation().map(|s| k.map(|c| s / c)),
-    })
+    };
+    Ok(SizedPhoto { image, size })
 }
 
 /// A capture of photographs seen by the canonical orthographic camera, validated, its inputs
 /// checked usable.
-pub(crate) fn orthographic_capture(
-    source: &Path,
-    geometry: Geometry,
-    images: Vec<CaptureImage>,
-) -> Result<Capture> {
+pub fn orthographic_capture(source: &Path, geometry: Geometry, images: Vec<CaptureImage>) -> Result<Capture> {
     let capture = Capture {
         source: source.to_path_buf(),
         camera: Camera::CANONICAL,

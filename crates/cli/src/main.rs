@@ -21,6 +21,11 @@ enum Command {
     /// Make a capture directory from a DiLiGenT folder or one's own photos and a lights table.
     #[command(subcommand)]
     Capture(cmd::capture::Command),
+    /// Calibrate lights from photos of a mirror ball, intensities from a matte ball.
+    #[command(subcommand)]
+    Calibrate(cmd::calibrate::Command),
+    /// Estimate a capture's normals by photometric stereo.
+    Normals(cmd::normals::Args),
     /// Fit a reflectance model to a capture.
     Fit(cmd::fit::Args),
     /// Render a model under new lights or views.
@@ -59,6 +64,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Synth(a) => cmd::synth::run(a),
         Command::Capture(c) => cmd::capture::run(c),
+        Command::Calibrate(c) => cmd::calibrate::run(c),
+        Command::Normals(a) => cmd::normals::run(a),
         Command::Fit(a) => cmd::fit::run(a),
         Command::Render(a) => cmd::render::run(a),
         Command::View(a) => cmd::view::run(a),

@@ -1,10 +1,12 @@
 //! `refshare capture new`: make a refshare capture directory, with input and test roles, from a
 //! DiLiGenT folder, another capture, or a folder of one's own photos plus a lights table.
 
+use crate::cmd::calibrate::{read_ball, CameraArgs};
 use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::photos::{self, PhotoFolder};
 use refshare::capture::{manifest, Capture, Encoding, ImageRole};
+use refshare_photometry::Projection;
 use std::path::PathBuf;
 
 /// `refshare capture …`.
@@ -18,18 +20,39 @@ pub enum Command {
 #[derive(clap::Args, Debug)]
 pub struct NewArgs {
     /// An existing capture to re-role: a DiLiGenT folder or a refshare capture directory.
-    #[arg(long, conflicts_with_all = ["photos", "lights", "normals", "mask"])]
+    #[arg(long, conflicts_with_all = ["photos", "lights", "normals", "mask", "mirror_ball"])]
     pub from: Option<PathBuf>,
-    /// A folder of photographs (with --lights and --normals).
-    #[arg(long, requires_all = ["lights", "normals"])]
+    /// A folder of photographs (with --lights or --mirror-ball, and --normals).
+    #[arg(long, requires = "normals")]
     pub photos: Option<PathBuf>,
-    /// The lights table of --photos: one row `file x y z [r g b]` per photo.
-    #[arg(long)]
+    /// The lights table of --photos: one row `file x y z [r g b]` per photo (rows naming other
+    /// files, e.g. mirror-ball frames, pair with the photos by the numbers in the names).
+    #[arg(long, conflicts_with = "mirror_ball")]
     pub lights: Option<PathBuf>,
-    /// The normal map of --photos (EXR, 16-bit PNG, .npy or .mat).
+    /// Calibrate the lights from this folder of mirror-ball photos, one per photo of --photos.
+    #[arg(long)]
+    pub mirror_ball: Option<PathBuf>,
+    /// The mirror ball's mask (default: its folder's file named *mask*).
+    #[arg(long, requires = "mirror_ball")]
+    pub mirror_mask: Option<PathBuf>,
+    /// Calibrate the lights' intensities from this folder of matte-ball photos.
+    #[arg(long, requires = "mirror_ball")]
+    pub matte_ball: Option<PathBuf>,
+    /// The matte ball's mask (default: its folder's file named *mask*).
+    #[arg(long, requires = "matte_ball")]
+    pub matte_mask: Option<PathBuf>,
+    /// The normal map of --photos (EXR, 16-bit PNG, .npy or .mat), or `ps`: photometric stereo.
     #[arg(long)]
     pub normals: Option<PathBuf>,
-    /// The mask of --photos (default: where the normals are non-zero).
+    /// With `--normals ps`: which photos shape the normals (inputs only, by default, so that test
+    /// photos never shape the geometry).
+    #[arg(long, value_enum, default_value = "inputs")]
+    pub normals_from: crate::cmd::normals::ImagesArg,
+    /// With `--normals ps`: the estimator.
+    #[arg(long, value_enum, default_value = "robust")]
+    pub normals_method: crate::cmd::normals::MethodArg,
+    /// The mask of --photos (default: the folder's file named *mask*; with a normal map, where
+    /// the normals are non-zero).
     #[arg(long)]
     pub mask: Option<PathBuf>,
     /// How the photos' code values map to radiance (--photos).
@@ -61,6 +84,15 @@ pub enum EncodingArg {
     Srgb,
 }
 
+impl From<EncodingArg> for Encoding {
+    fn from(e: EncodingArg) -> Encoding {
+        match e {
+            EncodingArg::Linear => Encoding::Linear,
+            EncodingArg::Srgb => Encoding::Srgb,
+        }
+    }
+}
+
 /// Run `refshare capture …`.
 pub fn run(command: Command) -> Result<()> {
     match command {
@@ -73,18 +105,10 @@ fn new(args: NewArgs) -> Result<()> {
     {
         bail!("--out: {} already holds files (pass --force to write into it)", args.out.display());
     }
-    let mut capture = read_source(&args)?;
-    let inputs = match (&args.inputs, args.k) {
-        (Some(names), _) => util::images_by_name(&capture, names, "--inputs")?,
-        (None, Some(k)) => {
-            let all: Vec<usize> = (0..capture.images.len()).collect();
-            if k == 0 || k >= all.len() {
-                bail!("--k: {k} must be in 1..{} (some images must stay for testing)", all.len());
-            }
-            refshare::capture::spread_lights(&capture, &all, k, args.seed)
-        }
-        (None, None) => bail!("choose the inputs: --k K (spread-out lights) or --inputs NAME,NAME,…"),
-    };
+    let (mut capture, inputs, normals_note) = read_source(&args)?;
+    for note in &capture.notes {
+        util::warn(note);
+    }
     for (i, im) in capture.images.iter_mut().enumerate() {
         im.role = if inputs.contains(&i) { ImageRole::Input } else { ImageRole::Test };
     }
@@ -96,6 +120,8 @@ fn new(args: NewArgs) -> Result<()> {
         "from": capture.source.display().to_string(),
         "inputs": names,
         "seed": args.seed,
+        "lights": lights_note(&args),
+        "normals": normals_note,
     });
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("--out: cannot create {}", args.out.display()))?;
@@ -113,22 +139,125 @@ fn new(args: NewArgs) -> Result<()> {
     Ok(())
 }
 
-fn read_source(args: &NewArgs) -> Result<Capture> {
+/// The inputs `--k`/`--inputs` choose.
+fn choose_inputs(capture: &Capture, args: &NewArgs) -> Result<Vec<usize>> {
+    match (&args.inputs, args.k) {
+        (Some(names), _) => util::images_by_name(capture, names, "--inputs"),
+        (None, Some(k)) => {
+            let all: Vec<usize> = (0..capture.images.len()).collect();
+            if k == 0 || k >= all.len() {
+                bail!("--k: {k} must be in 1..{} (some images must stay for testing)", all.len());
+            }
+            Ok(refshare::capture::spread_lights(capture, &all, k, args.seed))
+        }
+        (None, None) => bail!("choose the inputs: --k K (spread-out lights) or --inputs NAME,NAME,…"),
+    }
+}
+
+/// The capture, its inputs, and where its normals came from.
+fn read_source(args: &NewArgs) -> Result<(Capture, Vec<usize>, String)> {
     if let Some(dir) = &args.from {
-        return util::load_capture(dir);
+        let capture = util::load_capture(dir)?;
+        let inputs = choose_inputs(&capture, args)?;
+        return Ok((capture, inputs, "the source capture's".into()));
     }
     let Some(dir) = &args.photos else {
-        bail!("say where the images are: --from DIR (DiLiGenT or capture) or --photos DIR --lights FILE --normals FILE");
+        bail!("say where the images are: --from DIR (DiLiGenT or capture) or --photos DIR (--lights FILE | --mirror-ball DIR) --normals FILE|ps");
     };
-    let folder = PhotoFolder {
-        dir: dir.clone(),
-        lights: args.lights.clone().unwrap_or_default(),
-        normals: args.normals.clone().unwrap_or_default(),
-        mask: args.mask.clone(),
-        encoding: match args.encoding {
-            EncodingArg::Linear => Encoding::Linear,
-            EncodingArg::Srgb => Encoding::Srgb,
+    let (rows, table) = lights_rows(args)?;
+    let normals = args.normals.clone().unwrap_or_default();
+    if normals.as_os_str() != "ps" {
+        let folder = PhotoFolder {
+            dir: dir.clone(),
+            lights: table,
+            normals: normals.clone(),
+            mask: args.mask.clone(),
+            encoding: args.encoding.into(),
+        };
+        let capture = photos::read_with_lights(&folder, &rows)?;
+        let inputs = choose_inputs(&capture, args)?;
+        return Ok((capture, inputs, normals.display().to_string()));
+    }
+    let listed =
+        photos::read_listed_photos(dir, &rows, &table, args.encoding.into(), Some(args.mask.as_deref()))?;
+    let names: Vec<String> = listed.images.iter().map(|im| im.name.clone()).collect();
+    let row_names: Vec<String> = listed.pairs.iter().map(|(r, _)| r.clone()).collect();
+    let order: Vec<usize> = (0..names.len()).collect();
+    crate::cmd::calibrate::print_pairing(&names, &row_names, &order, listed.paired_by, "photos", "lights");
+    let Some(mask_path) = refshare::capture::pairing::find_mask(dir, args.mask.as_deref())? else {
+        bail!("--normals ps: {} has no mask (a file named *mask*): pass --mask FILE", dir.display());
+    };
+    let first = listed.images[0].path.clone();
+    let mask = photos::read_mask_sized(&mask_path, listed.size, &first)?;
+    let method = args.normals_method;
+    let from = args.normals_from;
+    let (capture, inputs, result) = refshare_photometry::own_photos::stereo_capture(
+        dir,
+        listed.images,
+        listed.size,
+        mask,
+        |c| {
+            let inputs =
+                choose_inputs(c, args).map_err(|e| refshare::Error::invalid("inputs", e.to_string()))?;
+            Ok(match from {
+                crate::cmd::normals::ImagesArg::Inputs => inputs,
+                crate::cmd::normals::ImagesArg::All => (0..c.images.len()).collect(),
+            })
         },
+        &method.settings(),
+    )?;
+    let inputs = match from {
+        crate::cmd::normals::ImagesArg::Inputs => inputs,
+        crate::cmd::normals::ImagesArg::All => choose_inputs(&capture, args)?,
     };
-    Ok(photos::read(&folder)?)
+    let note = format!(
+        "photometric stereo ({method:?}) from {} photos ({:?}): {} pixels, {} without a normal",
+        if from == crate::cmd::normals::ImagesArg::Inputs { inputs.len() } else { capture.images.len() },
+        from,
+        capture.geometry.mask_count(),
+        result.unsolved
+    );
+    println!("normals: {note}");
+    Ok((capture, inputs, note))
+}
+
+/// The lights table's rows (from --lights, or calibrated from the balls) and what to name as
+/// their source.
+fn lights_rows(args: &NewArgs) -> Result<(Vec<photos::LightRow>, PathBuf)> {
+    if let Some(table) = &args.lights {
+        return Ok((photos::read_lights_table(table)?, table.clone()));
+    }
+    let Some(mirror) = &args.mirror_ball else {
+        bail!("--photos needs its lights: --lights TABLE or --mirror-ball DIR [--matte-ball DIR]");
+    };
+    let camera = CameraArgs { encoding: args.encoding, focal: None, principal: None };
+    let ball = read_ball(mirror, args.mirror_mask.as_deref(), &camera, "--mirror-ball")?;
+    let matte = match &args.matte_ball {
+        Some(dir) => Some(read_ball(dir, args.matte_mask.as_deref(), &camera, "--matte-ball")?),
+        None => None,
+    };
+    let (rows, _) =
+        refshare_photometry::own_photos::lights_from_balls(&ball, matte.as_ref(), Projection::Orthographic)?;
+    for r in &rows {
+        let (d, i) = (r.direction, r.intensity);
+        println!(
+            "light {:<18} {:>8.5} {:>8.5} {:>8.5}   intensity {:.4} {:.4} {:.4}",
+            r.file, d.x, d.y, d.z, i[0], i[1], i[2]
+        );
+    }
+    if matte.is_none() {
+        util::warn("no --matte-ball: every light's intensity is taken as 1");
+    }
+    Ok((rows, mirror.clone()))
+}
+
+fn lights_note(args: &NewArgs) -> serde_json::Value {
+    match (&args.lights, &args.mirror_ball) {
+        (Some(t), _) => serde_json::json!({ "table": t.display().to_string() }),
+        (None, Some(m)) => serde_json::json!({
+            "mirror_ball": m.display().to_string(),
+            "matte_ball": args.matte_ball.as_ref().map(|d| d.display().to_string()),
+        }),
+        _ => serde_json::Value::Null,
+    }
 }

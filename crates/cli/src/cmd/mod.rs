@@ -1,5 +1,6 @@
 //! One module per subcommand: its clap arguments and its `run`.
 
+pub mod calibrate;
 pub mod capture;
 pub mod demo;
 pub mod envlight;
@@ -8,6 +9,7 @@ pub mod experiment;
 pub mod fit;
 pub mod info;
 pub mod multiview;
+pub mod normals;
 pub mod relight;
 pub mod render;
 pub mod synth;

@@ -1,0 +1,214 @@
+//! One's own photographs end to end, through the binary: lights calibrated from a mirror ball,
+//! intensities from a matte ball, normals by photometric stereo, a capture that fits. The photos
+//! are rendered here (16-bit linear PNG, supersampled spheres) from lights the commands are not
+//! told.
+
+mod common;
+use common::{fails, ok, s, scratch};
+use refshare::capture::image_io::{write_mask_png, write_png16_linear};
+use refshare::capture::load_capture;
+use refshare_core::Vec3;
+use std::path::Path;
+
+const W: usize = 200;
+const H: usize = 160;
+
+fn lights() -> Vec<(Vec3, f64)> {
+    [
+        ((0.3, 0.4, 0.87), 1.0),
+        ((-0.5, 0.1, 0.86), 0.8),
+        ((0.05, -0.6, 0.8), 1.3),
+        ((0.1, 0.1, 1.0), 0.9),
+        ((0.6, -0.3, 0.74), 1.1),
+    ]
+    .iter()
+    .map(|&((x, y, z), e)| (Vec3::new(x, y, z).normalize(), e))
+    .collect()
+}
+
+/// Render a sphere of radius `r` px centred at `(cx, cy)`, 4×4 supersampled; `shade(n)` is the
+/// radiance at normal `n` (orthographic camera on +z); the background is `background`.
+fn sphere(cx: f64, cy: f64, r: f64, background: f32, shade: impl Fn(Vec3) -> f64) -> Vec<[f32; 3]> {
+    (0..W * H)
+        .map(|i| {
+            let (c, row) = ((i % W) as f64, (i / W) as f64);
+            let mut sum = 0.0;
+            for k in 0..16 {
+                let (x, y) = (c + ((k % 4) as f64 + 0.5) / 4.0, row + ((k / 4) as f64 + 0.5) / 4.0);
+                let (nx, ny) = ((x - cx) / r, -(y - cy) / r);
+                let nz2 = 1.0 - nx * nx - ny * ny;
+                sum += if nz2 > 0.0 { shade(Vec3::new(nx, ny, nz2.sqrt())) } else { background as f64 };
+            }
+            [(sum / 16.0).min(1.0) as f32; 3]
+        })
+        .collect()
+}
+
+fn disc_mask(cx: f64, cy: f64, r: f64) -> Vec<bool> {
+    (0..W * H)
+        .map(|i| ((i % W) as f64 + 0.5 - cx).powi(2) + ((i / W) as f64 + 0.5 - cy).powi(2) <= r * r)
+        .collect()
+}
+
+/// Mirror ball, matte ball and a glossy object sphere under [`lights`], in three folders.
+fn photograph(dir: &Path) {
+    let lamp = 3.0f64.to_radians().cos();
+    for (folder, (cx, cy, r)) in
+        [("chrome", (97.3, 81.2, 70.4)), ("gray", (103.0, 77.5, 66.0)), ("obj", (99.0, 80.0, 60.0))]
+    {
+        let d = dir.join(folder);
+        std::fs::create_dir_all(&d).unwrap();
+        write_mask_png(&d.join(format!("{folder}.mask.png")), W, H, &disc_mask(cx, cy, r)).unwrap();
+        for (k, &(l, e)) in lights().iter().enumerate() {
+            let px = match folder {
+                "chrome" => sphere(cx, cy, r, 0.01, |n| {
+                    let refl = n * (2.0 * n.z) - Vec3::Z;
+                    if refl.dot(l) >= lamp {
+                        50.0
+                    } else {
+                        0.02
+                    }
+                }),
+                "gray" => sphere(cx, cy, r, 0.0, |n| 0.5 * e * n.dot(l).max(0.0)),
+                _ => sphere(cx, cy, r, 0.0, |n| {
+                    let half = (l + Vec3::Z).normalize();
+                    e * (0.4 * n.dot(l).max(0.0)
+                        + 0.5 * n.dot(half).max(0.0).powi(40) * f64::from(n.dot(l) > 0.0))
+                }),
+            };
+            write_png16_linear(&d.join(format!("{folder}.{k}.png")), W, H, &px).unwrap();
+        }
+    }
+}
+
+#[test]
+fn photos_with_two_balls_become_a_capture_with_calibrated_lights_and_normals() {
+    let dir = scratch("own-photos");
+    photograph(&dir);
+    let table = dir.join("lights.txt");
+    let o = ok(&["calibrate", "lights", "--mirror-ball", s(&dir.join("chrome")), "--out", s(&table)]);
+    assert!(o.contains("wrote") && o.contains("5 lights"), "{o}");
+    let o = ok(&[
+        "calibrate",
+        "intensities",
+        "--matte-ball",
+        s(&dir.join("gray")),
+        "--lights",
+        s(&table),
+        "--out",
+        s(&table),
+        "--force",
+    ]);
+    assert!(o.contains("5 lights"), "{o}");
+    let rows = refshare::capture::photos::read_lights_table(&table).unwrap();
+    let mean_e = lights().iter().map(|l| l.1).sum::<f64>() / 5.0;
+    for (row, (l, e)) in rows.iter().zip(lights()) {
+        let angle = row.direction.dot(l).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(angle < 0.3, "{}: {angle:.3}° off", row.file);
+        let rel = row.intensity[0] as f64 / (e / mean_e) - 1.0;
+        assert!(rel.abs() < 0.01, "{}: intensity {:?} vs {}", row.file, row.intensity, e / mean_e);
+    }
+    // The table names the mirror frames; `capture new` pairs its rows with the object's photos by
+    // number, and photometric stereo on the 4 inputs gives the normals.
+    let cap = dir.join("capture");
+    let o = ok(&[
+        "capture",
+        "new",
+        "--photos",
+        s(&dir.join("obj")),
+        "--lights",
+        s(&table),
+        "--normals",
+        "ps",
+        "--k",
+        "4",
+        "--out",
+        s(&cap),
+    ]);
+    assert!(o.contains("4 input, 1 test"), "{o}");
+    let c = load_capture(&cap).unwrap();
+    let truth: Vec<[f32; 3]> = (0..W * H)
+        .map(|i| {
+            let (nx, ny) = (((i % W) as f64 + 0.5 - 99.0) / 60.0, -((i / W) as f64 + 0.5 - 80.0) / 60.0);
+            let nz = (1.0 - nx * nx - ny * ny).max(0.0).sqrt();
+            [nx as f32, ny as f32, nz as f32]
+        })
+        .collect();
+    use refshare_photometry::stereo::{angular_error, photometric_stereo, StereoMethod, StereoSettings};
+    let (mean, _) = angular_error(&c.geometry.normal, &truth, &c.geometry.mask).unwrap();
+    let inputs = c.with_role(refshare::capture::ImageRole::Input);
+    let ls = StereoSettings { method: StereoMethod::LeastSquares, ..Default::default() };
+    let ls = photometric_stereo(&c, &inputs, &ls).unwrap();
+    let (ls_mean, _) = angular_error(&ls.normal, &truth, &c.geometry.mask).unwrap();
+    // Four lights leave the rim's shadowed pixels with three values: a few degrees there.
+    assert!(mean < 4.0 && mean < 0.5 * ls_mean, "robust normals {mean:.2}° off, least squares {ls_mean:.2}°");
+    // The same in one command, straight from the balls.
+    let o = ok(&[
+        "capture",
+        "new",
+        "--photos",
+        s(&dir.join("obj")),
+        "--mirror-ball",
+        s(&dir.join("chrome")),
+        "--matte-ball",
+        s(&dir.join("gray")),
+        "--normals",
+        "ps",
+        "--k",
+        "4",
+        "--out",
+        s(&dir.join("capture2")),
+    ]);
+    assert!(o.contains("4 input, 1 test"), "{o}");
+    ok(&["fit", "--capture", s(&cap), "--model", "lambertian", "--out", s(&dir.join("m.rsm"))]);
+    // `refshare normals` on the capture, against its own (photometric-stereo) normals: zero.
+    let o = ok(&["normals", "--capture", s(&cap), "--out", s(&dir.join("n.exr"))]);
+    assert!(o.contains("mean 0.00°"), "{o}");
+    assert!(dir.join("n.png").is_file());
+}
+
+#[test]
+fn bad_calibration_photos_are_clear_errors() {
+    let dir = scratch("bad-balls");
+    photograph(&dir);
+    // A frame with no highlight: the mirror ball in the dark.
+    let dark = sphere(97.3, 81.2, 70.4, 0.01, |_| 0.02);
+    write_png16_linear(&dir.join("chrome/chrome.2.png"), W, H, &dark).unwrap();
+    let e = fails(&[
+        "calibrate",
+        "lights",
+        "--mirror-ball",
+        s(&dir.join("chrome")),
+        "--out",
+        s(&dir.join("l.txt")),
+    ]);
+    assert!(e.contains("chrome.2.png") && e.contains("no highlight"), "{e}");
+    assert!(!dir.join("l.txt").exists());
+    // A mask that is not a disc.
+    let square: Vec<bool> =
+        (0..W * H).map(|i| (40..140).contains(&(i % W)) && (30..130).contains(&(i / W))).collect();
+    write_mask_png(&dir.join("gray/gray.mask.png"), W, H, &square).unwrap();
+    std::fs::write(dir.join("l.txt"), "gray.0.png 0 0 1\n").unwrap();
+    let e = fails(&[
+        "calibrate",
+        "intensities",
+        "--matte-ball",
+        s(&dir.join("gray")),
+        "--lights",
+        s(&dir.join("l.txt")),
+        "--out",
+        s(&dir.join("m.txt")),
+    ]);
+    assert!(e.contains("gray.mask.png") && e.contains("not a disc"), "{e}");
+    // No mask at all.
+    std::fs::remove_file(dir.join("obj/obj.mask.png")).unwrap();
+    let e = fails(&[
+        "calibrate",
+        "lights",
+        "--mirror-ball",
+        s(&dir.join("obj")),
+        "--out",
+        s(&dir.join("l2.txt")),
+    ]);
+    assert!(e.contains("no mask"), "{e}");
+}
