@@ -28,6 +28,7 @@ mod kinds;
 pub mod limits;
 pub mod model_file;
 pub mod multiview;
+pub mod refine;
 pub mod registry;
 pub mod render;
 pub mod render_env;

@@ -2,6 +2,7 @@
 //! DiLiGenT folder, another capture, or a folder of one's own photos plus a lights table.
 
 use crate::cmd::calibrate::{read_ball, CameraArgs};
+use crate::cmd::normals::ImagesArg;
 use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::photos::{self, PhotoFolder};
@@ -20,7 +21,8 @@ pub enum Command {
 #[derive(clap::Args, Debug)]
 pub struct NewArgs {
     /// An existing capture to re-role: a DiLiGenT folder or a refshare capture directory.
-    #[arg(long, conflicts_with_all = ["photos", "lights", "normals", "mask", "mirror_ball"])]
+    /// (With `--normals ps` its normals are replaced by photometric stereo's.)
+    #[arg(long, conflicts_with_all = ["photos", "lights", "mask", "mirror_ball"])]
     pub from: Option<PathBuf>,
     /// A folder of photographs (with --lights or --mirror-ball, and --normals).
     #[arg(long, requires = "normals")]
@@ -159,7 +161,24 @@ fn read_source(args: &NewArgs) -> Result<(Capture, Vec<usize>, String)> {
     if let Some(dir) = &args.from {
         let capture = util::load_capture(dir)?;
         let inputs = choose_inputs(&capture, args)?;
-        return Ok((capture, inputs, "the source capture's".into()));
+        return match args.normals.as_deref().map(|p| p.as_os_str() == "ps") {
+            None => Ok((capture, inputs, "the source capture's".into())),
+            Some(false) => {
+                bail!("--normals: with --from, only `ps` (photometric stereo) replaces the capture's normals")
+            }
+            Some(true) => {
+                let used = match args.normals_from {
+                    ImagesArg::Inputs => inputs.clone(),
+                    ImagesArg::All => (0..capture.images.len()).collect(),
+                };
+                let settings = args.normals_method.settings();
+                let (capture, result) =
+                    refshare_photometry::own_photos::with_stereo_normals(capture, &used, &settings)?;
+                let note = stereo_note(args, used.len(), capture.geometry.mask_count(), result.unsolved);
+                println!("normals: {note}");
+                Ok((capture, inputs, note))
+            }
+        };
     }
     let Some(dir) = &args.photos else {
         bail!("say where the images are: --from DIR (DiLiGenT or capture) or --photos DIR (--lights FILE | --mirror-ball DIR) --normals FILE|ps");
@@ -200,23 +219,18 @@ fn read_source(args: &NewArgs) -> Result<(Capture, Vec<usize>, String)> {
             let inputs =
                 choose_inputs(c, args).map_err(|e| refshare::Error::invalid("inputs", e.to_string()))?;
             Ok(match from {
-                crate::cmd::normals::ImagesArg::Inputs => inputs,
-                crate::cmd::normals::ImagesArg::All => (0..c.images.len()).collect(),
+                ImagesArg::Inputs => inputs,
+                ImagesArg::All => (0..c.images.len()).collect(),
             })
         },
         &method.settings(),
     )?;
     let inputs = match from {
-        crate::cmd::normals::ImagesArg::Inputs => inputs,
-        crate::cmd::normals::ImagesArg::All => choose_inputs(&capture, args)?,
+        ImagesArg::Inputs => inputs,
+        ImagesArg::All => choose_inputs(&capture, args)?,
     };
-    let note = format!(
-        "photometric stereo ({method:?}) from {} photos ({:?}): {} pixels, {} without a normal",
-        if from == crate::cmd::normals::ImagesArg::Inputs { inputs.len() } else { capture.images.len() },
-        from,
-        capture.geometry.mask_count(),
-        result.unsolved
-    );
+    let used = if from == ImagesArg::Inputs { inputs.len() } else { capture.images.len() };
+    let note = stereo_note(args, used, capture.geometry.mask_count(), result.unsolved);
     println!("normals: {note}");
     Ok((capture, inputs, note))
 }
@@ -249,6 +263,13 @@ fn lights_rows(args: &NewArgs) -> Result<(Vec<photos::LightRow>, PathBuf)> {
         util::warn("no --matte-ball: every light's intensity is taken as 1");
     }
     Ok((rows, mirror.clone()))
+}
+
+fn stereo_note(args: &NewArgs, used: usize, pixels: usize, unsolved: usize) -> String {
+    format!(
+        "photometric stereo ({:?}) from {used} photos ({:?}): {pixels} pixels, {unsolved} without a normal",
+        args.normals_method, args.normals_from
+    )
 }
 
 fn lights_note(args: &NewArgs) -> serde_json::Value {
