@@ -14,6 +14,8 @@
 //! - [`image`]: `image_io::read_image` / `read_normal_map` on an EXR, PNG, TGA or `.npy` file
 //!   (the first byte picks the format, the rest is the file).
 //! - [`mesh_obj`], [`mesh_ply`]: the mesh parsers and `Mesh::validate`, then a BVH and one ray.
+//! - [`lights_table`]: the lights-table parser and the pairing of its rows with photos.
+//! - [`calibration_ball`]: a ball's disc from a mask, its highlight, the light and its intensity.
 
 use refshare::model_file::ModelFile;
 use refshare::registry;
@@ -108,6 +110,7 @@ fn manifest_fixture() -> &'static Path {
                 image("a.exr", ImageRole::Input, Vec3::new(0.0, 0.0, 1.0)),
                 image("b.exr", ImageRole::Test, Vec3::new(0.5, 0.2, 0.8)),
             ],
+            notes: Vec::new(),
         };
         manifest::write(&capture, &dir, serde_json::json!({"scene": "fuzz"})).expect("fixture capture");
         dir
@@ -183,15 +186,65 @@ pub fn image(data: &[u8]) {
     }
 }
 
+/// Lights tables (`capture new --photos`, `calibrate`): `photos::parse_lights_table`, then the
+/// pairing of its rows with a fixed folder listing by number or order.
+pub fn lights_table(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(rows) = refshare_capture::photos::parse_lights_table(text, Path::new("lights.txt")) else { return };
+    for r in &rows {
+        assert!((r.direction.length() - 1.0).abs() < 1e-9, "directions come back unit length");
+        assert!(r.intensity.iter().all(|&c| c > 0.0 && c.is_finite()), "intensities positive");
+    }
+    let names: Vec<String> = rows.iter().map(|r| r.file.clone()).collect();
+    let photos: Vec<String> = (0..rows.len()).map(|k| format!("obj.{k}.png")).collect();
+    if let Ok((pairs, _)) = refshare_capture::pairing::pair(&names, &photos, "lights.txt") {
+        let mut seen = pairs.clone();
+        seen.sort_unstable();
+        seen.dedup();
+        assert_eq!(seen.len(), pairs.len(), "pairing is one to one");
+    }
+}
+
+/// A calibration ball: the bytes become a small grey mask and photo (first two bytes: width and
+/// height, at most 48); `Disc::fit`, then the highlight and the light.
+pub fn calibration_ball(data: &[u8]) {
+    use refshare_photometry::calibrate::{calibrate_intensities, calibrate_lights, SphereFrames};
+    let [w, h, rest @ ..] = data else { return };
+    let (w, h) = (1 + *w as usize % 48, 1 + *h as usize % 48);
+    let n = w * h;
+    if rest.len() < 2 * n {
+        return;
+    }
+    let coverage: Vec<f32> = rest[..n].iter().map(|&b| b as f32 / 255.0).collect();
+    let Ok(disc) = refshare_photometry::Disc::fit(&coverage, w, h, Path::new("mask.png")) else { return };
+    let pixels: Vec<[f32; 3]> = rest[n..2 * n].iter().map(|&b| [b as f32 / 255.0; 3]).collect();
+    let photo = image_io::RgbImage { width: w, height: h, pixels, bit_depth: refshare_capture::BitDepth::U8 };
+    let ball = SphereFrames {
+        dir: PathBuf::from("ball"),
+        mask: PathBuf::from("mask.png"),
+        disc,
+        frames: vec![(PathBuf::from("ball.0.png"), photo)],
+    };
+    let projection = refshare_photometry::Projection::Orthographic;
+    if let Ok(lights) = calibrate_lights(&ball, projection) {
+        assert!((lights[0].direction.length() - 1.0).abs() < 1e-6, "a unit light");
+        if let Ok(fits) = calibrate_intensities(&ball, &[lights[0].direction], projection) {
+            assert!(fits[0].intensity.iter().all(|c| c.is_finite()), "finite intensities");
+        }
+    }
+}
+
 /// A harness: feeds one input to one reader, panics only on a bug.
 pub type Harness = fn(&[u8]);
 
 /// The harnesses by name, for drivers.
-pub const TARGETS: [(&str, Harness); 6] = [
+pub const TARGETS: [(&str, Harness); 8] = [
     ("model_file", model_file),
     ("manifest", manifest),
     ("normal_mat", normal_mat),
     ("image", image),
     ("mesh_obj", mesh_obj),
     ("mesh_ply", mesh_ply),
+    ("lights_table", lights_table),
+    ("calibration_ball", calibration_ball),
 ];

@@ -83,8 +83,8 @@ pub fn parse_lights_table(text: &str, path: &Path) -> Result<Vec<LightRow>> {
             return Err(bad(format!("light direction has length {len:.4}, expected 1 (within 1 %)")));
         }
         let intensity = if fields.len() == 7 { [num(4)?, num(5)?, num(6)?] } else { [1.0; 3] };
-        if intensity.iter().any(|&c| c <= 0.0) {
-            return Err(bad(format!("light intensities must be > 0, found {intensity:?}")));
+        if intensity.iter().any(|&c| c <= 0.0 || !(c as f32).is_finite()) {
+            return Err(bad(format!("light intensities must be > 0 and below 3e38, found {intensity:?}")));
         }
         rows.push(LightRow {
             file: fields[0].to_string(),
@@ -273,6 +273,7 @@ mod tests {
             ("a.png 0 0 2", "length"),
             ("a.png 0 0 x", "not a finite number"),
             ("a.png 0 0 1 1 0 1", "> 0"),
+            ("a.png 0 0 1 1e308 1 1", "below 3e38"),
             ("# nothing\n", "no photo"),
         ] {
             let e = parse_lights_table(text, p).unwrap_err().to_string();
