@@ -34,7 +34,9 @@ __all__ = [
     "kinds",
     "load_capture",
     "load_model",
+    "photometric_stereo",
     "render",
+    "with_stereo_normals",
     "__version__",
 ]
 
@@ -61,6 +63,40 @@ def geometry(normals, mask=None, surface=None, positions=None, view=(0.0, 0.0, 1
     s = None if surface is None else np.ascontiguousarray(surface, dtype=np.float32)
     p = None if positions is None else np.ascontiguousarray(positions, dtype=np.float32)
     return _refshare.geometry_capture(n, m, s, p, [float(c) for c in view])
+
+
+def _stereo_images(capture: Capture, images) -> list:
+    if isinstance(images, str):
+        roles = capture.roles
+        if images == "all":
+            return list(range(len(roles)))
+        if images == "inputs":
+            chosen = [i for i, r in enumerate(roles) if r == "input"]
+            if not chosen:
+                raise RefshareError("images: the capture marks no input images (pass images='all' or a list)")
+            return chosen
+        raise RefshareError(f"images: {images!r}: expected 'inputs', 'all' or a list of indices")
+    return [int(i) for i in images]
+
+
+def photometric_stereo(capture: Union[Capture, PathLike], images="inputs", method: str = "robust") -> dict:
+    """Normals by photometric stereo (docs/method.md §5) on the capture's ``images``: ``"inputs"``
+    (the default, so that test images never shape the geometry), ``"all"``, or a list of indices.
+    ``method``: ``"robust"`` (shadows and highlights rejected per pixel) or ``"least-squares"``.
+
+    Returns ``{"normals": (h, w, 3) float32, "albedo": (h, w) float32, "unsolved": int}`` — zero
+    normals outside the mask and at the ``unsolved`` mask pixels."""
+    cap = _as_capture(capture)
+    normals, albedo, unsolved = _refshare.photometric_stereo_arrays(cap, _stereo_images(cap, images), method)
+    return {"normals": normals, "albedo": albedo, "unsolved": unsolved}
+
+
+def with_stereo_normals(capture: Union[Capture, PathLike], images="inputs", method: str = "robust") -> Capture:
+    """The capture with its normals replaced by :func:`photometric_stereo`'s (pixels without one
+    leave the mask). ``fit(with_stereo_normals(cap), model="lambertian")`` is photometric-stereo
+    relighting; any other model fits on the estimated normals the same way."""
+    cap = _as_capture(capture)
+    return _refshare.capture_with_stereo_normals(cap, _stereo_images(cap, images), method)
 
 
 def load_model(path: PathLike) -> Model:

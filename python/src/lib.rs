@@ -11,6 +11,7 @@ mod capture;
 mod fit;
 mod model;
 mod render;
+mod stereo;
 
 use pyo3::prelude::*;
 
@@ -45,5 +46,7 @@ fn _refshare(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
     m.add_function(wrap_pyfunction!(render::render, m)?)?;
     m.add_function(wrap_pyfunction!(render::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(stereo::photometric_stereo_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(stereo::capture_with_stereo_normals, m)?)?;
     Ok(())
 }

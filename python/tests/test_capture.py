@@ -66,3 +66,33 @@ def test_geometry_builds_an_image_plane_capture():
     assert g.mask.sum() == 6 and g.mask[1, 2] and not g.mask[0, 0]
     with pytest.raises(refshare.RefshareError, match="normals must be"):
         refshare.geometry(np.zeros((4, 6, 2)), mask=np.ones((4, 6), bool))
+
+
+def _mean_angle(a, b, mask):
+    ok = mask & np.any(a != 0, axis=-1)
+    cos = np.clip(np.sum(a[ok] * b[ok], axis=-1), -1.0, 1.0)
+    return float(np.degrees(np.arccos(cos)).mean())
+
+
+def test_photometric_stereo_recovers_the_ball_and_robust_beats_least_squares(ball):
+    robust = refshare.photometric_stereo(ball, images="all")
+    ls = refshare.photometric_stereo(ball, images="all", method="least-squares")
+    assert robust["normals"].shape == (ball.height, ball.width, 3) and robust["albedo"].shape == ball.mask.shape
+    n = robust["normals"][ball.mask & np.any(robust["normals"] != 0, axis=-1)]
+    np.testing.assert_allclose(np.linalg.norm(n, axis=-1), 1.0, atol=1e-5)
+    e_robust, e_ls = (_mean_angle(r["normals"], ball.normals, ball.mask) for r in (robust, ls))
+    # The 8 vendored photos of the DiLiGenT ball: highlights pull least squares off.
+    assert e_robust < e_ls and e_robust < 5.0, (e_robust, e_ls)
+
+
+def test_with_stereo_normals_gives_a_capture_to_fit_and_refuses_bad_images(ball):
+    est = refshare.with_stereo_normals(ball, images=[0, 1, 2, 3, 4])
+    assert est.mask.sum() <= ball.mask.sum() and not np.array_equal(est.normals, ball.normals)
+    model = refshare.fit(est, model="lambertian", inputs=est.names[:5])
+    assert model.kind == "lambertian"
+    with pytest.raises(refshare.RefshareError, match="no input images"):
+        refshare.photometric_stereo(ball)
+    with pytest.raises(refshare.RefshareError, match="out of range"):
+        refshare.photometric_stereo(ball, images=[0, 1, 99])
+    with pytest.raises(refshare.RefshareError, match="method"):
+        refshare.photometric_stereo(ball, images="all", method="magic")
