@@ -41,6 +41,11 @@ __all__ = [
 ]
 
 Model = _refshare.Model
+
+
+def __dir__() -> list:
+    # The API only: not the helpers (json, np, os, typing) this module imports.
+    return sorted(__all__)
 PathLike = Union[str, os.PathLike]
 
 

@@ -96,3 +96,9 @@ def test_with_stereo_normals_gives_a_capture_to_fit_and_refuses_bad_images(ball)
         refshare.photometric_stereo(ball, images=[0, 1, 99])
     with pytest.raises(refshare.RefshareError, match="method"):
         refshare.photometric_stereo(ball, images="all", method="magic")
+
+
+def test_dir_shows_only_the_api():
+    assert dir(refshare) == sorted(refshare.__all__)
+    for helper in ("np", "json", "os", "Callable", "Optional"):
+        assert helper not in dir(refshare)

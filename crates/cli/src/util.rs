@@ -256,6 +256,32 @@ pub fn warn_if_other_capture(file: &refshare::model_file::ModelFile, size: (usiz
     }
 }
 
+/// Warn when `light` (given on the command line, `flag`) is far weaker than the capture's own
+/// lights of its type: an image rendered under it looks black at the capture's exposure (S3's
+/// point lights have intensity 25, `--light`'s default 1).
+pub fn warn_if_weak_light<'a>(
+    light: &refshare::capture::Light,
+    own: impl Iterator<Item = &'a refshare::capture::Light>,
+    flag: &str,
+) {
+    let same_type =
+        |l: &refshare::capture::Light| std::mem::discriminant(&l.kind) == std::mem::discriminant(&light.kind);
+    let mut levels: Vec<f32> =
+        own.filter(|l| same_type(l)).map(|l| l.intensity.iter().fold(0.0f32, |a, &b| a.max(b))).collect();
+    if levels.is_empty() {
+        return;
+    }
+    levels.sort_by(f32::total_cmp);
+    let typical = levels[levels.len() / 2];
+    let this = light.intensity.iter().fold(0.0f32, |a, &b| a.max(b));
+    if this < 0.1 * typical {
+        warn(&format!(
+            "{flag}: intensity {this} is {:.0}× weaker than the capture's own lights (median {typical}): the image will look dark; pass --intensity {typical}",
+            typical / this.max(f32::MIN_POSITIVE)
+        ));
+    }
+}
+
 /// `warning: …` on stderr: something a user should know that does not stop the command.
 pub fn warn(message: &str) {
     eprintln!("warning: {message}");

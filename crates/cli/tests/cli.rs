@@ -29,10 +29,13 @@ fn synth_fit_info_render_eval_round_trip() {
 
     // Render under the default (first test) light, and under a new light from a new view.
     let img = dir.join("r.exr");
-    ok(&["render", "--model", s(&model), "--capture", s(&cap), "--out", s(&img)]);
+    let printed = ok(&["render", "--model", s(&model), "--capture", s(&cap), "--out", s(&img)]);
     assert!(img.is_file() && dir.join("r.png").is_file());
     let rendered =
         refshare::capture::image_io::read_image(&img, refshare::capture::image_io::Encoding::Linear).unwrap();
+    // It prints the peak radiance it wrote (docs/cli.md).
+    let peak = rendered.pixels.iter().flatten().fold(0.0f32, |a, &b| a.max(b));
+    assert!(printed.contains(&format!("peak radiance {peak:.4}")), "{printed}");
     assert_eq!((rendered.width, rendered.height), (32, 32));
     let capture = refshare::capture::manifest::read(&cap).unwrap();
     let test0 = &capture.images[capture.find_image("test-00.exr").unwrap()];

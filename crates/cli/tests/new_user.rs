@@ -111,6 +111,11 @@ fn usage_errors_exit_2_with_a_suggestion_and_failures_exit_1_with_one_line() {
         &["fit", "--capture", s(&dir.join("nope")), "--model", "spatial", "--out", s(&dir.join("n.rsm"))],
         &["nope"],
     );
+    // `capture new` without a choice of inputs is a usage error too.
+    let out = refshare(&["capture", "new", "--from", s(&cap), "--out", s(&dir.join("c"))]);
+    let (_, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--k") && err.contains("--inputs"), "{err}");
 }
 
 #[test]
@@ -288,6 +293,23 @@ fn render_refuses_a_light_below_every_normal_and_names_the_light_it_used() {
     let (o, _) =
         ok(&["render", "--model", s(&model), "--capture", s(&cap), "--light", "0,0,1", "--out", s(&out)]);
     assert!(o.contains("directional light towards (0, 0, 1)"), "{o}");
+    // A view the synthetic hemisphere cannot be seen from: named by its flag, without Rust's
+    // debug formatting.
+    let e = fails(
+        &[
+            "render",
+            "--model",
+            s(&model),
+            "--capture",
+            s(&cap),
+            "--view",
+            "0,0,-1",
+            "--out",
+            s(&dir.join("v.exr")),
+        ],
+        &["--view", "(0, 0, -1)", "seen from above"],
+    );
+    assert!(!e.contains("Vec3"), "{e}");
 }
 
 #[test]

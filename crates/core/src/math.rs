@@ -63,6 +63,13 @@ impl Vec3 {
     }
 }
 
+/// `(x, y, z)`, each as `f64` prints it: what error messages show users.
+impl std::fmt::Display for Vec3 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "({}, {}, {})", self.x, self.y, self.z)
+    }
+}
+
 impl Add for Vec3 {
     type Output = Vec3;
     fn add(self, o: Vec3) -> Vec3 {

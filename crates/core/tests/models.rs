@@ -258,11 +258,18 @@ fn every_vendored_material_loads_and_is_plausible() {
         assert!(f.iter().all(|x| x.is_finite() && *x >= 0.0 && *x < 1e4), "{name}: {f:?}");
         assert!(f.iter().any(|x| *x > 0.0), "{name}: black at the mirror direction");
     }
-    // The shared data directory (when present) holds the same files.
-    let shared = std::path::Path::new("/work/shared/data/nbrdf/blue-metallic-paint.json");
-    if shared.exists() {
-        assert_eq!(Nbrdf::from_file(shared).unwrap(), Nbrdf::builtin("blue-metallic-paint").unwrap());
+}
+
+#[test]
+fn the_vendored_materials_are_the_shared_data_files() {
+    // ../shared beside the repository (as CI has it); without it there is nothing to compare.
+    let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/nbrdf/blue-metallic-paint.json");
+    if !shared.exists() {
+        eprintln!("skipped: {} is absent (../shared/data not beside the repository)", shared.display());
+        return;
     }
+    assert_eq!(Nbrdf::from_file(&shared).unwrap(), Nbrdf::builtin("blue-metallic-paint").unwrap());
 }
 
 #[test]

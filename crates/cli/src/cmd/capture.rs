@@ -19,6 +19,7 @@ pub enum Command {
 
 /// Arguments of `refshare capture new`.
 #[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("input_choice").required(true).args(["k", "inputs"])))]
 pub struct NewArgs {
     /// An existing capture to re-role: a DiLiGenT folder or a refshare capture directory.
     /// (With `--normals ps` its normals are replaced by photometric stereo's.)

@@ -19,7 +19,8 @@ pub struct Args {
     /// Output folder (one subfolder per experiment).
     #[arg(long)]
     pub out: PathBuf,
-    /// Reduced sizes (48-px images, short sweeps) for CI: `all` in about a minute.
+    /// Reduced sizes (48-px images, short sweeps) for CI: `all` in about a minute. ER: K = 5
+    /// only, no dense anchors.
     #[arg(long)]
     pub quick: bool,
     /// Seed of every random choice [default: 0; ER: 1, the seed of the published ER table].
@@ -93,13 +94,23 @@ pub fn run(args: Args) -> Result<()> {
 
 /// `refshare experiment ER --out DIR [--data DIR] [--seed S] [--write-results FILE]`: the
 /// real-photograph benchmark (refshare_lab::real_bench) on the DiLiGenT ball.
+/// `../shared/data` beside the working directory, else beside the repository this binary was
+/// built from (so that `experiment ER` runs from any folder of the checkout).
+fn default_shared_data() -> PathBuf {
+    let here = PathBuf::from("../shared/data");
+    let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    if here.is_dir() || !repo.is_dir() {
+        here
+    } else {
+        repo
+    }
+}
+
 fn run_er(args: &Args) -> Result<()> {
     use refshare_lab::real_bench::{self, ErOptions};
     let data: Vec<PathBuf> = if args.data.is_empty() {
-        ["ball", "cat", "reading"]
-            .iter()
-            .map(|o| PathBuf::from(format!("../shared/data/diligent-{o}")))
-            .collect()
+        let shared = default_shared_data();
+        ["ball", "cat", "reading"].iter().map(|o| shared.join(format!("diligent-{o}"))).collect()
     } else {
         args.data.clone()
     };
@@ -111,12 +122,17 @@ fn run_er(args: &Args) -> Result<()> {
     }
     let seed = args.seed.unwrap_or(1);
     let defaults = ErOptions::new(data.clone());
+    // --quick: one K (5) and no dense anchors, a few minutes instead of a quarter of an hour.
+    let quick_ks = args.quick.then(|| vec![5]);
     let opts = ErOptions {
         seed,
-        ks: args.ks.clone().unwrap_or(defaults.ks.clone()),
-        anchors: !args.no_anchors,
+        ks: args.ks.clone().or(quick_ks).unwrap_or(defaults.ks.clone()),
+        anchors: !args.no_anchors && !args.quick,
         ..defaults
     };
+    if args.quick {
+        eprintln!("ER --quick: K = {:?}, no dense anchors", opts.ks);
+    }
     let bar = util::Progress::new(0, "ER");
     let out = real_bench::run(&opts, &args.out, &mut |line| bar.stage(line))?;
     bar.finish();
@@ -134,9 +150,10 @@ fn run_er(args: &Args) -> Result<()> {
         let data_flags: Vec<String> = data.iter().map(|d| format!("--data {}", d.display())).collect();
         let ks: Vec<String> = opts.ks.iter().map(|k| k.to_string()).collect();
         let command = format!(
-            "refshare experiment ER {} --k {} --seed {seed} --out {} --write-results {}",
+            "refshare experiment ER {} --k {} --seed {seed}{} --out {} --write-results {}",
             data_flags.join(" "),
             ks.join(","),
+            if opts.anchors { "" } else { " --no-anchors" },
             args.out.display(),
             file.display()
         );

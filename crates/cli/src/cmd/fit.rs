@@ -54,7 +54,7 @@ pub struct Args {
     /// Region labels for --model regions: an 8-bit grey PNG, one label per capture pixel.
     #[arg(long)]
     pub regions: Option<PathBuf>,
-    /// The kind fitted in each region (--model regions) [default: spatial]; the kind-specific
+    /// The kind fitted in each region (--model regions) [default: diffuse-base]; the kind-specific
     /// flags above then apply to it.
     #[arg(long = "region-model", value_enum, ignore_case = true)]
     pub region_model: Option<ModelKind>,

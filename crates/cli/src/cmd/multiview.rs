@@ -302,6 +302,10 @@ pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
         (Some(text), _) => util::parse_light("--light", text, intensity)?,
         (None, None) => default_light(&mv, &file)?,
     };
+    if args.intensity.is_none() && (args.light.is_some() || args.point_light.is_some()) {
+        let own = mv.views.iter().flat_map(|v| v.capture.images.iter().map(|im| &im.light));
+        util::warn_if_weak_light(&light, own, if args.light.is_some() { "--light" } else { "--point-light" });
+    }
     if !refshare::capture::checks::lights_any_pixel(&view.capture.geometry, &light) {
         bail!(
             "--light: {} lights no pixel of the view (n·l ≤ 0 everywhere)",

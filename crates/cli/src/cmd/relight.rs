@@ -232,6 +232,8 @@ pub struct Split {
     pub render: f64,
     /// Encoding and writing the files (all frames; overlapped with shading for several frames).
     pub write: f64,
+    /// The largest radiance of any channel in any frame.
+    pub peak: f32,
 }
 
 impl Split {
@@ -305,6 +307,7 @@ pub fn render_frames(
             let frames = render_some(&batch_lights);
             split.render += start.elapsed().as_secs_f64();
             for (i, pixels) in frames.into_iter().enumerate() {
+                split.peak = pixels.iter().flatten().fold(split.peak, |a, &b| a.max(b));
                 if tx.send((first + i, pixels)).is_err() {
                     break 'batches; // the writer failed: its error is reported below
                 }

@@ -3,7 +3,7 @@
 
 use super::relight;
 use crate::util;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use refshare::capture::{Camera, CaptureGeometry, Geometry, Light};
 use refshare::model_file::ModelFile;
 use refshare::registry;
@@ -124,7 +124,7 @@ fn view_of(
     };
     let camera = Camera::Orthographic { direction: view };
     if let Some((solid, size)) = synthetic_solid(dir) {
-        let geometry = ball_view(size, view, solid)?;
+        let geometry = ball_view(size, view, solid).context("--view")?;
         return Ok((camera, geometry, "synthetic object ray-cast from the new view"));
     }
     Ok((camera, geometry, "the capture's pixels shaded with the new view direction"))
@@ -199,20 +199,22 @@ pub fn run(args: Args) -> Result<()> {
     let (w, h) = size;
     if let [one] = lights.as_slice() {
         println!(
-            "rendered {} {w}x{h} under {}, view: {view_from} ({})",
+            "rendered {} {w}x{h} under {}, view: {view_from} ({}); peak radiance {:.4}",
             model.name(),
             one.from,
-            split.line()
+            split.line(),
+            split.peak
         );
         let (exr, png) = relight::frame_paths(&args.out, 0, 1);
         println!("wrote {} and {}", exr.display(), png.display());
     } else {
         let fps = lights.len() as f64 / (split.render.max(split.write)).max(1e-9);
         println!(
-            "rendered {} {w}x{h} under {} lights, view: {view_from} ({}; {fps:.1} frames/s)",
+            "rendered {} {w}x{h} under {} lights, view: {view_from} ({}; {fps:.1} frames/s); peak radiance {:.4}",
             model.name(),
             lights.len(),
-            split.line()
+            split.line(),
+            split.peak
         );
         let (first, last) = (
             relight::frame_paths(&args.out, 0, lights.len()),
@@ -232,11 +234,18 @@ fn lights_of(args: &Args, scene: &CaptureGeometry, inputs: &[String]) -> Result<
     }
     let intensity = relight::parse_intensity(args.intensity.as_deref())?;
     let describe = refshare::capture::checks::describe_light;
+    let own = || scene.images.iter().map(|im| &im.light);
     let one = if let Some(text) = &args.light {
         let light = util::parse_light("--light", text, intensity)?;
+        if args.intensity.is_none() {
+            util::warn_if_weak_light(&light, own(), "--light");
+        }
         relight::NamedLight { from: describe(&light.kind), light }
     } else if let Some(text) = &args.point_light {
         let light = util::parse_point_light("--point-light", text, intensity)?;
+        if args.intensity.is_none() {
+            util::warn_if_weak_light(&light, own(), "--point-light");
+        }
         relight::NamedLight { from: describe(&light.kind), light }
     } else {
         let tests =

@@ -47,13 +47,14 @@ pub fn ball_view(size: usize, view: Vec3, solid: Solid) -> Result<Geometry> {
     if size == 0 || size > MAX_SIZE {
         return Err(Error::invalid("image size", format!("{size} is not in 1..={MAX_SIZE}")));
     }
-    let d = view.try_normalize().filter(|d| (d.length() - 1.0).abs() < 1e-9).ok_or_else(|| {
-        Error::invalid("view direction", format!("{view:?} is not a non-zero finite vector"))
-    })?;
+    let d = view
+        .try_normalize()
+        .filter(|d| (d.length() - 1.0).abs() < 1e-9)
+        .ok_or_else(|| Error::invalid("view direction", format!("{view} is not a non-zero finite vector")))?;
     if solid == Solid::Hemisphere && d.z <= 0.0 {
         return Err(Error::invalid(
             "view direction",
-            format!("{d:?}: the hemisphere can only be seen from above (z > 0); its base is not modelled"),
+            format!("{d}: the hemisphere can only be seen from above (z > 0); its base is not modelled"),
         ));
     }
     let right = Vec3::new(0.0, 1.0, 0.0).cross(d).try_normalize().unwrap_or(Vec3::new(1.0, 0.0, 0.0));
