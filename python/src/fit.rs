@@ -170,8 +170,7 @@ pub fn fit(
         return Err(e);
     }
     let (fitted, report, settings, auto_record) = result.map_err(to_py)?;
-    let mut recorded = serde_json::to_value(&settings).map_err(|e| invalid("settings", e))?;
-    recorded["params"] = registry::resolved_settings(&settings).map_err(to_py)?;
+    let recorded = registry::recorded_settings(&settings, fitted.as_ref()).map_err(to_py)?;
     let names = chosen.iter().map(|&i| capture.images[i].name.clone()).collect();
     let provenance = Provenance::now(capture.source.display().to_string(), names, recorded, settings.seed)
         .of_size(capture.width(), capture.height());

@@ -155,9 +155,9 @@ pub struct ListedPhotos {
 }
 
 /// Read the photos of `dir` that `rows` (from `table`) light. A row names its photo when that
-/// file exists in `dir`; when some row's file does not (a table written for the mirror-ball
-/// frames), rows pair with `dir`'s photos by the number in the file names, else by sorted order
-/// ([`crate::pairing`]). `mask`: the folder's mask, left out of the photos (`Some(None)`: any
+/// file exists in `dir`; when no row's file does (a table written for the mirror-ball frames),
+/// rows pair with `dir`'s photos by the number in the file names, else by sorted order
+/// ([`crate::pairing`]); when only some do, the first missing one is an error naming its row. `mask`: the folder's mask, left out of the photos (`Some(None)`: any
 /// file named `*mask*`).
 pub fn read_listed_photos(
     dir: &Path,
@@ -167,8 +167,17 @@ pub fn read_listed_photos(
     mask: Option<Option<&Path>>,
 ) -> Result<ListedPhotos> {
     let named: Vec<PathBuf> = rows.iter().map(|r| dir.join(&r.file)).collect();
-    let (paths, paired_by) = if named.iter().all(|p| p.is_file()) {
+    let found = named.iter().filter(|p| p.is_file()).count();
+    let (paths, paired_by) = if found == named.len() {
         (named, PairedBy::Name)
+    } else if found > 0 {
+        // Some rows name photos here: the table is this folder's, and a missing one is a mistake
+        // to report, not a reason to pair the rest by order.
+        let (k, missing) = named.iter().enumerate().find(|(_, p)| !p.is_file()).expect("one is missing");
+        return Err(Error::format(
+            table,
+            format!("row {} names {}, which does not exist", k + 1, missing.display()),
+        ));
     } else {
         let photos = pairing::list_photos(dir, mask.flatten())?;
         let photo_names: Vec<String> = photos.iter().map(|p| pairing::file_name(p)).collect();
@@ -279,5 +288,52 @@ mod tests {
             let e = parse_lights_table(text, p).unwrap_err().to_string();
             assert!(e.contains("lights.txt") && e.contains(expect), "{text}: {e}");
         }
+    }
+}
+
+#[cfg(test)]
+mod listed_tests {
+    use super::*;
+
+    fn folder(name: &str, files: &[&str]) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("refshare-listed-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in files {
+            image_io::write_png_rgb8(&dir.join(f), 2, 2, &[[100, 100, 100]; 4]).unwrap();
+        }
+        dir
+    }
+
+    fn rows(files: &[&str]) -> Vec<LightRow> {
+        files
+            .iter()
+            .map(|f| LightRow { file: f.to_string(), direction: Vec3::Z, intensity: [1.0; 3] })
+            .collect()
+    }
+
+    #[test]
+    fn rows_pair_by_name_or_number_and_a_missing_photo_names_its_row() {
+        let dir = folder("pairs", &["obj.0.png", "obj.1.png", "obj.mask.png"]);
+        let table = Path::new("lights.txt");
+        let by_name =
+            read_listed_photos(&dir, &rows(&["obj.1.png", "obj.0.png"]), table, Encoding::Linear, None)
+                .unwrap();
+        assert_eq!(by_name.paired_by, PairedBy::Name);
+        assert_eq!(by_name.images[0].name, "obj.1.png");
+        let by_number = read_listed_photos(
+            &dir,
+            &rows(&["chrome.1.tga", "chrome.0.tga"]),
+            table,
+            Encoding::Linear,
+            Some(None),
+        )
+        .unwrap();
+        assert_eq!(by_number.paired_by, PairedBy::Number);
+        assert_eq!(by_number.images[0].name, "obj.1.png");
+        let e = read_listed_photos(&dir, &rows(&["obj.0.png", "obj.7.png"]), table, Encoding::Linear, None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lights.txt") && e.contains("row 2") && e.contains("obj.7.png"), "{e}");
     }
 }

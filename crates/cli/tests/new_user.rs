@@ -509,3 +509,17 @@ fn render_takes_an_environment_map_and_refuses_bad_ones() {
     let usage = refshare(&[&bad[..], &["--rotate", "10"]].concat());
     assert_eq!(usage.status.code(), Some(2), "--rotate without --envmap is a usage error");
 }
+
+#[test]
+fn the_model_file_records_every_setting_filled_in() {
+    let dir = scratch("params");
+    let model = dir.join("m.rsm");
+    ok(&["fit", "--capture", s(&mini_ball()), "--k", "5", "--model", "diffuse-base", "--out", s(&model)]);
+    let file = refshare::model_file::ModelFile::load(&model).unwrap();
+    let params = file.provenance.settings["params"].as_object().expect("params recorded").clone();
+    assert!(!params.is_empty());
+    for (key, value) in &params {
+        assert!(!value.is_null(), "provenance.settings.params.{key} is null: {params:?}");
+    }
+    assert_eq!(params["albedo"], "per-pixel");
+}

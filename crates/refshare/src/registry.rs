@@ -78,6 +78,28 @@ fn fit_with<K: Kind>(
     K::fit(samples, &typed, &mut ctx)
 }
 
+/// The settings a model file records of a fit (`provenance.settings`): `settings` with every
+/// param filled in — the kind's resolved defaults, and where a default is only decided during the
+/// fit (null once resolved), the value the fitted model's own metadata holds under `settings`.
+pub fn recorded_settings(settings: &FitSettings, fitted: &dyn SavedModel) -> Result<Value> {
+    let mut recorded = to_json(settings)?;
+    let mut params = resolved_settings(settings)?;
+    let meta = fitted.to_file().meta;
+    if let (Some(params), Some(used)) =
+        (params.as_object_mut(), meta.get("settings").and_then(Value::as_object))
+    {
+        for (key, value) in params.iter_mut() {
+            if value.is_null() {
+                if let Some(v) = used.get(key) {
+                    *value = v.clone();
+                }
+            }
+        }
+    }
+    recorded["params"] = params;
+    Ok(recorded)
+}
+
 /// The params of a `regions` fit from the settings given for it and its regions' kind: the keys
 /// of the regions kind itself stay with it, the rest go to each region's model (and are checked
 /// against that kind); `labels` is the label-map path, or null to find materials by clustering.

@@ -91,7 +91,7 @@ pub fn run(args: Args) -> Result<()> {
     let provenance = Provenance::now(
         capture_dir.display().to_string(),
         names,
-        super::fit::provenance_settings(&settings)?,
+        registry::recorded_settings(&settings, model.as_ref())?,
         settings.seed,
     )
     .of_size(capture.width(), capture.height());

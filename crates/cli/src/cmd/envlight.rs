@@ -54,6 +54,12 @@ pub fn run_transfer(args: TransferArgs) -> Result<()> {
     util::check_output_file(&args.out, args.force, "--out")?;
     let settings = TransferSettings { order: args.order, directions: args.directions };
     settings.validate()?;
+    if super::multiview::is_multiview(&args.capture) {
+        bail!(
+            "--capture: {} is a multi-view capture, and transfer does not support those yet (render --envmap --view-of VIEW renders one of its views under a map)",
+            args.capture.display()
+        );
+    }
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
     let capture = util::load_capture(&args.capture)?;

@@ -2,7 +2,7 @@
 //! file, with a progress bar over the greedy rounds and a fit report at the end.
 
 use crate::util;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use refshare::capture::Capture;
 use refshare::model_file::Provenance;
 use refshare::registry::{self, FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
@@ -266,14 +266,6 @@ pub fn report_text(report: &FitReport, settings: &FitSettings) -> String {
     out
 }
 
-/// The settings as recorded in the model file: the kind, every setting with defaults filled in,
-/// the seed and the sample options.
-pub fn provenance_settings(settings: &FitSettings) -> Result<Value> {
-    let mut v = serde_json::to_value(settings).context("settings to JSON")?;
-    v["params"] = registry::resolved_settings(settings)?;
-    Ok(v)
-}
-
 /// Write a regions model's label map (`--labels-out`).
 fn write_labels(model: &dyn SavedModel, path: &std::path::Path) -> Result<()> {
     if model.kind() != ModelKind::Regions {
@@ -327,7 +319,7 @@ pub fn run(args: Args) -> Result<()> {
     let provenance = Provenance::now(
         args.capture.display().to_string(),
         names,
-        provenance_settings(&settings)?,
+        registry::recorded_settings(&settings, model.as_ref())?,
         settings.seed,
     )
     .of_size(capture.width(), capture.height());

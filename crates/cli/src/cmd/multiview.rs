@@ -107,7 +107,7 @@ pub fn fit(args: &fit::Args) -> Result<()> {
     let mut provenance = Provenance::now(
         args.capture.display().to_string(),
         names,
-        fit::provenance_settings(&settings)?,
+        registry::recorded_settings(&settings, model.as_ref())?,
         settings.seed,
     );
     if let Some(a) = &auto_report {
