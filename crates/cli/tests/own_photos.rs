@@ -104,6 +104,7 @@ fn photos_with_two_balls_become_a_capture_with_calibrated_lights_and_normals() {
     let mean_e = lights().iter().map(|l| l.1).sum::<f64>() / 5.0;
     for (row, (l, e)) in rows.iter().zip(lights()) {
         let angle = row.direction.dot(l).clamp(-1.0, 1.0).acos().to_degrees();
+        eprintln!("{}: {angle:.3}° off, intensity {:.4} vs {:.4}", row.file, row.intensity[0], e / mean_e);
         assert!(angle < 0.3, "{}: {angle:.3}° off", row.file);
         let rel = row.intensity[0] as f64 / (e / mean_e) - 1.0;
         assert!(rel.abs() < 0.01, "{}: intensity {:?} vs {}", row.file, row.intensity, e / mean_e);
@@ -141,6 +142,7 @@ fn photos_with_two_balls_become_a_capture_with_calibrated_lights_and_normals() {
     let ls = photometric_stereo(&c, &inputs, &ls).unwrap();
     let (ls_mean, _) = angular_error(&ls.normal, &truth, &c.geometry.mask).unwrap();
     // Four lights leave the rim's shadowed pixels with three values: a few degrees there.
+    eprintln!("normals from 4 inputs: robust {mean:.2}°, least squares {ls_mean:.2}°");
     assert!(mean < 4.0 && mean < 0.5 * ls_mean, "robust normals {mean:.2}° off, least squares {ls_mean:.2}°");
     // The same in one command, straight from the balls.
     let o = ok(&[

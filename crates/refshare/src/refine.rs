@@ -193,6 +193,7 @@ mod tests {
         let settings = RefineSettings { prior: 1e-6, ..Default::default() };
         let r = refine_normals(&capture, &[0, 1, 2, 3, 4], &model, &start, &settings).unwrap();
         let (before, after) = (error(&start), error(&r.normal));
+        eprintln!("Ward sphere, 5 lights: mean normal error {before:.3}° → {after:.3}°");
         assert!(after < 0.35 * before, "mean error {before:.2}° → {after:.2}°");
         // A strong prior keeps the starting normals.
         let stiff = RefineSettings { prior: 1.0, ..Default::default() };
