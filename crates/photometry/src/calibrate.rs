@@ -5,8 +5,10 @@
 //! lamp: the mirror reflection `r = 2 (n·v) n − v`. The light is the brightness-weighted mean of
 //! `r` over the highlight's pixels, normalized. Averaging directions rather than pixel positions
 //! matters: under an orthographic camera equal image areas of the ball reflect equal solid
-//! angles (`dω = 4 dA / R²`), so the mean over a round lamp's pixels is its axis exactly, where
-//! the centroid in the image is pulled towards the rim by foreshortening (0.5° at 30° off axis).
+//! angles (`dω = 4 dA / R²`), so the mean over a round lamp's pixels is its axis, where the
+//! image centroid of a large highlight is biased by the ball's foreshortening. What limits the
+//! precision in practice is the highlight's size in pixels: a clipped plateau of a few dozen
+//! pixels locates its centre to about 0.1–0.2 px (docs/method.md §5 has measurements).
 //!
 //! **Intensities.** A matte (Lambertian) ball of albedo `ρ` under light `k` of intensity `E_k`
 //! shows `I = E_k ρ (n·l_k)`. Per light and channel, `E_k ρ` is the least-squares fit over the

@@ -21,8 +21,10 @@ use refshare_capture::{Camera, Capture, CaptureImage};
 use refshare_core::{Error, Result, Vec3};
 
 /// Fewest values at which the darkest are trimmed: among few lights a dark value is as often a
-/// grazing light as a shadow, and trimming it costs more than it saves (docs/RESULTS.md,
-/// "photometric stereo": 5 lights lose with it on every object).
+/// grazing light as a shadow, and with 5 values trimming the darkest leaves no room to trim the
+/// brightest (4 must stay). Measured at 5 lights on the selection objects (examples/ps_grid):
+/// trimming one dark value instead of one bright one cost 27 % on cow, 24 % on goblet and 19 % on
+/// pot2 and gained 3 % on buddha and 1 % on pot1.
 pub const DARK_TRIM_FROM: usize = 8;
 
 /// Which estimator.

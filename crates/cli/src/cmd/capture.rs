@@ -191,7 +191,7 @@ fn read_source(args: &NewArgs) -> Result<(Capture, Vec<usize>, String)> {
             dir: dir.clone(),
             lights: table,
             normals: normals.clone(),
-            mask: args.mask.clone(),
+            mask: refshare::capture::pairing::find_mask(dir, args.mask.as_deref())?,
             encoding: args.encoding.into(),
         };
         let capture = photos::read_with_lights(&folder, &rows)?;
