@@ -12,7 +12,7 @@ if [ ! -x .venv/bin/python ]; then
 fi
 echo "== installing Python packages into .venv"
 .venv/bin/python -m pip install --quiet --upgrade pip
-.venv/bin/python -m pip install --quiet "maturin>=1.16,<2" numpy pytest "mitsuba>=3.6" "dask[distributed]"
+.venv/bin/python -m pip install --quiet "maturin>=1.16,<2" numpy pytest mypy "mitsuba>=3.6" "dask[distributed]"
 
 # Mitsuba's vectorized llvm variants load the LLVM shared library at run time.
 if ! ldconfig -p 2>/dev/null | grep -q 'libLLVM.so.19\|libLLVM-19'; then

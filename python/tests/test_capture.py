@@ -102,3 +102,28 @@ def test_dir_shows_only_the_api():
     assert dir(refshare) == sorted(refshare.__all__)
     for helper in ("np", "json", "os", "Callable", "Optional"):
         assert helper not in dir(refshare)
+
+
+MYPY_OK = """
+import refshare
+cap: refshare.Capture = refshare.load_capture("x")
+w: int = cap.width
+names: list[str] = cap.names
+model: refshare.Model = refshare.load_model("m.rsm")
+kind: str = model.kind
+"""
+
+
+def _mypy(tmp_path, source):
+    mypy = pytest.importorskip("mypy.api", reason="mypy is not installed (scripts/setup-python.sh installs it)")
+    path = tmp_path / "example.py"
+    path.write_text(source)
+    out, err, status = mypy.run(["--strict", "--no-incremental", str(path)])
+    return status, out + err
+
+
+def test_the_stubs_type_check_attributes_and_catch_a_misspelt_one(tmp_path):
+    status, text = _mypy(tmp_path, MYPY_OK)
+    assert status == 0, text
+    status, text = _mypy(tmp_path, MYPY_OK + "h: int = cap.heigth\n")
+    assert status != 0 and "heigth" in text, text
