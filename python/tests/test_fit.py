@@ -98,3 +98,10 @@ def test_the_gil_is_released_while_fitting(ball):
         ticks += 1  # runs only while the fit does not hold the GIL
     worker.join()
     assert ticks > 10_000, ticks
+
+
+def test_a_setting_the_kind_does_not_take_is_named_as_a_keyword_not_a_flag(ball):
+    with pytest.raises(refshare.RefshareError) as e:
+        refshare.fit(ball, model="spatial", k=5, lobes=3)
+    text = str(e.value)
+    assert "lobes" in text and "centres" in text and "--" not in text, text

@@ -135,6 +135,12 @@ fn a_setting_the_kind_does_not_take_is_an_error_naming_it() {
         &["fit", "--capture", s(&cap), "--model", "ward", "--centres", "100", "--out", s(&out)],
         &["--centres"],
     );
+    // A `--set` key is answered with the kind's `--set` keys.
+    let e = fails(
+        &["fit", "--capture", s(&cap), "--model", "spatial", "--set", "foo=1", "--out", s(&out)],
+        &["--set foo", "its --set keys", "m_xy"],
+    );
+    assert!(!e.contains("--m-xy"), "{e}");
     assert!(!out.exists());
 }
 

@@ -309,14 +309,14 @@ pub fn setting_names<K: Kind>() -> Vec<String> {
 }
 
 /// `params` checked against kind `K` and filled in with its defaults. A name `K` does not have
-/// is an error naming the flag and the kind's own flags; a value of the wrong type names the flag.
+/// is an error naming the setting and the kind's own settings; a value of the wrong type names
+/// the setting. (Setting names, not command-line flags: Python users see these too.)
 pub fn resolve<K: Kind>(params: &Map<String, Value>) -> Result<K::Settings> {
     let names = setting_names::<K>();
     if let Some(bad) = params.keys().find(|k| !names.contains(k)) {
-        let own: Vec<String> = names.iter().map(|n| flag_of(n)).collect();
-        let own = if own.is_empty() { "none".to_string() } else { own.join(", ") };
+        let own = if names.is_empty() { "none".to_string() } else { names.join(", ") };
         return Err(Error::invalid(
-            flag_of(bad),
+            format!("setting `{bad}`"),
             format!("does not apply to model `{}` (its settings: {own})", K::KIND),
         ));
     }
@@ -331,8 +331,10 @@ pub fn resolve<K: Kind>(params: &Map<String, Value>) -> Result<K::Settings> {
     };
     with(&mut params.iter()).map_err(|e| {
         // serde does not say which field had the wrong type: try them one at a time.
-        let field =
-            params.iter().find(|kv| with(&mut std::iter::once(*kv)).is_err()).map(|(k, _)| flag_of(k));
+        let field = params
+            .iter()
+            .find(|kv| with(&mut std::iter::once(*kv)).is_err())
+            .map(|(k, _)| format!("setting `{k}`"));
         Error::invalid(field.unwrap_or_else(|| format!("settings of model `{}`", K::KIND)), e.to_string())
     })
 }

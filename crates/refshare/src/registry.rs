@@ -223,15 +223,19 @@ mod tests {
     }
 
     #[test]
-    fn a_setting_of_another_kind_is_an_error_naming_the_flag() {
+    fn a_setting_of_another_kind_is_an_error_naming_the_setting_not_a_flag() {
         let e = resolved_settings(&FitSettings::new(ModelKind::Spatial).with("lobes", 4)).unwrap_err();
         let text = e.to_string();
-        assert!(text.contains("--lobes") && text.contains("spatial") && text.contains("--centres"), "{text}");
+        assert!(
+            text.contains("setting `lobes`") && text.contains("spatial") && text.contains("centres"),
+            "{text}"
+        );
+        assert!(!text.contains("--"), "the library names settings, not the CLI's flags: {text}");
         let e = resolved_settings(&FitSettings::new(ModelKind::Homogeneous).with("m_xy", 0.3)).unwrap_err();
-        assert!(e.to_string().contains("--m-xy"), "{e}");
+        assert!(e.to_string().contains("setting `m_xy`"), "{e}");
         let e =
             resolved_settings(&FitSettings::new(ModelKind::Lafortune).with("lobes", "three")).unwrap_err();
-        assert!(e.to_string().contains("--lobes"), "{e}");
+        assert!(e.to_string().contains("setting `lobes`"), "{e}");
         assert!(accepts(ModelKind::Albedo, "smoothing") && !accepts(ModelKind::Ward, "smoothing"));
     }
 }

@@ -162,6 +162,28 @@ fn given_params(args: &Args) -> Result<Map<String, Value>> {
     Ok(given)
 }
 
+/// The keys given with `--set KEY=VALUE` (normalized as `given_params` does).
+fn set_keys(args: &Args) -> Vec<String> {
+    args.set.iter().filter_map(|p| p.split_once('=')).map(|(k, _)| k.trim().replace('-', "_")).collect()
+}
+
+/// A setting the kind does not take, named as it was given: its flag, or its `--set` key, with
+/// the kind's own in the same form.
+fn check_kind_takes(kind: ModelKind, given: &Map<String, Value>, set: &[String]) -> Result<()> {
+    let own = registry::setting_names(kind);
+    let Some(bad) = given.keys().find(|k| !own.contains(k)) else { return Ok(()) };
+    let list = |v: Vec<String>| if v.is_empty() { "none".to_string() } else { v.join(", ") };
+    if set.contains(bad) {
+        bail!("--set {bad}: does not apply to model `{kind}` (its --set keys: {})", list(own));
+    }
+    let flags = own.iter().map(|n| refshare::fitting::flag_of(n)).collect();
+    bail!(
+        "{}: does not apply to model `{kind}` (its settings: {})",
+        refshare::fitting::flag_of(bad),
+        list(flags)
+    );
+}
+
 /// The fit settings from the flags (the kind's defaults where a flag is absent). A flag the kind
 /// does not take is an error naming it.
 pub fn settings_from(args: &Args) -> Result<FitSettings> {
@@ -184,6 +206,7 @@ pub fn settings_from(args: &Args) -> Result<FitSettings> {
         if args.regions.is_some() || args.region_model.is_some() || args.labels_out.is_some() {
             bail!("--regions, --region-model and --labels-out apply to --model regions only");
         }
+        check_kind_takes(kind, &given, &set_keys(args))?;
         settings.params = given;
     }
     registry::resolved_settings(&settings)?;
