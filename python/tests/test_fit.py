@@ -68,8 +68,11 @@ def test_errors_carry_the_cli_messages(ball, cli, tmp_path):
             refshare.fit(ball, **kwargs)
         done = cli("fit", "--capture", ball.source, *flags, "--out", tmp_path / "m.rsm", check=False)
         message = str(raised.value)
-        # The CLI names its flag (--k) where Python names its argument (k).
-        assert message.replace("k: ", "--k: ") in done.stderr, (message, done.stderr)
+        # The CLI names its flag (--k) where Python names its argument (k), and a `--set` key
+        # where Python names the setting (its keyword).
+        cli_words = message.replace("k: ", "--k: ").replace("setting `bogus`", "--set bogus")
+        cli_words = cli_words.replace("its settings:", "its --set keys:")
+        assert cli_words in done.stderr, (message, done.stderr)
 
 
 def test_unknown_input_and_kind_are_errors(ball):
