@@ -48,8 +48,11 @@ impl SphereFrames {
             )
         })?;
         let m = read_image(&mask, Encoding::Linear)?;
+        if m.pixels.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::format(&mask, "the mask has non-finite values"));
+        }
         let top = m.pixels.iter().flatten().fold(0.0f32, |a, &b| a.max(b));
-        if top.is_nan() || top <= 0.0 {
+        if top <= 0.0 {
             return Err(Error::format(&mask, "the mask is empty"));
         }
         let coverage: Vec<f32> =
@@ -179,7 +182,7 @@ fn fit_one_light(view: &SphereView, img: &RgbImage, l: Vec3, path: &Path) -> Res
         let Some((n, _)) = view.normal_and_view(x, y) else { continue };
         let s = n.dot(l);
         let clipped = clip.is_some_and(|c| p.iter().any(|&v| v >= c));
-        if s >= MIN_SHADING && !clipped && p.iter().all(|&v| v > 0.0) {
+        if s >= MIN_SHADING && !clipped && p.iter().all(|&v| v > 0.0 && v.is_finite()) {
             samples.push((s, p.map(|v| v as f64)));
         }
     }

@@ -56,7 +56,10 @@ pub fn find_highlight(
     values.sort_by(f32::total_cmp);
     let room = values[values.len() * 95 / 100];
     let peak = *values.last().unwrap_or(&0.0);
-    if peak.is_nan() || peak <= 0.0 || peak < MIN_CONTRAST * room {
+    if !peak.is_finite() || !room.is_finite() {
+        return Err(Error::format(path, "the photo has non-finite values on the mirror ball"));
+    }
+    if peak <= 0.0 || peak < MIN_CONTRAST * room {
         return Err(Error::format(
             path,
             format!(
@@ -68,6 +71,9 @@ pub fn find_highlight(
     let threshold = 0.5 * (room + peak);
     let mut blobs = blobs_above(luminance, width, height, &on_ball, threshold);
     blobs.sort_by(|a, b| b.weight.total_cmp(&a.weight));
+    if blobs.is_empty() {
+        return Err(Error::format(path, "no highlight on the mirror ball"));
+    }
     let main = blobs.remove(0);
     if let Some(second) = blobs.iter().find(|b| b.weight > SECOND_BLOB_SHARE * main.weight) {
         return Err(Error::format(
@@ -159,6 +165,14 @@ mod tests {
         let h = find_highlight(&lum, 80, DISC, Some(1.0), Path::new("m.png")).unwrap();
         assert!((h.x - 45.3).abs() < 0.05 && (h.y - 30.7).abs() < 0.05, "{h:?}");
         assert!(h.clipped);
+    }
+
+    #[test]
+    fn non_finite_photos_are_errors_not_panics() {
+        let mut lum = ball_with_spots(&[(45.3, 30.7, 5.0)]);
+        lum[40 * 80 + 40] = f32::INFINITY;
+        let e = find_highlight(&lum, 80, DISC, None, Path::new("hdr.exr")).unwrap_err().to_string();
+        assert!(e.contains("hdr.exr") && e.contains("non-finite"), "{e}");
     }
 
     #[test]

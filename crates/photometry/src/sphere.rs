@@ -33,6 +33,9 @@ impl Disc {
     /// the mask in errors. Errors: an empty mask, a disc smaller than [`MIN_RADIUS`], or a mask
     /// that is not a disc.
     pub fn fit(coverage: &[f32], width: usize, height: usize, path: &Path) -> Result<Disc> {
+        if coverage.iter().any(|c| !(0.0..=1.0).contains(c)) {
+            return Err(Error::format(path, "the mask has values outside [0, 1] (or not finite)"));
+        }
         let area: f64 = coverage.iter().map(|&c| c as f64).sum();
         if area < std::f64::consts::PI * MIN_RADIUS * MIN_RADIUS {
             return Err(Error::format(
@@ -334,6 +337,8 @@ pub(crate) mod tests {
         assert!(e.contains("ball-mask.png") && e.contains("not a disc"), "{e}");
         let e = Disc::fit(&[0.0; 400], 20, 20, p).unwrap_err().to_string();
         assert!(e.contains("too small"), "{e}");
+        let e = Disc::fit(&[f32::NAN; 400], 20, 20, p).unwrap_err().to_string();
+        assert!(e.contains("outside [0, 1]"), "{e}");
     }
 
     #[test]
