@@ -401,6 +401,22 @@ pub fn write_png16_linear(path: &Path, width: usize, height: usize, pixels: &[[f
     encode_to(path, DynamicImage::ImageRgb16(buf), ImageFormat::Png)
 }
 
+/// A normal map as a picture: `(n + 1) / 2` in R, G, B (8-bit), black outside `mask`.
+pub fn write_normal_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    normal: &[[f32; 3]],
+    mask: &[bool],
+) -> Result<()> {
+    let pixels: Vec<[u8; 3]> = normal
+        .iter()
+        .zip(mask)
+        .map(|(n, &m)| if m { n.map(|c| ((c.clamp(-1.0, 1.0) + 1.0) * 127.5).round() as u8) } else { [0; 3] })
+        .collect();
+    write_png_rgb8(path, width, height, &pixels)
+}
+
 /// Write 8-bit RGB pixels as PNG (for picture grids made elsewhere), atomically.
 pub fn write_png_rgb8(path: &Path, width: usize, height: usize, pixels: &[[u8; 3]]) -> Result<()> {
     check_size(path, width, height, pixels.len())?;

@@ -166,13 +166,7 @@ pub fn write(capture: &Capture, dir: &Path, provenance: serde_json::Value) -> Re
     image_io::write_exr(&dir.join("position.exr"), w, h, &g.position)?;
     let surface: Vec<[f32; 3]> = g.surface.iter().map(|s| [s[0], s[1], 0.0]).collect();
     image_io::write_exr(&dir.join("surface.exr"), w, h, &surface)?;
-    let normal_preview: Vec<[u8; 3]> = g
-        .normal
-        .iter()
-        .zip(&g.mask)
-        .map(|(n, &m)| if m { n.map(|c| ((c.clamp(-1.0, 1.0) + 1.0) * 127.5).round() as u8) } else { [0; 3] })
-        .collect();
-    image_io::write_png_rgb8(&preview_dir.join("normal.png"), w, h, &normal_preview)?;
+    image_io::write_normal_png(&preview_dir.join("normal.png"), w, h, &g.normal, &g.mask)?;
 
     let exposure = capture.preview_exposure();
     let mut images = Vec::with_capacity(capture.images.len());

@@ -282,6 +282,12 @@ pub fn warn_if_weak_light<'a>(
     }
 }
 
+/// The command-line flag of a settings field: `m_xy` → `--m-xy` (the library names settings by
+/// their field; flags are this front end's vocabulary).
+pub fn flag_of(field: &str) -> String {
+    format!("--{}", field.replace('_', "-"))
+}
+
 /// `warning: …` on stderr: something a user should know that does not stop the command.
 pub fn warn(message: &str) {
     eprintln!("warning: {message}");

@@ -295,7 +295,10 @@ mod tests {
             let err = f.direction.dot(truth).clamp(-1.0, 1.0).acos().to_degrees();
             eprintln!(
                 "{}: {err:.3}° off, {} px at {:.2},{:.2}",
-                f.file, f.highlight.pixels, f.highlight.x, f.highlight.y
+                f.file,
+                f.highlight.members.len(),
+                f.highlight.x,
+                f.highlight.y
             );
             assert!(f.highlight.clipped);
         }

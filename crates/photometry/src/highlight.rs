@@ -28,8 +28,6 @@ pub struct Highlight {
     pub x: f64,
     /// Centroid, row direction (pixels, down).
     pub y: f64,
-    /// Pixels in the blob.
-    pub pixels: usize,
     /// Whether the blob reaches the image's clipping level.
     pub clipped: bool,
     /// The blob's pixels: centre `(x, y)` and excess brightness (the centroid's weights).
@@ -86,7 +84,7 @@ pub fn find_highlight(
         ));
     }
     let clipped = clip.is_some_and(|c| main.peak >= 0.99 * c);
-    Ok(Highlight { x: main.x, y: main.y, pixels: main.members.len(), clipped, members: main.members })
+    Ok(Highlight { x: main.x, y: main.y, clipped, members: main.members })
 }
 
 struct Blob {

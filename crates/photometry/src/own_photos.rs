@@ -4,7 +4,7 @@
 use crate::calibrate::{calibrate_intensities, calibrate_lights, SphereFrames};
 use crate::sphere::Projection;
 use crate::stereo::{photometric_stereo, StereoResult, StereoSettings};
-use refshare_capture::pairing::{pair, PairedBy};
+use refshare_capture::pairing::pair;
 use refshare_capture::photos::LightRow;
 use refshare_capture::Capture;
 use refshare_core::{Error, Result, Vec3};
@@ -15,20 +15,20 @@ pub fn lights_from_balls(
     mirror: &SphereFrames,
     matte: Option<&SphereFrames>,
     projection: Projection,
-) -> Result<(Vec<LightRow>, Option<PairedBy>)> {
+) -> Result<Vec<LightRow>> {
     let lights = calibrate_lights(mirror, projection)?;
     let mut rows: Vec<LightRow> = lights
         .iter()
         .map(|l| LightRow { file: l.file.clone(), direction: l.direction, intensity: [1.0; 3] })
         .collect();
-    let Some(matte) = matte else { return Ok((rows, None)) };
-    let (pairs, by) = pair(&matte.names(), &mirror.names(), &matte.dir.display().to_string())?;
+    let Some(matte) = matte else { return Ok(rows) };
+    let (pairs, _) = pair(&matte.names(), &mirror.names(), &matte.dir.display().to_string())?;
     let directions: Vec<Vec3> = pairs.iter().map(|&j| rows[j].direction).collect();
     let fits = calibrate_intensities(matte, &directions, projection)?;
     for (fit, &j) in fits.iter().zip(&pairs) {
         rows[j].intensity = fit.intensity.map(|c| c as f32);
     }
-    Ok((rows, Some(by)))
+    Ok(rows)
 }
 
 /// Write a lights table (`file x y z r g b` per row), atomically.

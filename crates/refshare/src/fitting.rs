@@ -165,11 +165,6 @@ impl FitSettings {
     }
 }
 
-/// The command-line flag of a settings field: `m_xy` → `--m-xy`.
-pub fn flag_of(field: &str) -> String {
-    format!("--{}", field.replace('_', "-"))
-}
-
 /// What a fit did, for the CLI's report and the experiments' tables.
 #[derive(Debug, Default)]
 pub struct FitReport {

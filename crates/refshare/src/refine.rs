@@ -11,7 +11,7 @@
 //! not trace — left out). Alternate with refitting the model.
 
 use crate::render::render;
-use refshare_capture::{Capture, Geometry};
+use refshare_capture::Capture;
 use refshare_core::{Frame, Reflectance, Result, Vec3};
 
 /// Settings of [`refine_normals`].
@@ -58,19 +58,28 @@ pub fn refine_normals(
             offsets.push((t, a as f64 * std::f64::consts::TAU / settings.azimuths as f64));
         }
     }
-    let energy: Vec<f64> = (0..g.len()).map(|p| pixel_energy(capture, inputs, p)).collect();
-    let mut best = vec![(f64::INFINITY, 0usize); g.len()];
-    let mut candidates: Vec<Vec<[f32; 3]>> = Vec::with_capacity(offsets.len());
-    for (c, &(tilt, azimuth)) in offsets.iter().enumerate() {
-        let tilted = tilted_geometry(g, tilt, azimuth);
+    // Each input's usable brightness per pixel, once: the same for every candidate.
+    let observed: Vec<Vec<Option<f64>>> =
+        inputs.iter().map(|&i| (0..g.len()).map(|p| usable(capture, inputs, i, p)).collect()).collect();
+    let energy: Vec<f64> = (0..g.len())
+        .map(|p| if g.mask[p] { observed.iter().filter_map(|o| o[p]).map(|v| v * v).sum() } else { 0.0 })
+        .collect();
+    let mut best = vec![f64::INFINITY; g.len()];
+    let mut normal = g.normal.clone();
+    let mut tilted = g.clone();
+    for &(tilt, azimuth) in &offsets {
+        for ((n, &n0), &m) in tilted.normal.iter_mut().zip(&g.normal).zip(&g.mask) {
+            if m {
+                *n = tilt_normal(Vec3::from_f32(n0), tilt, azimuth).to_f32();
+            }
+        }
         let mut cost = vec![0.0f64; g.len()];
-        for &i in inputs {
-            let image = &capture.images[i];
-            let predicted = render(model, &capture.camera, &tilted, &image.light, None);
-            for p in (0..g.len()).filter(|&p| g.mask[p]) {
-                if let Some(observed) = usable(capture, inputs, i, p) {
+        for (&i, seen) in inputs.iter().zip(&observed) {
+            let predicted = render(model, &capture.camera, &tilted, &capture.images[i].light, None);
+            for (p, value) in seen.iter().enumerate() {
+                if let (true, Some(v)) = (g.mask[p], value) {
                     let q = predicted[p];
-                    let d = observed - (q[0] + q[1] + q[2]) as f64 / 3.0;
+                    let d = v - (q[0] + q[1] + q[2]) as f64 / 3.0;
                     cost[p] += d * d;
                 }
             }
@@ -78,19 +87,15 @@ pub fn refine_normals(
         for p in (0..g.len()).filter(|&p| g.mask[p] && energy[p] > 0.0) {
             let away = angle_deg(tilted.normal[p], start[p]);
             let total = cost[p] / energy[p] + settings.prior * away * away;
-            if total < best[p].0 {
-                best[p] = (total, c);
+            if total < best[p] {
+                best[p] = total;
+                normal[p] = tilted.normal[p];
             }
         }
-        candidates.push(tilted.normal);
     }
-    let mut normal = g.normal.clone();
     let (mut moved, mut tilt_sum) = (0usize, 0.0);
     for p in (0..g.len()).filter(|&p| g.mask[p]) {
-        if best[p].1 != 0 {
-            moved += 1;
-            normal[p] = candidates[best[p].1][p];
-        }
+        moved += usize::from(normal[p] != g.normal[p]);
         tilt_sum += angle_deg(normal[p], start[p]);
     }
     Ok(Refined { normal, moved, mean_tilt_deg: tilt_sum / g.mask_count().max(1) as f64 })
@@ -107,25 +112,6 @@ fn usable(capture: &Capture, inputs: &[usize], i: usize, p: usize) -> Option<f64
     let brightest = inputs.iter().map(|&j| grey(capture.images[j].pixels[p])).fold(0.0, f64::max);
     let v = grey(px);
     (v >= 0.1 * brightest).then_some(v)
-}
-
-fn pixel_energy(capture: &Capture, inputs: &[usize], p: usize) -> f64 {
-    if !capture.geometry.mask[p] {
-        return 0.0;
-    }
-    inputs.iter().filter_map(|&i| usable(capture, inputs, i, p)).map(|v| v * v).sum()
-}
-
-/// The geometry with every mask normal tilted by `tilt` degrees towards `azimuth` in its own
-/// tangent frame.
-fn tilted_geometry(g: &Geometry, tilt: f64, azimuth: f64) -> Geometry {
-    let mut out = g.clone();
-    for (n, &m) in out.normal.iter_mut().zip(&g.mask) {
-        if m {
-            *n = tilt_normal(Vec3::from_f32(*n), tilt, azimuth).to_f32();
-        }
-    }
-    out
 }
 
 fn angle_deg(a: [f32; 3], b: [f32; 3]) -> f64 {

@@ -251,7 +251,7 @@ fn lights_rows(args: &NewArgs) -> Result<(Vec<photos::LightRow>, PathBuf)> {
         Some(dir) => Some(read_ball(dir, args.matte_mask.as_deref(), &camera, "--matte-ball")?),
         None => None,
     };
-    let (rows, _) =
+    let rows =
         refshare_photometry::own_photos::lights_from_balls(&ball, matte.as_ref(), Projection::Orthographic)?;
     for r in &rows {
         let (d, i) = (r.direction, r.intensity);

@@ -176,12 +176,8 @@ fn check_kind_takes(kind: ModelKind, given: &Map<String, Value>, set: &[String])
     if set.contains(bad) {
         bail!("--set {bad}: does not apply to model `{kind}` (its --set keys: {})", list(own));
     }
-    let flags = own.iter().map(|n| refshare::fitting::flag_of(n)).collect();
-    bail!(
-        "{}: does not apply to model `{kind}` (its settings: {})",
-        refshare::fitting::flag_of(bad),
-        list(flags)
-    );
+    let flags = own.iter().map(|n| util::flag_of(n)).collect();
+    bail!("{}: does not apply to model `{kind}` (its settings: {})", util::flag_of(bad), list(flags));
 }
 
 /// The fit settings from the flags (the kind's defaults where a flag is absent). A flag the kind
@@ -190,7 +186,7 @@ pub fn settings_from(args: &Args) -> Result<FitSettings> {
     let given = given_params(args)?;
     let kind = args.model.kind();
     if args.model == ModelArg::Auto && !given.is_empty() {
-        let flags: Vec<String> = given.keys().map(|k| refshare::fitting::flag_of(k)).collect();
+        let flags: Vec<String> = given.keys().map(|k| util::flag_of(k)).collect();
         bail!(
             "{}: --model auto chooses its own settings; name a kind (--model diffuse-base ...) to set them",
             flags.join(", ")

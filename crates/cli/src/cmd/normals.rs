@@ -69,7 +69,8 @@ pub fn run(args: Args) -> Result<()> {
     let g = &capture.geometry;
     image_io::write_exr(&args.out, g.width, g.height, &result.normal)?;
     let png = args.out.with_extension("png");
-    write_normal_png(&png, g.width, g.height, &result.normal)?;
+    let solved: Vec<bool> = result.normal.iter().map(|n| n.iter().any(|&c| c != 0.0)).collect();
+    image_io::write_normal_png(&png, g.width, g.height, &result.normal, &solved)?;
     println!(
         "photometric stereo ({:?}) from {} photos: {} pixels{}",
         args.method,
@@ -97,19 +98,4 @@ pub fn chosen_images(capture: &Capture, which: ImagesArg, dir: &Path) -> Result<
         );
     }
     Ok(images)
-}
-
-/// A normal map as a picture: `(n + 1) / 2` in R, G, B; black outside.
-pub fn write_normal_png(path: &Path, width: usize, height: usize, normal: &[[f32; 3]]) -> Result<()> {
-    let pixels: Vec<[u8; 3]> = normal
-        .iter()
-        .map(|n| {
-            if n.iter().all(|&c| c == 0.0) {
-                [0; 3]
-            } else {
-                n.map(|c| ((c + 1.0) * 127.5).round().clamp(0.0, 255.0) as u8)
-            }
-        })
-        .collect();
-    Ok(image_io::write_png_rgb8(path, width, height, &pixels)?)
 }
