@@ -60,9 +60,6 @@ fn a_version_2_capture_loads_fits_renders_and_evaluates() {
         s(&new),
     ]);
     assert!(r.contains("32x24") && !r.contains(" 0.0 % of lit pixels"), "{r}");
-    // Transfer is not there yet for multi-view captures, and says so.
-    let e = fails(&["transfer", "--model", s(&model), "--capture", s(&cap), "--out", s(&dir.join("t.rst"))]);
-    assert!(e.contains("multi-view") && e.contains("not support"), "{e}");
     // S3's lights have intensity 25; --light's default is 1, and it says so.
     assert!(r.contains("weaker than the capture's own lights") && r.contains("--intensity 25"), "{r}");
 

@@ -1,11 +1,15 @@
 //! `render --envmap` on a version-2 (multi-view) capture through the binary: a capture view and a
-//! new camera under a sky, the preview exposure chosen from the render, and bad maps refused with
-//! errors naming the file.
+//! new camera under a sky, the preview exposure chosen from the render, a view's SH transfer
+//! against the converged render, and bad maps refused with errors naming the file.
 
 mod common;
 
 use common::{fails, ok, s, scratch};
 use refshare::capture::{image_io, Encoding};
+
+fn read(path: &std::path::Path) -> Vec<[f32; 3]> {
+    image_io::read_image(path, Encoding::Linear).unwrap().pixels
+}
 
 #[test]
 fn render_envmap_on_a_mesh_capture_renders_any_view_exposes_from_the_image_and_refuses_bad_maps() {
@@ -72,6 +76,39 @@ fn render_envmap_on_a_mesh_capture_renders_any_view_exposes_from_the_image_and_r
     let img = image_io::read_image(&new, Encoding::Linear).unwrap();
     assert_eq!((img.width, img.height), (24, 16));
     assert!(img.pixels.iter().any(|p| p[0] > 0.0), "the object is lit");
+
+    // A view's transfer relit by a soft sky against the converged sampled render of that view.
+    let soft = dir.join("soft.exr");
+    ok(&["sky", "--height", "32", "--sun-radius", "12", "--sun-radiance", "8", "--out", s(&soft)]);
+    let transfer = dir.join("v01.rst");
+    let t =
+        ["transfer", "--model", s(&model), "--capture", s(&cap), "--view-of", "v01", "--out", s(&transfer)];
+    let o = ok(&t);
+    assert!(o.contains("shadows on") && o.contains("view v01"), "{o}");
+    let relit = dir.join("relit.exr");
+    let rotate = ["--rotate", "25"];
+    ok(&[&["relight", "--transfer", s(&transfer), "--envmap", s(&soft), "--out", s(&relit)], &rotate[..]]
+        .concat());
+    let sampled = dir.join("sampled.exr");
+    let render =
+        ["render", "--model", s(&model), "--capture", s(&cap), "--envmap", s(&soft), "--view-of", "v01"];
+    ok(&[&render[..], &rotate[..], &["--noise", "0.004", "--samples", "16384", "--out", s(&sampled)]]
+        .concat());
+    let (a, b) = (read(&relit), read(&sampled));
+    let (mut num, mut den) = (0.0f64, 0.0f64);
+    for (p, q) in a.iter().zip(&b) {
+        for k in 0..3 {
+            num += ((p[k] - q[k]) as f64).powi(2);
+            den += (q[k] as f64).powi(2);
+        }
+    }
+    let err = (num / den).sqrt();
+    eprintln!("relit transfer vs converged render of view v01: {err:.4}");
+    // The library's test holds this to 2 % at 0.3 % noise and 8192 directions; here the
+    // default 4096 directions and 0.4 % noise, on a coarser view.
+    assert!(err < 0.03, "relit transfer vs converged render of the view: {err}");
+    let e = fails(&[&t[..5], &["--view-of", "v09", "--out", s(&dir.join("t9.rst"))]].concat());
+    assert!(e.contains("v09") && e.contains("no such view"), "{e}");
 
     // Bad maps: errors name the file.
     let x = dir.join("x.exr");

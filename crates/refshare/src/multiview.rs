@@ -10,7 +10,8 @@
 //!
 //! Rendering a view (an input view, a held-out one, or a new camera) casts its geometry from the
 //! mesh and shades it with cast shadows from the same shadow rays; under an environment map, a
-//! shadow ray per sampled direction.
+//! shadow ray per sampled direction, and the precomputed transfer of a view ([`transfer_view`]) a
+//! shadow ray per quadrature direction.
 
 use crate::eval::{image_sums, score_sums, EvalReport};
 use crate::fitting::{FitProgress, FitReport, FitSettings, SavedModel};
@@ -19,6 +20,7 @@ use crate::render_env::{render_env_stats, EnvSettings};
 use crate::samples::{extract_image, SampleSet};
 use crate::shadows::Occluder;
 use crate::texture::Grid;
+use crate::transfer::{Transfer, TransferSettings};
 use crate::Reflectance;
 use rayon::prelude::*;
 use refshare_capture::envmap::EnvMap;
@@ -173,6 +175,23 @@ pub fn render_view_env_stats(
     let c = &view.capture;
     let shadows = MeshShadows::towards_directions(&mv.bvh, &c.geometry);
     render_env_stats(model, &c.camera, &c.geometry, map, settings, Some(&shadows), progress)
+}
+
+/// The precomputed SH transfer of a view ([`Transfer::compute`] at its camera and geometry), with
+/// the mesh's shadow ray towards every quadrature direction when `shadows` (the visibility
+/// [`render_view_env`] samples), so relighting it matches the sampled render of the same view.
+pub fn transfer_view(
+    model: &dyn Reflectance,
+    mv: &MultiView,
+    view: &View,
+    settings: &TransferSettings,
+    shadows: bool,
+    progress: Option<Progress<'_>>,
+) -> Result<Transfer> {
+    let c = &view.capture;
+    let mesh = MeshShadows::towards_directions(&mv.bvh, &c.geometry);
+    let occluder = shadows.then_some(&mesh as &dyn Occluder);
+    Transfer::compute(model, &c.camera, &c.geometry, settings, occluder, progress)
 }
 
 /// Score `model` on the listed `(view, image)` pairs: each predicted at its view under its light

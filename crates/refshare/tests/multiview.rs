@@ -1,7 +1,8 @@
 //! Multi-view captures end to end in the library: S3 synthesized, written and read back as a
 //! version-2 capture, a fit from 2 views predicting a third view under held-out lights, mesh cast
 //! shadows excluded from the samples and predicted in renders; environment maps on meshes (a
-//! pit's view factor, a near-delta map against its directional light, shadows included).
+//! pit's view factor, a near-delta map against its directional light, shadows included; a view's
+//! SH transfer against its converged sampled render).
 
 use refshare::capture::envmap::EnvMap;
 use refshare::capture::multiview;
@@ -11,6 +12,8 @@ use refshare::fitting::{FitSettings, ModelKind};
 use refshare::multiview as mvfit;
 use refshare::render_env::{render_env, EnvSettings};
 use refshare::synth::s3::{synthesize_s3, S3Spec};
+use refshare::synth::{sky_map, SkySpec};
+use refshare::transfer::{relight, Transfer, TransferSettings};
 use std::f64::consts::PI;
 
 fn small() -> S3Spec {
@@ -294,4 +297,41 @@ fn a_near_delta_sky_on_s3_matches_the_directional_light_including_its_cast_shado
     }
     let rel = (num / den).sqrt();
     assert!(rel < 0.03, "one texel vs its directional light: relative RMS {rel}");
+}
+
+#[test]
+fn a_views_transfer_with_mesh_shadows_relights_as_the_converged_sampled_render() {
+    let (mv, _) = synthesize_s3(&S3Spec { test_lights: 1, input_lights: 1, ..small() }).unwrap();
+    let view = &mv.views[0];
+    let g = &view.capture.geometry;
+    // A soft sky: band-limited enough that SH order 8 holds it for a diffuse model, lit from the
+    // side so the crater's walls shadow part of it.
+    let spec = SkySpec { height: 64, sun_radius_deg: 12.0, sun_radiance: 8.0, ..SkySpec::default() };
+    let sky = sky_map(&SkySpec { sun: Vec3::new(0.8, 0.4, 0.3), ..spec }).unwrap();
+    let model = refshare::core::models::Lambertian { albedo: [0.6, 0.5, 0.4] };
+    let ts = TransferSettings { order: 8, directions: 8192 };
+    let transfer = mvfit::transfer_view(&model, &mv, view, &ts, true, None).unwrap();
+    let open = mvfit::transfer_view(&model, &mv, view, &ts, false, None).unwrap();
+    let converged = EnvSettings { rotate: 40.0, ..EnvSettings::converged(0.003, 16384) };
+    let (sampled, stats) = mvfit::render_view_env_stats(&model, &mv, view, &sky, &converged, None);
+    let err = |t: &Transfer| {
+        let image = relight(t, &sky, 40.0);
+        let (mut num, mut den) = (0.0f64, 0.0f64);
+        for i in (0..g.len()).filter(|&i| g.mask[i]) {
+            for k in 0..3 {
+                num += ((image[i][k] - sampled[i][k]) as f64).powi(2);
+                den += (sampled[i][k] as f64).powi(2);
+            }
+        }
+        (num / den).sqrt()
+    };
+    let (with, without) = (err(&transfer), err(&open));
+    eprintln!(
+        "view transfer vs sampled ({:.0} spp, noise {:.2} %): {with:.4} with mesh shadows, {without:.4} without",
+        stats.mean_samples,
+        100.0 * stats.noise
+    );
+    assert!(transfer.shadows && !open.shadows);
+    assert!(with <= 0.02, "transfer with mesh shadows vs the sampled render: {with}");
+    assert!(without > 2.0 * with, "the shadows must matter here: {without} vs {with}");
 }

@@ -38,9 +38,19 @@ pub struct TransferArgs {
     /// horizon, each one query of the model).
     #[arg(long, default_value_t = TransferSettings::default().directions)]
     pub directions: usize,
-    /// Cast shadows (visibility) in the transfer, from the capture's height field.
+    /// Cast shadows (visibility) in the transfer, from the capture's height field (multi-view
+    /// captures: the mesh's shadow rays, on unless `off`).
     #[arg(long, value_enum, default_value_t = ShadowsArg::Auto)]
     pub shadows: ShadowsArg,
+    /// Multi-view captures: the transfer of this view [default: the first view].
+    #[arg(long = "view-of", conflicts_with = "camera")]
+    pub view_of: Option<String>,
+    /// Multi-view captures: the transfer of a new pinhole camera (as `render --camera`), of --size.
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera: Option<String>,
+    /// With --camera: image size W,H [default: the first view's].
+    #[arg(long, value_parser = super::render::parse_size, requires = "camera")]
+    pub size: Option<(usize, usize)>,
     /// Output transfer file (safetensors).
     #[arg(long)]
     pub out: PathBuf,
@@ -54,14 +64,14 @@ pub fn run_transfer(args: TransferArgs) -> Result<()> {
     util::check_output_file(&args.out, args.force, "--out")?;
     let settings = TransferSettings { order: args.order, directions: args.directions };
     settings.validate()?;
-    if super::multiview::is_multiview(&args.capture) {
-        bail!(
-            "--capture: {} is a multi-view capture, and transfer does not support those yet (render --envmap --view-of VIEW renders one of its views under a map)",
-            args.capture.display()
-        );
-    }
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
+    if super::multiview::is_multiview(&args.capture) {
+        return transfer_of_view(&args, &settings, &file, model.as_ref());
+    }
+    if args.view_of.is_some() || args.camera.is_some() {
+        bail!("--view-of and --camera need a multi-view capture (manifest version 2, docs/multiview.md)");
+    }
     let capture = util::load_capture(&args.capture)?;
     util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
     let heights = match args.shadows {
@@ -87,19 +97,60 @@ pub fn run_transfer(args: TransferArgs) -> Result<()> {
         occluder,
         Some(&progress),
     )?;
-    let seconds = start.elapsed().as_secs_f64();
     bar.finish();
+    save_transfer(&args, &file, &model.name(), &transfer, start.elapsed().as_secs_f64(), "")
+}
+
+/// `refshare transfer` on a multi-view capture: the chosen view's transfer, the mesh's shadow rays
+/// for visibility (unless `--shadows off`).
+fn transfer_of_view(
+    args: &TransferArgs,
+    settings: &TransferSettings,
+    file: &ModelFile,
+    model: &dyn registry::SavedModel,
+) -> Result<()> {
+    let mv = super::multiview::load(&args.capture)?;
+    let (view, view_from) =
+        super::multiview::choose_view(&mv, args.camera.as_deref(), args.view_of.as_deref(), args.size)?;
+    let shadows = args.shadows != ShadowsArg::Off;
+    let bar = util::Progress::new(view.capture.geometry.mask_count() as u64, "transfer");
+    bar.stage(&format!(
+        "projecting onto SH order {} over {} directions, {view_from}",
+        settings.order, settings.directions
+    ));
+    let progress = |done: usize, _total: usize| bar.set_position(done as u64);
+    let start = std::time::Instant::now();
+    let transfer = refshare::multiview::transfer_view(model, &mv, &view, settings, shadows, Some(&progress))?;
+    bar.finish();
+    let seconds = start.elapsed().as_secs_f64();
+    save_transfer(args, file, &model.name(), &transfer, seconds, &format!(", view: {view_from}"))
+}
+
+/// Write `transfer` with its provenance and say what it is.
+fn save_transfer(
+    args: &TransferArgs,
+    file: &ModelFile,
+    model_name: &str,
+    transfer: &Transfer,
+    seconds: f64,
+    view_from: &str,
+) -> Result<()> {
+    let settings = transfer.settings;
     let provenance = Provenance::now(
         args.capture.display().to_string(),
         file.provenance.inputs.clone(),
-        serde_json::json!({ "model": args.model.display().to_string(), "transfer": settings }),
+        serde_json::json!({
+            "model": args.model.display().to_string(),
+            "transfer": settings,
+            "view_of": args.view_of,
+            "camera": args.camera,
+        }),
         0,
     )
-    .of_size(capture.geometry.width, capture.geometry.height);
+    .of_size(transfer.width, transfer.height);
     transfer.save(&args.out, provenance)?;
     println!(
-        "transfer of {} over {}x{} ({} pixels), SH order {} ({} coefficients), {} directions, shadows {} ({seconds:.2} s)",
-        model.name(),
+        "transfer of {model_name} over {}x{} ({} pixels), SH order {} ({} coefficients), {} directions, shadows {}{view_from} ({seconds:.2} s)",
         transfer.width,
         transfer.height,
         transfer.pixels.len(),

@@ -256,9 +256,20 @@ pub fn parse_camera(text: &str, size: (usize, usize)) -> Result<Pinhole> {
 /// The view `render` renders on a multi-view capture: `--camera` (cast from the mesh at `--size`),
 /// `--view-of`, or the first view; with how it was chosen, for the output line.
 fn chosen_view(args: &render::Args, mv: &MultiView) -> Result<(multiview::View, String)> {
-    Ok(match (&args.camera, &args.view_of) {
+    choose_view(mv, args.camera.as_deref(), args.view_of.as_deref(), args.size)
+}
+
+/// The view `--camera` (a new pinhole of `--size`) or `--view-of` names, else the first view; and
+/// how to say which.
+pub fn choose_view(
+    mv: &MultiView,
+    camera: Option<&str>,
+    view_of: Option<&str>,
+    size: Option<(usize, usize)>,
+) -> Result<(multiview::View, String)> {
+    Ok(match (camera, view_of) {
         (Some(text), _) => {
-            let size = args.size.unwrap_or((mv.views[0].capture.width(), mv.views[0].capture.height()));
+            let size = size.unwrap_or((mv.views[0].capture.width(), mv.views[0].capture.height()));
             let camera = parse_camera(text, size)?;
             let view =
                 multiview::cast_view(&mv.mesh, &mv.bvh, "--camera", &camera, size, mv.domain, &mv.source)?;

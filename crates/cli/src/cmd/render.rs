@@ -89,7 +89,7 @@ pub struct Args {
     pub force: bool,
 }
 
-fn parse_size(text: &str) -> std::result::Result<(usize, usize), String> {
+pub fn parse_size(text: &str) -> std::result::Result<(usize, usize), String> {
     let (w, h) = text.split_once(',').ok_or_else(|| format!("{text}: expected W,H"))?;
     let n = |s: &str| {
         s.trim().parse::<usize>().ok().filter(|&v| v > 0).ok_or_else(|| format!("{s}: not a size ≥ 1"))
