@@ -28,19 +28,23 @@ __all__ = [
     "Capture",
     "Model",
     "RefshareError",
+    "Transfer",
     "evaluate",
     "fit",
     "geometry",
     "kinds",
     "load_capture",
     "load_model",
+    "load_transfer",
     "photometric_stereo",
     "render",
+    "transfer",
     "with_stereo_normals",
     "__version__",
 ]
 
 Model = _refshare.Model
+Transfer = _refshare.Transfer
 
 
 def __dir__() -> list:
@@ -176,12 +180,12 @@ def _image_indices(model: Model, capture: Capture, images) -> list:
     return out
 
 
-def _lighting(model, capture, light, point_light, intensity, envmap, rotate, samples, seed):
+def _lighting(model, capture, light, point_light, intensity, envmap, rotate, samples, seed, noise):
     given = sum(x is not None for x in (light, point_light, envmap))
     if given > 1:
         raise RefshareError("light: give one of light=, point_light= and envmap=")
     if envmap is not None:
-        return (str(envmap), float(rotate), int(samples), int(seed))
+        return (str(envmap), float(rotate), int(samples), int(seed), float(noise))
     rgb = [float(c) for c in np.broadcast_to(np.asarray(intensity, dtype=float), (3,))]
     if light is not None:
         return ("directional", [float(c) for c in light], rgb)
@@ -204,7 +208,8 @@ def render(
     view=None,
     envmap: Optional[PathLike] = None,
     rotate: float = 0.0,
-    samples: int = 64,
+    samples: int = 1024,
+    noise: float = 0.01,
     seed: int = 0,
     shadows: bool = True,
     camera=None,
@@ -214,7 +219,9 @@ def render(
     ``light``: direction (x, y, z) towards a directional light; ``point_light``: a point light's
     position; ``intensity``: its RGB irradiance / radiant intensity (default 1). Default: the
     light of the capture's first test image, as ``refshare render``. ``envmap``: an
-    equirectangular EXR instead (``rotate`` degrees about +y, ``samples`` per pixel, ``seed``).
+    equirectangular EXR instead (``rotate`` degrees about +y, ``seed``), sampled as
+    ``refshare render --envmap``: until each tile's estimated relative noise is at most ``noise``
+    (default 1 %), at most ``samples`` per pixel; ``noise=0`` draws exactly ``samples``.
     ``camera``: ``("orthographic", direction towards it)`` or ``("perspective", its centre)``
     (a ``Capture.camera`` tuple); ``view``: shorthand for an orthographic camera towards it. Either
     shades the same pixels with the new view direction.
@@ -222,13 +229,38 @@ def render(
     (``shadows=False`` turns that off).
     """
     cap = _as_capture(capture)
-    lighting = _lighting(model, cap, light, point_light, intensity, envmap, rotate, samples, seed)
+    lighting = _lighting(model, cap, light, point_light, intensity, envmap, rotate, samples, seed, noise)
     if view is not None and camera is not None:
         raise RefshareError("camera: give camera= or view=, not both")
     if view is not None:
         camera = ("orthographic", view)
     cam = None if camera is None else (str(camera[0]), [float(c) for c in camera[1]])
     return _refshare.render(model, cap, lighting, cam, bool(shadows))
+
+
+def transfer(
+    model: Model,
+    capture: Union[Capture, PathLike],
+    *,
+    order: int = 8,
+    directions: int = 4096,
+    shadows: bool = True,
+) -> Transfer:
+    """Precompute ``model``'s SH transfer at the capture's view, as ``refshare transfer``.
+
+    ``order``: SH order L, ``(L+1)²`` coefficients per pixel and channel (at most 16);
+    ``directions``: Fibonacci quadrature directions (at least twice the coefficients; about half
+    are one model query per pixel). Cast shadows from the capture's height field for the kinds
+    :func:`render` gives them to, unless ``shadows=False``. ``Transfer.relight(envmap, rotate)``
+    then renders any map or rotation by a dot product per pixel; ``Transfer.save(path)`` writes the
+    file ``refshare relight`` reads, :func:`load_transfer` reads one.
+    """
+    return _refshare.transfer(model, _as_capture(capture), int(order), int(directions), bool(shadows))
+
+
+def load_transfer(path: PathLike) -> Transfer:
+    """Read a transfer file written by ``refshare transfer`` or :meth:`Transfer.save`."""
+    return _refshare.load_transfer(os.fspath(path))
 
 
 def evaluate(model: Model, capture: Union[Capture, PathLike], images="test") -> dict:

@@ -12,6 +12,7 @@ mod fit;
 mod model;
 mod render;
 mod stereo;
+mod transfer;
 
 use pyo3::prelude::*;
 
@@ -39,6 +40,7 @@ fn _refshare(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<capture::PyCapture>()?;
     m.add_class::<model::PyModel>()?;
+    m.add_class::<transfer::PyTransfer>()?;
     m.add_function(wrap_pyfunction!(capture::load_capture, m)?)?;
     m.add_function(wrap_pyfunction!(capture::geometry_capture, m)?)?;
     m.add_function(wrap_pyfunction!(model::load_model, m)?)?;
@@ -48,5 +50,7 @@ fn _refshare(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(stereo::photometric_stereo_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(stereo::capture_with_stereo_normals, m)?)?;
+    m.add_function(wrap_pyfunction!(transfer::transfer, m)?)?;
+    m.add_function(wrap_pyfunction!(transfer::load_transfer, m)?)?;
     Ok(())
 }

@@ -200,7 +200,7 @@ impl PyModel {
 }
 
 /// Refuse to overwrite without `force`, and a missing folder, as the CLI's `--out` checks do.
-fn check_output_file(path: &Path, force: bool) -> PyResult<()> {
+pub(crate) fn check_output_file(path: &Path, force: bool) -> PyResult<()> {
     if path.is_dir() {
         return Err(invalid("path", format!("{} is a directory, expected a file path", path.display())));
     }

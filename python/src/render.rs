@@ -58,9 +58,10 @@ pub enum Lighting {
     /// (kind, xyz, rgb intensity): one light.
     #[pyo3(transparent)]
     One((String, [f64; 3], [f32; 3])),
-    /// (map path, rotation in degrees, samples per pixel, seed): an environment map.
+    /// (map path, rotation in degrees, samples per pixel (the cap), seed, noise target (0: exactly
+    /// `samples`)): an environment map.
     #[pyo3(transparent)]
-    Env((PathBuf, f64, usize, u64)),
+    Env((PathBuf, f64, usize, u64, f64)),
 }
 
 /// Render `model` at `capture`'s geometry (its pixels, normals, surface coordinates) seen from
@@ -107,12 +108,16 @@ pub fn render<'py>(
                 )
             })
         }
-        Lighting::Env((path, rotate, samples, seed)) => {
-            if samples == 0 || !rotate.is_finite() {
-                return Err(invalid("envmap", "samples must be ≥ 1 and rotate a finite number of degrees"));
+        Lighting::Env((path, rotate, samples, seed, noise)) => {
+            if samples == 0 || !rotate.is_finite() || !(noise.is_finite() && noise >= 0.0) {
+                return Err(invalid(
+                    "envmap",
+                    "samples must be ≥ 1, rotate a finite number of degrees and noise a finite number ≥ 0",
+                ));
             }
             let map = py.detach(|| refshare::capture::envmap::read_envmap(&path)).map_err(to_py)?;
-            let settings = EnvSettings { rotate, seed, ..EnvSettings::new(samples) };
+            let noise = (noise > 0.0).then_some(noise);
+            let settings = EnvSettings { rotate, seed, noise, ..EnvSettings::new(samples) };
             py.detach(|| {
                 refshare::render_env::render_env(
                     model,

@@ -418,7 +418,11 @@ impl Transfer {
 
     /// Read a transfer file; errors name the file and the problem.
     pub fn load(path: &Path) -> Result<Transfer> {
-        let file = ModelFile::load(path)?;
+        Transfer::from_file(&ModelFile::load(path)?, path)
+    }
+
+    /// The transfer in a tensor file read from `path` (which errors name).
+    pub fn from_file(file: &ModelFile, path: &Path) -> Result<Transfer> {
         if file.kind != FILE_KIND {
             return Err(Error::format(
                 path,
