@@ -506,6 +506,23 @@ fn render_takes_an_environment_map_and_refuses_bad_ones() {
     assert!(o.contains("under the environment") && o.contains("rotated -30°"), "{o}");
     let img = image_io::read_image(&out, refshare::capture::Encoding::Linear).unwrap();
     assert!(img.pixels.iter().any(|p| p[0] > 0.0), "the object is lit");
+    // auto's pilot says what it measured: 8 samples cost less than a transfer's ~2048 queries.
+    assert!(o.contains("--method auto chose sampling (pilot of") && o.contains("queries per pixel"), "{o}");
+    let (o, _) = ok(&[&args[..], &["--method", "sampled", "--out", s(&dir.join("sampled.exr"))]].concat());
+    assert!(o.contains("8 samples per pixel") && !o.contains("auto chose"), "{o}");
+    // The transfer under a constant sky: albedo × L, noise-free (the library's tests hold auto's
+    // choice of it to a constant map where it is exact and cheaper).
+    let (o, _) = ok(&[&args[..7], &["--method", "transfer", "--out", s(&dir.join("t.exr"))]].concat());
+    assert!(o.contains("SH transfer of order 8") && !o.contains("auto chose"), "{o}");
+    let relit = image_io::read_image(&dir.join("t.exr"), refshare::capture::Encoding::Linear).unwrap();
+    let sampled =
+        image_io::read_image(&dir.join("sampled.exr"), refshare::capture::Encoding::Linear).unwrap();
+    let mean = |img: &image_io::RgbImage| {
+        let lit: Vec<f32> = img.pixels.iter().filter(|p| p[1] > 0.0).map(|p| p[1]).collect();
+        lit.iter().sum::<f32>() / lit.len() as f32
+    };
+    let (t, m) = (mean(&relit), mean(&sampled));
+    assert!((t / m - 1.0).abs() < 0.02, "transfer {t} vs sampled {m}: the same mean radiance");
     let wide = dir.join("wide.exr");
     image_io::write_exr(&wide, 24, 8, &vec![[1.0, 1.0, 1.0]; 192]).unwrap();
     let x = dir.join("x.exr");

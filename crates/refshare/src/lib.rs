@@ -20,6 +20,8 @@
 
 pub mod auto;
 pub mod baselines;
+pub mod env_method;
+pub mod env_product;
 pub mod eval;
 pub mod fitting;
 pub mod gpu_form;

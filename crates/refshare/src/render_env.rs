@@ -6,9 +6,14 @@
 //!      ≈ Σ_j f(l_j) L(l_j) (n·l_j) / (N_e p_e(l_j) + N_c p_c(l_j))      (balance heuristic)
 //! ```
 //!
-//! over `N_e` directions drawn from the map by luminance × `sin θ` (texel solid angle) and `N_c`
-//! directions drawn cosine-weighted about the normal (the BRDF-aware strategy for any model: a
-//! model is a black box here), `N_e = ⌈N/2⌉`, `N_c = N − N_e`. Each pixel draws from its own
+//! over `N_e` directions drawn from the map times a clamped cosine about the pixel's normal
+//! ([`ProductSampler`]: the map's luminance × solid angle, per bin of normals) and `N_c`
+//! directions drawn cosine-weighted about the normal (a model is a black box here),
+//! `N_c = ⌈N / COSINE_SHARE⌉` ([`EnvSettings::cosine_share`]), `N_e = N − N_c`. The cosine samples are a defensive share: they
+//! reach every direction above the horizon, so the estimate is unbiased wherever the product's
+//! bins are coarse, and a sample's weight is at most `π L / N_c`. Measured against an even split
+//! (docs/RESULTS.md, "Environment lighting"), the product carries most of the variance reduction:
+//! under a sky with a sun an even split needed 3.6× the samples for the same noise. Each pixel draws from its own
 //! SplitMix64 stream seeded by `(seed, pixel)`, so the image does not depend on the thread count.
 //! `R` rotates the map about `+y` by `rotate` degrees ([`crate::render::rotate_about_y`]: a
 //! positive angle turns `+z` towards `+x`). Directions below the horizon (`n·l ≤ 0`) and, with an
@@ -17,13 +22,15 @@
 //!
 //! **Adaptive sampling** ([`EnvSettings::noise`]): tiles of [`TILE`] pixels render in passes of
 //! [`PASS_SAMPLES`] samples, each pass an independent estimate from its own streams (seeded by
-//! `(seed, pixel, pass)`). After [`MIN_PASSES`] passes of every tile, the image's mean luminance
-//! `m` is known; a tile then stops when `Σ Var(mean) ≤ t² · max(Σ mean², n (FLOOR_SHARE·m)²)`
-//! over its `n` pixels (luminance; `Var(mean)` the variance of the pass estimates divided by the
-//! passes), or at the cap. The estimate pools each tile's pixels, so one noisy pixel does not hold a tile; the
+//! `(seed, pixel, pass)`). After [`MIN_PASSES`] passes of every tile, the image's mean value
+//! `m` is known; a tile then stops when `Σ Var(mean) ≤ t² · max(Σ mean², 3n (FLOOR_SHARE·m)²)`
+//! over its `n` pixels and their 3 channels (`Var(mean)` the variance of the pass estimates
+//! divided by the passes), or at the cap: the relative RMS of docs/protocol.md, over all channels
+//! (a luminance estimate was 20–30 % below it under a sun in a blue sky: chromatic noise). The estimate pools each tile's pixels, so one noisy pixel does not hold a tile; the
 //! floor keeps a tile in deep shadow from sampling to the cap for noise nobody can see. The
 //! achieved noise is reported ([`EnvStats`]).
 
+use crate::env_product::ProductSampler;
 use crate::render::AboutY;
 use crate::shadows::Occluder;
 use crate::{Reflectance, ShadingPoint};
@@ -36,7 +43,7 @@ use std::f64::consts::PI;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Luminance weights of linear RGB (Rec. 709).
-const LUMINANCE: [f64; 3] = [0.2126, 0.7152, 0.0722];
+pub(crate) const LUMINANCE: [f64; 3] = [0.2126, 0.7152, 0.0722];
 
 /// Draws directions from an environment map in proportion to luminance × solid angle: a texel
 /// by its probability, then a direction uniformly (in solid angle) within it, so the density is
@@ -82,19 +89,30 @@ impl<'a> EnvSampler<'a> {
     /// uniforms in [0, 1): the texel (alias slot and choice), then the position within the texel.
     #[inline]
     pub fn sample(&self, u1: f64, u2: f64, u3: f64) -> (Vec3, usize, f64) {
-        let w = self.map.width;
         let n = self.alias.len();
         let x = u1 * n as f64;
         let slot = (x as usize).min(n - 1);
         let (keep, other) = self.alias[slot];
         let texel = if ((x - slot as f64) as f32) < keep { slot } else { other as usize };
+        (self.point_in_texel(texel, u2, u3), texel, self.density[texel])
+    }
+
+    /// A direction uniform in texel `texel`'s solid angle, from two uniforms in [0, 1).
+    #[inline]
+    pub fn point_in_texel(&self, texel: usize, u2: f64, u3: f64) -> Vec3 {
+        let w = self.map.width;
         // (texel + ½) / W is never an integer: the row is exact without an integer division.
         let row = ((texel as f64 + 0.5) / w as f64) as usize;
         let col = texel - row * w;
         let y = self.row_y[row] + u3 * (self.row_y[row + 1] - self.row_y[row]);
         let r = (1.0 - y * y).max(0.0).sqrt();
         let (sin_a, cos_a) = self.azimuth(col, u2);
-        (Vec3::new(r * sin_a, y, -r * cos_a), texel, self.density[texel])
+        Vec3::new(r * sin_a, y, -r * cos_a)
+    }
+
+    /// The map it draws from.
+    pub fn map(&self) -> &'a EnvMap {
+        self.map
     }
 
     /// `(sin a, cos a)` of `a = 2π (col + t) / W`.
@@ -131,7 +149,7 @@ impl<'a> EnvSampler<'a> {
 }
 
 /// Walker's alias table of the distribution `p` (summing to 1), by Vose's stable construction.
-fn alias_table(p: &[f64]) -> Vec<(f32, u32)> {
+pub(crate) fn alias_table(p: &[f64]) -> Vec<(f32, u32)> {
     let n = p.len();
     let mut scaled: Vec<f64> = p.iter().map(|x| x * n as f64).collect();
     let mut table: Vec<(f32, u32)> = (0..n as u32).map(|i| (1.0, i)).collect();
@@ -167,13 +185,24 @@ pub struct EnvSettings {
     /// estimated relative noise is at most `t` (module docs, "Adaptive sampling"), `samples`
     /// being the cap; `None` draws exactly `samples` per pixel.
     pub noise: Option<f64>,
+    /// One sample in `cosine_share` (rounded up) is drawn cosine-weighted, the rest from the
+    /// product sampler ([`COSINE_SHARE`] by default; 2 is an even split, 1 cosine sampling alone,
+    /// 0 the product alone).
+    pub cosine_share: usize,
 }
 
 impl EnvSettings {
     /// `samples` per pixel, no rotation, seed 0, roulette [`DEFAULT_ROULETTE`] (off), a fixed
     /// count (no noise target).
     pub fn new(samples: usize) -> EnvSettings {
-        EnvSettings { samples, rotate: 0.0, seed: 0, roulette: DEFAULT_ROULETTE, noise: None }
+        EnvSettings {
+            samples,
+            rotate: 0.0,
+            seed: 0,
+            roulette: DEFAULT_ROULETTE,
+            noise: None,
+            cosine_share: COSINE_SHARE,
+        }
     }
 
     /// Adaptive: until the relative noise is at most `noise`, at most `cap` samples per pixel.
@@ -182,11 +211,15 @@ impl EnvSettings {
     }
 }
 
+/// One sample in this many (rounded up) is drawn cosine-weighted, the rest from the product
+/// sampler: a defensive mixture (module docs). The default of [`EnvSettings::cosine_share`].
+pub const COSINE_SHARE: usize = 8;
+
 /// Samples per pixel in one pass of an adaptive render.
 pub const PASS_SAMPLES: usize = 16;
 /// Passes before an adaptive render trusts its noise estimate.
 pub const MIN_PASSES: usize = 4;
-/// A tile's noise is relative to `max(its RMS luminance, FLOOR_SHARE × the image's mean)`: a
+/// A tile's noise is relative to `max(its RMS value, FLOOR_SHARE × the image's mean)`: a
 /// tile in deep shadow is done when its noise is small against the image, not against itself.
 pub const FLOOR_SHARE: f64 = 0.1;
 
@@ -198,7 +231,7 @@ pub struct EnvStats {
     /// Most samples of any pixel.
     pub max_samples: usize,
     /// Estimated relative RMS noise of the image: the pooled variance of each object pixel's
-    /// mean luminance over the mean squared luminance, square-rooted (NaN: a fixed-count render,
+    /// mean, all channels, over the mean squared value, square-rooted (NaN: a fixed-count render,
     /// which has no estimate).
     pub noise: f64,
     /// Share of the tiles (with object pixels) that stopped at the cap above the target.
@@ -235,10 +268,11 @@ pub fn render_env_stats(
     progress: Option<crate::render::Progress<'_>>,
 ) -> (Vec<[f32; 3]>, EnvStats) {
     let sampler = EnvSampler::new(map);
+    let product = ProductSampler::new(&sampler);
     let scene = Scene {
         camera,
         geometry,
-        sampler: &sampler,
+        sampler: &product,
         settings,
         shadows,
         to_world: AboutY::new(settings.rotate),
@@ -315,13 +349,12 @@ fn tile_pass<'b>(
     &batch.sums
 }
 
-/// A tile's running sums over its passes: per pixel the RGB sum of the pass estimates and the
-/// sum and sum of squares of their luminance.
+/// A tile's running sums over its passes: per pixel and channel the sum of the pass estimates
+/// and the sum of their squares.
 #[derive(Clone, Default)]
 struct TileRun {
     rgb: Vec<[f64; 3]>,
-    lum: Vec<f64>,
-    lum2: Vec<f64>,
+    squares: Vec<[f64; 3]>,
     passes: usize,
 }
 
@@ -329,19 +362,19 @@ impl TileRun {
     fn add(&mut self, estimates: &[[f64; 3]]) {
         if self.rgb.is_empty() {
             self.rgb = vec![[0.0; 3]; estimates.len()];
-            self.lum = vec![0.0; estimates.len()];
-            self.lum2 = vec![0.0; estimates.len()];
+            self.squares = vec![[0.0; 3]; estimates.len()];
         }
-        for (j, e) in estimates.iter().enumerate() {
-            let l = (0..3).map(|k| LUMINANCE[k] * e[k]).sum::<f64>();
-            (0..3).for_each(|k| self.rgb[j][k] += e[k]);
-            self.lum[j] += l;
-            self.lum2[j] += l * l;
+        for ((sums, squares), e) in self.rgb.iter_mut().zip(&mut self.squares).zip(estimates) {
+            for ((s, q), &x) in sums.iter_mut().zip(squares.iter_mut()).zip(e) {
+                *s += x;
+                *q += x * x;
+            }
         }
         self.passes += 1;
     }
 
-    /// `(Σ variance of each pixel's mean luminance, Σ mean luminance²)` over the tile.
+    /// `(Σ variance of each pixel's mean, Σ mean²)` over the tile's pixels and channels: the
+    /// relative RMS of docs/protocol.md, squared, is their ratio.
     fn noise_terms(&self) -> (f64, f64) {
         let n = self.passes as f64;
         if self.passes < 2 {
@@ -349,18 +382,25 @@ impl TileRun {
         }
         let mut var = 0.0;
         let mut signal = 0.0;
-        for (&s, &s2) in self.lum.iter().zip(&self.lum2) {
-            let mean = s / n;
-            var += ((s2 - s * mean) / (n - 1.0)).max(0.0) / n;
-            signal += mean * mean;
+        for (sums, squares) in self.rgb.iter().zip(&self.squares) {
+            for (&s, &s2) in sums.iter().zip(squares) {
+                let mean = s / n;
+                var += ((s2 - s * mean) / (n - 1.0)).max(0.0) / n;
+                signal += mean * mean;
+            }
         }
         (var, signal)
     }
 
-    /// Whether the tile's relative noise is at most `target`, against `floor` per pixel.
+    /// Σ over the tile's pixels of each pixel's mean value (over passes and channels).
+    fn summed_means(&self) -> f64 {
+        self.rgb.iter().flatten().sum::<f64>() / (self.passes.max(1) * 3) as f64
+    }
+
+    /// Whether the tile's relative noise is at most `target`, against `floor` per value.
     fn converged(&self, target: f64, floor: f64) -> bool {
         let (var, signal) = self.noise_terms();
-        let reference = signal.max(floor * floor * self.lum.len() as f64);
+        let reference = signal.max(floor * floor * (3 * self.rgb.len()) as f64);
         reference <= 0.0 || var <= target * target * reference
     }
 }
@@ -385,7 +425,7 @@ fn render_adaptive(
             run.add(estimates);
         }
     };
-    // First every tile's minimum passes, for the image's mean luminance (the noise floor).
+    // First every tile's minimum passes, for the image's mean value (the noise floor).
     let mut runs = vec![TileRun::default(); tiles];
     runs.par_iter_mut()
         .enumerate()
@@ -396,7 +436,7 @@ fn render_adaptive(
     let (sum, pixels) = runs
         .iter()
         .filter(|r| r.passes > 0)
-        .fold((0.0, 0usize), |(s, c), r| (s + r.lum.iter().sum::<f64>() / r.passes as f64, c + r.lum.len()));
+        .fold((0.0, 0usize), |(s, c), r| (s + r.summed_means(), c + r.rgb.len()));
     let floor = FLOOR_SHARE * sum / pixels.max(1) as f64;
     let done = AtomicUsize::new(0);
     runs.par_iter_mut().enumerate().for_each_init(Batch::default, |batch, (t, run)| {
@@ -474,7 +514,7 @@ impl Batch {
 struct Scene<'a> {
     camera: &'a Camera,
     geometry: &'a Geometry,
-    sampler: &'a EnvSampler<'a>,
+    sampler: &'a ProductSampler<'a>,
     settings: &'a EnvSettings,
     shadows: Option<&'a dyn Occluder>,
     /// The map's rotation, and its inverse (computed once, not per sample).
@@ -488,6 +528,7 @@ struct Scene<'a> {
 /// left out (they contribute 0).
 fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64, batch: &mut Batch) {
     let Scene { camera, geometry, sampler, settings, shadows, to_world, to_map } = *scene;
+    let map = sampler.map();
     if !geometry.mask[i] {
         return;
     }
@@ -504,18 +545,28 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
         .wrapping_add((i as u64).wrapping_mul(0xD1B5_4A32_D192_ED03))
         .wrapping_add(pass.wrapping_mul(0x8CB9_2BA7_2F3D_8DD7));
     let mut rng = SplitMix64::new(SplitMix64::new(start).next_u64());
-    let n_env = count.div_ceil(2);
-    let n_cos = count - n_env;
+    let bin = sampler.bin_of(to_map.apply(n));
+    // A bin with nothing to draw sees only black above its horizon: cosine samples alone find 0.
+    let n_cos = if sampler.can_draw(bin) {
+        match settings.cosine_share {
+            0 => 0,
+            share => count.div_ceil(share),
+        }
+    } else {
+        count
+    };
+    let n_env = count - n_cos;
     let first = batch.queries.len();
     for j in 0..count {
         let (l, pdf_env, radiance) = if j < n_env {
-            let (d, texel, pdf) = sampler.sample(rng.unit_f64(), rng.unit_f64(), rng.unit_f64());
-            (to_world.apply(d), pdf, sampler.radiance(texel))
+            let u = [rng.unit_f64(), rng.unit_f64(), rng.unit_f64(), rng.unit_f64()];
+            let (d, texel, pdf) = sampler.sample(bin, u);
+            (to_world.apply(d), pdf, map.texels[texel])
         } else {
             let (r, phi) = (rng.unit_f64().sqrt(), 2.0 * PI * rng.unit_f64());
             let z = (1.0 - r * r).max(0.0).sqrt();
             let l = frame.to_world(Vec3::new(r * phi.cos(), r * phi.sin(), z));
-            let (pdf, radiance) = sampler.pdf_and_radiance(to_map.apply(l));
+            let (pdf, radiance) = sampler.pdf_and_radiance(bin, to_map.apply(l));
             (l, pdf, radiance)
         };
         let cos_i = n.dot(l);

@@ -148,11 +148,12 @@ fn sunny_sky() -> EnvMap {
     EnvMap::new(w, h, texels, Path::new("sunny")).unwrap()
 }
 
-/// Relative RMS difference of the luminance of two images.
+/// Relative RMS difference of two images over all channels (docs/protocol.md), the measure the
+/// adaptive render's noise estimate is in.
 fn relative_difference(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
-    let lum = |p: &[f32; 3]| 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64;
-    let num: f64 = a.iter().zip(b).map(|(x, y)| (lum(x) - lum(y)).powi(2)).sum();
-    let den: f64 = a.iter().map(|x| lum(x).powi(2)).sum();
+    let num: f64 =
+        a.iter().zip(b).flat_map(|(x, y)| (0..3).map(move |k| (x[k] - y[k]) as f64)).map(|d| d * d).sum();
+    let den: f64 = a.iter().flatten().map(|&x| (x as f64).powi(2)).sum();
     (num / den).sqrt()
 }
 

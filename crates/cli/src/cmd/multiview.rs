@@ -351,27 +351,24 @@ pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
 /// `render --envmap` on a multi-view capture: the chosen view under the map, a mesh shadow ray
 /// towards every sampled direction (`refshare::multiview::render_view_env`).
 fn render_envmap(args: &render::Args, path: &Path, exposure: relight::Exposure) -> Result<()> {
-    let settings = render::env_settings(args)?;
+    render::env_settings(args)?;
     // The map before the capture: a bad map is reported without casting every view first.
     let map = refshare::capture::envmap::read_envmap(path)?;
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
     let mv = load(&args.capture)?;
     let (view, view_from) = chosen_view(args, &mv)?;
-    let shade = |progress: Option<refshare::render::Progress<'_>>| {
-        mvfit::render_view_env_stats(model.as_ref(), &mv, &view, &map, &settings, progress)
+    let c = &view.capture;
+    let shadows = mvfit::MeshShadows::towards_directions(&mv.bvh, &c.geometry);
+    let scene = refshare::env_method::EnvScene {
+        model: model.as_ref(),
+        camera: &c.camera,
+        geometry: &c.geometry,
+        shadows: Some(&shadows),
+        map: &map,
     };
     let view_from = format!("{view_from}, mesh shadow rays per sample");
-    render::write_env_render(
-        args,
-        path,
-        &map,
-        &model.name(),
-        &view.capture.geometry,
-        exposure,
-        &view_from,
-        &shade,
-    )
+    render::write_env_render(args, path, &scene, exposure, &view_from)
 }
 
 /// `refshare synth --scene s3`: write the multi-view scene (mesh `object.obj`, views, images).

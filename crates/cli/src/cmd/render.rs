@@ -5,9 +5,12 @@ use super::relight;
 use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::{Camera, CaptureGeometry, Geometry, Light};
+use refshare::env_method::Pilot;
 use refshare::model_file::ModelFile;
 use refshare::registry;
+use refshare::render_env::EnvStats;
 use refshare::synth::{ball_view, Scene, Solid, SynthSpec};
+use refshare::transfer::TransferSettings;
 use refshare_core::Vec3;
 use std::path::{Path, PathBuf};
 
@@ -47,14 +50,19 @@ pub struct Args {
     /// With --envmap: rotate the map about +y by this many degrees (+z turns towards +x).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, requires = "envmap")]
     pub rotate: f64,
-    /// With --envmap: the most samples per pixel (half from the map, half cosine-weighted); with
-    /// --noise 0, exactly this many.
+    /// With --envmap: the most samples per pixel (7 in 8 from the map × cosine, 1 in 8
+    /// cosine-weighted); with --noise 0, exactly this many.
     #[arg(long, default_value_t = 1024, requires = "envmap")]
     pub samples: usize,
     /// With --envmap: sample each tile until its estimated relative noise is at most this (0: a
     /// fixed --samples per pixel).
     #[arg(long, default_value_t = 0.01, requires = "envmap")]
     pub noise: f64,
+    /// With --envmap: how to integrate: `sampled` (Monte Carlo to --noise), `transfer` (the SH
+    /// transfer of order 8 over 4096 directions, relit: noise-free, band-limited), or `auto`: a
+    /// pilot on 512 pixels takes the transfer only where it is as accurate as --noise and cheaper.
+    #[arg(long, value_enum, default_value_t = MethodArg::Auto, requires = "envmap")]
+    pub method: MethodArg,
     /// With --envmap: seed of the sampling.
     #[arg(long, default_value_t = 0, requires = "envmap")]
     pub seed: u64,
@@ -87,6 +95,27 @@ pub struct Args {
     /// Replace existing outputs.
     #[arg(long)]
     pub force: bool,
+}
+
+/// `--method` of `render --envmap`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// A pilot decides.
+    Auto,
+    /// Monte Carlo to the noise target.
+    Sampled,
+    /// The precomputed SH transfer, relit.
+    Transfer,
+}
+
+impl MethodArg {
+    fn method(self) -> refshare::env_method::EnvMethod {
+        match self {
+            MethodArg::Auto => refshare::env_method::EnvMethod::Auto,
+            MethodArg::Sampled => refshare::env_method::EnvMethod::Sampled,
+            MethodArg::Transfer => refshare::env_method::EnvMethod::Transfer,
+        }
+    }
 }
 
 pub fn parse_size(text: &str) -> std::result::Result<(usize, usize), String> {
@@ -276,7 +305,7 @@ fn render_under_envmap(
     scene: CaptureGeometry,
     exposure: relight::Exposure,
 ) -> Result<()> {
-    let settings = env_settings(args)?;
+    env_settings(args)?;
     let map = refshare::capture::envmap::read_envmap(path)?;
     let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
     // Cast shadows on the capture's own view only (the height field is of that view).
@@ -285,18 +314,42 @@ fn render_under_envmap(
         .transpose()?;
     let (camera, geometry, view_from) = view_of(scene.camera, scene.geometry, &args.capture, view)?;
     let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
-    let shade = |progress: Option<refshare::render::Progress<'_>>| {
-        refshare::render_env::render_env_stats(model, &camera, &geometry, &map, &settings, occluder, progress)
+    let scene = refshare::env_method::EnvScene {
+        model,
+        camera: &camera,
+        geometry: &geometry,
+        shadows: occluder,
+        map: &map,
     };
-    write_env_render(args, path, &map, &model.name(), &geometry, exposure, view_from, &shade)
+    write_env_render(args, path, &scene, exposure, view_from)
 }
 
-/// A render under an environment given the progress callback: the image and what the sampling did.
-pub type EnvShade<'a> =
-    dyn Fn(Option<refshare::render::Progress<'_>>) -> (Vec<[f32; 3]>, refshare::render_env::EnvStats) + 'a;
+/// How the image was made, in words: the samples drawn and the noise reached, or the transfer;
+/// and `auto`'s pilot.
+fn method_line(args: &Args, stats: Option<&EnvStats>, pilot: Option<&Pilot>) -> String {
+    let t = TransferSettings::default();
+    let made = match stats {
+        Some(stats) => sampling_line(args, stats),
+        None => format!("SH transfer of order {} over {} directions, relit", t.order, t.directions),
+    };
+    match pilot {
+        None => made,
+        Some(p) => format!(
+            "{made}; --method auto chose {} (pilot of {} pixels: sampled {:.0} samples per pixel to {:.2} %, {:.0} needed for the target; the transfer {:.0} queries per pixel, {:.2} % from it, about {:.2} % of its own)",
+            if p.chose_transfer { "the transfer" } else { "sampling" },
+            p.pixels,
+            p.sampled_samples,
+            100.0 * p.sampled_noise,
+            p.sampled_needed,
+            p.transfer_queries,
+            100.0 * p.difference,
+            100.0 * p.transfer_error
+        ),
+    }
+}
 
 /// What the sampling did, in words: the samples drawn and the noise reached.
-fn sampling_line(args: &Args, stats: &refshare::render_env::EnvStats) -> String {
+fn sampling_line(args: &Args, stats: &EnvStats) -> String {
     if args.noise > 0.0 {
         format!(
             "{:.0} samples per pixel on average (at most {}), estimated noise {:.2} % (target {} %)",
@@ -330,27 +383,32 @@ pub fn env_settings(args: &Args) -> Result<refshare::render_env::EnvSettings> {
         seed: args.seed,
         roulette: args.roulette,
         noise: (args.noise > 0.0).then_some(args.noise),
+        ..refshare::render_env::EnvSettings::new(args.samples)
     })
 }
 
-/// Render under an environment map by `shade` (given the progress callback) over `geometry`'s
-/// pixels, write the EXR and the preview (`--exposure auto`: [`relight::envmap_exposure`] of the
-/// rendered image) and print what was done.
-#[allow(clippy::too_many_arguments)]
+/// Render `scene` under its environment map by `--method` over its geometry's pixels, write the
+/// EXR and the preview (`--exposure auto`: [`relight::envmap_exposure`] of the rendered image)
+/// and print what was done.
 pub fn write_env_render(
     args: &Args,
     path: &Path,
-    map: &refshare::capture::envmap::EnvMap,
-    model_name: &str,
-    geometry: &Geometry,
+    scene: &refshare::env_method::EnvScene<'_>,
     exposure: relight::Exposure,
     view_from: &str,
-    shade: &EnvShade<'_>,
 ) -> Result<()> {
+    let settings = env_settings(args)?;
+    let (geometry, map) = (scene.geometry, scene.map);
     let bar = util::Progress::new(geometry.len() as u64, "rendering");
     let progress = |done: usize, _total: usize| bar.set_position(done as u64);
     let start = std::time::Instant::now();
-    let (pixels, stats) = shade(Some(&progress));
+    let refshare::env_method::EnvRender { image: pixels, stats, pilot } = refshare::env_method::render(
+        scene,
+        args.method.method(),
+        &settings,
+        &TransferSettings::default(),
+        Some(&progress),
+    )?;
     let seconds = start.elapsed().as_secs_f64();
     bar.finish();
     let exposure = match exposure {
@@ -359,17 +417,18 @@ pub fn write_env_render(
     };
     let (exr, png) = util::write_image_pair(&args.out, geometry.width, geometry.height, &pixels, exposure)?;
     println!(
-        "rendered {model_name} {}x{} under the environment {} ({}x{}, rotated {}°, {}, seed {}), view: {view_from} ({seconds:.3} s)",
+        "rendered {} {}x{} under the environment {} ({}x{}, rotated {}°, {}, seed {}), view: {view_from} ({seconds:.3} s)",
+        scene.model.name(),
         geometry.width,
         geometry.height,
         path.display(),
         map.width,
         map.height,
         args.rotate,
-        sampling_line(args, &stats),
+        method_line(args, stats.as_ref(), pilot.as_ref()),
         args.seed
     );
-    if stats.capped > 0.0 {
+    if let Some(stats) = stats.filter(|s| s.capped > 0.0) {
         util::warn(&format!(
             "{:.0} % of the tiles reached --samples {} before --noise {}: the render is noisier than asked (raise --samples)",
             100.0 * stats.capped,
