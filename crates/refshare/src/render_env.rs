@@ -28,7 +28,10 @@
 //! divided by the passes), or at the cap: the relative RMS of docs/protocol.md, over all channels
 //! (a luminance estimate was 20–30 % below it under a sun in a blue sky: chromatic noise). The estimate pools each tile's pixels, so one noisy pixel does not hold a tile; the
 //! floor keeps a tile in deep shadow from sampling to the cap for noise nobody can see. The
-//! achieved noise is reported ([`EnvStats`]).
+//! achieved noise is reported ([`EnvStats`]). Passes are drawn in steps: the minimum passes at
+//! once, then as many as the tile's estimate says it still needs (at most as many as it has), so
+//! one model call holds a pixel's queries of several passes side by side and a spatial kind shares
+//! their `(x, y)` part (16 samples a pass are too few for the grouped kernel's runs of 32).
 
 use crate::env_product::ProductSampler;
 use crate::render::AboutY;
@@ -307,7 +310,7 @@ fn render_fixed(
     let mut image = vec![[0.0f32; 3]; total];
     let done = AtomicUsize::new(0);
     image.par_chunks_mut(TILE).enumerate().for_each_init(Batch::default, |batch, (t, out)| {
-        let sums = tile_pass(model, scene, batch, t * TILE, out.len(), scene.settings.samples, 0);
+        let sums = tile_passes(model, scene, batch, t * TILE, out.len(), scene.settings.samples, 0, 1);
         for (p, s) in out.iter_mut().zip(sums) {
             *p = s.map(|x| x as f32);
         }
@@ -318,27 +321,33 @@ fn render_fixed(
     image
 }
 
-/// One pass over the `len` pixels from `first`: `count` samples each from pass `pass`'s streams;
-/// each pixel's estimate.
-fn tile_pass<'b>(
+/// `passes` passes over the `len` pixels from `first`, `count` samples each from the streams of
+/// passes `first_pass..`: each pixel's estimate per pass, at `offset × passes + pass`. A pixel's
+/// queries of all the passes lie side by side, so a spatial kind evaluates their shared `(x, y)`
+/// part once per run (`Evaluator::eval_grouped` takes runs of 32 or more).
+#[allow(clippy::too_many_arguments)]
+fn tile_passes<'b>(
     model: &dyn Reflectance,
     scene: &Scene<'_>,
     batch: &'b mut Batch,
     first: usize,
     len: usize,
     count: usize,
-    pass: u64,
+    first_pass: u64,
+    passes: usize,
 ) -> &'b [[f64; 3]] {
     batch.clear();
     for offset in 0..len {
-        draw_pixel(scene, first + offset, offset, count, pass, batch);
+        for p in 0..passes {
+            draw_pixel(scene, first + offset, offset * passes + p, count, first_pass + p as u64, batch);
+        }
     }
     batch.brdf.resize(batch.queries.len(), [0.0; 3]);
     if !batch.queries.is_empty() {
         model.eval_batch(&batch.queries, &mut batch.brdf);
     }
     batch.sums.clear();
-    batch.sums.resize(len, [0.0; 3]);
+    batch.sums.resize(len * passes, [0.0; 3]);
     for ((f, w), &o) in batch.brdf.iter().zip(&batch.weights).zip(&batch.owner) {
         for k in 0..3 {
             if f[k].is_finite() {
@@ -397,6 +406,20 @@ impl TileRun {
         self.rgb.iter().flatten().sum::<f64>() / (self.passes.max(1) * 3) as f64
     }
 
+    /// How many more passes the tile likely needs for `target` (its variance falls as 1 /
+    /// passes), at most as many as it has: the step grows at most geometrically, so a poor early
+    /// estimate costs at most twice the samples.
+    fn passes_to(&self, target: f64, floor: f64) -> usize {
+        let (var, signal) = self.noise_terms();
+        let reference = signal.max(floor * floor * (3 * self.rgb.len()) as f64);
+        let needed = self.passes as f64 * var / (target * target * reference);
+        if needed.is_finite() {
+            ((needed.ceil() as usize).saturating_sub(self.passes)).clamp(1, self.passes)
+        } else {
+            1
+        }
+    }
+
     /// Whether the tile's relative noise is at most `target`, against `floor` per value.
     fn converged(&self, target: f64, floor: f64) -> bool {
         let (var, signal) = self.noise_terms();
@@ -418,11 +441,20 @@ fn render_adaptive(
     let cap = (scene.settings.samples / count).max(1);
     let tiles = total.div_ceil(TILE);
     let lit = |t: usize| (t * TILE..((t + 1) * TILE).min(total)).any(|i| scene.geometry.mask[i]);
-    let run_tile = |batch: &mut Batch, t: usize, run: &mut TileRun, until: &dyn Fn(&TileRun) -> bool| {
+    // Passes are drawn in steps, `step(run)` of them at once (their queries evaluated together).
+    let run_tile = |batch: &mut Batch,
+                    t: usize,
+                    run: &mut TileRun,
+                    until: &dyn Fn(&TileRun) -> bool,
+                    step: &dyn Fn(&TileRun) -> usize| {
         let len = ((t + 1) * TILE).min(total) - t * TILE;
         while run.passes < cap && !until(run) {
-            let estimates = tile_pass(model, scene, batch, t * TILE, len, count, run.passes as u64);
-            run.add(estimates);
+            let passes = step(run).clamp(1, cap - run.passes);
+            let sums = tile_passes(model, scene, batch, t * TILE, len, count, run.passes as u64, passes);
+            for p in 0..passes {
+                let estimates: Vec<[f64; 3]> = (0..len).map(|o| sums[o * passes + p]).collect();
+                run.add(&estimates);
+            }
         }
     };
     // First every tile's minimum passes, for the image's mean value (the noise floor).
@@ -431,7 +463,7 @@ fn render_adaptive(
         .enumerate()
         .filter(|(t, _)| lit(*t))
         .for_each_init(Batch::default, |batch, (t, run)| {
-            run_tile(batch, t, run, &|r| r.passes >= MIN_PASSES)
+            run_tile(batch, t, run, &|r| r.passes >= MIN_PASSES, &|r| MIN_PASSES - r.passes)
         });
     let (sum, pixels) = runs
         .iter()
@@ -441,7 +473,7 @@ fn render_adaptive(
     let done = AtomicUsize::new(0);
     runs.par_iter_mut().enumerate().for_each_init(Batch::default, |batch, (t, run)| {
         if lit(t) {
-            run_tile(batch, t, run, &|r| r.converged(target, floor));
+            run_tile(batch, t, run, &|r| r.converged(target, floor), &|r| r.passes_to(target, floor));
         }
         if let Some(report) = progress {
             let len = ((t + 1) * TILE).min(total) - t * TILE;
