@@ -12,8 +12,8 @@
 //! `N_c = ⌈N / COSINE_SHARE⌉` ([`EnvSettings::cosine_share`]), `N_e = N − N_c`. The cosine samples are a defensive share: they
 //! reach every direction above the horizon, so the estimate is unbiased wherever the product's
 //! bins are coarse, and a sample's weight is at most `π L / N_c`. Measured against an even split
-//! (docs/RESULTS.md, "Environment lighting"), the product carries most of the variance reduction:
-//! under a sky with a sun an even split needed 3.6× the samples for the same noise. Each pixel draws from its own
+//! (docs/RESULTS.md, "Environment lighting by default"), the product carries most of the variance
+//! reduction: under a sky with a sun an even split needed 2.5× the samples for the same noise. Each pixel draws from its own
 //! SplitMix64 stream seeded by `(seed, pixel)`, so the image does not depend on the thread count.
 //! `R` rotates the map about `+y` by `rotate` degrees ([`crate::render::rotate_about_y`]: a
 //! positive angle turns `+z` towards `+x`). Directions below the horizon (`n·l ≤ 0`) and, with an
