@@ -225,3 +225,29 @@ fn auto_is_not_fooled_into_one_material_on_a_two_material_object() {
     let label = &report.rows[report.chosen].label;
     assert!(!one_albedo(label), "auto chose {label}");
 }
+
+#[test]
+fn the_diffuse_base_on_too_few_samples_for_its_default_centres_takes_fewer_and_says_so() {
+    // A 12² sphere under 3 inputs: fewer samples than the default 300 centres (a small region of
+    // a `regions` fit meets the same: buddha at K = 10 had one of 284 samples).
+    let cap = support::capture(&TexturedGloss { ks: 0.5 }, 12, 3, 4);
+    let settings = FitSettings::new(ModelKind::DiffuseBase).seeded(1);
+    let (model, report) = registry::fit(&cap, &inputs(&cap), &settings, &mut |_| {}).unwrap();
+    let samples = report.samples.kept;
+    assert!(samples < 300, "{samples} samples");
+    assert_eq!(report.centres, samples / 2, "{report:?}");
+    assert!(
+        report.notes.iter().any(|n| n.contains("too few for the default 300 centres")),
+        "{:?}",
+        report.notes
+    );
+    let err = test_error(model.as_ref(), &cap);
+    let lambertian = test_error(fitted(&cap, &FitSettings::new(ModelKind::Lambertian)).as_ref(), &cap);
+    eprintln!("{samples} samples: diffuse-base {err:.4}, lambertian {lambertian:.4}");
+    assert!(err.is_finite() && err < lambertian, "{err} vs per-pixel Lambertian {lambertian}");
+    // Centres asked for are not second-guessed.
+    let asked = FitSettings::new(ModelKind::DiffuseBase).with("centres", 300).seeded(1);
+    let e =
+        registry::fit(&cap, &inputs(&cap), &asked, &mut |_| {}).err().expect("too few samples").to_string();
+    assert!(e.contains("too few for 300 centres"), "{e}");
+}

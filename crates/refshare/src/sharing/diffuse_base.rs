@@ -16,7 +16,7 @@
 //! |---|---|---|
 //! | `albedo` | `per-pixel` (one `a` per texel) or `global` (one `a` for the surface: one material) | `per-pixel` |
 //! | `ambient` | fit `e(x) ≥ 0`, ridge `ambient_ridge · Σ cos²` toward 0 | on, 0.3 |
-//! | `centres` | RBF centres | 300 |
+//! | `centres` | RBF centres (by default at most half the samples: fewer than 300 + 4 samples take half as many centres, with a note) | 300 |
 //! | `centre_choice` | `farthest` (farthest-point over 20 000 samples of the subset) or `greedy` (50 farthest, then batches of the 50 worst residuals ≥ 0.02 apart) | `farthest` |
 //! | `m_w` | metric weight of `w` (`M = diag(1, 1, m_w)`) | 0.55 |
 //! | `ridge` | relative ridge of the RBF weights | 1e-6 |
@@ -258,6 +258,10 @@ struct Data {
     points: Vec<f64>,
 }
 
+/// Samples a fit needs beyond its centres (the albedo and ambient maps and the polynomial take
+/// a few degrees of freedom of their own).
+pub const MIN_SPARE_SAMPLES: usize = 4;
+
 impl DiffuseBaseModel {
     /// Fit to the samples (module docs); the maps have a texel per cell of the samples' grid.
     pub fn fit(
@@ -268,7 +272,7 @@ impl DiffuseBaseModel {
     ) -> Result<DiffuseBaseModel> {
         settings.validate()?;
         let grid = Grid::new(samples.grid.width, samples.grid.height, "diffuse-base maps")?;
-        if samples.len() < settings.centres + 4 {
+        if samples.len() < settings.centres + MIN_SPARE_SAMPLES {
             return Err(Error::numerical(
                 "diffuse-base fit",
                 format!("{} samples are too few for {} centres", samples.len(), settings.centres),
@@ -711,7 +715,20 @@ impl Kind for DiffuseBaseKind {
         params: &DiffuseBaseParams,
         ctx: &mut FitContext<'_>,
     ) -> Result<Box<dyn SavedModel>> {
-        let settings = &params.recipe();
+        let mut recipe = params.recipe();
+        // The default centres on too few samples (a small region of a `regions` fit, a small
+        // capture): half as many centres as samples, said in the report. Centres asked for
+        // explicitly stay an error.
+        if params.centres.is_none() && samples.len() < recipe.centres + MIN_SPARE_SAMPLES {
+            let fewer = samples.len() / 2;
+            ctx.report.notes.push(format!(
+                "{} samples are too few for the default {} centres: {fewer} centres",
+                samples.len(),
+                recipe.centres
+            ));
+            recipe.centres = fewer;
+        }
+        let settings = &recipe;
         let progress = &mut *ctx.progress;
         let m = DiffuseBaseModel::fit(samples, settings, ctx.seed, &mut |round| {
             progress(&FitProgress::Stage(format!("diffuse-base round {} of {}", round + 1, settings.rounds)))
