@@ -11,6 +11,7 @@
 
 use refshare::capture::image_io::{read_image, write_exr, Encoding};
 use refshare::capture::{Camera, ImageRole};
+use refshare::eval::relative_rms;
 use refshare::registry::{self, FitSettings, ModelKind};
 use refshare::render_env::{render_env_stats, EnvSettings, EnvStats};
 use refshare::synth::{hemisphere_geometry, sky_map, synthesize, SkySpec, SynthSpec};
@@ -21,17 +22,6 @@ use std::time::Instant;
 const TARGET_S: f64 = 15.0;
 /// Samples per pixel of the reference.
 const REFERENCE_SPP: usize = 4096;
-
-fn rel_rms(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
-    let (mut num, mut den) = (0.0f64, 0.0f64);
-    for (p, q) in a.iter().zip(b) {
-        for k in 0..3 {
-            num += ((p[k] - q[k]) as f64).powi(2);
-            den += (q[k] as f64).powi(2);
-        }
-    }
-    (num / den).sqrt()
-}
 
 fn median(mut t: Vec<f64>) -> f64 {
     t.sort_by(f64::total_cmp);
@@ -102,7 +92,7 @@ fn main() {
             "| {name} | {:.0} | {noise} | {wall:.1} | {:.2} | {:.4} |",
             stats.mean_samples,
             wall / TARGET_S,
-            rel_rms(&image, &reference)
+            relative_rms(&[image], std::slice::from_ref(&reference), std::slice::from_ref(&geometry.mask))
         );
     }
     println!("\nload average at end: {}", load());

@@ -19,7 +19,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn geometry_20_views() -> (usize, f64) {
-    let mesh = s3_mesh(224); // 2 · 224² = 100 352 triangles
+    let mesh = s3_mesh(224, Default::default()); // 2 · 224² = 100 352 triangles
     let times = (0..3)
         .map(|_| {
             let start = Instant::now();

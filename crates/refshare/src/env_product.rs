@@ -7,13 +7,15 @@
 //! binned and each bin holds one table over coarse **cells** of the map:
 //!
 //! ```text
-//! P_b(cell) ∝ Φ(cell) · max(cos(n_b, d_cell) + s, 0)        Φ(cell) = Σ_texels luminance · Ω
+//! P_b(cell) ∝ Φ(cell) · (max(c, 0) + HORIZON_FLOOR)  where c = cos(n_b, d_cell) > −s, else 0
 //! p_b(d)    = P_b(cell(d)) · P(texel(d) | cell) / Ω(texel(d)),  P(texel | cell) ∝ luminance · Ω
 //! ```
 //!
-//! with `n_b` the bin's centre, `d_cell` the cell's, and the slack `s = sin(r_bin + r_cell)` (the
-//! largest angle from a normal to its bin's centre plus from a direction to its cell's): every
-//! direction above the horizon of every normal in the bin keeps a positive weight. A draw picks a
+//! with `Φ(cell)` the cell's luminance × solid angle, `n_b` the bin's centre, `d_cell` the cell's,
+//! and the slack `s = sin(r_bin + r_cell)` (the largest angle from a normal to its bin's centre
+//! plus from a direction to its cell's): every direction above the horizon of every normal in the
+//! bin keeps a positive weight, and the floor keeps a bright source just above some normal's
+//! horizon (but below the bin centre's) in reach. A draw picks a
 //! cell by the bin's alias table, a texel by the cell's, then a point uniform in the texel's solid
 //! angle ([`EnvSampler::point_in_texel`]). The renderer pairs it with cosine sampling by the balance
 //! heuristic, so the estimate stays unbiased even where a bin's table is coarse; the bins only
@@ -125,7 +127,7 @@ impl<'a> ProductSampler<'a> {
         self.bin_alias[bin * self.cells].0 >= 0.0
     }
 
-    /// A direction (map frame), its texel and its density [`ProductSampler::pdf`], from four
+    /// A direction (map frame), its texel and its density (as [`ProductSampler::pdf_and_radiance`]), from four
     /// uniforms in [0, 1): the cell, the texel within it, the point within the texel. Only for a
     /// bin that [`ProductSampler::can_draw`].
     #[inline]

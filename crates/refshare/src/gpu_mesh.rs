@@ -354,6 +354,7 @@ mod tests {
             input_lights: 4,
             test_lights: 1,
             seed: 0,
+            shape: Default::default(),
         };
         synthesize_s3(&spec).unwrap().0
     }

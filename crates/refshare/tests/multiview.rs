@@ -11,7 +11,7 @@ use refshare::core::Vec3;
 use refshare::fitting::{FitSettings, ModelKind};
 use refshare::multiview as mvfit;
 use refshare::render_env::{render_env, EnvSettings};
-use refshare::synth::s3::{synthesize_s3, S3Spec};
+use refshare::synth::s3::{synthesize_s3, S3Shape, S3Spec};
 use refshare::synth::{sky_map, SkySpec};
 use refshare::transfer::{relight, Transfer, TransferSettings};
 use std::f64::consts::PI;
@@ -25,6 +25,7 @@ fn small() -> S3Spec {
         test_lights: 3,
         cells: 48,
         seed: 1,
+        ..S3Spec::default()
     }
 }
 
@@ -334,4 +335,23 @@ fn a_views_transfer_with_mesh_shadows_relights_as_the_converged_sampled_render()
     assert!(transfer.shadows && !open.shadows);
     assert!(with <= 0.02, "transfer with mesh shadows vs the sampled render: {with}");
     assert!(without > 2.0 * with, "the shadows must matter here: {without} vs {with}");
+}
+
+#[test]
+fn on_a_concave_glossy_bowl_the_diffuse_base_predicts_a_held_out_view_well_under_per_texel_lambertian() {
+    // S4: a deep, steep-walled bowl under a glossier Cook–Torrance (roughness 0.08–0.18): its
+    // walls shadow its floor and its highlights are sharp.
+    let (mv, _) = synthesize_s3(&S3Spec { shape: S3Shape::Bowl, ..small() }).unwrap();
+    let (inputs, heldout) = inputs_and_heldout(&mv);
+    let score = |s: &FitSettings| {
+        let (model, _) = mvfit::fit(&mv, &inputs, s, &mut |_| {}).unwrap();
+        mvfit::evaluate(model.as_ref(), &mv, &heldout).unwrap().relative_rms
+    };
+    let lambert = score(&FitSettings::new(ModelKind::Lambertian));
+    let base = score(&FitSettings::new(ModelKind::DiffuseBase));
+    eprintln!("S4 held-out view: lambertian {lambert:.4}, diffuse-base {base:.4}");
+    // Measured 0.122 against 0.166 (0.73x) on this small S4 (48 px, 2 input views); on the
+    // default S4 (96 px, 4 input views) auto, choosing the diffuse base, is at 0.31x and 0.37x
+    // on its two held-out views (docs/RESULTS.md, "Multi-view").
+    assert!(base < 0.8 * lambert, "diffuse-base {base} vs lambertian {lambert}");
 }

@@ -351,8 +351,8 @@ pub fn render(args: &render::Args, exposure: relight::Exposure) -> Result<()> {
 /// `render --envmap` on a multi-view capture: the chosen view under the map, a mesh shadow ray
 /// towards every sampled direction (`refshare::multiview::render_view_env`).
 fn render_envmap(args: &render::Args, path: &Path, exposure: relight::Exposure) -> Result<()> {
-    render::env_settings(args)?;
-    // The map before the capture: a bad map is reported without casting every view first.
+    render::env_settings(args)?; // the flags first
+                                 // The map before the capture: a bad map is reported without casting every view first.
     let map = refshare::capture::envmap::read_envmap(path)?;
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
@@ -382,6 +382,10 @@ pub fn synth_s3(args: &synth::Args) -> Result<()> {
         test_lights: args.test_lights.unwrap_or(d.test_lights),
         cells: d.cells,
         seed: args.seed,
+        shape: match args.scene {
+            synth::SceneArg::S4 => refshare::synth::s3::S3Shape::Bowl,
+            _ => refshare::synth::s3::S3Shape::Crater,
+        },
     };
     let start = std::time::Instant::now();
     let (mut mv, model) = refshare::synth::s3::synthesize_s3(&spec)?;
@@ -391,7 +395,8 @@ pub fn synth_s3(args: &synth::Args) -> Result<()> {
     multiview::write(&mv, &args.out, "object.obj")?;
     let images: usize = mv.views.iter().map(|v| v.capture.images.len()).sum();
     println!(
-        "s3: {} input + {} held-out views of {}x{}, {images} images ({} input lights, {} test lights), mesh {} triangles, model {} -> {} ({:.1} s)",
+        "{}: {} input + {} held-out views of {}x{}, {images} images ({} input lights, {} test lights), mesh {} triangles, model {} -> {} ({:.1} s)",
+        if spec.shape == refshare::synth::s3::S3Shape::Bowl { "s4" } else { "s3" },
         spec.input_views,
         spec.heldout_views,
         spec.size,

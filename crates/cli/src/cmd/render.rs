@@ -305,7 +305,7 @@ fn render_under_envmap(
     scene: CaptureGeometry,
     exposure: relight::Exposure,
 ) -> Result<()> {
-    env_settings(args)?;
+    env_settings(args)?; // the flags are checked before the map is read
     let map = refshare::capture::envmap::read_envmap(path)?;
     let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
     // Cast shadows on the capture's own view only (the height field is of that view).

@@ -21,6 +21,9 @@ pub enum SceneArg {
     /// Multi-view crater plate (mesh with UVs, pinhole views, point lights, docs/multiview.md):
     /// 4 input + 2 held-out views of 96×96, 8 input and 4 test lights; a version-2 capture.
     S3,
+    /// S3's views and lights on a deep, steep-walled bowl under a glossier Cook–Torrance
+    /// (roughness 0.08–0.18): concave and glossy.
+    S4,
 }
 
 /// Arguments of `refshare synth`.
@@ -62,13 +65,14 @@ pub struct Args {
 
 /// Run `refshare synth`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.scene != SceneArg::S3 && (args.views.is_some() || args.heldout_views.is_some()) {
-        bail!("--views and --heldout-views apply to --scene s3");
+    let multiview = matches!(args.scene, SceneArg::S3 | SceneArg::S4);
+    if !multiview && (args.views.is_some() || args.heldout_views.is_some()) {
+        bail!("--views and --heldout-views apply to --scene s3 and s4");
     }
     let mut spec = match args.scene {
-        SceneArg::S3 => {
+        SceneArg::S3 | SceneArg::S4 => {
             if args.material.is_some() {
-                bail!("--material: S3's material is fixed (docs/multiview.md); --material applies to s1");
+                bail!("--material: S3's and S4's materials are fixed (docs/multiview.md); --material applies to s1");
             }
             if !args.force && is_non_empty_dir(&args.out)? {
                 bail!(

@@ -16,7 +16,7 @@
 //! |---|---|---|
 //! | `albedo` | `per-pixel` (one `a` per texel) or `global` (one `a` for the surface: one material) | `per-pixel` |
 //! | `ambient` | fit `e(x) ≥ 0`, ridge `ambient_ridge · Σ cos²` toward 0 | on, 0.3 |
-//! | `centres` | RBF centres (by default at most half the samples: fewer than 300 + 4 samples take half as many centres, with a note) | 300 |
+//! | `centres` | RBF centres (left to the default on fewer than 304 samples: half as many as samples, with a note) | 300 |
 //! | `centre_choice` | `farthest` (farthest-point over 20 000 samples of the subset) or `greedy` (50 farthest, then batches of the 50 worst residuals ≥ 0.02 apart) | `farthest` |
 //! | `m_w` | metric weight of `w` (`M = diag(1, 1, m_w)`) | 0.55 |
 //! | `ridge` | relative ridge of the RBF weights | 1e-6 |

@@ -38,6 +38,22 @@ pub struct S3Spec {
     pub cells: usize,
     /// Seed of the light azimuths.
     pub seed: u64,
+    /// The plate's relief and material (absent from S3's earlier specs: the crater).
+    #[serde(default)]
+    pub shape: S3Shape,
+}
+
+/// The relief and material of the multi-view plate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum S3Shape {
+    /// S3: a crater (a Gaussian pit ringed by a ridge) under S2's roughness range (module docs).
+    #[default]
+    Crater,
+    /// S4: a deep, steep-walled bowl, `h = −0.55·exp(−(r/0.45)⁴)`, under a glossier
+    /// Cook–Torrance (roughness 0.08–0.18 in `u`, `ks` 0.6, striped `kd` 0.1–0.4): concave and
+    /// glossy, its walls shadowing its floor.
+    Bowl,
 }
 
 impl Default for S3Spec {
@@ -50,12 +66,32 @@ impl Default for S3Spec {
             test_lights: 4,
             cells: 96,
             seed: 0,
+            shape: S3Shape::Crater,
         }
     }
 }
 
-/// Height of the plate at `(x, y)` and its gradient.
-fn height(x: f64, y: f64) -> (f64, [f64; 2]) {
+/// Height of the plate of `shape` at `(x, y)` and its gradient.
+fn height(shape: S3Shape, x: f64, y: f64) -> (f64, [f64; 2]) {
+    match shape {
+        S3Shape::Crater => crater(x, y),
+        S3Shape::Bowl => bowl(x, y),
+    }
+}
+
+/// S4's bowl (see [`S3Shape::Bowl`]) and its gradient.
+fn bowl(x: f64, y: f64) -> (f64, [f64; 2]) {
+    let (depth, w) = (0.55, 0.45);
+    let r = (x * x + y * y).sqrt();
+    let z = -depth * (-(r / w).powi(4)).exp();
+    // dz/dr = −z · (−4 r³ / w⁴) … with z < 0: the wall rises outwards.
+    let dr = z * (-4.0 * r.powi(3) / w.powi(4));
+    let g = if r > 1e-12 { [dr * x / r, dr * y / r] } else { [0.0, 0.0] };
+    (z, g)
+}
+
+/// S3's crater and its gradient.
+fn crater(x: f64, y: f64) -> (f64, [f64; 2]) {
     let r = (x * x + y * y).sqrt();
     let (a, wa) = (-0.45, 0.32);
     let (b, rb, wb) = (0.22, 0.62, 0.14);
@@ -68,13 +104,13 @@ fn height(x: f64, y: f64) -> (f64, [f64; 2]) {
 }
 
 /// S3's mesh with `cells × cells` quads (module docs).
-pub fn s3_mesh(cells: usize) -> Mesh {
+pub fn s3_mesh(cells: usize, shape: S3Shape) -> Mesh {
     let n = cells.max(2);
     let (mut positions, mut normals, mut uvs) = (Vec::new(), Vec::new(), Vec::new());
     for j in 0..=n {
         for i in 0..=n {
             let (x, y) = (-1.0 + 2.0 * i as f64 / n as f64, -1.0 + 2.0 * j as f64 / n as f64);
-            let (z, g) = height(x, y);
+            let (z, g) = height(shape, x, y);
             positions.push(Vec3::new(x, y, z));
             normals.push(Vec3::new(-g[0], -g[1], 1.0).normalize());
             uvs.push([(x + 1.0) / 2.0, (y + 1.0) / 2.0]);
@@ -100,6 +136,26 @@ fn s3_map(xy: [f64; 2]) -> CookTorrance {
         roughness: s2_roughness(xy[0]),
         f0: 0.04,
     }
+}
+
+/// S4's glossier material ([`S3Shape::Bowl`]).
+fn s4_map(xy: [f64; 2]) -> CookTorrance {
+    let stripes = 0.5 + 0.5 * (std::f64::consts::TAU * 2.0 * (xy[0] + 0.5 * xy[1])).sin();
+    let a = 0.1 + 0.3 * stripes;
+    CookTorrance {
+        kd: [a, 0.8 * a + 0.05, 0.5 * a + 0.1],
+        ks: [0.6; 3],
+        roughness: 0.08 + 0.1 * xy[0],
+        f0: 0.04,
+    }
+}
+
+/// S4's ground-truth material, over the mesh's UVs.
+pub fn s4_model() -> Box<dyn Reflectance> {
+    Box::new(SpatiallyVarying::new(
+        "s4-cook-torrance(m=0.08..0.18 in u, striped kd 0.1..0.4, ks=0.6, f0=0.04)",
+        s4_map as fn(_) -> _,
+    ))
 }
 
 /// S3's ground-truth material (module docs), over the mesh's UVs.
@@ -147,9 +203,12 @@ pub fn synthesize_s3(spec: &S3Spec) -> Result<(MultiView, Box<dyn Reflectance>)>
     if spec.input_views == 0 || spec.input_lights == 0 {
         return Err(Error::invalid("--views", "S3 needs at least one input view and one input light"));
     }
-    let mesh = s3_mesh(spec.cells);
+    let mesh = s3_mesh(spec.cells, spec.shape);
     let bvh = MeshBvh::new(&mesh);
-    let model = s3_model();
+    let model = match spec.shape {
+        S3Shape::Crater => s3_model(),
+        S3Shape::Bowl => s4_model(),
+    };
     let mut rng = refshare_rbf::SplitMix64::new(spec.seed ^ 0x53_33);
     let phase = |rng: &mut refshare_rbf::SplitMix64| {
         (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU
