@@ -127,9 +127,9 @@ impl<'a> ProductSampler<'a> {
         self.bin_alias[bin * self.cells].0 >= 0.0
     }
 
-    /// A direction (map frame), its texel and its density (as [`ProductSampler::pdf_and_radiance`]), from four
-    /// uniforms in [0, 1): the cell, the texel within it, the point within the texel. Only for a
-    /// bin that [`ProductSampler::can_draw`].
+    /// A direction (map frame), its texel and its density (as
+    /// [`ProductSampler::pdf_and_radiance`]), from four uniforms in [0, 1): the cell, the texel
+    /// within it, the point within the texel. Only for a bin that [`ProductSampler::can_draw`].
     #[inline]
     pub fn sample(&self, bin: usize, u: [f64; 4]) -> (Vec3, usize, f64) {
         let table = &self.bin_alias[bin * self.cells..(bin + 1) * self.cells];

@@ -9,11 +9,12 @@
 //! over `N_e` directions drawn from the map times a clamped cosine about the pixel's normal
 //! ([`ProductSampler`]: the map's luminance × solid angle, per bin of normals) and `N_c`
 //! directions drawn cosine-weighted about the normal (a model is a black box here),
-//! `N_c = ⌈N / COSINE_SHARE⌉` ([`EnvSettings::cosine_share`]), `N_e = N − N_c`. The cosine samples are a defensive share: they
-//! reach every direction above the horizon, so the estimate is unbiased wherever the product's
-//! bins are coarse, and a sample's weight is at most `π L / N_c`. Measured against an even split
-//! (docs/RESULTS.md, "Environment lighting by default"), the product carries most of the variance
-//! reduction: under a sky with a sun an even split needed 2.5× the samples for the same noise. Each pixel draws from its own
+//! `N_c = ⌈N / COSINE_SHARE⌉` ([`EnvSettings::cosine_share`]), `N_e = N − N_c`. The cosine
+//! samples are a defensive share: they reach every direction above the horizon, so the estimate
+//! is unbiased wherever the product's bins are coarse, and a sample's weight is at most
+//! `π L / N_c`. Measured against an even split (docs/RESULTS.md, "Environment lighting by
+//! default"), the product carries most of the variance reduction: under a sky with a sun an even
+//! split needed 2.5× the samples for the same noise. Each pixel draws from its own
 //! SplitMix64 stream seeded by `(seed, pixel)`, so the image does not depend on the thread count.
 //! `R` rotates the map about `+y` by `rotate` degrees ([`crate::render::rotate_about_y`]: a
 //! positive angle turns `+z` towards `+x`). Directions below the horizon (`n·l ≤ 0`) and, with an
@@ -26,9 +27,10 @@
 //! `m` is known; a tile then stops when `Σ Var(mean) ≤ t² · max(Σ mean², 3n (FLOOR_SHARE·m)²)`
 //! over its `n` pixels and their 3 channels (`Var(mean)` the variance of the pass estimates
 //! divided by the passes), or at the cap: the relative RMS of docs/protocol.md, over all channels
-//! (a luminance estimate was 20–30 % below it under a sun in a blue sky: chromatic noise). The estimate pools each tile's pixels, so one noisy pixel does not hold a tile; the
-//! floor keeps a tile in deep shadow from sampling to the cap for noise nobody can see. The
-//! achieved noise is reported ([`EnvStats`]). Passes are drawn in steps: the minimum passes at
+//! (a luminance estimate was 20–30 % below it under a sun in a blue sky: chromatic noise). The
+//! estimate pools each tile's pixels, so one noisy pixel does not hold a tile; the floor keeps a
+//! tile in deep shadow from sampling to the cap for noise nobody can see. The achieved noise is
+//! reported ([`EnvStats`]). Passes are drawn in steps: the minimum passes at
 //! once, then as many as the tile's estimate says it still needs (at most as many as it has), so
 //! one model call holds a pixel's queries of several passes side by side and a spatial kind shares
 //! their `(x, y)` part (16 samples a pass are too few for the grouped kernel's runs of 32).
@@ -406,12 +408,18 @@ impl TileRun {
         self.rgb.iter().flatten().sum::<f64>() / (self.passes.max(1) * 3) as f64
     }
 
+    /// The tile's summed variance and what it is relative to: its summed squared mean, or the
+    /// floor per value where that is larger.
+    fn noise_against(&self, floor: f64) -> (f64, f64) {
+        let (var, signal) = self.noise_terms();
+        (var, signal.max(floor * floor * (3 * self.rgb.len()) as f64))
+    }
+
     /// How many more passes the tile likely needs for `target` (its variance falls as 1 /
     /// passes), at most as many as it has: the step grows at most geometrically, so a poor early
     /// estimate costs at most twice the samples.
     fn passes_to(&self, target: f64, floor: f64) -> usize {
-        let (var, signal) = self.noise_terms();
-        let reference = signal.max(floor * floor * (3 * self.rgb.len()) as f64);
+        let (var, reference) = self.noise_against(floor);
         let needed = self.passes as f64 * var / (target * target * reference);
         if needed.is_finite() {
             ((needed.ceil() as usize).saturating_sub(self.passes)).clamp(1, self.passes)
@@ -422,8 +430,7 @@ impl TileRun {
 
     /// Whether the tile's relative noise is at most `target`, against `floor` per value.
     fn converged(&self, target: f64, floor: f64) -> bool {
-        let (var, signal) = self.noise_terms();
-        let reference = signal.max(floor * floor * (3 * self.rgb.len()) as f64);
+        let (var, reference) = self.noise_against(floor);
         reference <= 0.0 || var <= target * target * reference
     }
 }
