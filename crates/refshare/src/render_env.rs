@@ -370,7 +370,8 @@ struct TileRun {
 }
 
 impl TileRun {
-    fn add(&mut self, estimates: &[[f64; 3]]) {
+    /// Add one pass: each pixel's estimate, in order.
+    fn add<'e>(&mut self, estimates: impl ExactSizeIterator<Item = &'e [f64; 3]>) {
         if self.rgb.is_empty() {
             self.rgb = vec![[0.0; 3]; estimates.len()];
             self.squares = vec![[0.0; 3]; estimates.len()];
@@ -459,8 +460,7 @@ fn render_adaptive(
             let passes = step(run).clamp(1, cap - run.passes);
             let sums = tile_passes(model, scene, batch, t * TILE, len, count, run.passes as u64, passes);
             for p in 0..passes {
-                let estimates: Vec<[f64; 3]> = (0..len).map(|o| sums[o * passes + p]).collect();
-                run.add(&estimates);
+                run.add(sums.iter().skip(p).step_by(passes));
             }
         }
     };

@@ -65,6 +65,13 @@ fn a_fit_from_two_views_predicts_a_third_better_than_per_texel_lambertian() {
 type Images = Vec<(usize, usize)>;
 
 /// The input images of `mv` and the held-out view's images.
+/// The relative RMS on the held-out view of a fit of `settings` to the input images.
+fn heldout_error(mv: &MultiView, settings: &FitSettings) -> f64 {
+    let (inputs, heldout) = inputs_and_heldout(mv);
+    let (model, _) = mvfit::fit(mv, &inputs, settings, &mut |_| {}).unwrap();
+    mvfit::evaluate(model.as_ref(), mv, &heldout).unwrap().relative_rms
+}
+
 fn inputs_and_heldout(mv: &MultiView) -> (Images, Images) {
     let inputs = mv
         .all_images()
@@ -80,10 +87,7 @@ fn diffuse_base_and_auto_on_a_mesh_beat_per_texel_lambertian_on_a_held_out_view(
     // view's shadows too) diffuse-base lost to Lambertian (0.203 against 0.101 on the default S3).
     let (mv, _) = synthesize_s3(&small()).unwrap();
     let (inputs, heldout) = inputs_and_heldout(&mv);
-    let score = |s: &FitSettings| {
-        let (model, _) = mvfit::fit(&mv, &inputs, s, &mut |_| {}).unwrap();
-        mvfit::evaluate(model.as_ref(), &mv, &heldout).unwrap().relative_rms
-    };
+    let score = |s: &FitSettings| heldout_error(&mv, s);
     let lambert = score(&FitSettings::new(ModelKind::Lambertian));
     let base = score(&FitSettings::new(ModelKind::DiffuseBase));
     let on = mvfit::ViewInputs::new(&mv, &inputs).unwrap();
@@ -342,11 +346,7 @@ fn on_a_concave_glossy_bowl_the_diffuse_base_predicts_a_held_out_view_well_under
     // S4: a deep, steep-walled bowl under a glossier Cook–Torrance (roughness 0.08–0.18): its
     // walls shadow its floor and its highlights are sharp.
     let (mv, _) = synthesize_s3(&S3Spec { shape: S3Shape::Bowl, ..small() }).unwrap();
-    let (inputs, heldout) = inputs_and_heldout(&mv);
-    let score = |s: &FitSettings| {
-        let (model, _) = mvfit::fit(&mv, &inputs, s, &mut |_| {}).unwrap();
-        mvfit::evaluate(model.as_ref(), &mv, &heldout).unwrap().relative_rms
-    };
+    let score = |s: &FitSettings| heldout_error(&mv, s);
     let lambert = score(&FitSettings::new(ModelKind::Lambertian));
     let base = score(&FitSettings::new(ModelKind::DiffuseBase));
     eprintln!("S4 held-out view: lambertian {lambert:.4}, diffuse-base {base:.4}");

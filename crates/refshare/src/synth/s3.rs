@@ -127,9 +127,13 @@ pub fn s3_mesh(cells: usize, shape: S3Shape) -> Mesh {
     Mesh { source: PathBuf::new(), positions, triangles, normals: Some(normals), uvs: Some(uvs) }
 }
 
+/// The plates' smooth diagonal stripes in `(u, v)`, from 0 to 1.
+fn stripes(xy: [f64; 2]) -> f64 {
+    0.5 + 0.5 * (std::f64::consts::TAU * 2.0 * (xy[0] + 0.5 * xy[1])).sin()
+}
+
 fn s3_map(xy: [f64; 2]) -> CookTorrance {
-    let stripes = 0.5 + 0.5 * (std::f64::consts::TAU * 2.0 * (xy[0] + 0.5 * xy[1])).sin();
-    let a = 0.2 + 0.4 * stripes;
+    let a = 0.2 + 0.4 * stripes(xy);
     CookTorrance {
         kd: [a, 0.85 * a + 0.05, 0.6 * a + 0.1],
         ks: [0.5; 3],
@@ -140,8 +144,7 @@ fn s3_map(xy: [f64; 2]) -> CookTorrance {
 
 /// S4's glossier material ([`S3Shape::Bowl`]).
 fn s4_map(xy: [f64; 2]) -> CookTorrance {
-    let stripes = 0.5 + 0.5 * (std::f64::consts::TAU * 2.0 * (xy[0] + 0.5 * xy[1])).sin();
-    let a = 0.1 + 0.3 * stripes;
+    let a = 0.1 + 0.3 * stripes(xy);
     CookTorrance {
         kd: [a, 0.8 * a + 0.05, 0.5 * a + 0.1],
         ks: [0.6; 3],
