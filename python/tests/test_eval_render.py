@@ -16,7 +16,7 @@ def unit(v):
 
 
 def shade_by_hand(model, capture, light):
-    """The renderer's formula (crates/refshare/src/render.rs) over Model.eval and Model.ambient,
+    """The renderer's formula (crates/render/src/render.rs) over Model.eval and Model.ambient,
     for a directional light of irradiance 1 and the capture's own camera, in float32."""
     inside = capture.mask
     n = unit(capture.normals[inside])

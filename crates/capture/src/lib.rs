@@ -5,7 +5,7 @@
 //! - [`types`]: [`Capture`], [`CaptureImage`], [`Light`], [`Camera`], [`Geometry`].
 //! - [`image_io`]: reading PNG (8/16-bit, linear or sRGB), OpenEXR (half/f32), TGA; writing EXR
 //!   radiance and PNG previews.
-//! - [`fsutil`]: atomic file writes, shared by every writer of refshare files.
+//! - [`fsutil`]: atomic file writes (re-exported from `refshare-core`, where the model file uses them).
 //! - [`manifest`]: refshare's own capture directory (`capture.json` + images).
 //! - [`diligent`]: DiLiGenT's photometric-stereo layout.
 //! - [`checks`]: the usability checks every reader runs (dark, saturated, unlit images).
@@ -21,7 +21,7 @@ pub mod diligent_mv;
 pub mod envmap;
 #[cfg(any(test, feature = "fixtures"))]
 pub mod fixtures;
-pub mod fsutil;
+pub use refshare_core::fsutil;
 pub mod geometry_only;
 pub mod image_io;
 pub mod manifest;

@@ -1,39 +1,12 @@
-//! `refshare view`: one self-contained HTML file that renders a model with WebGL2 at its capture's
-//! view, the light moved by dragging (docs/viewer.md). The model's GPU form
-//! ([`refshare::gpu_form`]) and the geometry are embedded as base64 f32 textures, the captured
-//! photographs as PNG previews; the page loads nothing from anywhere.
-//!
-//! On a multi-view capture the page rasterises the mesh instead (`viewer_mesh.html`): any
-//! pinhole camera, orbited by dragging, the model's per-point data on its texel grid
-//! ([`refshare::gpu_mesh`]) and cast shadows from a shadow map.
+//! `refshare view`: the viewer's page of a model at its capture (`refshare-viewer`, docs/viewer.md),
+//! written atomically and served on request.
 
 use crate::util;
-use anyhow::{bail, Context, Result};
-use base64::Engine as _;
-use refshare::capture::multiview::MultiView;
-use refshare::capture::{Capture, LightKind};
-use refshare::gpu_form::{gpu_form, GpuLobe, GpuModel, GpuRbf, GpuShadows, LobeFamily, Program};
-use refshare::gpu_mesh::{mesh_gpu_form, MeshGpuModel};
+use anyhow::{Context, Result};
 use refshare::model_file::ModelFile;
 use refshare::registry;
-use serde_json::json;
+use refshare_viewer::page::{capture_page, multiview_page, Page};
 use std::path::PathBuf;
-
-/// The page; `/*REFSHARE_DATA*/` is replaced by the JSON of the model, geometry and photos.
-const TEMPLATE: &str = include_str!("viewer.html");
-/// The mesh page (multi-view captures), with the same two placeholders.
-const MESH_TEMPLATE: &str = include_str!("viewer_mesh.html");
-/// What both pages share (the BRDF shader code, texture loading); replaces `/*REFSHARE_COMMON*/`.
-const COMMON_SCRIPT: &str = include_str!("viewer_common.js");
-/// Most mesh triangles a page takes: 32 bytes a corner, so 1 M triangles are 96 MB of vertices
-/// (128 MB in base64), half of [`MAX_BYTES`].
-pub const MAX_TRIANGLES: usize = 1_000_000;
-/// Captured photographs embedded beside the render, at most (spread over the lights).
-pub const MAX_PHOTOS: usize = 48;
-/// Largest page written (browsers struggle with larger data URLs and script blocks).
-pub const MAX_BYTES: usize = 256 << 20;
-/// Texels per row of the centre textures (the page's `ROW`).
-const ROW: usize = 1024;
 
 /// Arguments of `refshare view`.
 #[derive(clap::Args, Debug)]
@@ -61,356 +34,36 @@ pub struct Args {
 /// Run `refshare view`.
 pub fn run(args: Args) -> Result<()> {
     util::check_output_file(&args.out, args.force, "--out")?;
-    if super::multiview::is_multiview(&args.capture) {
-        return run_mesh(&args);
-    }
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
-    let capture = util::load_capture(&args.capture)?;
-    util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
-    let form = gpu_form(&file, model.as_ref(), &capture.geometry, &capture.camera)
-        .with_context(|| format!("--model {}", args.model.display()))?;
-    let html = page(&capture, &form, &model.name())?;
-    let what = format!("{} at {}x{}", model.name(), capture.width(), capture.height());
-    write_page(&args, &html, &what)
-}
-
-/// `refshare view` on a multi-view capture: the mesh page.
-fn run_mesh(args: &Args) -> Result<()> {
-    let file = ModelFile::load(&args.model)?;
-    let model = registry::model_from_file(&file)?;
-    let mv = super::multiview::load(&args.capture)?;
-    check_mesh_size(&mv)?;
-    let grid = refshare::multiview::texel_grid(&mv);
-    let form = mesh_gpu_form(&file, model.as_ref(), grid)
-        .with_context(|| format!("--model {}", args.model.display()))?;
-    let light = super::multiview::default_light(&mv, &file)?;
-    let html = mesh_page(&mv, &form, &model.name(), &light)?;
-    let what = format!("{} on a mesh of {} triangles", model.name(), mv.mesh.triangles.len());
-    write_page(args, &html, &what)
-}
-
-/// Refuse a page over [`MAX_BYTES`], write it atomically, say so, and serve it if asked.
-fn write_page(args: &Args, html: &str, what: &str) -> Result<()> {
-    if html.len() > MAX_BYTES {
-        bail!(
-            "--out: the page would be {} MB, more than {} MB (a smaller capture or mesh, or fewer centres)",
-            html.len() >> 20,
-            MAX_BYTES >> 20
-        );
+    let page = if super::multiview::is_multiview(&args.capture) {
+        let mv = super::multiview::load(&args.capture)?;
+        let light = super::multiview::default_light(&mv, &file)?;
+        multiview_page(&file, model.as_ref(), &mv, &light)
+    } else {
+        let capture = util::load_capture(&args.capture)?;
+        util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
+        capture_page(&file, model.as_ref(), &capture)
     }
+    .with_context(|| format!("--model {}", args.model.display()))?;
+    write_page(&args, &page)
+}
+
+/// Write the page atomically, say so, and serve it if asked.
+fn write_page(args: &Args, page: &Page) -> Result<()> {
     refshare::capture::fsutil::atomic_write(&args.out, |out| {
-        std::io::Write::write_all(out, html.as_bytes())
+        std::io::Write::write_all(out, page.html.as_bytes())
     })?;
     println!(
-        "wrote {} ({:.1} MB): {what}, open it in a browser (WebGL2; no network needed)",
+        "wrote {} ({:.1} MB): {}, open it in a browser (WebGL2; no network needed)",
         args.out.display(),
-        html.len() as f64 / 1e6,
+        page.html.len() as f64 / 1e6,
+        page.what
     );
     if args.serve {
-        serve(html, args.port)?;
+        serve(&page.html, args.port)?;
     }
     Ok(())
-}
-
-/// A mesh of more than [`MAX_TRIANGLES`] is refused before its vertices are laid out.
-fn check_mesh_size(mv: &MultiView) -> Result<()> {
-    check_triangle_count(mv.mesh.triangles.len(), &mv.mesh.label())
-}
-
-fn check_triangle_count(triangles: usize, mesh: &std::path::Path) -> Result<()> {
-    if triangles > MAX_TRIANGLES {
-        bail!(
-            "{}: {triangles} triangles is more than the viewer's {MAX_TRIANGLES} (simplify the mesh for viewing)",
-            mesh.display()
-        );
-    }
-    Ok(())
-}
-
-fn b64(values: impl IntoIterator<Item = f32>) -> String {
-    let bytes: Vec<u8> = values.into_iter().flat_map(f32::to_le_bytes).collect();
-    base64::engine::general_purpose::STANDARD.encode(bytes)
-}
-
-/// RGBA f32 texels from RGB-ish per-pixel values.
-fn rgba(pixels: &[[f32; 3]], w: f32) -> String {
-    b64(pixels.iter().flat_map(|p| [p[0], p[1], p[2], w]))
-}
-
-/// The page with its data.
-fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
-    let g = &capture.geometry;
-    let geometry = b64((0..g.len()).flat_map(|i| {
-        let n = g.normal[i];
-        [n[0], n[1], n[2], if g.mask[i] { 1.0 } else { 0.0 }]
-    }));
-    let surface = b64(g.surface.iter().flat_map(|s| [s[0], s[1], 0.0, 0.0]));
-    // Point lights: each pixel's own direction and distance, as `Light::towards`.
-    let position = b64(g.position.iter().flat_map(|p| [p[0], p[1], p[2], 0.0]));
-    let centre = object_centre(g);
-    let light = default_light(capture);
-    let view = match capture.camera {
-        refshare::capture::Camera::Orthographic { direction } => direction.to_array(),
-        refshare::capture::Camera::Perspective { .. } => {
-            bail!("the viewer renders orthographic captures only")
-        }
-    };
-    let exposure = capture.preview_exposure();
-    let data = json!({
-        "title": title,
-        "width": g.width,
-        "height": g.height,
-        "program": program_number(form.program),
-        "geometry": geometry,
-        "surface": surface,
-        "perPixel": form.per_pixel.as_ref().map(|p| rgba(p, 0.0)),
-        "ambient": form.ambient.as_ref().map(|p| rgba(p, 0.0)),
-        "rbf": centre_textures(&form.rbfs()),
-        "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),
-        "regions": form.regions.as_ref().map(region_texture),
-        "lobe": form.lobe.as_ref().map(lobe_layers),
-        "shadows": form.shadows.as_ref().map(height_texture),
-        "position": position,
-        "centre": centre.to_array(),
-        "view": view,
-        "light": light_text(&light),
-        "intensity": light.intensity,
-        "exposure": exposure,
-        "photos": photos(capture, centre, exposure)?,
-    });
-    Ok(fill(TEMPLATE, &data))
-}
-
-/// `template` with its data and the shared script.
-fn fill(template: &str, data: &serde_json::Value) -> String {
-    // `</` cannot end the script block early: JSON escapes of '<' keep the data inert.
-    let text = data.to_string().replace('<', "\\u003c");
-    template.replacen("/*REFSHARE_DATA*/", &text, 1).replacen("/*REFSHARE_COMMON*/", COMMON_SCRIPT, 1)
-}
-
-/// The number the shaders switch on.
-fn program_number(program: Program) -> u32 {
-    match program {
-        Program::Rbf => 0,
-        Program::TimesRbf => 1,
-        Program::PlusRbf => 2,
-        Program::PerPixel => 3,
-        Program::Lobe => 4,
-        Program::LobePlusRbf => 5,
-        Program::Dichromatic => 6,
-        Program::PlusGloss => 7,
-    }
-}
-
-/// The mesh page: vertices, the model's texel grid and RBF, the first view's camera and
-/// `light` as the defaults, the capture previews' exposure.
-fn mesh_page(
-    mv: &MultiView,
-    form: &MeshGpuModel,
-    title: &str,
-    light: &refshare::capture::Light,
-) -> Result<String> {
-    let view = &mv.views[0];
-    let c = &view.camera;
-    let r = c.r;
-    let camera = format!(
-        "krt:{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        c.fx,
-        c.fy,
-        c.cx,
-        c.cy,
-        r[0][0],
-        r[0][1],
-        r[0][2],
-        r[1][0],
-        r[1][1],
-        r[1][2],
-        r[2][0],
-        r[2][1],
-        r[2][2],
-        c.t[0],
-        c.t[1],
-        c.t[2]
-    );
-    let intensity = light.intensity;
-    let light = light_text(light);
-    let (lo, hi) = mv.mesh.bounds();
-    let centre = (lo + hi) * 0.5;
-    let radius = mv.mesh.positions.iter().map(|p| (*p - centre).length()).fold(0.0, f64::max);
-    let grid = form.grid.map(|g| [g.width, g.height]);
-    let points = form.points.as_ref().map(|points| {
-        b64(points.iter().flat_map(|p| match p {
-            Some(xy) => [xy[0], xy[1], 1.0, 0.0],
-            None => [0.0; 4],
-        }))
-    });
-    let data = json!({
-        "title": title,
-        "size": [view.capture.width(), view.capture.height()],
-        "camera": camera,
-        "light": light,
-        "intensity": intensity,
-        "exposure": view.capture.preview_exposure(),
-        "program": program_number(form.program),
-        "mesh": {
-            "vertices": mesh_vertices(mv),
-            "corners": 3 * drawn_triangles(mv).count(),
-            "sphere": centre.to_array(),
-            "radius": radius,
-            "boxCentre": centre.to_array(),
-            "spherical": mv.domain == refshare::capture::SurfaceDomain::Spherical,
-        },
-        "grid": grid,
-        "texels": form.texels.as_ref().map(|t| rgba(&t.texels, 0.0)),
-        "ambient": form.ambient.as_ref().map(|t| rgba(&t.texels, 0.0)),
-        "points": points,
-        "rbf": centre_textures(&form.rbfs()),
-        "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),
-        "regions": form.regions.as_ref().map(region_texture),
-        "lobe": form.lobe.as_ref().map(lobe_layers),
-        "lobeOnGrid": form.lobe_on_grid(),
-    });
-    Ok(fill(MESH_TEMPLATE, &data))
-}
-
-/// The triangles the CPU ray cast can hit (the BVH leaves out degenerate ones) with their face
-/// normals.
-fn drawn_triangles(mv: &MultiView) -> impl Iterator<Item = (usize, refshare_core::Vec3)> + '_ {
-    (0..mv.mesh.triangles.len()).filter_map(|t| mv.mesh.face_normal(t).map(|n| (t, n)))
-}
-
-/// 8 f32 a triangle corner: position, the shading normal the ray cast interpolates (the vertex
-/// normal, or the face normal on a mesh without normals), surface `uv` (0 without UVs).
-fn mesh_vertices(mv: &MultiView) -> String {
-    let mesh = &mv.mesh;
-    b64(drawn_triangles(mv).flat_map(|(t, face)| {
-        mesh.triangles[t].into_iter().flat_map(move |i| {
-            let i = i as usize;
-            let p = mesh.positions[i];
-            let n = mesh.normals.as_ref().map_or(face, |n| n[i]);
-            let uv = mesh.uvs.as_ref().map_or([0.0; 2], |uv| uv[i]);
-            [p.x, p.y, p.z, n.x, n.y, n.z, uv[0], uv[1]].map(|v| v as f32)
-        })
-    }))
-}
-
-/// RBFs (one, or a `regions` model's one a region, all of one dimension) for the shader: their
-/// centres one after the other as two RGBA f32 textures of [`ROW`] texels a row, `(c0, c1, c2,
-/// c3)` and `(c4, λr, λg, λb)` (coordinates past the dimension 0: they add nothing to a
-/// distance), each one's first centre and count, and per RBF 32 floats of parameters
-/// (viewer_common.js's `uRbfPar`): the polynomial (18, zero-padded) at 0, the metric at 20 and
-/// the shift at 25. `None` without an RBF.
-fn centre_textures(rbfs: &[&GpuRbf]) -> Option<serde_json::Value> {
-    let first = rbfs.first()?;
-    let total: usize = rbfs.iter().map(|r| r.len()).sum();
-    let texels = total.div_ceil(ROW).max(1) * ROW;
-    let mut c0 = Vec::with_capacity(4 * texels);
-    let mut c1 = Vec::with_capacity(4 * texels);
-    let mut params = Vec::with_capacity(32 * rbfs.len());
-    for r in rbfs {
-        let coord = |i: usize, j: usize| if j < r.dim { r.centres[i * r.dim + j] } else { 0.0 };
-        for i in 0..r.len() {
-            c0.extend([coord(i, 0), coord(i, 1), coord(i, 2), coord(i, 3)]);
-            c1.extend([coord(i, 4), r.lambda[i * 3], r.lambda[i * 3 + 1], r.lambda[i * 3 + 2]]);
-        }
-        let mut block = [0.0f32; 32];
-        block[..r.poly.len()].copy_from_slice(&r.poly);
-        block[20..20 + r.dim].copy_from_slice(&r.metric);
-        block[25..25 + r.dim].copy_from_slice(&r.shift);
-        params.extend(block);
-    }
-    c0.resize(4 * texels, 0.0);
-    c1.resize(4 * texels, 0.0);
-    let n: Vec<usize> = rbfs.iter().map(|r| r.len()).collect();
-    let start: Vec<usize> = n.iter().scan(0, |at, &k| Some(std::mem::replace(at, *at + k))).collect();
-    Some(json!({"n": n, "start": start, "dim": first.dim, "c0": b64(c0), "c1": b64(c1), "params": params}))
-}
-
-/// A regions model's region index per pixel or texel as an RGBA f32 texture (index in red).
-fn region_texture(r: &refshare::gpu_form::GpuRegions) -> String {
-    b64(r.index.iter().flat_map(|&i| [i as f32, 0.0, 0.0, 0.0]))
-}
-
-/// The cast shadows' heights as an RGBA f32 texture (height in red), with the march's constants.
-fn height_texture(s: &GpuShadows) -> serde_json::Value {
-    use refshare::shadows::{MARGIN, MIN_HORIZONTAL, START, STEP};
-    json!({
-        "heights": b64(s.heights.iter().flat_map(|&z| [z, 0.0, 0.0, 0.0])),
-        "top": s.top,
-        "outside": GpuShadows::OUTSIDE,
-        "start": START,
-        "step": STEP,
-        "margin": MARGIN,
-        "minHorizontal": MIN_HORIZONTAL,
-    })
-}
-
-/// A lobe's per-pixel parameters as the layers of an RGBA f32 texture array: parameter `j` of
-/// pixel `i` is component `j % 4` of layer `j / 4`'s texel `i` (past the last parameter 0).
-fn lobe_layers(lobe: &GpuLobe) -> serde_json::Value {
-    let stride = lobe.family.params();
-    let pixels = lobe.params.len() / stride;
-    let layers = stride.div_ceil(4);
-    let value = |i: usize, j: usize| if j < stride { lobe.params[i * stride + j] } else { 0.0 };
-    let texels = b64((0..layers)
-        .flat_map(|layer| (0..pixels).flat_map(move |i| (0..4).map(move |c| value(i, 4 * layer + c)))));
-    let (family, lobes) = match lobe.family {
-        LobeFamily::Ward => (0, 0),
-        LobeFamily::CookTorrance => (1, 0),
-        LobeFamily::Lafortune { lobes } => (2, lobes),
-    };
-    json!({"family": family, "lobes": lobes, "layers": layers, "params": texels})
-}
-
-/// The first test image's light and intensity (what `render` uses without `--light`; the first
-/// image when none is marked test).
-fn default_light(capture: &Capture) -> refshare::capture::Light {
-    let test = capture.with_role(refshare::capture::ImageRole::Test);
-    capture.images[test.first().copied().unwrap_or(0)].light
-}
-
-/// `light` in `render --light`'s syntax (`point:x,y,z` or `dir:x,y,z`), as the pages read it.
-pub(crate) fn light_text(light: &refshare::capture::Light) -> String {
-    match light.kind {
-        LightKind::Point { position } => format!("point:{},{},{}", position.x, position.y, position.z),
-        LightKind::Directional { direction } => {
-            format!("dir:{},{},{}", direction.x, direction.y, direction.z)
-        }
-    }
-}
-
-/// The mean position of the object's pixels (where a dragged point light stays at its distance
-/// from, and where photos' point lights are seen from).
-fn object_centre(g: &refshare::capture::Geometry) -> refshare_core::Vec3 {
-    let inside = (0..g.len()).filter(|&i| g.mask[i]).map(|i| refshare_core::Vec3::from_f32(g.position[i]));
-    let zero = refshare_core::Vec3::new(0.0, 0.0, 0.0);
-    let (sum, count) = inside.fold((zero, 0usize), |(s, n), p| (s + p, n + 1));
-    sum * (1.0 / count.max(1) as f64)
-}
-
-/// Up to [`MAX_PHOTOS`] photographs (spread over the lights) as PNG previews at `exposure`, each
-/// with its light direction (a point light's from the object's `centre`).
-fn photos(capture: &Capture, centre: refshare_core::Vec3, exposure: f32) -> Result<Vec<serde_json::Value>> {
-    let all: Vec<usize> = (0..capture.images.len()).collect();
-    let chosen = if all.len() > MAX_PHOTOS {
-        refshare::capture::spread_lights(capture, &all, MAX_PHOTOS, 0)
-    } else {
-        all
-    };
-    let (w, h) = (capture.width(), capture.height());
-    chosen
-        .into_iter()
-        .map(|i| {
-            let im = &capture.images[i];
-            let png = refshare::capture::image_io::png_preview_bytes(w, h, &im.pixels, exposure)?;
-            let light = match im.light.kind {
-                LightKind::Directional { direction } => direction,
-                LightKind::Point { position } => (position - centre).try_normalize().unwrap_or(refshare_core::Vec3::Z),
-            };
-            Ok(json!({"name": im.name, "light": light.to_array(), "png": base64::engine::general_purpose::STANDARD.encode(png)}))
-        })
-        .collect()
 }
 
 /// Serve `html` to every request on 127.0.0.1:`port` until the process is stopped.
@@ -427,48 +80,4 @@ fn serve(html: &str, port: u16) -> Result<()> {
         let _ = stream.write_all(head.as_bytes()).and_then(|_| stream.write_all(html.as_bytes()));
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_mesh_over_the_triangle_limit_is_refused_naming_the_file_and_the_limit() {
-        assert!(check_triangle_count(MAX_TRIANGLES, std::path::Path::new("m.obj")).is_ok());
-        let err = check_triangle_count(MAX_TRIANGLES + 1, std::path::Path::new("big/m.obj")).unwrap_err();
-        let text = err.to_string();
-        assert!(
-            text.contains("big/m.obj") && text.contains("1000001 triangles") && text.contains("1000000"),
-            "{text}"
-        );
-    }
-
-    #[test]
-    fn the_pages_constants_are_the_rust_ones() {
-        assert!(COMMON_SCRIPT.contains(&format!("const ROW = {ROW};")));
-        let regions = refshare::gpu_form::MAX_REGIONS;
-        assert!(COMMON_SCRIPT.contains(&format!("const MAX_REGIONS = {regions};")));
-    }
-
-    #[test]
-    fn centre_textures_put_the_rbfs_one_after_the_other() {
-        let rbf = |n: usize, v: f32| GpuRbf {
-            dim: 3,
-            centres: vec![v; 3 * n],
-            lambda: vec![v; 3 * n],
-            poly: vec![v; 12],
-            metric: vec![1.0; 3],
-            shift: vec![v; 3],
-        };
-        let (a, b) = (rbf(2, 1.0), rbf(3, 2.0));
-        let t = centre_textures(&[&a, &b]).unwrap();
-        assert_eq!(t["n"], json!([2, 3]));
-        assert_eq!(t["start"], json!([0, 2]));
-        let params: Vec<f32> = serde_json::from_value(t["params"].clone()).unwrap();
-        assert_eq!(params.len(), 64);
-        assert_eq!((params[11], params[12], params[20], params[25]), (1.0, 0.0, 1.0, 1.0));
-        assert_eq!((params[32 + 11], params[32 + 25], params[32 + 28]), (2.0, 2.0, 0.0));
-        assert!(centre_textures(&[]).is_none());
-    }
 }

@@ -123,7 +123,8 @@ pub(crate) fn put_points(f: &mut ModelFile, points: &[[f32; 2]]) {
     );
 }
 
-pub(crate) fn get_points(f: &ModelFile) -> Result<Vec<[f32; 2]>> {
+/// The fitted points' surface coordinates of a per-point model file.
+pub fn get_points(f: &ModelFile) -> Result<Vec<[f32; 2]>> {
     let (_, d) = f.get_f32("points", &[None, Some(2)])?;
     Ok(d.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
 }

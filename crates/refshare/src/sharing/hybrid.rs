@@ -196,7 +196,7 @@ impl Kind for HybridKind {
 }
 
 /// A hybrid model file's two parts: its lobe's file and its diffuse-base rest's.
-pub(crate) fn parts(file: &ModelFile) -> Result<(ModelFile, ModelFile)> {
+pub fn parts(file: &ModelFile) -> Result<(ModelFile, ModelFile)> {
     let meta: HybridMeta = file.meta_as()?;
     let lobe = file.part("lobe/", &meta.lobe_kind, meta.lobe_meta);
     Ok((lobe, file.part("rest/", ModelKind::DiffuseBase.name(), meta.rest_meta)))

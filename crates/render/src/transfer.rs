@@ -24,13 +24,13 @@
 //! `Y_l0 = K_l0 P_l0(cos θ)`, `Y_lm = √2 K_lm cos(mφ) P_lm(cos θ)` (m > 0),
 //! `Y_l,−m = √2 K_lm sin(mφ) P_lm(cos θ)`, `K_lm = √((2l+1)/(4π) · (l−m)!/(l+m)!)`.
 
-use crate::model_file::ModelFile;
 use crate::render::Progress;
 use crate::shadows::Occluder;
 use crate::{Reflectance, ShadingPoint};
 use rayon::prelude::*;
 use refshare_capture::envmap::EnvMap;
 use refshare_capture::{Camera, Geometry};
+use refshare_core::model_file::ModelFile;
 use refshare_core::{Error, Result, Vec3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -395,7 +395,7 @@ pub const FILE_KIND: &str = "transfer";
 impl Transfer {
     /// Write as a refshare tensor file (safetensors + JSON metadata, atomically): kind
     /// `transfer`, tensors `pixels [P]` (u32) and `transfer [P, 3, (L+1)²]` (f32).
-    pub fn save(&self, path: &Path, provenance: crate::model_file::Provenance) -> Result<()> {
+    pub fn save(&self, path: &Path, provenance: refshare_core::model_file::Provenance) -> Result<()> {
         let meta = TransferMeta {
             width: self.width,
             height: self.height,

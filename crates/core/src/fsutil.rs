@@ -4,7 +4,7 @@
 //! the previous file (or no file) in place, never a truncated one. Readers of captures and model
 //! files can therefore trust that a file they find is complete.
 
-use refshare_core::{Error, Result};
+use crate::{Error, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -53,7 +53,14 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_support::scratch;
+
+    /// A fresh, empty folder for one test, unique to this process.
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("refshare-fsutil-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
 
     #[test]
     fn writes_whole_file_and_leaves_no_temporary() {

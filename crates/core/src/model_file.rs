@@ -21,7 +21,7 @@
 //! metadata, or a newer format version are [`Error::format`] naming the file. Writes are atomic
 //! (temporary file in the same folder, then rename), so a crash never leaves half a model.
 
-use refshare_core::{Error, Result};
+use crate::{Error, Result};
 use safetensors::{Dtype, SafeTensors};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -496,7 +496,7 @@ impl ModelFile {
 
 /// Write `bytes` to `path` atomically (the one writer of every refshare file).
 pub(crate) fn atomic_write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
-    refshare_capture::fsutil::atomic_write(path, |out| out.write_all(bytes))
+    crate::fsutil::atomic_write(path, |out| out.write_all(bytes))
 }
 
 /// The current UTC time as `YYYY-MM-DDTHH:MM:SSZ` (civil-from-days, no time-zone crate needed).

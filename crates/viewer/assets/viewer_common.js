@@ -17,6 +17,8 @@ uniform vec4 uRbfPar[8 * ${MAX_REGIONS}];
 uniform int uRbfStart[${MAX_REGIONS}], uRbfN[${MAX_REGIONS}];
 uniform float uSPoly[18], uSMetric[5], uSShift[5];
 uniform int uDim, uSN, uFamily, uLobes;
+// The programs the pages' shaders switch uProgram on (gpu_form.rs's one table, filled in by page.rs).
+/*REFSHARE_PROGRAMS*/
 int gRegion = 0;
 const float PI = 3.14159265358979, INV_PI = 0.318309886183791;
 // Parameter k of the pixel's lobe (gpu_form.rs's natural layout, 4 a layer).

@@ -1,5 +1,5 @@
 //! The GPU form of a model on a multi-view (mesh) capture: what a fragment shader that
-//! rasterises the mesh from any camera needs to reproduce [`crate::multiview::render_view`]
+//! rasterises the mesh from any camera needs to reproduce [`refshare::multiview::render_view`]
 //! (the viewer's mesh page, docs/viewer.md).
 //!
 //! Unlike the single-view [`crate::gpu_form`], nothing can be baked per pixel: the camera moves.
@@ -27,10 +27,10 @@ use crate::gpu_form::{
     check_centres, dichromatic_rbfs, lobe_family, rbf, rbf_of, region_forms, GpuLobe, GpuRbf, GpuRegions,
     Program, GPU_KINDS,
 };
-use crate::model_file::ModelFile;
-use crate::sharing::albedo::AlbedoMap;
-use crate::texture::{Grid, TexelMap};
-use crate::Reflectance;
+use refshare::model_file::ModelFile;
+use refshare::sharing::albedo::AlbedoMap;
+use refshare::texture::{Grid, TexelMap};
+use refshare::Reflectance;
 use refshare_core::{Error, Result};
 
 /// The kinds [`mesh_gpu_form`] takes: those of the single-view form.
@@ -143,7 +143,7 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Me
             MeshGpuModel { program: Program::Lobe, lobe: Some(lobe), grid, points, ..none }
         }
         "hybrid" => {
-            let (lobe_file, rest) = crate::sharing::hybrid::parts(file)?;
+            let (lobe_file, rest) = refshare::sharing::hybrid::parts(file)?;
             let rest = diffuse_base(&rest, model)?;
             // The lobe's points go on the diffuse map's grid: one grid for every look-up.
             let on = rest.texels.as_ref().map_or(grid, |t| t.grid);
@@ -339,9 +339,9 @@ fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fitting::{FitSettings, ModelKind};
-    use crate::sharing::regions::RegionsModel;
-    use crate::synth::s3::{synthesize_s3, S3Spec};
+    use refshare::fitting::{FitSettings, ModelKind};
+    use refshare::sharing::regions::RegionsModel;
+    use refshare::synth::s3::{synthesize_s3, S3Spec};
     use refshare_capture::multiview::MultiView;
     use serde_json::json;
 
@@ -365,16 +365,16 @@ mod tests {
             .into_iter()
             .filter(|&(v, i)| mv.views[v].capture.images[i].role == refshare_capture::ImageRole::Input)
             .collect();
-        let (model, _) = crate::multiview::fit(mv, &inputs, &settings, &mut |_| {}).unwrap();
+        let (model, _) = refshare::multiview::fit(mv, &inputs, &settings, &mut |_| {}).unwrap();
         let file = model.to_file();
-        let loaded = crate::registry::model_from_file(&file).unwrap();
+        let loaded = refshare::registry::model_from_file(&file).unwrap();
         (file, loaded)
     }
 
     #[test]
     fn per_point_data_stays_on_the_texel_grid_the_model_looks_up() {
         let mv = capture();
-        let grid = crate::multiview::texel_grid(&mv);
+        let grid = refshare::multiview::texel_grid(&mv);
         let (file, model) = fitted(&mv, FitSettings::new(ModelKind::Albedo).with("centres", json!(40)));
         let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
         assert_eq!(form.program, Program::TimesRbf);
@@ -407,7 +407,7 @@ mod tests {
     #[test]
     fn per_point_lobes_put_each_fitted_points_parameters_on_its_texel() {
         let mv = capture();
-        let grid = crate::multiview::texel_grid(&mv);
+        let grid = refshare::multiview::texel_grid(&mv);
         let lobe = json!({"per_point": true});
         let kinds = [
             FitSettings::new(ModelKind::CookTorrance).with("per_point", json!(true)),
@@ -420,7 +420,7 @@ mod tests {
             let (file, model) = fitted(&mv, settings);
             let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
             let lobe_file = if file.kind == "hybrid" {
-                crate::sharing::hybrid::parts(&file).unwrap().0
+                refshare::sharing::hybrid::parts(&file).unwrap().0
             } else {
                 file.clone()
             };
@@ -438,7 +438,7 @@ mod tests {
             if file.kind == "hybrid" {
                 assert_eq!(form.program, Program::LobePlusRbf);
                 let diffuse =
-                    AlbedoMap::from_file(&crate::sharing::hybrid::parts(&file).unwrap().1, "diffuse")
+                    AlbedoMap::from_file(&refshare::sharing::hybrid::parts(&file).unwrap().1, "diffuse")
                         .unwrap();
                 assert_eq!(form.texels.as_ref(), Some(&diffuse), "the rest's diffuse map");
                 assert_eq!(form.rbf.as_ref().map(|r| r.dim), Some(3), "the residual over (u, v, w)");
@@ -451,7 +451,7 @@ mod tests {
     #[test]
     fn kinds_without_a_mesh_form_are_refused_naming_the_ones_with() {
         let mv = capture();
-        let grid = crate::multiview::texel_grid(&mv);
+        let grid = refshare::multiview::texel_grid(&mv);
         let (_, model) = fitted(&mv, FitSettings::new(ModelKind::Lambertian));
         let file = ModelFile::new("no-sharing", json!({}));
         let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
@@ -462,11 +462,11 @@ mod tests {
     #[test]
     fn a_regions_model_gives_each_texel_its_regions_map_value_and_rbf() {
         let mv = capture();
-        let grid = crate::multiview::texel_grid(&mv);
+        let grid = refshare::multiview::texel_grid(&mv);
         let settings = FitSettings::new(ModelKind::Regions).with("region_settings", json!({"centres": 30}));
         let (file, model) = fitted(&mv, settings);
         let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
-        let loaded = RegionsModel::from_file(&file, &|f| crate::registry::model_from_file(f)).unwrap();
+        let loaded = RegionsModel::from_file(&file, &|f| refshare::registry::model_from_file(f)).unwrap();
         let regions = form.regions.as_ref().unwrap();
         assert_eq!(regions.rbfs.len(), loaded.regions.len());
         assert!(regions.rbfs.len() >= 2, "S3's stripes are two materials");
@@ -495,7 +495,7 @@ mod tests {
     #[test]
     fn the_dichromatic_form_keeps_its_albedo_map_and_both_rbfs() {
         let mv = capture();
-        let grid = crate::multiview::texel_grid(&mv);
+        let grid = refshare::multiview::texel_grid(&mv);
         let (file, model) = fitted(&mv, FitSettings::new(ModelKind::Dichromatic));
         let form = mesh_gpu_form(&file, model.as_ref(), grid).unwrap();
         assert_eq!(form.program, Program::Dichromatic);

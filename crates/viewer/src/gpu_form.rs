@@ -1,8 +1,8 @@
 //! The GPU form of a model at a capture's fixed view: what a fragment shader needs to reproduce
-//! [`crate::render`] per pixel (the interactive viewer, docs/viewer.md).
+//! [`refshare::render`] per pixel (the interactive viewer, docs/viewer.md).
 //!
 //! Everything that depends only on the surface point is **baked per pixel** here, in the same f32
-//! values the CPU renderer uses (texel look-ups by [`crate::texture::Grid::texel_of`], a
+//! values the CPU renderer uses (texel look-ups by [`refshare::texture::Grid::texel_of`], a
 //! Lambertian's nearest point through the model itself, a per-point parametric model's nearest
 //! point through the same [`PointMap`] it uses, the ambient term through
 //! [`Reflectance::ambient_at`]); what depends on the light — the RBF over `(x, y, u, v, w)` or
@@ -43,18 +43,18 @@
 //! **Cast shadows.** A model that renders with the capture's cast shadows (`diffuse-base` and
 //! `hybrid` fitted with them, [`Reflectance::casts_shadows`]) brings the capture's
 //! [`HeightField`] as [`GpuShadows`]: the heights per pixel in f32, and the shader marches the
-//! shadow ray of [`crate::shadows`] over them — the same start, step, nearest-pixel look-up
+//! shadow ray of [`refshare::shadows`] over them — the same start, step, nearest-pixel look-up
 //! (`round` as `floor(x + 0.5)`, the border at `−0.5`), margin and stops, in f32 instead of f64.
 //! The two disagree only where a look-up lands within f32 rounding of a pixel boundary or a height
 //! within it of the margin (the unit test counts them).
 
-use crate::baselines::files::{get_points, ParametricMeta};
-use crate::baselines::point_map::PointMap;
-use crate::model_file::ModelFile;
-use crate::shadows::HeightField;
-use crate::sharing::regions::RegionsModel;
-use crate::texture::Grid;
-use crate::{Reflectance, ShadingPoint};
+use refshare::baselines::files::{get_points, ParametricMeta};
+use refshare::baselines::point_map::PointMap;
+use refshare::model_file::ModelFile;
+use refshare::shadows::HeightField;
+use refshare::sharing::regions::RegionsModel;
+use refshare::texture::Grid;
+use refshare::{Reflectance, ShadingPoint};
 use refshare_capture::{Camera, Geometry};
 use refshare_core::{Error, Result, Vec3};
 
@@ -70,41 +70,61 @@ pub const MAX_LOBES: usize = 8;
 /// Most regions of a `regions` model a GPU form takes (the shader's uniform arrays).
 pub const MAX_REGIONS: usize = 8;
 
-/// Which formula the shader applies (see the module documentation).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Program {
+/// The one table of programs: each variant with its documentation and the GLSL constant the
+/// pages' shaders compare `uProgram` with. The Rust id ([`Program::id`], the declaration order)
+/// and the shaders' constants ([`glsl_program_constants`], put into the pages' shared GLSL) both
+/// come from it, so the two cannot disagree and a new program is one line here.
+macro_rules! programs {
+    ($($(#[$doc:meta])* $variant:ident => $glsl:literal,)*) => {
+        /// Which formula the shader applies (see the module documentation).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Program {
+            $($(#[$doc])* $variant,)*
+        }
+
+        impl Program {
+            /// Every program, in id order.
+            pub const ALL: &'static [Program] = &[$(Program::$variant,)*];
+
+            /// The GLSL constant (`const int NAME = id;`) the shaders switch on.
+            pub fn glsl_constant(self) -> &'static str {
+                match self {
+                    $(Program::$variant => $glsl,)*
+                }
+            }
+        }
+    };
+}
+
+programs! {
     /// `max(rbf, 0)`.
-    Rbf,
+    Rbf => "PROGRAM_RBF",
     /// `max(P · rbf, 0)`.
-    TimesRbf,
+    TimesRbf => "PROGRAM_TIMES_RBF",
     /// `max(P + rbf, 0)`.
-    PlusRbf,
+    PlusRbf => "PROGRAM_PLUS_RBF",
     /// `P`.
-    PerPixel,
+    PerPixel => "PROGRAM_PER_PIXEL",
     /// `max(lobe, 0)`.
-    Lobe,
+    Lobe => "PROGRAM_LOBE",
     /// `max(max(lobe, 0) + (P + rbf), 0)`.
-    LobePlusRbf,
+    LobePlusRbf => "PROGRAM_LOBE_PLUS_RBF",
     /// `max(max(P · rbf, 0) + max(specular, 0), 0)`.
-    Dichromatic,
+    Dichromatic => "PROGRAM_DICHROMATIC",
     /// `max(P + max(rbf₀, 0), 0)`: the single-image model, its one-channel RBF in channel 0.
-    PlusGloss,
+    PlusGloss => "PROGRAM_PLUS_GLOSS",
 }
 
 impl Program {
-    /// The name the shader switches on.
-    pub fn name(self) -> &'static str {
-        match self {
-            Program::Rbf => "rbf",
-            Program::TimesRbf => "times-rbf",
-            Program::PlusRbf => "plus-rbf",
-            Program::PerPixel => "per-pixel",
-            Program::Lobe => "lobe",
-            Program::LobePlusRbf => "lobe-plus-rbf",
-            Program::Dichromatic => "dichromatic",
-            Program::PlusGloss => "plus-gloss",
-        }
+    /// The number the shader's `uProgram` holds for this program.
+    pub fn id(self) -> u32 {
+        self as u32
     }
+}
+
+/// `const int PROGRAM_… = id;` for every program: what the pages' GLSL compares `uProgram` with.
+pub fn glsl_program_constants() -> String {
+    Program::ALL.iter().map(|p| format!("const int {} = {};\n", p.glsl_constant(), p.id())).collect()
 }
 
 /// The parametric family of a [`GpuLobe`] (formulas in the module documentation).
@@ -359,7 +379,7 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, geometry: &Geometry) -> 
             make(Program::Lobe, None, None, Some(lobe(file, geometry)?))
         }
         "hybrid" => {
-            let (lobe_file, rest) = crate::sharing::hybrid::parts(file)?;
+            let (lobe_file, rest) = refshare::sharing::hybrid::parts(file)?;
             let p = texel_map(&rest, "diffuse", geometry)?;
             make(
                 Program::LobePlusRbf,
@@ -428,7 +448,7 @@ pub(crate) fn region_forms<F>(
     file: &ModelFile,
     form_of: impl Fn(&ModelFile, &dyn Reflectance) -> Result<F>,
 ) -> Result<(RegionsModel, Vec<F>)> {
-    let model = RegionsModel::from_file(file, &|f| crate::registry::model_from_file(f))?;
+    let model = RegionsModel::from_file(file, &|f| refshare::registry::model_from_file(f))?;
     let bad = |what: String| Error::invalid(format!("model {}", file.path.display()), what);
     if model.regions.len() > MAX_REGIONS {
         return Err(bad(format!("{} regions is more than the viewer's {MAX_REGIONS}", model.regions.len())));
@@ -603,7 +623,7 @@ fn per_pixel_brdf(model: &dyn Reflectance, geometry: &Geometry) -> Vec<[f32; 3]>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synth::{synthesize, Scene, SynthSpec};
+    use refshare::synth::{synthesize, Scene, SynthSpec};
     use serde_json::json;
 
     /// The GPU form evaluated on the CPU in f32, as the shader does it, against the renderer.
@@ -677,7 +697,7 @@ mod tests {
 
     /// The shader's `occluded()` (viewer.html), in f32, line by line.
     fn occluded_f32(s: &GpuShadows, w: usize, h: usize, pixel: usize, l: [f32; 3]) -> bool {
-        use crate::shadows::{MARGIN, MIN_HORIZONTAL, START, STEP};
+        use refshare::shadows::{MARGIN, MIN_HORIZONTAL, START, STEP};
         let start = s.heights[pixel];
         let horizontal = (l[0] * l[0] + l[1] * l[1]).sqrt();
         if start <= GpuShadows::OUTSIDE || horizontal < MIN_HORIZONTAL as f32 {
@@ -770,22 +790,22 @@ mod tests {
         params: &[(&str, serde_json::Value)],
     ) -> (ModelFile, Box<dyn Reflectance>) {
         let inputs: Vec<usize> = capture.with_role(refshare_capture::ImageRole::Input);
-        let kind_id = crate::fitting::ModelKind::from_name(kind).unwrap();
-        let mut settings = crate::fitting::FitSettings::new(kind_id);
+        let kind_id = refshare::fitting::ModelKind::from_name(kind).unwrap();
+        let mut settings = refshare::fitting::FitSettings::new(kind_id);
         for (key, value) in params.iter() {
             settings = settings.with(key, value.clone());
         }
         // As `refshare fit` does: the kinds that predict cast shadows leave them out of the fit.
-        settings.samples.cast_shadows = crate::registry::predicts_cast_shadows(&settings).unwrap();
-        let (fitted, _) = crate::registry::fit(capture, &inputs, &settings, &mut |_| {}).unwrap();
+        settings.samples.cast_shadows = refshare::registry::predicts_cast_shadows(&settings).unwrap();
+        let (fitted, _) = refshare::registry::fit(capture, &inputs, &settings, &mut |_| {}).unwrap();
         let file = fitted.to_file();
-        let model = crate::registry::model_from_file(&file).unwrap();
+        let model = refshare::registry::model_from_file(&file).unwrap();
         (file, model)
     }
 
     #[test]
     fn cast_shadows_marched_in_f32_match_the_renderers_height_field() {
-        use crate::shadows::{HeightField, Occluder};
+        use refshare::shadows::{HeightField, Occluder};
         let spec = SynthSpec { scene: Scene::Bump, size: 48, input_lights: 10, test_lights: 1, seed: 0 };
         let (capture, _) = synthesize(&spec).unwrap();
         let g = &capture.geometry;
@@ -801,12 +821,12 @@ mod tests {
             for l in [[0.8, 0.3, 0.5], [-0.7, 0.5, 0.5], [0.1, -0.9, 0.45], [0.3, 0.4, 0.866]] {
                 let l = Vec3::new(l[0], l[1], l[2]).normalize();
                 let light = refshare_capture::Light::directional(l, [1.0; 3]);
-                let want = crate::render::render_with(
+                let want = refshare::render::render_with(
                     model.as_ref(),
                     &capture.camera,
                     g,
                     &light,
-                    &crate::render::RenderSettings::default(),
+                    &refshare::render::RenderSettings::default(),
                     Some(&field),
                     None,
                 );
@@ -879,7 +899,7 @@ mod tests {
         what: &str,
     ) {
         let light = refshare_capture::Light::directional(l, [1.0; 3]);
-        let want = crate::render::render(model, &capture.camera, &capture.geometry, &light, None);
+        let want = refshare::render::render(model, &capture.camera, &capture.geometry, &light, None);
         let got = shade(form, &capture.geometry, l);
         let peak = want.iter().flatten().fold(0.0f32, |a, &b| a.max(b));
         for (g, w) in got.iter().zip(&want) {
@@ -897,13 +917,13 @@ mod tests {
         let spec = SynthSpec { scene: Scene::S2, size: 24, input_lights: 8, test_lights: 1, seed: 0 };
         let (capture, _) = synthesize(&spec).unwrap();
         let inputs: Vec<usize> = capture.with_role(refshare_capture::ImageRole::Input);
-        let kind = crate::fitting::ModelKind::from_name("dichromatic").unwrap();
-        let settings = crate::fitting::FitSettings::new(kind).with("centres", json!(60));
+        let kind = refshare::fitting::ModelKind::from_name("dichromatic").unwrap();
+        let settings = refshare::fitting::FitSettings::new(kind).with("centres", json!(60));
         let (fitted, _) =
-            crate::registry::fit_dichromatic_pair(&capture, &capture, &inputs, &settings, &mut |_| {})
+            refshare::registry::fit_dichromatic_pair(&capture, &capture, &inputs, &settings, &mut |_| {})
                 .unwrap();
         let file = fitted.to_file();
-        let model = crate::registry::model_from_file(&file).unwrap();
+        let model = refshare::registry::model_from_file(&file).unwrap();
         let form = gpu_form(&file, model.as_ref(), &capture.geometry, &capture.camera).unwrap();
         let specular = form.specular.as_ref().expect("a specular RBF");
         let l = Vec3::new(0.3, 0.4, 0.866).normalize();

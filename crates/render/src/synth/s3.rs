@@ -238,7 +238,7 @@ pub fn synthesize_s3(spec: &S3Spec) -> Result<(MultiView, Box<dyn Reflectance>)>
         }
         for (role, prefix, lights) in sets {
             for (i, light) in lights.iter().enumerate() {
-                let shadows = crate::multiview::MeshShadows::new(&mv.bvh, &view.capture.geometry, light);
+                let shadows = crate::mesh_views::MeshShadows::new(&mv.bvh, &view.capture.geometry, light);
                 let c = &view.capture;
                 let pixels = crate::render::render_with(
                     model.as_ref(),

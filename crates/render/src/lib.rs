@@ -1,0 +1,23 @@
+//! refshare-render: images from any [`Reflectance`], knowing nothing of how it was fitted.
+//!
+//! Layers (each knows only those below it; see ARCHITECTURE.md):
+//! - [`shadows`]: a height field from the normals, and the [`shadows::Occluder`] shadow rays
+//!   every renderer takes.
+//! - [`render`]: a model at a capture's camera and geometry under point or directional lights.
+//! - [`render_env`] and [`env_product`]: under an environment map, Monte Carlo to a noise
+//!   target, map × cosine product sampling.
+//! - [`transfer`]: the precomputed spherical-harmonic transfer of a view, relit in milliseconds.
+//! - [`env_method`]: which of the two renders a view under a map (`auto`'s pilot).
+//! - [`mesh_views`]: views of a multi-view capture, shadowed by the mesh's rays.
+//! - [`synth`]: the synthetic scenes of docs/protocol.md (S1–S4) and their sky.
+
+pub mod env_method;
+pub mod env_product;
+pub mod mesh_views;
+pub mod render;
+pub mod render_env;
+pub mod shadows;
+pub mod synth;
+pub mod transfer;
+
+pub use refshare_core::{Error, Reflectance, Result, ShadingPoint};

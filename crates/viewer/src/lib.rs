@@ -1,0 +1,16 @@
+//! refshare-viewer: a fitted model in the browser (docs/viewer.md).
+//!
+//! - [`gpu_form`]: what a fragment shader needs to reproduce the CPU render of a model at a
+//!   single-view capture's pixels (baked per-pixel factors, RBF centres, lobe parameters, heights
+//!   for cast shadows), and the program the shader runs for it.
+//! - [`gpu_mesh`]: the same on a multi-view capture's texel grid, for a mesh rasterised from any
+//!   camera.
+//! - [`page`]: the self-contained HTML pages (`assets/`: the two pages and their shared script)
+//!   filled with a form, the geometry and the photographs.
+//!
+//! It knows the model kinds through their stored files and `refshare`'s public types; nothing
+//! below it knows of the viewer.
+
+pub mod gpu_form;
+pub mod gpu_mesh;
+pub mod page;
