@@ -146,38 +146,16 @@ def fit(
     )
 
 
-def _test_images(model: Model, capture: Capture) -> list:
-    """``--images test``: the images marked test, else every image that was not an input."""
-    marked = [i for i, r in enumerate(capture.roles) if r == "test"]
-    if marked:
-        return marked
-    inputs = set(model.provenance.get("inputs", []))
-    return [i for i, name in enumerate(capture.names) if name not in inputs]
-
-
 def _image_indices(model: Model, capture: Capture, images) -> list:
-    if images == "all":
-        return list(range(len(capture)))
-    if images == "test":
-        chosen = _test_images(model, capture)
-        if not chosen:
-            raise RefshareError(
-                "images test: no image left to evaluate on (every image of the capture was an input)"
-            )
-        return chosen
-    names = [images] if isinstance(images, str) else list(images)
-    out = []
-    for name in names:
-        if isinstance(name, (int, np.integer)):
-            out.append(int(name))
-        elif name in capture.names:
-            out.append(capture.names.index(name))
-        else:
-            raise RefshareError(
-                f"images: no image `{name}` in capture {capture.source}; its images are: "
-                + ", ".join(capture.names[:6])
-            )
-    return out
+    """``images=``: ``"all"``, ``"test"`` (refshare's rule, as ``refshare eval``), or names and indices."""
+    if isinstance(images, str) and images in ("all", "test"):
+        return _refshare.choose_images(model, capture, images)
+    given = [images] if isinstance(images, str) else list(images)
+    named = _refshare.images_by_name(capture, [n for n in given if isinstance(n, str)]) if any(
+        isinstance(n, str) for n in given
+    ) else []
+    by_name = iter(named)
+    return [next(by_name) if isinstance(n, str) else int(n) for n in given]
 
 
 def _lighting(model, capture, light, point_light, intensity, envmap, rotate, samples, seed, noise):
@@ -191,7 +169,7 @@ def _lighting(model, capture, light, point_light, intensity, envmap, rotate, sam
         return ("directional", [float(c) for c in light], rgb)
     if point_light is not None:
         return ("point", [float(c) for c in point_light], rgb)
-    tests = _test_images(model, capture)
+    tests = _refshare.test_images(model, capture)
     if not tests:
         raise RefshareError("light: the capture has no test image to take a light from; pass light=")
     kind, xyz, rgb = capture.lights[tests[0]]

@@ -5,68 +5,10 @@ use crate::capture::PyCapture;
 use crate::model::PyModel;
 use crate::{invalid, to_py};
 use pyo3::prelude::*;
-use refshare::capture::{Capture, ImageRole};
 use refshare::model_file::Provenance;
 use refshare::registry::{self, FitProgress, FitReport, FitSettings, ModelKind};
 use serde_json::{json, Map, Value};
 use std::sync::Arc;
-
-/// The fit's input images: by name, `k` spread-out lights, or the images marked `input`; the
-/// messages are the CLI's, with the Python argument named instead of the flag.
-fn choose_inputs(
-    capture: &Capture,
-    names: Option<Vec<String>>,
-    k: Option<usize>,
-    seed: u64,
-) -> PyResult<Vec<usize>> {
-    if let Some(names) = names {
-        let mut chosen = Vec::with_capacity(names.len());
-        for name in &names {
-            let i = capture.find_image(name).ok_or_else(|| {
-                let some: Vec<&str> = capture.images.iter().take(6).map(|im| im.name.as_str()).collect();
-                invalid(
-                    "inputs",
-                    format!(
-                        "no image `{name}` in capture {}; its images are: {}",
-                        capture.source.display(),
-                        some.join(", ")
-                    ),
-                )
-            })?;
-            if chosen.contains(&i) {
-                return Err(invalid("inputs", format!("image `{name}` is listed twice")));
-            }
-            chosen.push(i);
-        }
-        return if chosen.is_empty() {
-            Err(invalid("inputs", "the list names no image"))
-        } else {
-            Ok(chosen)
-        };
-    }
-    let marked = capture.with_role(ImageRole::Input);
-    match k {
-        Some(k) => {
-            let candidates: Vec<usize> =
-                if marked.is_empty() { (0..capture.images.len()).collect() } else { marked };
-            if k == 0 || k > candidates.len() {
-                return Err(invalid(
-                    "k",
-                    format!("{k} is not in 1..={} (the number of candidate images)", candidates.len()),
-                ));
-            }
-            Ok(refshare::capture::select::spread_lights(capture, &candidates, k, seed))
-        }
-        None if marked.is_empty() => Err(invalid(
-            "inputs",
-            format!(
-                "capture {} marks no image as input: choose them with inputs=[names] or k=K",
-                capture.source.display()
-            ),
-        )),
-        None => Ok(marked),
-    }
-}
 
 /// Fit settings of `kind` from the keyword settings; `regions` hands the keys that are not its
 /// own to each region's kind (`region_model`, default diffuse-base), as `refshare fit` does.
@@ -142,7 +84,7 @@ pub fn fit(
     let kind = if auto { ModelKind::DiffuseBase } else { ModelKind::from_name(model).map_err(to_py)? };
     let settings = settings_of(kind, given, seed, cast_shadows)?;
     let capture = Arc::clone(&capture.inner);
-    let chosen = choose_inputs(&capture, inputs, k, seed)?;
+    let chosen = refshare::policy::choose_inputs(&capture, inputs.as_deref(), k, seed).map_err(to_py)?;
     let mut callback_error: Option<PyErr> = None;
     let mut on_progress = |p: &FitProgress| {
         if let (Some(cb), None) = (&progress, &callback_error) {

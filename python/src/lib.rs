@@ -10,6 +10,7 @@
 mod capture;
 mod fit;
 mod model;
+mod policy;
 mod render;
 mod stereo;
 mod transfer;
@@ -52,5 +53,8 @@ fn _refshare(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stereo::capture_with_stereo_normals, m)?)?;
     m.add_function(wrap_pyfunction!(transfer::transfer, m)?)?;
     m.add_function(wrap_pyfunction!(transfer::load_transfer, m)?)?;
+    m.add_function(wrap_pyfunction!(policy::choose_images, m)?)?;
+    m.add_function(wrap_pyfunction!(policy::test_images, m)?)?;
+    m.add_function(wrap_pyfunction!(policy::images_by_name, m)?)?;
     Ok(())
 }

@@ -25,10 +25,10 @@
 //! - camera orthographic along `+z` ([`Camera::CANONICAL`]); surface coordinates and positions
 //!   from the image plane ([`Geometry::image_plane_surface`], [`Geometry::image_plane_position`]).
 
-use crate::geometry_only::{CaptureGeometry, ImageInfo};
 use crate::image_io::{self, Encoding};
 use crate::photos::{orthographic_capture, read_photo};
 use crate::types::{Camera, Capture, Geometry, ImageRole, Light};
+use crate::types::{CaptureGeometry, ImageInfo};
 use refshare_core::{Error, Result, Vec3};
 use std::path::Path;
 

@@ -38,14 +38,16 @@ pub mod types;
 #[cfg(test)]
 mod test_support;
 
-pub use geometry_only::{load_capture_geometry, CaptureGeometry, ImageInfo};
+pub use geometry_only::load_capture_geometry;
 pub use image_io::{BitDepth, Encoding, RgbImage};
 pub use mesh::{read_mesh, write_obj, Mesh};
 pub use multiview::{MultiView, View};
 pub use pinhole::Pinhole;
 pub use raycast::{view_geometry, MeshBvh, SurfaceDomain, ViewGeometry};
 pub use select::spread_lights;
-pub use types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light, LightKind};
+pub use types::{
+    Camera, Capture, CaptureGeometry, CaptureImage, Geometry, ImageInfo, ImageRole, Light, LightKind,
+};
 
 use refshare_core::{Error, Result};
 use std::path::Path;

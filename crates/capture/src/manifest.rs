@@ -11,9 +11,9 @@
 
 use crate::checks::check_images_usable;
 use crate::fsutil::atomic_write;
-use crate::geometry_only::{CaptureGeometry, ImageInfo};
 use crate::image_io::{self, Encoding};
 use crate::types::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light, LightKind};
+use crate::types::{CaptureGeometry, ImageInfo};
 use refshare_core::{Error, Result, Vec3};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -24,6 +24,8 @@ pub const MANIFEST_NAME: &str = "capture.json";
 pub const FORMAT_NAME: &str = "refshare-capture";
 /// The manifest version this code writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
+/// The version of a multi-view manifest (`crate::multiview`), which this reader refuses by name.
+pub const MULTIVIEW_FORMAT_VERSION: u32 = 2;
 
 /// `capture.json`, as stored.
 #[derive(Debug, Serialize, Deserialize)]
@@ -244,7 +246,7 @@ pub fn manifest_version(path: &Path) -> Result<u64> {
 }
 
 fn parse_manifest(path: &Path) -> Result<ManifestFile> {
-    if manifest_version(path).ok() == Some(crate::multiview::FORMAT_VERSION as u64) {
+    if manifest_version(path).ok() == Some(MULTIVIEW_FORMAT_VERSION as u64) {
         return Err(Error::format(
             path,
             "a version-2 (multi-view) capture: read it with refshare's multi-view reader (`fit`, `eval` and `render` do)",

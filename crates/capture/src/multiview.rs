@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The manifest version of multi-view captures.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = crate::manifest::MULTIVIEW_FORMAT_VERSION;
 
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -356,3 +356,50 @@ impl Light {
         Ok(())
     }
 }
+
+/// One image of a capture, without its pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageInfo {
+    /// Name, as in [`crate::CaptureImage::name`].
+    pub name: String,
+    /// Input, test, or unmarked.
+    pub role: ImageRole,
+    /// The light.
+    pub light: Light,
+}
+
+/// A capture's geometry, camera and image list, without its pixels ([`crate::geometry_only`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaptureGeometry {
+    /// Where it was read from.
+    pub source: PathBuf,
+    /// The camera.
+    pub camera: Camera,
+    /// Per-pixel geometry (validated as a full read validates it).
+    pub geometry: Geometry,
+    /// The images, in the capture's order.
+    pub images: Vec<ImageInfo>,
+    /// The exposure of the capture's previews ([`Capture::preview_exposure`]) when the directory
+    /// records it (manifests written by refshare do); `None` when only the pixels can tell.
+    pub preview_exposure: Option<f32>,
+    /// The reader's notes, as [`Capture::notes`].
+    pub notes: Vec<String>,
+}
+
+impl CaptureGeometry {
+    /// The geometry-only view of a capture already in memory (its exposure computed).
+    pub fn of(capture: &Capture) -> CaptureGeometry {
+        CaptureGeometry {
+            source: capture.source.clone(),
+            camera: capture.camera,
+            geometry: capture.geometry.clone(),
+            images: capture
+                .images
+                .iter()
+                .map(|im| ImageInfo { name: im.name.clone(), role: im.role, light: im.light })
+                .collect(),
+            preview_exposure: Some(capture.preview_exposure()),
+            notes: capture.notes.clone(),
+        }
+    }
+}

@@ -3,7 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use refshare::capture::{Capture, ImageRole};
+use refshare::capture::Capture;
 use refshare_core::Vec3;
 use std::io::IsTerminal;
 use std::path::Path;
@@ -24,80 +24,33 @@ pub fn load_capture_geometry(dir: &Path) -> Result<refshare::capture::CaptureGeo
     Ok(scene)
 }
 
-/// A few image names of `capture`, for error messages (`a, b, c, … (48 in all)`).
-pub fn some_names(capture: &Capture) -> String {
-    let names: Vec<&str> = capture.images.iter().take(6).map(|im| im.name.as_str()).collect();
-    let more = if capture.images.len() > names.len() {
-        format!(", … ({} in all)", capture.images.len())
-    } else {
-        String::new()
-    };
-    format!("{}{more}", names.join(", "))
+/// A library error in the command line's words: an invalid setting (`inputs`, `k`, `m_w`) is
+/// named as its flag (`--inputs`, `--k`, `--m-w`); other errors are unchanged.
+pub fn flagged(e: refshare::Error) -> anyhow::Error {
+    match e {
+        refshare::Error::Invalid { what, problem }
+            if !what.is_empty() && what.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') =>
+        {
+            anyhow::anyhow!("--{}: {problem}", what.replace('_', "-"))
+        }
+        other => other.into(),
+    }
 }
 
-/// Indices of the named images; an unknown name is an error that lists some valid ones.
+/// The images of `capture` called `names` ([`refshare::policy::images_by_name`]), errors naming
+/// `flag`.
 pub fn images_by_name(capture: &Capture, names: &[String], flag: &str) -> Result<Vec<usize>> {
-    let mut out = Vec::with_capacity(names.len());
-    for name in names {
-        let name = name.trim();
-        if name.is_empty() {
-            continue;
-        }
-        match capture.find_image(name) {
-            Some(i) if out.contains(&i) => bail!("{flag}: image `{name}` is listed twice"),
-            Some(i) => out.push(i),
-            None => {
-                let names: Vec<&str> = capture.images.iter().map(|im| im.name.as_str()).collect();
-                let stem = |n: &str| Path::new(n).file_stem().map(|s| s.to_string_lossy().into_owned());
-                // A name given without its extension is the likeliest slip; then a typo.
-                let by_stem: Vec<&str> =
-                    names.iter().copied().filter(|n| stem(n).as_deref() == Some(name)).collect();
-                let hint = match by_stem.as_slice() {
-                    [one] => format!(" (did you mean `{one}`?)"),
-                    _ => refshare::fitting::did_you_mean(name, &names),
-                };
-                bail!(
-                    "{flag}: no image `{name}` in capture {}{hint}; its images are: {}",
-                    capture.source.display(),
-                    some_names(capture)
-                )
-            }
-        }
-    }
-    if out.is_empty() {
-        bail!("{flag}: the list names no image");
-    }
-    Ok(out)
+    refshare::policy::images_by_name(capture, names, flag.trim_start_matches('-')).map_err(flagged)
 }
 
-/// The fit's input images: `--inputs` names them; `--k K` picks K spread-out lights among the
-/// marked inputs (or among all images when none is marked); otherwise the marked inputs.
+/// A fit's inputs from `--inputs`, `--k` and the capture's marks ([`refshare::policy::choose_inputs`]).
 pub fn select_inputs(
     capture: &Capture,
     inputs: Option<&[String]>,
     k: Option<usize>,
     seed: u64,
 ) -> Result<Vec<usize>> {
-    if let Some(names) = inputs {
-        return images_by_name(capture, names, "--inputs");
-    }
-    let marked = capture.with_role(ImageRole::Input);
-    if let Some(k) = k {
-        let candidates: Vec<usize> =
-            if marked.is_empty() { (0..capture.images.len()).collect() } else { marked };
-        if k == 0 || k > candidates.len() {
-            bail!("--k: {k} is not in 1..={} (the number of candidate images)", candidates.len());
-        }
-        return Ok(refshare::capture::select::spread_lights(capture, &candidates, k, seed));
-    }
-    if marked.is_empty() {
-        bail!(
-            "capture {} marks no image as input: choose them with --inputs NAME,NAME,… or --k K (images: {})",
-            capture.source.display(),
-            some_names(capture)
-        );
-    }
-    Ok(marked)
+    refshare::policy::choose_inputs(capture, inputs, k, seed).map_err(flagged)
 }
 
 /// Parse `X,Y,Z` into a vector.

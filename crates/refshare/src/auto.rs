@@ -93,28 +93,6 @@ pub fn default_candidates(seed: u64) -> Vec<Candidate> {
     ]
 }
 
-/// `auto`'s candidates on a multi-view capture (a mesh seen from calibrated views): as
-/// [`default_candidates`] with the mesh's settings ([`crate::multiview::mesh_settings`]: no
-/// light-independent term), then the per-texel albedo under one shared RBF (`albedo`, the kind
-/// that shares best on S3); the hybrid is validated whatever leads, since on a mesh the views
-/// sample the lobe from many more directions than one camera does.
-pub fn multiview_candidates(seed: u64) -> Vec<Candidate> {
-    let mut candidates = default_candidates(seed);
-    for c in &mut candidates {
-        c.settings = crate::multiview::mesh_settings(&c.settings);
-        c.refines = None;
-    }
-    candidates.insert(
-        3,
-        Candidate {
-            label: "albedo (per texel) + shared RBF".into(),
-            settings: FitSettings::new(ModelKind::Albedo).seeded(seed),
-            refines: None,
-        },
-    );
-    candidates
-}
-
 /// The sample options of `auto`: the defaults with cast shadows left out.
 pub fn sample_options() -> SampleOptions {
     SampleOptions { cast_shadows: true, ..SampleOptions::default() }
@@ -204,7 +182,7 @@ pub struct Trial {
 
 /// What `auto` validates on: the input images' samples, and each input predicted where it was
 /// taken. A single-view capture ([`CaptureInputs`]) and a multi-view one
-/// ([`crate::multiview::ViewInputs`]) differ only here.
+/// (the multi-view module's `ViewInputs`) differ only here.
 pub trait Inputs: Sync {
     /// Number of input images.
     fn count(&self) -> usize;

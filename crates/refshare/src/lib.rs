@@ -18,6 +18,7 @@
 //! - [`limits`]: memory estimate of a fit, and the refusal of one that cannot fit in memory.
 //! - [`multiview`]: fitting and scoring multi-view (mesh + pinhole) captures.
 //! - [`eval`]: predictions and error metrics (relative RMS radiance error, PSNR).
+//! - [`policy`]: the choices the CLI and Python share: a fit's inputs, the test images.
 //!
 //! Experiments, benchmarks and figures live in the `refshare-lab` crate, not here.
 
@@ -28,6 +29,7 @@ pub mod fitting;
 mod kinds;
 pub mod limits;
 pub mod multiview;
+pub mod policy;
 pub mod refine;
 pub mod registry;
 pub mod robust;
@@ -42,4 +44,6 @@ pub use refshare_capture as capture;
 pub use refshare_core as core;
 pub use refshare_core::model_file;
 pub use refshare_core::{Error, Reflectance, Result, ShadingPoint};
-pub use refshare_render::{env_method, env_product, render, render_env, shadows, synth, transfer};
+pub use refshare_render::{
+    env_method, env_product, env_sampler, render, render_env, shadows, synth, transfer,
+};

@@ -11,6 +11,7 @@
 //! Rendering a view (`refshare-render`'s `mesh_views`, re-exported here) casts its geometry from
 //! the mesh and shades it with cast shadows from the same shadow rays.
 
+use crate::auto::{default_candidates, Candidate};
 use crate::eval::{image_sums, score_sums, EvalReport};
 use crate::fitting::{FitProgress, FitReport, FitSettings, SavedModel};
 use crate::samples::{extract_image, SampleSet};
@@ -125,6 +126,28 @@ pub fn evaluate_keeping(
         })
         .collect();
     Ok((score_sums(rows), predicted))
+}
+
+/// `auto`'s candidates on a multi-view capture (a mesh seen from calibrated views): as
+/// [`default_candidates`] with the mesh's settings ([`mesh_settings`]: no
+/// light-independent term), then the per-texel albedo under one shared RBF (`albedo`, the kind
+/// that shares best on S3); the hybrid is validated whatever leads, since on a mesh the views
+/// sample the lobe from many more directions than one camera does.
+pub fn auto_candidates(seed: u64) -> Vec<Candidate> {
+    let mut candidates = default_candidates(seed);
+    for c in &mut candidates {
+        c.settings = mesh_settings(&c.settings);
+        c.refines = None;
+    }
+    candidates.insert(
+        3,
+        Candidate {
+            label: "albedo (per texel) + shared RBF".into(),
+            settings: FitSettings::new(crate::fitting::ModelKind::Albedo).seeded(seed),
+            refines: None,
+        },
+    );
+    candidates
 }
 
 /// The settings a fit on a mesh uses: `settings` without the light-independent term `e(x)` of

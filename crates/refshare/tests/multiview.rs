@@ -92,7 +92,7 @@ fn diffuse_base_and_auto_on_a_mesh_beat_per_texel_lambertian_on_a_held_out_view(
     let base = score(&FitSettings::new(ModelKind::DiffuseBase));
     let on = mvfit::ViewInputs::new(&mv, &inputs).unwrap();
     let (model, _, report) =
-        refshare::auto::fit_on(&on, &refshare::auto::multiview_candidates(1), &mut |_| {}).unwrap();
+        refshare::auto::fit_on(&on, &refshare::multiview::auto_candidates(1), &mut |_| {}).unwrap();
     let auto = mvfit::evaluate(model.as_ref(), &mv, &heldout).unwrap().relative_rms;
     eprintln!("{}", report.lines().join("\n"));
     eprintln!("held-out view: lambertian {lambert:.4}, diffuse-base {base:.4}, auto {auto:.4}");

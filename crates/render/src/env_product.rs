@@ -25,7 +25,7 @@
 //! `max(1, round(2 · BANDS · sin θ))` equal azimuth sectors, about 7.5° square. Cells: at most
 //! `CELLS_W × CELLS_H` blocks of texels (the texels themselves on a smaller map).
 
-use crate::render_env::{alias_table, EnvSampler, LUMINANCE};
+use crate::env_sampler::{alias_table, EnvSampler, LUMINANCE};
 use rayon::prelude::*;
 use refshare_capture::envmap::EnvMap;
 use refshare_core::Vec3;

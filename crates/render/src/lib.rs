@@ -4,8 +4,8 @@
 //! - [`shadows`]: a height field from the normals, and the [`shadows::Occluder`] shadow rays
 //!   every renderer takes.
 //! - [`render`]: a model at a capture's camera and geometry under point or directional lights.
-//! - [`render_env`] and [`env_product`]: under an environment map, Monte Carlo to a noise
-//!   target, map × cosine product sampling.
+//! - [`render_env`], [`env_sampler`] and [`env_product`]: under an environment map, Monte Carlo
+//!   to a noise target; the map's own sampler and the map × cosine product sampler.
 //! - [`transfer`]: the precomputed spherical-harmonic transfer of a view, relit in milliseconds.
 //! - [`env_method`]: which of the two renders a view under a map (`auto`'s pilot).
 //! - [`mesh_views`]: views of a multi-view capture, shadowed by the mesh's rays.
@@ -13,6 +13,7 @@
 
 pub mod env_method;
 pub mod env_product;
+pub mod env_sampler;
 pub mod mesh_views;
 pub mod render;
 pub mod render_env;

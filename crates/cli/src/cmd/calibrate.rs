@@ -1,11 +1,11 @@
 //! `refshare calibrate lights|intensities`: a lights table from photos of a mirror ball, then
 //! relative intensities from photos of a matte ball under the same lights.
 
-use crate::cmd::capture::EncodingArg;
 use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::pairing::{pair, PairedBy};
 use refshare::capture::photos::{read_lights_table, LightRow};
+use refshare::capture::Encoding;
 use refshare_core::Vec3;
 use refshare_photometry::calibrate::{calibrate_intensities, calibrate_lights, SphereFrames};
 use refshare_photometry::own_photos::write_lights_table;
@@ -290,4 +290,22 @@ fn reference_directions(path: &Path, names: &[String]) -> Result<Vec<Vec3>> {
         rows.iter().map(|r| refshare::capture::pairing::file_name(Path::new(&r.file))).collect();
     let (pairs, _) = pair(names, &row_names, &path.display().to_string())?;
     Ok(pairs.iter().map(|&j| rows[j].direction).collect())
+}
+
+/// Code values of the photos.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum EncodingArg {
+    /// Linear (raw-developed, 16-bit scientific photographs).
+    Linear,
+    /// sRGB-encoded (typical 8-bit camera JPEG/PNG output).
+    Srgb,
+}
+
+impl From<EncodingArg> for Encoding {
+    fn from(e: EncodingArg) -> Encoding {
+        match e {
+            EncodingArg::Linear => Encoding::Linear,
+            EncodingArg::Srgb => Encoding::Srgb,
+        }
+    }
 }

@@ -1,12 +1,12 @@
 //! `refshare capture new`: make a refshare capture directory, with input and test roles, from a
 //! DiLiGenT folder, another capture, or a folder of one's own photos plus a lights table.
 
-use crate::cmd::calibrate::{read_ball, CameraArgs};
+use crate::cmd::calibrate::{read_ball, CameraArgs, EncodingArg};
 use crate::cmd::normals::ImagesArg;
 use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::photos::{self, PhotoFolder};
-use refshare::capture::{manifest, Capture, Encoding, ImageRole};
+use refshare::capture::{manifest, Capture, ImageRole};
 use refshare_photometry::Projection;
 use std::path::PathBuf;
 
@@ -76,24 +76,6 @@ pub struct NewArgs {
     /// Write into --out even if it holds files.
     #[arg(long)]
     pub force: bool,
-}
-
-/// Code values of the photos.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum EncodingArg {
-    /// Linear (raw-developed, 16-bit scientific photographs).
-    Linear,
-    /// sRGB-encoded (typical 8-bit camera JPEG/PNG output).
-    Srgb,
-}
-
-impl From<EncodingArg> for Encoding {
-    fn from(e: EncodingArg) -> Encoding {
-        match e {
-            EncodingArg::Linear => Encoding::Linear,
-            EncodingArg::Srgb => Encoding::Srgb,
-        }
-    }
 }
 
 /// Run `refshare capture …`.

@@ -3,7 +3,7 @@
 
 use crate::util;
 use anyhow::{bail, Context, Result};
-use refshare::capture::{Capture, ImageRole};
+use refshare::capture::Capture;
 use refshare::eval::{self, EvalReport};
 use refshare::model_file::ModelFile;
 use refshare::registry;
@@ -36,43 +36,11 @@ pub struct Args {
     pub exposure: Option<f32>,
 }
 
-/// The images `--images` names. `test`: the marked test images; when the capture marks none,
-/// every image not among `model_inputs` (the model file's recorded inputs).
+/// The images `--images` names (`all`, `test`, or names) for a model fitted to `model_inputs`
+/// ([`refshare::policy::choose_images`]).
 pub fn select_images(capture: &Capture, spec: &str, model_inputs: &[String]) -> Result<Vec<usize>> {
-    let chosen = match spec.trim() {
-        "all" => (0..capture.images.len()).collect(),
-        "test" => test_indices(capture.images.iter().map(|im| (im.name.as_str(), im.role)), model_inputs),
-        list => {
-            let names: Vec<String> = list.split(',').map(str::to_string).collect();
-            util::images_by_name(capture, &names, "--images")?
-        }
-    };
-    if chosen.is_empty() {
-        bail!("--images {spec}: no image left to evaluate on (every image of the capture was an input)");
-    }
-    Ok(chosen)
-}
-
-/// Indices of the test images among `images` (name, role): the marked test images; when none is
-/// marked, every image not among `model_inputs`.
-pub fn test_indices<'a>(
-    images: impl Iterator<Item = (&'a str, ImageRole)> + Clone,
-    model_inputs: &[String],
-) -> Vec<usize> {
-    let marked: Vec<usize> = images
-        .clone()
-        .enumerate()
-        .filter(|(_, (_, role))| *role == ImageRole::Test)
-        .map(|(i, _)| i)
-        .collect();
-    if !marked.is_empty() {
-        return marked;
-    }
-    images
-        .enumerate()
-        .filter(|(_, (name, _))| !model_inputs.iter().any(|m| m == name))
-        .map(|(i, _)| i)
-        .collect()
+    let choice = refshare::policy::ImageChoice::parse(spec);
+    refshare::policy::choose_images(capture, &choice, model_inputs).map_err(util::flagged)
 }
 
 /// The per-image table and the totals, as printed.
@@ -163,7 +131,7 @@ pub fn pick_spread(n: usize, k: usize) -> Vec<usize> {
 /// Run `refshare eval`.
 pub fn run(args: Args) -> Result<()> {
     if super::multiview::is_multiview(&args.capture) {
-        return super::multiview::eval(&args);
+        return run_multiview(&args);
     }
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
@@ -215,6 +183,61 @@ pub fn run(args: Args) -> Result<()> {
             args.exposure.unwrap_or_else(|| capture.preview_exposure()),
         )?;
         eprintln!("wrote {} error map(s) and grid.png into {}", written.len() - 1, dir.display());
+    }
+    Ok(())
+}
+
+/// `refshare eval` on a multi-view capture: every image predicted at its view with mesh cast
+/// shadows; the table, a line per view, and the pooled error.
+fn run_multiview(args: &Args) -> Result<()> {
+    if args.error_maps.is_some() {
+        bail!("--error-maps: not available for multi-view captures yet");
+    }
+    let file = ModelFile::load(&args.model)?;
+    let model = registry::model_from_file(&file)?;
+    let mv = super::multiview::load(&args.capture)?;
+    let images = super::multiview::select(&mv, &args.images, &file.provenance.inputs)?;
+    let input_views: std::collections::BTreeSet<String> = file
+        .provenance
+        .inputs
+        .iter()
+        .filter_map(|n| mv.find_image(n).map(|(v, _)| mv.views[v].name.clone()))
+        .collect();
+    let bar = util::Progress::new(images.len() as u64, "rendering");
+    let report = refshare::multiview::evaluate(model.as_ref(), &mv, &images)?;
+    bar.finish();
+    let mut per_view = Vec::new();
+    for (v, view) in mv.views.iter().enumerate() {
+        let mine: Vec<(usize, usize)> = images.iter().copied().filter(|&(w, _)| w == v).collect();
+        if !mine.is_empty() {
+            let r = refshare::multiview::evaluate(model.as_ref(), &mv, &mine)?;
+            let seen = if input_views.contains(&view.name) { "input view" } else { "held-out view" };
+            per_view.push((view.name.clone(), seen, mine.len(), r.relative_rms));
+        }
+    }
+    if args.json {
+        let views: Vec<serde_json::Value> = per_view
+            .iter()
+            .map(|(n, s, k, e)| serde_json::json!({"view": n, "kind": s, "images": k, "relative_rms": e}))
+            .collect();
+        let doc = serde_json::json!({
+            "model": args.model.display().to_string(), "kind": file.kind,
+            "capture": args.capture.display().to_string(), "inputs": file.provenance.inputs,
+            "views": views, "report": report,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(());
+    }
+    println!(
+        "{} on {} ({} images, {} views)",
+        model.name(),
+        args.capture.display(),
+        images.len(),
+        per_view.len()
+    );
+    print!("{}", report_text(&report));
+    for (name, seen, k, e) in &per_view {
+        println!("view {name} ({seen}, {k} images): relative RMS {}", util::fraction_and_percent(*e));
     }
     Ok(())
 }

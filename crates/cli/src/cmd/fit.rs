@@ -300,7 +300,7 @@ fn write_labels(model: &dyn SavedModel, path: &std::path::Path) -> Result<()> {
 /// Run `refshare fit`.
 pub fn run(args: Args) -> Result<()> {
     if super::multiview::is_multiview(&args.capture) {
-        return super::multiview::fit(&args);
+        return run_multiview(&args);
     }
     let settings = settings_from(&args)?;
     util::check_output_file(&args.out, args.force, "--out")?;
@@ -363,4 +363,89 @@ pub fn run(args: Args) -> Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// `refshare fit` on a multi-view capture.
+fn run_multiview(args: &Args) -> Result<()> {
+    if args.k.is_some() {
+        bail!("--k: not available for multi-view captures; mark inputs in the manifest or name them with --inputs");
+    }
+    let auto = args.model == ModelArg::Auto;
+    let settings = if auto {
+        // Placeholder for the report line; auto's choice replaces it.
+        FitSettings::new(ModelKind::DiffuseBase).seeded(args.seed)
+    } else {
+        refshare::multiview::mesh_settings(&settings_from(args)?)
+    };
+    util::check_output_file(&args.out, args.force, "--out")?;
+    let mv = super::multiview::load(&args.capture)?;
+    let inputs = match &args.inputs {
+        Some(names) => super::multiview::names_to_images(&mv, names, "--inputs")?,
+        None => super::multiview::with_role(&mv, refshare::capture::ImageRole::Input),
+    };
+    if inputs.is_empty() {
+        bail!("{}: no image is marked input; name them with --inputs", args.capture.display());
+    }
+    let names: Vec<String> =
+        inputs.iter().map(|&(v, i)| mv.views[v].capture.images[i].name.clone()).collect();
+    let views: std::collections::BTreeSet<&str> =
+        inputs.iter().map(|&(v, _)| mv.views[v].name.as_str()).collect();
+    println!(
+        "fitting {} to {} input image(s) from {} view(s) of {}",
+        if auto { "auto" } else { settings.kind.name() },
+        inputs.len(),
+        views.len(),
+        args.capture.display()
+    );
+    let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
+    let bar = util::Progress::new(budget as u64, if auto { "auto" } else { settings.kind.name() });
+    let result = if auto {
+        fit_auto(&mv, &inputs, args.seed, &mut on_fit_progress(&bar))
+    } else {
+        refshare::multiview::fit(&mv, &inputs, &settings, &mut on_fit_progress(&bar))
+            .map(|(m, r)| (m, r, settings, None))
+    };
+    bar.finish();
+    let (model, report, settings, auto_report) = result?;
+    if let Some(a) = &auto_report {
+        a.lines().iter().for_each(|l| println!("{l}"));
+    }
+    let mut provenance = Provenance::now(
+        args.capture.display().to_string(),
+        names,
+        registry::recorded_settings(&settings, model.as_ref())?,
+        settings.seed,
+    );
+    if let Some(a) = &auto_report {
+        provenance = provenance.with_auto(a.record());
+    }
+    registry::save_model(model.as_ref(), &provenance, &args.out)?;
+    println!("samples: {} (cast shadows found by shadow rays at the mesh)", report.samples);
+    print!(
+        "{}",
+        report_text(&report, &settings).lines().skip(1).map(|l| format!("{l}\n")).collect::<String>()
+    );
+    println!("wrote {} ({})", args.out.display(), model.name());
+    Ok(())
+}
+
+/// `--model auto` on a multi-view capture: cross-validation over the input images of every view
+/// among [`refshare::multiview::auto_candidates`], screened.
+type AutoFit = (
+    Box<dyn refshare::registry::SavedModel>,
+    refshare::registry::FitReport,
+    FitSettings,
+    Option<refshare::auto::AutoReport>,
+);
+
+fn fit_auto(
+    mv: &refshare::capture::MultiView,
+    inputs: &[(usize, usize)],
+    seed: u64,
+    progress: &mut dyn FnMut(&refshare::registry::FitProgress),
+) -> refshare_core::Result<AutoFit> {
+    let on = refshare::multiview::ViewInputs::new(mv, inputs)?;
+    let (model, report, auto) =
+        refshare::auto::fit_on(&on, &refshare::multiview::auto_candidates(seed), progress)?;
+    Ok((model, report, auto.settings.clone(), Some(auto)))
 }

@@ -167,7 +167,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let exposure = relight::parse_exposure(args.exposure.as_deref())?;
     if super::multiview::is_multiview(&args.capture) {
-        return super::multiview::render(&args, exposure);
+        return run_multiview(&args, exposure);
     }
     if args.camera.is_some() || args.view_of.is_some() {
         bail!("--camera and --view-of need a multi-view capture (manifest version 2, docs/multiview.md)");
@@ -278,7 +278,7 @@ fn lights_of(args: &Args, scene: &CaptureGeometry, inputs: &[String]) -> Result<
         relight::NamedLight { from: describe(&light.kind), light }
     } else {
         let tests =
-            super::eval::test_indices(scene.images.iter().map(|im| (im.name.as_str(), im.role)), inputs);
+            refshare::policy::test_images(scene.images.iter().map(|im| (im.name.as_str(), im.role)), inputs);
         let Some(im) = tests.first().map(|&i| &scene.images[i]) else {
             bail!("the capture has no test image to take the light from: give one with --light X,Y,Z");
         };
@@ -438,4 +438,92 @@ pub fn write_env_render(
     }
     println!("wrote {} and {} (preview exposure {exposure:.4})", exr.display(), png.display());
     Ok(())
+}
+
+/// The view `render` renders on a multi-view capture: `--camera` (cast from the mesh at `--size`),
+/// `--view-of`, or the first view; with how it was chosen, for the output line.
+fn chosen_view(
+    args: &Args,
+    mv: &refshare::capture::MultiView,
+) -> Result<(refshare::capture::multiview::View, String)> {
+    super::multiview::choose_view(mv, args.camera.as_deref(), args.view_of.as_deref(), args.size)
+}
+
+/// `refshare render --camera/--view-of` on a multi-view capture.
+fn run_multiview(args: &Args, exposure: relight::Exposure) -> Result<()> {
+    for p in [args.out.with_extension("exr"), args.out.with_extension("png")] {
+        util::check_output_file(&p, args.force, "--out")?;
+    }
+    if args.lights.is_some() || args.orbit.is_some() || args.view.is_some() {
+        bail!("--lights, --orbit and --view are not available on a multi-view capture yet: use --light, --point-light or --envmap with --camera or --view-of");
+    }
+    if let Some(path) = &args.envmap {
+        return render_envmap_multiview(args, path, exposure);
+    }
+    let file = ModelFile::load(&args.model)?;
+    let model = registry::model_from_file(&file)?;
+    let mv = super::multiview::load(&args.capture)?;
+    let (view, view_from) = chosen_view(args, &mv)?;
+    let intensity = relight::parse_intensity(args.intensity.as_deref())?;
+    let light = match (&args.light, &args.point_light) {
+        (None, Some(p)) => util::parse_point_light("--point-light", p, intensity)?,
+        (Some(text), _) => util::parse_light("--light", text, intensity)?,
+        (None, None) => super::multiview::default_light(&mv, &file)?,
+    };
+    if args.intensity.is_none() && (args.light.is_some() || args.point_light.is_some()) {
+        let own = mv.views.iter().flat_map(|v| v.capture.images.iter().map(|im| &im.light));
+        util::warn_if_weak_light(&light, own, if args.light.is_some() { "--light" } else { "--point-light" });
+    }
+    if !refshare::capture::checks::lights_any_pixel(&view.capture.geometry, &light) {
+        bail!(
+            "--light: {} lights no pixel of the view (n·l ≤ 0 everywhere)",
+            refshare::capture::checks::describe_light(&light.kind)
+        );
+    }
+    let shadowed = refshare::multiview::shadowed_fraction(&mv, &view, &light);
+    if shadowed >= 1.0 {
+        util::warn("every lit pixel of the view is in cast shadow: the image is black");
+    }
+    let start = std::time::Instant::now();
+    let pixels = refshare::multiview::render_view(model.as_ref(), &mv, &view, &light);
+    let seconds = start.elapsed().as_secs_f64();
+    let g = &view.capture.geometry;
+    let exposure = match exposure {
+        relight::Exposure::Fixed(e) => e,
+        relight::Exposure::Auto => mv.views[0].capture.preview_exposure(),
+    };
+    let (exr, png) = util::write_image_pair(&args.out, g.width, g.height, &pixels, exposure)?;
+    println!(
+        "rendered {} {}x{} under {}, view: {view_from}, {:.1} % of lit pixels in cast shadow ({seconds:.3} s)",
+        model.name(),
+        g.width,
+        g.height,
+        refshare::capture::checks::describe_light(&light.kind),
+        100.0 * shadowed
+    );
+    println!("wrote {} and {}", exr.display(), png.display());
+    Ok(())
+}
+
+/// `render --envmap` on a multi-view capture: the chosen view under the map, a mesh shadow ray
+/// towards every sampled direction (`refshare::multiview::render_view_env`).
+fn render_envmap_multiview(args: &Args, path: &Path, exposure: relight::Exposure) -> Result<()> {
+    env_settings(args)?; // the flags first
+                         // The map before the capture: a bad map is reported without casting every view first.
+    let map = refshare::capture::envmap::read_envmap(path)?;
+    let file = ModelFile::load(&args.model)?;
+    let model = registry::model_from_file(&file)?;
+    let mv = super::multiview::load(&args.capture)?;
+    let (view, view_from) = chosen_view(args, &mv)?;
+    let c = &view.capture;
+    let shadows = refshare::multiview::MeshShadows::towards_directions(&mv.bvh, &c.geometry);
+    let scene = refshare::env_method::EnvScene {
+        model: model.as_ref(),
+        camera: &c.camera,
+        geometry: &c.geometry,
+        shadows: Some(&shadows),
+        map: &map,
+    };
+    let view_from = format!("{view_from}, mesh shadow rays per sample");
+    write_env_render(args, path, &scene, exposure, &view_from)
 }

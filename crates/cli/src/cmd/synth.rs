@@ -80,7 +80,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     args.out.display()
                 );
             }
-            return super::multiview::synth_s3(&args);
+            return synth_s3(&args);
         }
         SceneArg::S1 => SynthSpec::s1(args.material.as_deref().unwrap_or(S1_DEFAULT_MATERIAL)),
         SceneArg::S2 | SceneArg::Bump => {
@@ -140,4 +140,44 @@ fn is_non_empty_dir(dir: &std::path::Path) -> anyhow::Result<bool> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
         Err(e) => Err(e).with_context(|| format!("{}: cannot use as the output directory", dir.display())),
     }
+}
+
+/// `refshare synth --scene s3`: write the multi-view scene (mesh `object.obj`, views, images).
+fn synth_s3(args: &Args) -> anyhow::Result<()> {
+    let d = refshare::synth::s3::S3Spec::default();
+    let spec = refshare::synth::s3::S3Spec {
+        size: args.size.unwrap_or(d.size),
+        input_views: args.views.unwrap_or(d.input_views),
+        heldout_views: args.heldout_views.unwrap_or(d.heldout_views),
+        input_lights: args.lights.unwrap_or(d.input_lights),
+        test_lights: args.test_lights.unwrap_or(d.test_lights),
+        cells: d.cells,
+        seed: args.seed,
+        shape: match args.scene {
+            SceneArg::S4 => refshare::synth::s3::S3Shape::Bowl,
+            _ => refshare::synth::s3::S3Shape::Crater,
+        },
+    };
+    let start = std::time::Instant::now();
+    let (mut mv, model) = refshare::synth::s3::synthesize_s3(&spec)?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    refshare::capture::write_obj(&mv.mesh, &args.out.join("object.obj"))?;
+    mv.source = args.out.clone();
+    refshare::capture::multiview::write(&mv, &args.out, "object.obj")?;
+    let images: usize = mv.views.iter().map(|v| v.capture.images.len()).sum();
+    println!(
+        "{}: {} input + {} held-out views of {}x{}, {images} images ({} input lights, {} test lights), mesh {} triangles, model {} -> {} ({:.1} s)",
+        if spec.shape == refshare::synth::s3::S3Shape::Bowl { "s4" } else { "s3" },
+        spec.input_views,
+        spec.heldout_views,
+        spec.size,
+        spec.size,
+        spec.input_lights,
+        spec.test_lights,
+        mv.mesh.triangles.len(),
+        model.name(),
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
 }

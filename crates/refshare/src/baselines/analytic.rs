@@ -11,7 +11,7 @@
 //! The roughness is bounded through a logistic in log space: `α = lo·(hi/lo)^σ(t)`.
 
 use super::data::SplitMix64;
-use super::files::parametric_from_file;
+use super::files::{parametric_from_file, ParametricMeta, StoredFamily};
 use super::parametric::{Family, ParametricOptions};
 use super::{fit_parametric, ParametricParams};
 use crate::fitting::{FitContext, Kind, ModelKind, SavedModel, SubLoader};
@@ -220,5 +220,41 @@ impl Kind for CookTorranceKind {
     }
     fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
         parametric_from_file::<CookTorranceFamily>(file)
+    }
+}
+
+// How the family is described in its model file (baselines/files.rs stores every family alike).
+impl StoredFamily for WardFamily {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Ward
+    }
+    fn meta(&self) -> ParametricMeta {
+        ParametricMeta {
+            family: "ward".into(),
+            params: "kd0 kd1 kd2 ks0 ks1 ks2 alpha".into(),
+            ..Default::default()
+        }
+    }
+    fn from_meta(_: &ParametricMeta, _: &ModelFile) -> Result<Self> {
+        Ok(WardFamily)
+    }
+}
+
+impl StoredFamily for CookTorranceFamily {
+    fn kind(&self) -> ModelKind {
+        ModelKind::CookTorrance
+    }
+    fn meta(&self) -> ParametricMeta {
+        ParametricMeta {
+            family: "cook-torrance".into(),
+            f0: Some(self.f0),
+            params: "kd0 kd1 kd2 ks0 ks1 ks2 m f0".into(),
+            ..Default::default()
+        }
+    }
+    fn from_meta(meta: &ParametricMeta, file: &ModelFile) -> Result<Self> {
+        let f0 =
+            meta.f0.ok_or_else(|| Error::format(&file.path, "model metadata has no number `meta.f0`"))?;
+        Ok(CookTorranceFamily { f0 })
     }
 }

@@ -12,8 +12,6 @@
 //! No-sharing: point `i`'s centres are rows `offsets[i]..offsets[i+1]`; its value is
 //! `poly[i,0] + Σⱼ poly[i,1+j]·qⱼ + Σ λ ‖diag(1, 1, m_w)(q − centre)‖`, clamped at 0.
 
-use super::analytic::{CookTorranceFamily, WardFamily};
-use super::lafortune::LafortuneFamily;
 use super::parametric::{Family, Homogeneous, PerPoint};
 use crate::fitting::{ModelKind, SavedModel};
 use crate::model_file::ModelFile;
@@ -49,64 +47,6 @@ pub trait StoredFamily: Family + Sized {
     fn meta(&self) -> ParametricMeta;
     /// The family described by `meta` (errors name the file).
     fn from_meta(meta: &ParametricMeta, file: &ModelFile) -> Result<Self>;
-}
-
-impl StoredFamily for WardFamily {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Ward
-    }
-    fn meta(&self) -> ParametricMeta {
-        ParametricMeta {
-            family: "ward".into(),
-            params: "kd0 kd1 kd2 ks0 ks1 ks2 alpha".into(),
-            ..Default::default()
-        }
-    }
-    fn from_meta(_: &ParametricMeta, _: &ModelFile) -> Result<Self> {
-        Ok(WardFamily)
-    }
-}
-
-impl StoredFamily for CookTorranceFamily {
-    fn kind(&self) -> ModelKind {
-        ModelKind::CookTorrance
-    }
-    fn meta(&self) -> ParametricMeta {
-        ParametricMeta {
-            family: "cook-torrance".into(),
-            f0: Some(self.f0),
-            params: "kd0 kd1 kd2 ks0 ks1 ks2 m f0".into(),
-            ..Default::default()
-        }
-    }
-    fn from_meta(meta: &ParametricMeta, file: &ModelFile) -> Result<Self> {
-        let f0 =
-            meta.f0.ok_or_else(|| Error::format(&file.path, "model metadata has no number `meta.f0`"))?;
-        Ok(CookTorranceFamily { f0 })
-    }
-}
-
-impl StoredFamily for LafortuneFamily {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Lafortune
-    }
-    fn meta(&self) -> ParametricMeta {
-        ParametricMeta {
-            family: "lafortune".into(),
-            lobes: Some(self.lobes),
-            params: "kd0 kd1 kd2, per lobe: cxy cz n rho0 rho1 rho2".into(),
-            ..Default::default()
-        }
-    }
-    fn from_meta(meta: &ParametricMeta, file: &ModelFile) -> Result<Self> {
-        match meta.lobes {
-            Some(lobes) if (1..=1000).contains(&lobes) => LafortuneFamily::new(lobes),
-            other => Err(Error::format(
-                &file.path,
-                format!("meta.lobes must be a positive integer up to 1000, got {other:?}"),
-            )),
-        }
-    }
 }
 
 fn with_meta(family: ParametricMeta, per_point: bool) -> ParametricMeta {

@@ -33,7 +33,7 @@
 
 use super::analytic::{bounded_from_unconstrained, unconstrained_from_bounded};
 use super::data::{LocalSamples, SplitMix64};
-use super::files::parametric_from_file;
+use super::files::{parametric_from_file, ParametricMeta, StoredFamily};
 use super::parametric::{Family, ParametricOptions};
 use super::{fit_parametric, LAFORTUNE_FIT_SAMPLES};
 use crate::fitting::{FitContext, Kind, ModelKind, SavedModel, SubLoader};
@@ -249,6 +249,30 @@ impl Kind for LafortuneKind {
     }
     fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
         parametric_from_file::<LafortuneFamily>(file)
+    }
+}
+
+// How the family is described in its model file (baselines/files.rs stores every family alike).
+impl StoredFamily for LafortuneFamily {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Lafortune
+    }
+    fn meta(&self) -> ParametricMeta {
+        ParametricMeta {
+            family: "lafortune".into(),
+            lobes: Some(self.lobes),
+            params: "kd0 kd1 kd2, per lobe: cxy cz n rho0 rho1 rho2".into(),
+            ..Default::default()
+        }
+    }
+    fn from_meta(meta: &ParametricMeta, file: &ModelFile) -> Result<Self> {
+        match meta.lobes {
+            Some(lobes) if (1..=1000).contains(&lobes) => LafortuneFamily::new(lobes),
+            other => Err(Error::format(
+                &file.path,
+                format!("meta.lobes must be a positive integer up to 1000, got {other:?}"),
+            )),
+        }
     }
 }
 
