@@ -68,10 +68,11 @@ def test_errors_carry_the_cli_messages(ball, cli, tmp_path):
             refshare.fit(ball, **kwargs)
         done = cli("fit", "--capture", ball.source, *flags, "--out", tmp_path / "m.rsm", check=False)
         message = str(raised.value)
-        # The CLI names its flag (--k) where Python names its argument (k), and a `--set` key
-        # where Python names the setting (its keyword).
-        cli_words = message.replace("k: ", "--k: ").replace("setting `bogus`", "--set bogus")
-        cli_words = cli_words.replace("its settings:", "its --set keys:")
+        # The CLI names its flag (--k, --m-w) where Python names its argument (k, m_w), and a
+        # `--set` key where Python names the setting (its keyword).
+        setting, _, rest = message.partition(": ")
+        cli_words = f"--{setting.replace('_', '-')}: {rest}" if setting.isidentifier() else message
+        cli_words = cli_words.replace("setting `bogus`", "--set bogus").replace("its settings:", "its --set keys:")
         assert cli_words in done.stderr, (message, done.stderr)
 
 

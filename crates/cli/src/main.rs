@@ -3,7 +3,7 @@
 mod cmd;
 mod util;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 /// refshare: reflectance sharing — appearance capture from a sparse set of images.
@@ -60,7 +60,9 @@ fn restore_sigpipe() {
 
 fn main() -> ExitCode {
     restore_sigpipe();
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let flags = subcommand_flags(&matches);
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let result = match cli.command {
         Command::Synth(a) => cmd::synth::run(a),
         Command::Capture(c) => cmd::capture::run(c),
@@ -80,7 +82,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", error_message(&e));
+            eprintln!("error: {}", error_message(&e, &flags));
             ExitCode::FAILURE
         }
     }
@@ -88,10 +90,17 @@ fn main() -> ExitCode {
 
 /// The error and its causes on one line, leaving out a cause whose text the message already
 /// holds (the library's I/O errors print their OS reason and also expose it as their source).
-fn error_message(e: &anyhow::Error) -> String {
+/// A library error about a setting (`centres: …`) is said with the flag that sets it
+/// (`--centres: …`) when the command has that flag.
+fn error_message(e: &anyhow::Error, flags: &[String]) -> String {
     let mut msg = String::new();
     for cause in e.chain() {
-        let text = cause.to_string();
+        let text = match cause.downcast_ref::<refshare::Error>() {
+            Some(refshare::Error::Invalid { what, problem }) if flags.contains(&what.replace('_', "-")) => {
+                format!("--{}: {problem}", what.replace('_', "-"))
+            }
+            _ => cause.to_string(),
+        };
         if msg.contains(&text) {
             continue;
         }
@@ -101,4 +110,49 @@ fn error_message(e: &anyhow::Error) -> String {
         msg.push_str(&text);
     }
     msg
+}
+
+/// The long flags of the (sub)command that `matches` ran, without their dashes.
+fn subcommand_flags(matches: &clap::ArgMatches) -> Vec<String> {
+    let mut command = Cli::command();
+    let mut at = matches;
+    while let Some((name, sub)) = at.subcommand() {
+        match command.find_subcommand(name) {
+            Some(c) => command = c.clone(),
+            None => break,
+        }
+        at = sub;
+    }
+    command.get_arguments().filter_map(|a| a.get_long().map(str::to_string)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_library_setting_is_named_as_the_flag_of_the_command_that_has_it() {
+        let flags: Vec<String> = ["centres", "m-w"].map(String::from).to_vec();
+        let e = anyhow::Error::from(refshare::Error::invalid("m_w", "-1 must be finite and > 0"));
+        assert_eq!(error_message(&e, &flags), "--m-w: -1 must be finite and > 0");
+        let e = e.context("fitting");
+        assert_eq!(error_message(&e, &flags), "fitting: --m-w: -1 must be finite and > 0");
+        // Not a flag of this command: said as the library says it.
+        let e = anyhow::Error::from(refshare::Error::invalid("camera", "orthographic only"));
+        assert_eq!(error_message(&e, &flags), "camera: orthographic only");
+    }
+
+    #[test]
+    fn the_flags_are_those_of_the_subcommand_that_ran() {
+        let matches = Cli::command().get_matches_from(["refshare", "sky", "--out", "s.exr"]);
+        let flags = subcommand_flags(&matches);
+        assert!(
+            flags.contains(&"sun-radius".to_string()) && flags.contains(&"height".to_string()),
+            "{flags:?}"
+        );
+        assert!(!flags.contains(&"centres".to_string()), "{flags:?}");
+        let matches = Cli::command()
+            .get_matches_from(["refshare", "capture", "new", "--from", "d", "--k", "3", "--out", "o"]);
+        assert!(subcommand_flags(&matches).contains(&"normals".to_string()));
+    }
 }

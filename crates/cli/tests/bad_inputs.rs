@@ -417,7 +417,7 @@ fn one_input_image_for_an_angular_model() {
     let cap = fixture().capture.clone();
     fails_with(
         &["fit", "--capture", s(&cap), "--inputs", "input-00.exr", "--model", "spatial", "--out", s(&out)],
-        &["spatial", "hyperplane", "use more input images (--inputs, --k) or --model single-image"],
+        &["spatial", "hyperplane", "use more input images, or the single-image model"],
     );
     assert!(!out.exists());
 }
@@ -785,7 +785,7 @@ fn fit_too_large_for_memory_is_refused_naming_centres() {
     fails_with_env(
         &args,
         &[("REFSHARE_MAX_MEMORY", "1M")],
-        &["--centres", "need about", "1.0 MiB of memory available", "lower --centres to at most"],
+        &["--centres", "need about", "1.0 MiB of memory available", "centres fit, or use fewer input images"],
     );
     assert!(!out.exists());
     fails_with_env(&args, &[("REFSHARE_MAX_MEMORY", "lots")], &["REFSHARE_MAX_MEMORY", "\"lots\""]);

@@ -253,7 +253,7 @@ pub fn trial(
     progress: &mut dyn FnMut(&FitProgress),
 ) -> Result<Trial> {
     if candidates.is_empty() {
-        return Err(refshare_core::Error::invalid("--model auto", "no candidates"));
+        return Err(refshare_core::Error::invalid("model", "auto was given no candidates"));
     }
     let folds = inputs.count().min(MAX_FOLDS);
     let mut notes = Vec::new();

@@ -269,11 +269,11 @@ pub fn score_sums(images: Vec<(usize, String, ImageSums)>) -> EvalReport {
 
 fn check_images(capture: &Capture, images: &[usize]) -> Result<()> {
     if images.is_empty() {
-        return Err(Error::invalid("--images", "no images to evaluate on"));
+        return Err(Error::invalid("images", "no images to evaluate on"));
     }
     if let Some(&bad) = images.iter().find(|&&i| i >= capture.images.len()) {
         return Err(Error::invalid(
-            "--images",
+            "images",
             format!("image index {bad} out of range: the capture has {} images", capture.images.len()),
         ));
     }

@@ -71,7 +71,7 @@ impl ModelKind {
         ModelKind::ALL.iter().copied().find(|k| k.name() == wanted).ok_or_else(|| {
             let names: Vec<&str> = ModelKind::ALL.iter().map(|k| k.name()).collect();
             Error::invalid(
-                "--model",
+                "model",
                 format!("unknown model `{name}`{}; known: {}", did_you_mean(name, &names), names.join(", ")),
             )
         })

@@ -137,10 +137,10 @@ pub fn check_fit_memory(memory: &FitMemory, samples: usize, available: u64) -> R
         return Ok(());
     }
     Err(Error::invalid(
-        "--centres",
+        "centres",
         format!(
             "{} centres over {samples} samples need about {} (dense system {} + samples {}), more than \
-             the {} of memory available: lower --centres to at most {}, or use fewer input images",
+             the {} of memory available: at most {} centres fit, or use fewer input images",
             memory.centres,
             human_bytes(memory.total()),
             human_bytes(memory.dense_bytes),
@@ -213,7 +213,10 @@ mod tests {
         let available = 1 << 30;
         let m = fit_memory(50_000, samples);
         let msg = check_fit_memory(&m, samples, available).unwrap_err().to_string();
-        assert!(msg.contains("--centres") && msg.contains("lower --centres to at most"), "{msg}");
+        assert!(
+            msg.starts_with("centres: ") && msg.contains("centres fit, or use fewer input images"),
+            "{msg}"
+        );
         let max = max_centres(samples, available) as usize;
         assert!(check_fit_memory(&fit_memory(max, samples), samples, available).is_ok());
         assert!(check_fit_memory(&fit_memory(max + 1, samples), samples, available).is_err());

@@ -111,7 +111,7 @@ pub fn evaluate_keeping(
     images: &[(usize, usize)],
 ) -> Result<(EvalReport, Vec<Vec<[f32; 3]>>)> {
     if images.is_empty() {
-        return Err(Error::invalid("--images", "no images to evaluate on"));
+        return Err(Error::invalid("images", "no images to evaluate on"));
     }
     let predicted: Vec<Vec<[f32; 3]>> = images
         .iter()

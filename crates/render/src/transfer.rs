@@ -59,12 +59,12 @@ impl TransferSettings {
     /// Check the settings; errors name the CLI flag.
     pub fn validate(&self) -> Result<()> {
         if self.order > MAX_ORDER {
-            return Err(Error::invalid("--order", format!("{} is more than {MAX_ORDER}", self.order)));
+            return Err(Error::invalid("order", format!("{} is more than {MAX_ORDER}", self.order)));
         }
         let need = (self.order + 1) * (self.order + 1);
         if self.directions < 2 * need || self.directions > 1 << 20 {
             return Err(Error::invalid(
-                "--directions",
+                "directions",
                 format!(
                     "{} is not in {}..={} (at least twice the coefficients)",
                     self.directions,

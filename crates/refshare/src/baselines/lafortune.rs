@@ -81,7 +81,7 @@ impl LafortuneFamily {
     /// A family of `lobes` lobes; at least one. No albedo limit.
     pub fn new(lobes: usize) -> Result<Self> {
         if lobes == 0 {
-            return Err(Error::invalid("--lobes", "Lafortune needs at least one lobe"));
+            return Err(Error::invalid("lobes", "Lafortune needs at least one lobe"));
         }
         Ok(LafortuneFamily { lobes, albedo_limit: f64::INFINITY, peak_limit: f64::INFINITY })
     }

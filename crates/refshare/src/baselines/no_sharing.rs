@@ -56,7 +56,7 @@ impl NoSharing {
     pub fn fit(samples: &SampleSet, opts: &NoSharingOptions) -> Result<NoSharing> {
         use rayon::prelude::*;
         if !(opts.m_w > 0.0 && opts.m_w.is_finite()) {
-            return Err(Error::invalid("--m-w", format!("must be a positive number, got {}", opts.m_w)));
+            return Err(Error::invalid("m_w", format!("must be a positive number, got {}", opts.m_w)));
         }
         if opts.min_rbf_samples < 5 {
             return Err(Error::invalid("no-sharing min_rbf_samples", "must be at least 5"));

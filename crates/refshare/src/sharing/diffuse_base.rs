@@ -203,7 +203,7 @@ impl Recipe {
                 Err(Error::invalid(flag, format!("{v} must be finite and > 0")))
             }
         };
-        positive("--m-w", self.m_w)?;
+        positive("m_w", self.m_w)?;
         if !(self.anchor_radius.is_finite() && self.anchor_radius >= 0.0) {
             return Err(Error::invalid(
                 "anchor_radius",
@@ -219,7 +219,7 @@ impl Recipe {
         }
         if self.centres < 8 || self.fit_samples < self.centres || self.rounds == 0 {
             return Err(Error::invalid(
-                "--centres",
+                "centres",
                 format!(
                     "{} centres, {} fit samples, {} rounds: need ≥ 8 centres, ≥ as many samples, ≥ 1 round",
                     self.centres, self.fit_samples, self.rounds

@@ -264,7 +264,7 @@ impl Kind for RegionsKind {
     ) -> Result<Box<dyn SavedModel>> {
         if settings.region_model == ModelKind::Regions {
             return Err(Error::invalid(
-                "--region-model",
+                "region_model",
                 "regions cannot nest: choose the kind fitted in each region",
             ));
         }

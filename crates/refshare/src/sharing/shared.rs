@@ -362,19 +362,19 @@ impl RbfSettings {
     /// Reject settings that cannot give a model (errors name the command-line flag).
     pub fn validate(&self) -> Result<()> {
         if self.centres < 8 {
-            return Err(Error::invalid("--centres", format!("{} is too few: use at least 8", self.centres)));
+            return Err(Error::invalid("centres", format!("{} is too few: use at least 8", self.centres)));
         }
-        for (flag, v) in [("--m-xy", self.m_xy), ("--m-w", self.m_w)] {
+        for (flag, v) in [("m_xy", self.m_xy), ("m_w", self.m_w)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::invalid(flag, format!("{v} must be finite and > 0")));
             }
         }
         if !(self.smoothing.is_finite() && self.smoothing >= 0.0) {
-            return Err(Error::invalid("--smoothing", format!("{} must be finite and ≥ 0", self.smoothing)));
+            return Err(Error::invalid("smoothing", format!("{} must be finite and ≥ 0", self.smoothing)));
         }
         if let Some(t) = self.target_rms {
             if !(t.is_finite() && t >= 0.0) {
-                return Err(Error::invalid("--target-rms", format!("{t} must be finite and ≥ 0")));
+                return Err(Error::invalid("target_rms", format!("{t} must be finite and ≥ 0")));
             }
         }
         Ok(())
@@ -440,8 +440,7 @@ impl RbfPart {
                     what,
                     format!(
                         "{e}: the samples do not vary in every coordinate (one light direction gives \
-                         every sample the same θd); use more input images (--inputs, --k) or \
-                         --model single-image"
+                         every sample the same θd); use more input images, or the single-image model"
                     ),
                 ),
                 other => Error::numerical(what, other.to_string()),

@@ -201,10 +201,10 @@ fn s3_lights(n: usize, phase: f64) -> Vec<Light> {
 /// shadows) and the ground-truth model. Image names are `<view>/input-NN.exr`, `<view>/test-NN.exr`.
 pub fn synthesize_s3(spec: &S3Spec) -> Result<(MultiView, Box<dyn Reflectance>)> {
     if spec.size == 0 || spec.size > 4096 {
-        return Err(Error::invalid("--size", format!("{} is not in 1..=4096", spec.size)));
+        return Err(Error::invalid("size", format!("{} is not in 1..=4096", spec.size)));
     }
     if spec.input_views == 0 || spec.input_lights == 0 {
-        return Err(Error::invalid("--views", "S3 needs at least one input view and one input light"));
+        return Err(Error::invalid("views", "S3 needs at least one input view and one input light"));
     }
     let mesh = s3_mesh(spec.cells, spec.shape);
     let bvh = MeshBvh::new(&mesh);

@@ -79,17 +79,17 @@ impl SynthSpec {
     pub fn validate(&self) -> Result<()> {
         if self.size == 0 || self.size > geometry::MAX_SIZE {
             return Err(Error::invalid(
-                "--size",
+                "size",
                 format!("{} is not in 1..={}", self.size, geometry::MAX_SIZE),
             ));
         }
-        for (what, n) in [("--lights", self.input_lights), ("--test-lights", self.test_lights)] {
+        for (what, n) in [("lights", self.input_lights), ("test_lights", self.test_lights)] {
             if n > MAX_LIGHTS {
                 return Err(Error::invalid(what, format!("{n} is more than {MAX_LIGHTS}")));
             }
         }
         if self.input_lights + self.test_lights == 0 {
-            return Err(Error::invalid("--lights", "a capture needs at least one image (input or test)"));
+            return Err(Error::invalid("lights", "a capture needs at least one image (input or test)"));
         }
         Ok(())
     }

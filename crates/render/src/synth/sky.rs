@@ -37,18 +37,18 @@ impl Default for SkySpec {
 
 /// The sky of `spec` (module docs) as an equirectangular map.
 pub fn sky_map(spec: &SkySpec) -> Result<EnvMap> {
-    let sun = spec.sun.try_normalize().ok_or_else(|| Error::invalid("--sun", "the sun direction is zero"))?;
+    let sun = spec.sun.try_normalize().ok_or_else(|| Error::invalid("sun", "the sun direction is zero"))?;
     if !(spec.sun_radius_deg > 0.0 && spec.sun_radius_deg < 90.0) {
         return Err(Error::invalid(
-            "--sun-radius",
+            "sun_radius",
             format!("{} is not in (0, 90) degrees", spec.sun_radius_deg),
         ));
     }
     if !(spec.sun_radiance.is_finite() && spec.sun_radiance >= 0.0) {
-        return Err(Error::invalid("--sun-radiance", format!("{} is not finite and ≥ 0", spec.sun_radiance)));
+        return Err(Error::invalid("sun_radiance", format!("{} is not finite and ≥ 0", spec.sun_radiance)));
     }
     if spec.height == 0 || spec.height > 8192 {
-        return Err(Error::invalid("--height", format!("{} is not in 1..=8192", spec.height)));
+        return Err(Error::invalid("height", format!("{} is not in 1..=8192", spec.height)));
     }
     let (w, h) = (2 * spec.height, spec.height);
     let cos_sun = spec.sun_radius_deg.to_radians().cos();
