@@ -50,6 +50,7 @@
 
 use refshare::baselines::files::{get_points, ParametricMeta};
 use refshare::baselines::point_map::PointMap;
+use refshare::fitting::ModelKind;
 use refshare::model_file::ModelFile;
 use refshare::shadows::HeightField;
 use refshare::sharing::regions::RegionsModel;
@@ -144,10 +145,10 @@ pub enum LobeFamily {
 impl LobeFamily {
     /// The family of a parametric model file's kind.
     fn of_kind(kind: &str, meta: &ParametricMeta) -> Option<LobeFamily> {
-        match kind {
-            "ward" => Some(LobeFamily::Ward),
-            "cook-torrance" => Some(LobeFamily::CookTorrance),
-            "lafortune" => meta.lobes.map(|lobes| LobeFamily::Lafortune { lobes }),
+        match ModelKind::from_name(kind).ok()? {
+            ModelKind::Ward => Some(LobeFamily::Ward),
+            ModelKind::CookTorrance => Some(LobeFamily::CookTorrance),
+            ModelKind::Lafortune => meta.lobes.map(|lobes| LobeFamily::Lafortune { lobes }),
             _ => None,
         }
     }
@@ -283,21 +284,22 @@ impl GpuShadows {
     }
 }
 
-/// The kinds [`gpu_form`] takes.
-pub const GPU_KINDS: &[&str] = &[
-    "homogeneous",
-    "spatial",
-    "albedo",
-    "diffuse-base",
-    "lambertian",
-    "ward",
-    "cook-torrance",
-    "lafortune",
-    "hybrid",
-    "dichromatic",
-    "single-image",
-    "regions",
-];
+/// Whether a kind has a GPU form (single view and mesh alike). Every kind is listed, here and in
+/// the two `kind_form`s' matches, so a new kind does not compile until its form is decided.
+pub fn has_gpu_form(kind: ModelKind) -> bool {
+    use ModelKind::*;
+    match kind {
+        Homogeneous | Spatial | Albedo | Dichromatic | DiffuseBase | Hybrid | SingleImage | Regions
+        | Lambertian | Ward | CookTorrance | Lafortune => true,
+        NoSharing => false,
+    }
+}
+
+/// The names of the kinds with a GPU form, comma-separated (for error messages).
+pub fn gpu_kind_names() -> String {
+    let names: Vec<&str> = ModelKind::ALL.iter().filter(|&&k| has_gpu_form(k)).map(|k| k.name()).collect();
+    names.join(", ")
+}
 
 /// The GPU form of `model` (loaded from `file`) at `geometry` seen by `camera` (orthographic:
 /// the shader uses one view direction).
@@ -334,7 +336,7 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, geometry: &Geometry) -> 
     let unsupported = || {
         Error::invalid(
             format!("model kind `{}`", file.kind),
-            format!("has no GPU form in the viewer; kinds with one: {}", GPU_KINDS.join(", ")),
+            format!("has no GPU form in the viewer; kinds with one: {}", gpu_kind_names()),
         )
     };
     let ambient =
@@ -349,36 +351,35 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, geometry: &Geometry) -> 
         specular: None,
         regions: None,
     };
-    Ok(match file.kind.as_str() {
-        "homogeneous" | "spatial" => make(Program::Rbf, Some(rbf(file, "rbf.")?), None, None),
-        "albedo" => {
+    use ModelKind::*;
+    Ok(match ModelKind::from_name(&file.kind)? {
+        Homogeneous | Spatial => make(Program::Rbf, Some(rbf(file, "rbf.")?), None, None),
+        Albedo => {
             let p = texel_map(file, "albedo", geometry)?;
             make(Program::TimesRbf, Some(rbf(file, "rbf.")?), Some(p), None)
         }
-        "dichromatic" => {
+        Dichromatic => {
             let p = texel_map(file, "albedo", geometry)?;
             let (diffuse, specular) = dichromatic_rbfs(file)?;
             let form = make(Program::Dichromatic, Some(diffuse), Some(p), None);
             GpuModel { specular: Some(specular), ..form }
         }
-        "single-image" => {
+        SingleImage => {
             let p = texel_map(file, "albedo", geometry)?;
             let p = p.into_iter().map(|a| a.map(|a| a * std::f32::consts::FRAC_1_PI)).collect();
             make(Program::PlusGloss, Some(rbf_of(file, "specular.", 1)?), Some(p), None)
         }
-        "diffuse-base" => {
+        DiffuseBase => {
             let p = texel_map(file, "diffuse", geometry)?;
             make(Program::PlusRbf, Some(rbf(file, "residual.")?), Some(p), None)
         }
-        "lambertian" => {
+        Lambertian => {
             // f = ρ/π at the nearest fitted point, whatever the directions: ask the model itself.
             let p = per_pixel_brdf(model, geometry);
             make(Program::PerPixel, None, Some(p), None)
         }
-        "ward" | "cook-torrance" | "lafortune" => {
-            make(Program::Lobe, None, None, Some(lobe(file, geometry)?))
-        }
-        "hybrid" => {
+        Ward | CookTorrance | Lafortune => make(Program::Lobe, None, None, Some(lobe(file, geometry)?)),
+        Hybrid => {
             let (lobe_file, rest) = refshare::sharing::hybrid::parts(file)?;
             let p = texel_map(&rest, "diffuse", geometry)?;
             make(
@@ -388,8 +389,8 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, geometry: &Geometry) -> 
                 Some(lobe(&lobe_file, geometry)?),
             )
         }
-        "regions" => GpuModel { ambient, ..regions_form(file, geometry)? },
-        _ => return Err(unsupported()),
+        Regions => GpuModel { ambient, ..regions_form(file, geometry)? },
+        NoSharing => return Err(unsupported()),
     })
 }
 

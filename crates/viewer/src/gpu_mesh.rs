@@ -24,17 +24,15 @@
 //! texel as the models' own point map does.
 
 use crate::gpu_form::{
-    check_centres, dichromatic_rbfs, lobe_family, rbf, rbf_of, region_forms, GpuLobe, GpuRbf, GpuRegions,
-    Program, GPU_KINDS,
+    check_centres, dichromatic_rbfs, gpu_kind_names, lobe_family, rbf, rbf_of, region_forms, GpuLobe, GpuRbf,
+    GpuRegions, Program,
 };
+use refshare::fitting::ModelKind;
 use refshare::model_file::ModelFile;
 use refshare::sharing::albedo::AlbedoMap;
 use refshare::texture::{Grid, TexelMap};
 use refshare::Reflectance;
 use refshare_core::{Error, Result};
-
-/// The kinds [`mesh_gpu_form`] takes: those of the single-view form.
-pub const MESH_GPU_KINDS: &[&str] = GPU_KINDS;
 
 /// Largest texel grid side (a WebGL2 texture of 4096 texels is supported everywhere).
 pub const MAX_GRID_SIDE: usize = 4096;
@@ -108,15 +106,16 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Me
         points: None,
         regions: None,
     };
-    let form = match file.kind.as_str() {
-        "homogeneous" | "spatial" => MeshGpuModel { rbf: Some(rbf(file, "rbf.")?), ..none },
-        "albedo" => MeshGpuModel {
+    use ModelKind::*;
+    let form = match ModelKind::from_name(&file.kind)? {
+        Homogeneous | Spatial => MeshGpuModel { rbf: Some(rbf(file, "rbf.")?), ..none },
+        Albedo => MeshGpuModel {
             program: Program::TimesRbf,
             rbf: Some(rbf(file, "rbf.")?),
             texels: Some(texel_map(file, "albedo")?),
             ..none
         },
-        "dichromatic" => {
+        Dichromatic => {
             let (diffuse, specular) = dichromatic_rbfs(file)?;
             MeshGpuModel {
                 program: Program::Dichromatic,
@@ -126,7 +125,7 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Me
                 ..none
             }
         }
-        "single-image" => {
+        SingleImage => {
             let map = texel_map(file, "albedo")?;
             let texels = map.texels.iter().map(|a| a.map(|a| a * std::f32::consts::FRAC_1_PI)).collect();
             MeshGpuModel {
@@ -136,13 +135,13 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Me
                 ..none
             }
         }
-        "diffuse-base" => diffuse_base(file, model)?,
-        "lambertian" => lambertian(file, grid)?,
-        "ward" | "cook-torrance" | "lafortune" => {
+        DiffuseBase => diffuse_base(file, model)?,
+        Lambertian => lambertian(file, grid)?,
+        Ward | CookTorrance | Lafortune => {
             let (lobe, grid, points) = mesh_lobe(file, grid)?;
             MeshGpuModel { program: Program::Lobe, lobe: Some(lobe), grid, points, ..none }
         }
-        "hybrid" => {
+        Hybrid => {
             let (lobe_file, rest) = refshare::sharing::hybrid::parts(file)?;
             let rest = diffuse_base(&rest, model)?;
             // The lobe's points go on the diffuse map's grid: one grid for every look-up.
@@ -150,8 +149,8 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Me
             let (lobe, _, points) = mesh_lobe(&lobe_file, on)?;
             MeshGpuModel { program: Program::LobePlusRbf, lobe: Some(lobe), points, ..rest }
         }
-        "regions" => regions(file, model, grid)?,
-        _ => return Err(unsupported(file, "")),
+        Regions => regions(file, model, grid)?,
+        NoSharing => return Err(unsupported(file, "")),
     };
     // The maps' grid unless the form names its own.
     Ok(MeshGpuModel { grid: form.grid.or(form.texels.as_ref().map(|t| t.grid)), ..form })
@@ -223,7 +222,7 @@ fn ambient_map(model: &dyn Reflectance, grid: Grid) -> TexelMap<[f32; 3]> {
 fn unsupported(file: &ModelFile, why: &str) -> Error {
     Error::invalid(
         format!("model kind `{}`{why}", file.kind),
-        format!("has no GPU form on mesh captures; kinds with one: {}", MESH_GPU_KINDS.join(", ")),
+        format!("has no GPU form on mesh captures; kinds with one: {}", gpu_kind_names()),
     )
 }
 
@@ -456,7 +455,7 @@ mod tests {
         let file = ModelFile::new("no-sharing", json!({}));
         let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
         assert!(err.contains("`no-sharing`") && err.contains("mesh captures"), "{err}");
-        assert!(err.contains(&MESH_GPU_KINDS.join(", ")), "{err}");
+        assert!(err.contains(&gpu_kind_names()), "{err}");
     }
 
     #[test]
