@@ -23,11 +23,18 @@ import numpy as np
 
 from . import _refshare
 from ._refshare import Capture, RefshareError, __version__, kinds
+from ._types import EvalReport, FitReport, ImageScore, ProgressEvent, Provenance, SampleCounts
 
 __all__ = [
     "Capture",
+    "EvalReport",
+    "FitReport",
+    "ImageScore",
     "Model",
+    "ProgressEvent",
+    "Provenance",
     "RefshareError",
+    "SampleCounts",
     "Transfer",
     "evaluate",
     "fit",
@@ -56,17 +63,46 @@ PathLike = Union[str, os.PathLike]
 def load_capture(directory: PathLike) -> Capture:
     """Read a capture directory (refshare's ``capture.json`` layout or DiLiGenT's).
 
-    The result's ``images`` (n, h, w, 3), ``lights``, ``mask``, ``normals``, ``positions``,
-    ``surface`` and ``camera`` are numpy arrays / tuples built on access.
+    Parameters
+    ----------
+    directory : str or os.PathLike
+        The capture folder (or its ``capture.json``).
+
+    Returns
+    -------
+    Capture
+        Its ``images`` (n, h, w, 3), ``lights``, ``mask``, ``normals``, ``positions``,
+        ``surface`` and ``camera``, as numpy arrays and tuples built on access.
+
+    Raises
+    ------
+    RefshareError
+        The folder is not a capture, or a file in it is damaged (the message names it).
     """
     return _refshare.load_capture(str(directory))
 
 
 def geometry(normals, mask=None, surface=None, positions=None, view=(0.0, 0.0, 1.0)) -> Capture:
-    """A capture without images, to render at: ``normals`` (h, w, 3), ``mask`` (h, w) bool
-    (default: every pixel with a non-zero normal), optional ``surface`` (h, w, 2) coordinates in
-    [0, 1]² and ``positions`` (h, w, 3) (default: the image plane, x right, y up, row 0 at the
-    top), and the direction ``view`` towards an orthographic camera."""
+    """A capture without images, to render at.
+
+    Parameters
+    ----------
+    normals : array_like, (h, w, 3)
+        Unit normals per pixel.
+    mask : array_like of bool, (h, w), optional
+        The object's pixels; default every pixel with a non-zero normal.
+    surface : array_like, (h, w, 2), optional
+        Surface coordinates in [0, 1]²; default the image plane (x right, y up, row 0 at the
+        top).
+    positions : array_like, (h, w, 3), optional
+        World positions; default the image plane.
+    view : sequence of 3 floats
+        The direction towards an orthographic camera.
+
+    Returns
+    -------
+    Capture
+    """
     n = np.ascontiguousarray(normals, dtype=np.float32)
     m = np.any(n != 0, axis=-1) if mask is None else np.ascontiguousarray(mask, dtype=bool)
     s = None if surface is None else np.ascontiguousarray(surface, dtype=np.float32)
@@ -89,27 +125,59 @@ def _stereo_images(capture: Capture, images) -> list:
 
 
 def photometric_stereo(capture: Union[Capture, PathLike], images="inputs", method: str = "robust") -> dict:
-    """Normals by photometric stereo (docs/method.md §5) on the capture's ``images``: ``"inputs"``
-    (the default, so that test images never shape the geometry), ``"all"``, or a list of indices.
-    ``method``: ``"robust"`` (shadows and highlights rejected per pixel) or ``"least-squares"``.
+    """Normals by photometric stereo (docs/method.md §5).
 
-    Returns ``{"normals": (h, w, 3) float32, "albedo": (h, w) float32, "unsolved": int}`` — zero
-    normals outside the mask and at the ``unsolved`` mask pixels."""
+    Parameters
+    ----------
+    capture : Capture or path
+    images : ``"inputs"``, ``"all"`` or list of int
+        The photos used: by default the inputs only, so that test images never shape the
+        geometry.
+    method : ``"robust"`` or ``"least-squares"``
+        ``robust`` rejects shadows and highlights per pixel.
+
+    Returns
+    -------
+    dict
+        ``{"normals": (h, w, 3) float32, "albedo": (h, w) float32, "unsolved": int}``: zero
+        normals outside the mask and at the ``unsolved`` mask pixels.
+    """
     cap = _as_capture(capture)
     normals, albedo, unsolved = _refshare.photometric_stereo_arrays(cap, _stereo_images(cap, images), method)
     return {"normals": normals, "albedo": albedo, "unsolved": unsolved}
 
 
 def with_stereo_normals(capture: Union[Capture, PathLike], images="inputs", method: str = "robust") -> Capture:
-    """The capture with its normals replaced by :func:`photometric_stereo`'s (pixels without one
-    leave the mask). ``fit(with_stereo_normals(cap), model="lambertian")`` is photometric-stereo
-    relighting; any other model fits on the estimated normals the same way."""
+    """The capture with its normals replaced by :func:`photometric_stereo`'s.
+
+    Pixels without a normal leave the mask. ``fit(with_stereo_normals(cap), model="lambertian")``
+    is photometric-stereo relighting; any other model fits on the estimated normals the same way.
+
+    Parameters
+    ----------
+    capture : Capture or path
+    images, method
+        As :func:`photometric_stereo`.
+
+    Returns
+    -------
+    Capture
+    """
     cap = _as_capture(capture)
     return _refshare.capture_with_stereo_normals(cap, _stereo_images(cap, images), method)
 
 
 def load_model(path: PathLike) -> Model:
-    """Read a model file written by ``refshare fit`` or :meth:`Model.save`."""
+    """Read a model file written by ``refshare fit`` or :meth:`Model.save`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    Model
+    """
     return _refshare.load_model(str(path))
 
 
@@ -125,18 +193,44 @@ def fit(
     k: Optional[int] = None,
     seed: int = 0,
     cast_shadows: Optional[bool] = None,
-    progress: Optional[Callable[[dict], None]] = None,
+    progress: Optional[Callable[[ProgressEvent], None]] = None,
     **settings,
 ) -> Model:
     """Fit a model to the capture's input images, as ``refshare fit`` does.
 
-    ``model``: ``"auto"`` (cross-validation over the inputs) or any kind of :func:`kinds`.
-    ``inputs``: image names; or ``k`` spread-out lights; default the images marked ``input``.
-    ``settings``: the kind's settings by name (``centres=300``, ``m_w=0.5``, ``albedo="global"``,
-    ``lobes=2``...; what ``--set KEY=VALUE`` takes); an unknown one raises, listing the kind's.
-    ``progress(event)``: called with a dict per stage (``{"stage": ...}``), greedy round
-    (``part``, ``round``, ``centres``, ``weighted_rms``, ``max_abs``) or optimizer iteration
-    (``iteration``, ``cost``). The returned model's ``report`` holds the fit report.
+    Parameters
+    ----------
+    capture : Capture or path
+    model : str
+        ``"auto"`` (cross-validation over the inputs, the default) or any kind of :func:`kinds`.
+    inputs : sequence of str, optional
+        Image names. Default: ``k`` images with spread-out lights, else the images marked
+        ``input``.
+    k : int, optional
+        How many spread-out lights to take (seeded by ``seed``).
+    seed : int
+        Seeds the input choice and the fit.
+    cast_shadows : bool, optional
+        Leave out samples in cast shadow (default: what the kind renders).
+    progress : callable, optional
+        Called with a :class:`ProgressEvent` per stage (``{"stage": ...}``), greedy round
+        (``part``, ``round``, ``centres``, ``weighted_rms``, ``max_abs``) or optimizer
+        iteration (``iteration``, ``cost``).
+    **settings
+        The kind's settings by name (``centres=300``, ``m_w=0.5``, ``albedo="global"``,
+        ``lobes=2``...; what ``--set KEY=VALUE`` takes); an unknown one raises, listing the
+        kind's.
+
+    Returns
+    -------
+    Model
+        Its ``report`` (a :class:`FitReport`) says what the fit did, its ``provenance`` (a
+        :class:`Provenance`) what it was fitted to.
+
+    Raises
+    ------
+    RefshareError
+        Naming the setting (``k``, ``inputs``, ``centres``...) and the problem.
     """
     cap = _as_capture(capture)
     names = None if inputs is None else [str(n) for n in inputs]
@@ -192,19 +286,44 @@ def render(
     shadows: bool = True,
     camera=None,
 ) -> np.ndarray:
-    """Render ``model`` at the capture's (or :func:`geometry`'s) pixels: (h, w, 3) float32.
+    """Render ``model`` at the capture's (or :func:`geometry`'s) pixels.
 
-    ``light``: direction (x, y, z) towards a directional light; ``point_light``: a point light's
-    position; ``intensity``: its RGB irradiance / radiant intensity (default 1). Default: the
-    light of the capture's first test image, as ``refshare render``. ``envmap``: an
-    equirectangular EXR instead (``rotate`` degrees about +y, ``seed``), sampled as
-    ``refshare render --envmap``: until each tile's estimated relative noise is at most ``noise``
-    (default 1 %), at most ``samples`` per pixel; ``noise=0`` draws exactly ``samples``.
-    ``camera``: ``("orthographic", direction towards it)`` or ``("perspective", its centre)``
-    (a ``Capture.camera`` tuple); ``view``: shorthand for an orthographic camera towards it. Either
-    shades the same pixels with the new view direction.
-    Models fitted without cast shadows get them from the capture's height field on its own view
-    (``shadows=False`` turns that off).
+    Parameters
+    ----------
+    model : Model
+    capture : Capture or path
+    light : sequence of 3 floats, optional
+        Direction towards a directional light. Default (no ``light``, ``point_light`` or
+        ``envmap``): the light of the capture's first test image, as ``refshare render``.
+    point_light : sequence of 3 floats, optional
+        A point light's position.
+    intensity : float or sequence of 3 floats
+        The light's RGB irradiance or radiant intensity (default 1).
+    envmap : path, optional
+        An equirectangular EXR to light with instead, sampled as ``refshare render --envmap``:
+        until each tile's estimated relative noise is at most ``noise``, at most ``samples``
+        per pixel.
+    rotate : float
+        Degrees the map turns about +y.
+    samples : int
+        The most samples per pixel (exactly this many when ``noise=0``).
+    noise : float
+        Relative noise target of the environment render (default 1 %).
+    seed : int
+        Seeds the environment sampling.
+    shadows : bool
+        Cast shadows from the capture's height field on its own view for the models fitted
+        without them (``False`` turns that off).
+    camera : tuple, optional
+        ``("orthographic", direction towards it)`` or ``("perspective", its centre)`` (a
+        ``Capture.camera`` tuple): the same pixels shaded with the new view direction.
+    view : sequence of 3 floats, optional
+        Shorthand for an orthographic ``camera`` towards it.
+
+    Returns
+    -------
+    numpy.ndarray
+        (h, w, 3) float32 linear radiance, 0 outside the mask.
     """
     cap = _as_capture(capture)
     lighting = _lighting(model, cap, light, point_light, intensity, envmap, rotate, samples, seed, noise)
@@ -226,26 +345,56 @@ def transfer(
 ) -> Transfer:
     """Precompute ``model``'s SH transfer at the capture's view, as ``refshare transfer``.
 
-    ``order``: SH order L, ``(L+1)²`` coefficients per pixel and channel (at most 16);
-    ``directions``: Fibonacci quadrature directions (at least twice the coefficients; about half
-    are one model query per pixel). Cast shadows from the capture's height field for the kinds
-    :func:`render` gives them to, unless ``shadows=False``. ``Transfer.relight(envmap, rotate)``
-    then renders any map or rotation by a dot product per pixel; ``Transfer.save(path)`` writes the
-    file ``refshare relight`` reads, :func:`load_transfer` reads one.
+    Parameters
+    ----------
+    model : Model
+    capture : Capture or path
+    order : int
+        SH order L: ``(L+1)²`` coefficients per pixel and channel (at most 16).
+    directions : int
+        Fibonacci quadrature directions (at least twice the coefficients; about half are one
+        model query per pixel).
+    shadows : bool
+        Cast shadows from the capture's height field for the kinds :func:`render` gives them to.
+
+    Returns
+    -------
+    Transfer
+        ``Transfer.relight(envmap, rotate)`` renders any map or rotation by a dot product per
+        pixel; ``Transfer.save(path)`` writes the file ``refshare relight`` reads.
     """
     return _refshare.transfer(model, _as_capture(capture), int(order), int(directions), bool(shadows))
 
 
 def load_transfer(path: PathLike) -> Transfer:
-    """Read a transfer file written by ``refshare transfer`` or :meth:`Transfer.save`."""
+    """Read a transfer file written by ``refshare transfer`` or :meth:`Transfer.save`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    Transfer
+    """
     return _refshare.load_transfer(os.fspath(path))
 
 
-def evaluate(model: Model, capture: Union[Capture, PathLike], images="test") -> dict:
+def evaluate(model: Model, capture: Union[Capture, PathLike], images="test") -> EvalReport:
     """``refshare eval --json``'s report: relative RMS and PSNR per image and over the set.
 
-    ``images``: ``"test"`` (the default, as the CLI), ``"all"``, or names / indices.
+    Parameters
+    ----------
+    model : Model
+    capture : Capture or path
+    images : ``"test"``, ``"all"``, or a sequence of names and indices
+        ``"test"`` (the default, as the CLI): the images marked test, else every image that was
+        not one of the model's inputs.
+
+    Returns
+    -------
+    EvalReport
     """
     cap = _as_capture(capture)
-    report = json.loads(_refshare.evaluate(model, cap, _image_indices(model, cap, images)))
+    report: EvalReport = json.loads(_refshare.evaluate(model, cap, _image_indices(model, cap, images)))
     return report

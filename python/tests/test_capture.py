@@ -111,6 +111,11 @@ w: int = cap.width
 names: list[str] = cap.names
 model: refshare.Model = refshare.load_model("m.rsm")
 kind: str = model.kind
+report = refshare.evaluate(model, cap)
+error: float = report["relative_rms"] + report["images"][0]["psnr"]
+inputs: list[str] = model.provenance["inputs"]
+fit = model.report
+rounds: int = fit["rounds"] if fit is not None else 0
 """
 
 
@@ -127,3 +132,6 @@ def test_the_stubs_type_check_attributes_and_catch_a_misspelt_one(tmp_path):
     assert status == 0, text
     status, text = _mypy(tmp_path, MYPY_OK + "h: int = cap.heigth\n")
     assert status != 0 and "heigth" in text, text
+    # The reports are typed dicts: a misspelt key is caught too.
+    status, text = _mypy(tmp_path, MYPY_OK + 'e: float = report["relative_rsm"]\n')
+    assert status != 0 and "relative_rsm" in text, text
