@@ -135,3 +135,31 @@ def test_the_stubs_type_check_attributes_and_catch_a_misspelt_one(tmp_path):
     # The reports are typed dicts: a misspelt key is caught too.
     status, text = _mypy(tmp_path, MYPY_OK + 'e: float = report["relative_rsm"]\n')
     assert status != 0 and "relative_rsm" in text, text
+
+
+def _cli_default(cli, command, flag):
+    """The `[default: X]` that `refshare COMMAND --help` prints for FLAG."""
+    text = cli(command, "--help").stdout
+    block = text[text.index(f"      {flag} ") :]
+    block = block[: block.find("\n      --", 1)]
+    return block[block.index("[default: ") + len("[default: ") : block.index("]", block.index("[default: "))]
+
+
+def test_python_defaults_are_the_command_lines(cli):
+    import inspect
+
+    pairs = [
+        (refshare.render, "samples", "render", "--samples"),
+        (refshare.render, "noise", "render", "--noise"),
+        (refshare.render, "rotate", "render", "--rotate"),
+        (refshare.render, "seed", "render", "--seed"),
+        (refshare.transfer, "order", "transfer", "--order"),
+        (refshare.transfer, "directions", "transfer", "--directions"),
+        (refshare.fit, "seed", "fit", "--seed"),
+        (refshare.fit, "model", "fit", "--model"),
+    ]
+    for function, name, command, flag in pairs:
+        ours = inspect.signature(function).parameters[name].default
+        theirs = _cli_default(cli, command, flag)
+        same = ours == theirs if isinstance(ours, str) else float(ours) == float(theirs)
+        assert same, f"{function.__name__}({name}={ours!r}) but `refshare {command} {flag}` defaults to {theirs}"
