@@ -21,9 +21,16 @@ const LIGHT: &str = "0.3,0.4,0.866";
 
 /// The browser, or `None` when the test is told to skip it. Missing without the opt-out: a
 /// failure that says how to install it.
+/// Say why a test is skipped past the harness's capture of `eprintln!`, so that the skip shows in
+/// the run's output instead of passing silently.
+fn skip(reason: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{reason}");
+}
+
 fn chromium() -> Option<PathBuf> {
     if std::env::var("REFSHARE_SKIP_BROWSER").is_ok_and(|v| v == "1") {
-        eprintln!("REFSHARE_SKIP_BROWSER=1: skipping the browser test");
+        skip(format_args!("REFSHARE_SKIP_BROWSER=1: skipping the browser test"));
         return None;
     }
     let named = std::env::var("REFSHARE_CHROMIUM").ok().map(PathBuf::from);
@@ -238,7 +245,7 @@ fn the_viewer_lights_single_view_captures_with_point_lights_as_render_does() {
 fn the_viewer_draws_the_cast_shadows_of_the_real_diligent_cat_as_render_does() {
     let cat = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/diligent-cat");
     if !cat.join("light_directions.txt").is_file() {
-        eprintln!("{}: not here, skipping the real-photograph viewer check", cat.display());
+        skip(format_args!("{}: not here, skipping the real-photograph viewer check", cat.display()));
         return;
     }
     let dir = scratch("viewer-cat");

@@ -11,6 +11,13 @@ use refshare_core::models::{
 use refshare_core::{Error, Frame, Reflectance, ShadingPoint, Vec3};
 use std::f64::consts::{FRAC_1_PI, PI};
 
+/// Say why a test is skipped past the harness's capture of `eprintln!`, so that the skip shows in
+/// the run's output instead of passing silently.
+fn skip(reason: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{reason}");
+}
+
 fn dir(cos_t: f64, phi: f64) -> Vec3 {
     let s = (1.0 - cos_t * cos_t).max(0.0).sqrt();
     Vec3::new(s * phi.cos(), s * phi.sin(), cos_t)
@@ -266,7 +273,10 @@ fn the_vendored_materials_are_the_shared_data_files() {
     let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../../shared/data/nbrdf/blue-metallic-paint.json");
     if !shared.exists() {
-        eprintln!("skipped: {} is absent (../shared/data not beside the repository)", shared.display());
+        skip(format_args!(
+            "skipped: {} is absent (../shared/data not beside the repository)",
+            shared.display()
+        ));
         return;
     }
     assert_eq!(Nbrdf::from_file(&shared).unwrap(), Nbrdf::builtin("blue-metallic-paint").unwrap());

@@ -8,10 +8,17 @@ use refshare::eval;
 use refshare::registry::{self, FitSettings, ModelKind};
 use std::path::{Path, PathBuf};
 
+/// Say why a test is skipped past the harness's capture of `eprintln!`, so that the skip shows in
+/// the run's output instead of passing silently.
+fn skip(reason: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{reason}");
+}
+
 fn shared(object: &str) -> Option<Capture> {
     let dir: PathBuf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data").join(object);
     if !dir.is_dir() {
-        eprintln!("skipping: {} not found (the DiLiGenT objects of ../shared/data)", dir.display());
+        skip(format_args!("skipping: {} not found (the DiLiGenT objects of ../shared/data)", dir.display()));
         return None;
     }
     Some(load_capture(&dir).unwrap())

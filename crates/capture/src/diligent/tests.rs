@@ -5,12 +5,19 @@ use crate::fixtures::{write_mat_v5, MatArray};
 use crate::test_support::{scratch, Scratch};
 use std::path::PathBuf;
 
+/// Say why a test is skipped past the harness's capture of `eprintln!`, so that the skip shows in
+/// the run's output instead of passing silently.
+fn skip(reason: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{reason}");
+}
+
 fn shared_ball() -> Option<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/diligent-ball");
     if is_diligent_dir(&dir) {
         Some(dir)
     } else {
-        eprintln!("skipping: {} not found", dir.display());
+        skip(format_args!("skipping: {} not found", dir.display()));
         None
     }
 }
@@ -284,7 +291,7 @@ fn a_mask_with_no_normal_at_all_is_an_error_naming_the_normals() {
 fn shared_pot2_reads_without_its_zero_normals() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/diligent8-pot2");
     if !is_diligent_dir(&dir) {
-        eprintln!("skipping: {} not found", dir.display());
+        skip(format_args!("skipping: {} not found", dir.display()));
         return;
     }
     let cap = read(&dir).unwrap();
