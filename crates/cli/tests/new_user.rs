@@ -546,3 +546,28 @@ fn the_model_file_records_every_setting_filled_in() {
     }
     assert_eq!(params["albedo"], "per-pixel");
 }
+
+/// The fit report's sample line adds up: every pixel considered is kept or excluded for one
+/// reason, cast shadows included (they were left out of the line and showed only in a note).
+#[test]
+fn the_fit_reports_sample_counts_add_up_cast_shadows_included() {
+    let dir = scratch("counts");
+    let out = dir.join("m.rsm");
+    let ball = mini_ball();
+    let (stdout, _) =
+        ok(&["fit", "--capture", s(&ball), "--model", "diffuse-base", "--k", "5", "--out", s(&out)]);
+    let line = stdout.lines().find(|l| l.starts_with("samples: ")).expect("a samples line");
+    let number = |after: &str| -> usize {
+        let at = line.find(after).unwrap_or_else(|| panic!("{after:?} in {line}")) + after.len();
+        line[at..].chars().take_while(char::is_ascii_digit).collect::<String>().parse().unwrap()
+    };
+    let kept = number("samples: ");
+    let considered = number("kept of ");
+    let excluded: usize =
+        ["masked ", "shadowed ", "cast shadow ", "saturated ", "dark ", "non-finite ", "outliers "]
+            .iter()
+            .map(|w| number(w))
+            .sum();
+    assert_eq!(kept + excluded, considered, "{line}");
+    assert!(number("cast shadow ") > 0, "the ball's diffuse-base fit leaves cast shadows out: {line}");
+}

@@ -244,10 +244,19 @@ pub fn on_fit_progress(bar: &util::Progress) -> impl FnMut(&FitProgress) + '_ {
 /// memory estimate.
 pub fn report_text(report: &FitReport, settings: &FitSettings) -> String {
     let s = &report.samples;
+    // Every pixel considered is kept or excluded for one reason, so the numbers add up.
     let mut out = format!(
-        "samples: {} kept of {} pixels considered; excluded: masked {}, shadowed {}, saturated {}, dark {}, \
-         non-finite {}, outliers {}\n",
-        s.kept, s.considered, s.masked, s.shadowed, s.saturated, s.dark, s.non_finite, s.outliers
+        "samples: {} kept of {} pixels considered; excluded: masked {}, shadowed {}, cast shadow {}, \
+         saturated {}, dark {}, non-finite {}, outliers {}\n",
+        s.kept,
+        s.considered,
+        s.masked,
+        s.shadowed,
+        s.cast_shadowed,
+        s.saturated,
+        s.dark,
+        s.non_finite,
+        s.outliers
     );
     if settings.kind.is_sharing() {
         let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
