@@ -571,3 +571,36 @@ fn the_fit_reports_sample_counts_add_up_cast_shadows_included() {
     assert_eq!(kept + excluded, considered, "{line}");
     assert!(number("cast shadow ") > 0, "the ball's diffuse-base fit leaves cast shadows out: {line}");
 }
+
+/// `relight` and `render --envmap` give the same image the same automatic preview exposure
+/// (relight took the brightest channel's percentile, render the luminance's).
+#[test]
+fn relight_and_render_envmap_expose_the_same_sky_alike() {
+    let dir = scratch("exposure");
+    let cap = s2(&dir);
+    let (model, sky, t) = (dir.join("m.rsm"), dir.join("sky.exr"), dir.join("t.rst"));
+    ok(&["fit", "--capture", s(&cap), "--model", "lambertian", "--out", s(&model)]);
+    ok(&["sky", "--height", "32", "--out", s(&sky)]);
+    let exposure = |stdout: &str| -> String {
+        let at = stdout.find("(preview exposure ").unwrap_or_else(|| panic!("no exposure in {stdout}"));
+        stdout[at..].split(')').next().unwrap().to_string()
+    };
+    let rendered = dir.join("r.exr");
+    let (out, _) = ok(&[
+        "render",
+        "--model",
+        s(&model),
+        "--capture",
+        s(&cap),
+        "--envmap",
+        s(&sky),
+        "--method",
+        "transfer",
+        "--out",
+        s(&rendered),
+    ]);
+    ok(&["transfer", "--model", s(&model), "--capture", s(&cap), "--out", s(&t)]);
+    let (relit, _) =
+        ok(&["relight", "--transfer", s(&t), "--envmap", s(&sky), "--out", s(&dir.join("l.exr"))]);
+    assert_eq!(exposure(&out), exposure(&relit), "render:\n{out}\nrelight:\n{relit}");
+}

@@ -217,20 +217,18 @@ pub fn run_relight(args: RelightArgs) -> Result<()> {
         args.rotate,
         transfer.settings.order
     );
-    println!("wrote {} and {}", exr.display(), png.display());
+    println!("wrote {} and {} (preview exposure {exposure:.4})", exr.display(), png.display());
     Ok(())
 }
 
-/// 1 / the 99th percentile of the brightest channel over the transfer's pixels (1 when dark).
+/// The preview exposure `render --envmap` gives the same image ([`super::relight::envmap_exposure`]
+/// over the transfer's pixels), so a relit sky and a rendered one look alike.
 fn preview_exposure(transfer: &Transfer, pixels: &[[f32; 3]]) -> f32 {
-    let mut peaks: Vec<f32> =
-        transfer.pixels.iter().map(|&i| pixels[i as usize].iter().copied().fold(0.0f32, f32::max)).collect();
-    let p99 = refshare::stats::quantile(&mut peaks, 0.99);
-    if p99 > 0.0 && p99.is_finite() {
-        1.0 / p99
-    } else {
-        1.0
+    let mut mask = vec![false; pixels.len()];
+    for &i in &transfer.pixels {
+        mask[i as usize] = true;
     }
+    super::relight::envmap_exposure(pixels, &mask)
 }
 
 /// Arguments of `refshare sky`.
