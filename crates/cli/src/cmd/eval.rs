@@ -76,7 +76,13 @@ pub fn report_text(report: &EvalReport) -> String {
     out
 }
 
-/// Write error maps (shared scale) and a picture grid of up to 4 images into `dir`.
+/// What the error maps show, under the picture grid.
+const ERROR_CAPTION: &str = "|error|: RMS over R, G, B of predicted - true, in the photo radiance units.\n\
+     Log colour scale: 0 at the bottom of the bar, its top value and above saturate, its middle label is 1/100 of the top.\n\
+     Black: outside the mask, or saturated in the photo (left out of the error).";
+
+/// Write error maps (one shared scale, each with its colour bar) and a picture grid of up to 4
+/// images into `dir`.
 pub fn write_error_maps(
     dir: &Path,
     capture: &Capture,
@@ -98,7 +104,7 @@ pub fn write_error_maps(
     for ((&i, e), v) in images.iter().zip(&errors).zip(&valids) {
         let stem = Path::new(&capture.images[i].name).file_stem().map(|s| s.to_string_lossy().into_owned());
         let path = dir.join(format!("{}-error.png", stem.unwrap_or_else(|| format!("image-{i}"))));
-        refshare::capture::image_io::write_png_rgb8(&path, w, h, &colormap::error_map(e, v, scale))?;
+        colormap::error_map_with_bar(e, v, w, h, scale).save_png(&path)?;
         written.push(path);
     }
     let rows: Vec<usize> = pick_spread(images.len(), 4);
@@ -113,7 +119,7 @@ pub fn write_error_maps(
             )
         })
         .collect();
-    let grid = figures::comparison_grid(w, h, &capture.geometry.mask, &comparisons, exposure, "")?;
+    let grid = figures::comparison_grid(w, h, &capture.geometry.mask, &comparisons, exposure, ERROR_CAPTION)?;
     let path = dir.join("grid.png");
     grid.render()?.save_png(&path)?;
     written.push(path);

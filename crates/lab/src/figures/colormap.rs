@@ -112,9 +112,35 @@ pub fn colour_bar(canvas: &mut Canvas, x: i64, y: i64, width: usize, height: usi
     canvas.text(lx, y + height as i64 - Canvas::text_height(1) as i64, "0", 1, text);
 }
 
+/// One error map with its colour bar beside it ([`colour_bar`], white background), so a single
+/// map says its scale: `width × height` map pixels at 1:1, the bar and its labels to the right.
+pub fn error_map_with_bar(error: &[f32], valid: &[bool], width: usize, height: usize, scale: f32) -> Canvas {
+    const BAR_PANEL: usize = 70;
+    // Tall enough that the knee's label (15 % up) clears the 0 at the bottom.
+    let bar_h = height.max(100);
+    let mut canvas = Canvas::new(width + BAR_PANEL + 12, bar_h + 12, super::canvas::WHITE);
+    canvas.blit(6, 6, width, height, &error_map(error, valid, scale), 1);
+    colour_bar(&mut canvas, (width + 14) as i64, 6, 10, bar_h, scale, super::canvas::BLACK);
+    canvas
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_single_error_map_carries_its_colour_bar() {
+        let (w, h) = (8, 4);
+        let error = vec![0.5f32; w * h];
+        let valid = vec![true; w * h];
+        let canvas = error_map_with_bar(&error, &valid, w, h, 0.5);
+        assert!(canvas.width > w + 40 && canvas.height >= 100);
+        // The map at 1:1 (the top of the scale), and the bar's ends beside it.
+        assert_eq!(canvas.get(6, 6), Some(viridis(1.0)));
+        let bar_top = canvas.get(w + 14, 6).unwrap();
+        let bar_bottom = canvas.get(w + 14, 6 + 99).unwrap();
+        assert_eq!((bar_top, bar_bottom), (viridis(1.0), viridis(0.0)));
+    }
 
     #[test]
     fn srgb_curve_end_points_and_monotone() {

@@ -66,8 +66,13 @@ impl PictureGrid {
         let label_w = self.rows.iter().map(|r| Canvas::text_width(&r.label, 1)).max().unwrap_or(0) + MARGIN;
         let title_h = Canvas::text_height(TITLE_SCALE) + 2 * MARGIN;
         let bar_w = if self.colour_bar_scale.is_some() { 70 } else { 0 };
-        let caption_h = if self.caption.is_empty() { 0 } else { Canvas::text_height(1) + MARGIN };
-        let width = MARGIN + label_w + cols * (cw + MARGIN) + bar_w;
+        // A caption of several lines (`\n`) widens the canvas to its longest line.
+        let lines: Vec<&str> =
+            if self.caption.is_empty() { Vec::new() } else { self.caption.lines().collect() };
+        let line_h = Canvas::text_height(1) + 3;
+        let caption_h = if lines.is_empty() { 0 } else { lines.len() * line_h + MARGIN };
+        let caption_w = lines.iter().map(|l| Canvas::text_width(l, 1)).max().unwrap_or(0) + 2 * MARGIN;
+        let width = (MARGIN + label_w + cols * (cw + MARGIN) + bar_w).max(caption_w);
         let height = title_h + self.rows.len() * (ch + MARGIN) + caption_h + MARGIN;
         let mut canvas = Canvas::new(width, height, WHITE);
         let x0 = (MARGIN + label_w) as i64;
@@ -88,9 +93,9 @@ impl PictureGrid {
             let bh = (self.rows.len() * (ch + MARGIN)).saturating_sub(MARGIN).max(16);
             colormap::colour_bar(&mut canvas, bx, title_h as i64, 14, bh, scale, BLACK);
         }
-        if !self.caption.is_empty() {
-            let y = (title_h + self.rows.len() * (ch + MARGIN)) as i64;
-            canvas.text(MARGIN as i64, y, &self.caption, 1, BLACK);
+        let y = title_h + self.rows.len() * (ch + MARGIN);
+        for (i, line) in lines.iter().enumerate() {
+            canvas.text(MARGIN as i64, (y + i * line_h) as i64, line, 1, BLACK);
         }
         Ok(canvas)
     }
@@ -194,6 +199,20 @@ mod tests {
         // The preview colour of the true image appears on the canvas.
         let grey = colormap::preview(&truth[..1], 1.0)[0];
         assert!(canvas.pixels.contains(&grey));
+    }
+
+    #[test]
+    fn a_caption_of_several_lines_fits_on_the_canvas() {
+        let (w, h) = (2, 2);
+        let valid = vec![true; 4];
+        let truth = vec![[0.5f32; 3]; 4];
+        let rows = [Comparison::new("r", &truth, &truth)];
+        let plain = comparison_grid(w, h, &valid, &rows, 1.0, "").unwrap().render().unwrap();
+        let long = "a caption much longer than the three small pictures above it are wide";
+        let two =
+            comparison_grid(w, h, &valid, &rows, 1.0, &format!("{long}\nsecond")).unwrap().render().unwrap();
+        assert!(two.width >= Canvas::text_width(long, 1) && two.width > plain.width);
+        assert_eq!(two.height, plain.height + 2 * (Canvas::text_height(1) + 3) + MARGIN);
     }
 
     #[test]
