@@ -96,6 +96,15 @@ pub fn max_error<'a>(maps: impl IntoIterator<Item = &'a [f32]>) -> f32 {
     maps.into_iter().flatten().copied().filter(|v| v.is_finite()).fold(0.0, f32::max)
 }
 
+/// Width of the colour bar of [`colour_bar`] drawn `bar` pixels wide, with its labels for `scale`.
+pub fn colour_bar_width(bar: usize, scale: f32) -> usize {
+    let labels = [
+        format!(">={}", super::format_number(scale as f64)),
+        super::format_number((scale / LOG_DECADES_RANGE) as f64),
+    ];
+    bar + 4 + labels.iter().map(|l| Canvas::text_width(l, 1)).max().unwrap_or(0) + 4
+}
+
 /// Draw a vertical colour bar of [`error_map`]'s log scale (`width × height`, bottom = 0, top =
 /// `scale` and above) at `(x, y)` with its end values and the knee (`scale/100`) written beside it.
 pub fn colour_bar(canvas: &mut Canvas, x: i64, y: i64, width: usize, height: usize, scale: f32, text: Rgb8) {
@@ -115,10 +124,9 @@ pub fn colour_bar(canvas: &mut Canvas, x: i64, y: i64, width: usize, height: usi
 /// One error map with its colour bar beside it ([`colour_bar`], white background), so a single
 /// map says its scale: `width × height` map pixels at 1:1, the bar and its labels to the right.
 pub fn error_map_with_bar(error: &[f32], valid: &[bool], width: usize, height: usize, scale: f32) -> Canvas {
-    const BAR_PANEL: usize = 70;
     // Tall enough that the knee's label (15 % up) clears the 0 at the bottom.
     let bar_h = height.max(100);
-    let mut canvas = Canvas::new(width + BAR_PANEL + 12, bar_h + 12, super::canvas::WHITE);
+    let mut canvas = Canvas::new(width + 8 + colour_bar_width(10, scale) + 6, bar_h + 12, super::canvas::WHITE);
     canvas.blit(6, 6, width, height, &error_map(error, valid, scale), 1);
     colour_bar(&mut canvas, (width + 14) as i64, 6, 10, bar_h, scale, super::canvas::BLACK);
     canvas

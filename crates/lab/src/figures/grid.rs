@@ -65,7 +65,7 @@ impl PictureGrid {
         let (cw, ch) = (self.width * z, self.height * z);
         let label_w = self.rows.iter().map(|r| Canvas::text_width(&r.label, 1)).max().unwrap_or(0) + MARGIN;
         let title_h = Canvas::text_height(TITLE_SCALE) + 2 * MARGIN;
-        let bar_w = if self.colour_bar_scale.is_some() { 70 } else { 0 };
+        let bar_w = self.colour_bar_scale.map_or(0, |scale| colormap::colour_bar_width(14, scale) + MARGIN);
         // A caption of several lines (`\n`) widens the canvas to its longest line.
         let lines: Vec<&str> =
             if self.caption.is_empty() { Vec::new() } else { self.caption.lines().collect() };
@@ -196,6 +196,8 @@ mod tests {
         assert!(grid.rows[1].cells[2].iter().all(|&c| c == colormap::viridis(1.0)));
         let canvas = grid.render().unwrap();
         assert!(canvas.width > 3 * w * grid.zoom() && canvas.height > 2 * h * grid.zoom());
+        // The colour bar's labels fit: the right margin column is background.
+        assert!((0..canvas.height).all(|y| canvas.get(canvas.width - 1, y) == Some(WHITE)));
         // The preview colour of the true image appears on the canvas.
         let grey = colormap::preview(&truth[..1], 1.0)[0];
         assert!(canvas.pixels.contains(&grey));
@@ -213,6 +215,11 @@ mod tests {
             comparison_grid(w, h, &valid, &rows, 1.0, &format!("{long}\nsecond")).unwrap().render().unwrap();
         assert!(two.width >= Canvas::text_width(long, 1) && two.width > plain.width);
         assert_eq!(two.height, plain.height + 2 * (Canvas::text_height(1) + 3) + MARGIN);
+        // A long top label of the colour bar (the demo's `>=0.00239` was cut at the edge) fits.
+        let off: Vec<[f32; 3]> = truth.iter().map(|p| p.map(|c| c + 0.00239)).collect();
+        let rows = [Comparison::new("r", &truth, &off)];
+        let canvas = comparison_grid(w, h, &valid, &rows, 1.0, "").unwrap().render().unwrap();
+        assert!((0..canvas.height).all(|y| canvas.get(canvas.width - 1, y) == Some(WHITE)));
     }
 
     #[test]
