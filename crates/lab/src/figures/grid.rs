@@ -40,6 +40,18 @@ impl PictureGrid {
         (160 / self.width.max(self.height).max(1)).clamp(1, 4)
     }
 
+    /// The column titles' text scale: large when every title fits over its column (and the gap
+    /// beside it), else small, so that neighbouring titles never run into each other.
+    fn title_scale(&self) -> usize {
+        let room = self.width * self.zoom() + MARGIN;
+        let fits = self.column_titles.iter().all(|t| Canvas::text_width(t, TITLE_SCALE) <= room);
+        if fits {
+            TITLE_SCALE
+        } else {
+            1
+        }
+    }
+
     /// Draw the grid. Errors when a row has the wrong number of cells or a cell the wrong size.
     pub fn render(&self) -> Result<Canvas> {
         let cols = self.column_titles.len();
@@ -64,7 +76,8 @@ impl PictureGrid {
         let z = self.zoom();
         let (cw, ch) = (self.width * z, self.height * z);
         let label_w = self.rows.iter().map(|r| Canvas::text_width(&r.label, 1)).max().unwrap_or(0) + MARGIN;
-        let title_h = Canvas::text_height(TITLE_SCALE) + 2 * MARGIN;
+        let title_scale = self.title_scale();
+        let title_h = Canvas::text_height(title_scale) + 2 * MARGIN;
         let bar_w = self.colour_bar_scale.map_or(0, |scale| colormap::colour_bar_width(14, scale) + MARGIN);
         // A caption of several lines (`\n`) widens the canvas to its longest line.
         let lines: Vec<&str> =
@@ -77,9 +90,9 @@ impl PictureGrid {
         let mut canvas = Canvas::new(width, height, WHITE);
         let x0 = (MARGIN + label_w) as i64;
         for (c, title) in self.column_titles.iter().enumerate() {
-            let tw = Canvas::text_width(title, TITLE_SCALE) as i64;
+            let tw = Canvas::text_width(title, title_scale) as i64;
             let cx = x0 + (c * (cw + MARGIN)) as i64 + (cw as i64 - tw) / 2;
-            canvas.text(cx.max(0), MARGIN as i64, title, TITLE_SCALE, BLACK);
+            canvas.text(cx.max(0), MARGIN as i64, title, title_scale, BLACK);
         }
         for (r, row) in self.rows.iter().enumerate() {
             let y = (title_h + r * (ch + MARGIN)) as i64;
@@ -220,6 +233,25 @@ mod tests {
         let rows = [Comparison::new("r", &truth, &off)];
         let canvas = comparison_grid(w, h, &valid, &rows, 1.0, "").unwrap().render().unwrap();
         assert!((0..canvas.height).all(|y| canvas.get(canvas.width - 1, y) == Some(WHITE)));
+    }
+
+    #[test]
+    fn column_titles_too_wide_for_their_columns_shrink_instead_of_overlapping() {
+        let cell = vec![WHITE; 128 * 128];
+        let grid = |titles: &[&str]| PictureGrid {
+            width: 128,
+            height: 128,
+            column_titles: titles.iter().map(|t| t.to_string()).collect(),
+            rows: vec![GridRow { label: "r".into(), cells: vec![cell.clone(); titles.len()] }],
+            colour_bar_scale: None,
+            caption: String::new(),
+        };
+        assert_eq!(grid(&["truth", "sharing 10"]).title_scale(), TITLE_SCALE);
+        // E6's strip: `no-sharing 150` at scale 2 is wider than a 128-px column.
+        let e6 = grid(&["truth", "no-sharing 150"]);
+        assert_eq!(e6.title_scale(), 1);
+        assert!(Canvas::text_width("no-sharing 150", 1) <= 128);
+        e6.render().unwrap();
     }
 
     #[test]
