@@ -126,7 +126,8 @@ pub fn colour_bar(canvas: &mut Canvas, x: i64, y: i64, width: usize, height: usi
 pub fn error_map_with_bar(error: &[f32], valid: &[bool], width: usize, height: usize, scale: f32) -> Canvas {
     // Tall enough that the knee's label (15 % up) clears the 0 at the bottom.
     let bar_h = height.max(100);
-    let mut canvas = Canvas::new(width + 8 + colour_bar_width(10, scale) + 6, bar_h + 12, super::canvas::WHITE);
+    let mut canvas =
+        Canvas::new(width + 8 + colour_bar_width(10, scale) + 6, bar_h + 12, super::canvas::WHITE);
     canvas.blit(6, 6, width, height, &error_map(error, valid, scale), 1);
     colour_bar(&mut canvas, (width + 14) as i64, 6, 10, bar_h, scale, super::canvas::BLACK);
     canvas
