@@ -387,9 +387,9 @@ fn bad_specs_are_errors_that_name_the_setting() {
         Err(e) => e.to_string(),
     };
     let err = message(SynthSpec { size: 0, ..SynthSpec::s2() });
-    assert!(err.contains("--size"), "{err}");
+    assert!(err.starts_with("size: "), "{err}");
     let err = message(SynthSpec { input_lights: 0, test_lights: 0, ..SynthSpec::s2() });
-    assert!(err.contains("--lights"), "{err}");
+    assert!(err.starts_with("lights: "), "{err}");
     let err = message(SynthSpec::s1("unobtainium"));
     assert!(err.contains("unobtainium") && err.contains("lambertian"), "{err}");
 }

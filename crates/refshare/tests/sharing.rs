@@ -257,7 +257,7 @@ fn kinds_parse_and_settings_are_checked() {
     let cap = support::capture(&model, 12, 2, 0);
     let bad = FitSettings::new(ModelKind::Homogeneous).with("m_w", -1.0);
     let e = registry::fit(&cap, &[0, 1], &bad, &mut |_| {}).err().unwrap().to_string();
-    assert!(e.contains("--m-w"), "{e}");
+    assert!(e.contains("m_w: "), "the library names the setting: {e}");
 }
 
 #[test]
