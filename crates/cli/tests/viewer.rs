@@ -57,7 +57,8 @@ fn screenshot(
     out: &Path,
     (width, height): (usize, usize),
 ) -> Vec<[u8; 3]> {
-    let url = format!("file://{}#{hash}", page.canonicalize().unwrap().display());
+    // At scale 1, so that the screenshot's pixels are the canvas's.
+    let url = format!("file://{}#{hash}&scale=1", page.canonicalize().unwrap().display());
     let status = Command::new(browser)
         .args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
         .args(["--hide-scrollbars", "--virtual-time-budget=30000"])
@@ -666,4 +667,35 @@ fn the_mesh_viewer_matches_render_at_a_new_camera_with_cast_shadows() {
         fails(&["view", "--model", s(&no_sharing), "--capture", s(&cap), "--out", s(&dir.join("x.html"))]);
     assert!(err.contains("`no-sharing`") && err.contains("mesh captures") && err.contains("hybrid"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The page is shown at the largest whole-number scale that fits the window (here 8 for a 32-px
+/// capture in a 732 × 300 window), each of its pixels an 8 × 8 block of the scale-1 page's.
+#[test]
+fn the_viewer_enlarges_a_small_capture_to_fit_the_window_pixel_for_pixel() {
+    let Some(browser) = chromium() else { return };
+    let dir = scratch("viewer-scale");
+    let cap = dir.join("s2");
+    ok(&["synth", "--scene", "s2", "--size", "32", "--lights", "6", "--test-lights", "1", "--out", s(&cap)]);
+    let (_, page) = fit_and_view(&dir, &cap, "lambertian", &[]);
+    let one = screenshot(&browser, &page, &format!("light={LIGHT}"), &dir.join("one.png"), (32, 32));
+    // Without `scale=`: the window-size rule (screenshot() always asks for scale 1).
+    let url = format!("file://{}#light={LIGHT}", page.canonicalize().unwrap().display());
+    let shot = dir.join("fit.png");
+    Command::new(&browser)
+        .args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
+        .args(["--hide-scrollbars", "--virtual-time-budget=30000", "--window-size=732,300"])
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(&url)
+        .output()
+        .expect("chromium runs");
+    let img = image_io::read_image(&shot, image_io::Encoding::Linear).unwrap();
+    assert!(img.width >= 256 && img.height >= 256, "{}x{}", img.width, img.height);
+    let mut differ = 0;
+    for y in 0..256 {
+        for x in 0..256 {
+            differ += (code8(img.pixels[y * img.width + x]) != one[(y / 8) * 32 + x / 8]) as usize;
+        }
+    }
+    assert_eq!(differ, 0, "of 65,536 enlarged pixels");
 }

@@ -219,3 +219,19 @@ function loadBrdf(gl, prog, rbf, lobe, unit, w, h) {
   gl.uniform1i(U("uFamily"), lobe ? lobe.family : 0);
   gl.uniform1i(U("uLobes"), lobe ? lobe.lobes : 0);
 }
+
+// The whole-number scale the canvas is shown at: `#scale=N`, else the largest (up to 8) at which
+// a w x h canvas fits the window beside the panel. The drawn pixels stay the page's own (one per
+// capture pixel, or the mesh page's --size); the browser only enlarges them, nearest-pixel.
+function displayScale(w, h) {
+  const asked = Number(new URLSearchParams(location.hash.slice(1)).get("scale"));
+  if (Number.isInteger(asked) && asked >= 1) return asked;
+  const fit = Math.floor(Math.min((window.innerWidth - 320) / w, (window.innerHeight - 16) / h));
+  return Math.max(1, Math.min(fit, 8));
+}
+
+function showCanvas(canvas, w, h) {
+  const z = displayScale(w, h);
+  canvas.style.width = w * z + "px";
+  canvas.style.height = h * z + "px";
+}
