@@ -7,6 +7,7 @@ use anyhow::{bail, Context, Result};
 use refshare::capture::multiview::{self, MultiView};
 use refshare::capture::{ImageRole, Light, Pinhole};
 use refshare::model_file::ModelFile;
+use refshare::policy::ImageChoice;
 use refshare_core::Vec3;
 use std::path::Path;
 
@@ -58,18 +59,16 @@ pub(crate) fn with_role(mv: &MultiView, role: ImageRole) -> Vec<(usize, usize)> 
 }
 
 pub(crate) fn select(mv: &MultiView, spec: &str, model_inputs: &[String]) -> Result<Vec<(usize, usize)>> {
-    let chosen = match spec.trim() {
-        "all" => mv.all_images(),
-        "test" => {
-            let marked = with_role(mv, ImageRole::Test);
-            if marked.is_empty() {
-                let name = |&(v, i): &(usize, usize)| &mv.views[v].capture.images[i].name;
-                mv.all_images().into_iter().filter(|p| !model_inputs.contains(name(p))).collect()
-            } else {
-                marked
-            }
+    let all = mv.all_images();
+    let chosen = match refshare::policy::ImageChoice::parse(spec) {
+        ImageChoice::All => all,
+        // The single-view rule (refshare::policy) over every view's images.
+        ImageChoice::Test => {
+            let image = |&(v, i): &(usize, usize)| &mv.views[v].capture.images[i];
+            let named = all.iter().map(|p| (image(p).name.as_str(), image(p).role));
+            refshare::policy::test_images(named, model_inputs).into_iter().map(|k| all[k]).collect()
         }
-        list => names_to_images(mv, &list.split(',').map(str::to_string).collect::<Vec<_>>(), "--images")?,
+        ImageChoice::Named(names) => names_to_images(mv, &names, "--images")?,
     };
     if chosen.is_empty() {
         bail!("--images {spec}: no image left to evaluate on");
