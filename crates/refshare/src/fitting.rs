@@ -279,9 +279,14 @@ pub trait Kind {
     }
 
     /// Whether models of this kind render cast shadows (from the capture's height field), and so
-    /// are fitted, by default, without the samples in cast shadow.
-    fn predicts_cast_shadows(_settings: &Self::Settings) -> bool {
-        false
+    /// are fitted, by default, without the samples in cast shadow. `ask` answers the same for any
+    /// settings (the registry's answer): a combinator asks it of the kind it combines, so that no
+    /// kind's file names the kinds that cast shadows.
+    fn predicts_cast_shadows(
+        _settings: &Self::Settings,
+        _ask: &dyn Fn(&FitSettings) -> Result<bool>,
+    ) -> Result<bool> {
+        Ok(false)
     }
 
     /// Fit to the samples.

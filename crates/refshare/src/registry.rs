@@ -45,7 +45,9 @@ macro_rules! define_dispatch {
         /// the default of [`SampleOptions::cast_shadows`](crate::samples::SampleOptions) for them.
         pub fn predicts_cast_shadows(settings: &FitSettings) -> Result<bool> {
             match settings.kind {
-                $(ModelKind::$variant => Ok(<$imp as Kind>::predicts_cast_shadows(&resolve::<$imp>(&settings.params)?)),)*
+                $(ModelKind::$variant => {
+                    <$imp as Kind>::predicts_cast_shadows(&resolve::<$imp>(&settings.params)?, &predicts_cast_shadows)
+                })*
             }
         }
 
@@ -212,6 +214,22 @@ pub fn save_model(model: &dyn SavedModel, provenance: &Provenance, path: &Path) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_regions_model_casts_shadows_as_the_kind_in_its_regions_does() {
+        for (region_model, expected) in
+            [(ModelKind::DiffuseBase, true), (ModelKind::Hybrid, true), (ModelKind::Spatial, false)]
+        {
+            let mut regions = FitSettings::new(ModelKind::Regions);
+            regions.params = regions_params(Map::new(), region_model, Value::Null).unwrap();
+            let own = predicts_cast_shadows(&FitSettings::new(region_model)).unwrap();
+            assert_eq!(
+                (predicts_cast_shadows(&regions).unwrap(), own),
+                (expected, expected),
+                "{region_model}"
+            );
+        }
+    }
 
     #[test]
     fn every_kind_has_settings_that_resolve_to_their_defaults() {

@@ -706,8 +706,11 @@ impl Kind for DiffuseBaseKind {
         0 // normal equations of a few hundred coefficients only
     }
 
-    fn predicts_cast_shadows(_: &Self::Settings) -> bool {
-        true // its diffuse base is shaded with shadow rays
+    fn predicts_cast_shadows(
+        _: &Self::Settings,
+        _: &dyn Fn(&crate::fitting::FitSettings) -> Result<bool>,
+    ) -> Result<bool> {
+        Ok(true) // its diffuse base is shaded with shadow rays
     }
 
     fn fit(

@@ -166,8 +166,8 @@ impl Kind for HybridKind {
     const KIND: ModelKind = ModelKind::Hybrid;
     type Settings = HybridParams;
 
-    fn predicts_cast_shadows(_: &Self::Settings) -> bool {
-        true // its diffuse base is shaded with shadow rays
+    fn predicts_cast_shadows(_: &Self::Settings, _: &dyn Fn(&FitSettings) -> Result<bool>) -> Result<bool> {
+        Ok(true) // its diffuse base is shaded with shadow rays
     }
 
     fn fit(

@@ -251,10 +251,14 @@ impl Kind for RegionsKind {
     const KIND: ModelKind = ModelKind::Regions;
     type Settings = RegionsParams;
 
-    fn predicts_cast_shadows(settings: &RegionsParams) -> bool {
-        // The region model decides; a combinator has no registry to ask, so the kinds that
-        // render cast shadows are named here.
-        matches!(settings.region_model, ModelKind::DiffuseBase | ModelKind::Hybrid)
+    fn predicts_cast_shadows(
+        settings: &RegionsParams,
+        ask: &dyn Fn(&FitSettings) -> Result<bool>,
+    ) -> Result<bool> {
+        // The region model decides, with the settings each region is fitted with.
+        let mut region = FitSettings::new(settings.region_model);
+        region.params = settings.region_settings.clone();
+        ask(&region)
     }
 
     fn fit(
