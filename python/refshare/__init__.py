@@ -245,11 +245,7 @@ def _image_indices(model: Model, capture: Capture, images) -> list:
     if isinstance(images, str) and images in ("all", "test"):
         return _refshare.choose_images(model, capture, images)
     given = [images] if isinstance(images, str) else list(images)
-    named = _refshare.images_by_name(capture, [n for n in given if isinstance(n, str)]) if any(
-        isinstance(n, str) for n in given
-    ) else []
-    by_name = iter(named)
-    return [next(by_name) if isinstance(n, str) else int(n) for n in given]
+    return [_refshare.images_by_name(capture, [n])[0] if isinstance(n, str) else int(n) for n in given]
 
 
 def _lighting(model, capture, light, point_light, intensity, envmap, rotate, samples, seed, noise):
