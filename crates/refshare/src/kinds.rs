@@ -39,8 +39,6 @@ macro_rules! with_every_kind {
             Lafortune "lafortune" Baseline crate::baselines::lafortune::LafortuneKind;
             /// Baseline: per-point angular interpolation of the point's own samples.
             NoSharing "no-sharing" Baseline crate::baselines::no_sharing::NoSharingKind;
-            /// A toy.
-            Toy "toy" Baseline crate::baselines::toy::ToyKind;
         }
     };
 }

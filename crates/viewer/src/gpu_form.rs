@@ -290,7 +290,7 @@ pub fn has_gpu_form(kind: ModelKind) -> bool {
     use ModelKind::*;
     match kind {
         Homogeneous | Spatial | Albedo | Dichromatic | DiffuseBase | Hybrid | SingleImage | Regions
-        | Lambertian | Toy | Ward | CookTorrance | Lafortune => true,
+        | Lambertian | Ward | CookTorrance | Lafortune => true,
         NoSharing => false,
     }
 }
@@ -373,7 +373,7 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, geometry: &Geometry) -> 
             let p = texel_map(file, "diffuse", geometry)?;
             make(Program::PlusRbf, Some(rbf(file, "residual.")?), Some(p), None)
         }
-        Lambertian | Toy => {
+        Lambertian => {
             // f = ρ/π at the nearest fitted point, whatever the directions: ask the model itself.
             let p = per_pixel_brdf(model, geometry);
             make(Program::PerPixel, None, Some(p), None)

@@ -136,7 +136,7 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Me
             }
         }
         DiffuseBase => diffuse_base(file, model)?,
-        Lambertian | Toy => lambertian(file, grid)?,
+        Lambertian => lambertian(file, grid)?,
         Ward | CookTorrance | Lafortune => {
             let (lobe, grid, points) = mesh_lobe(file, grid)?;
             MeshGpuModel { program: Program::Lobe, lobe: Some(lobe), grid, points, ..none }

@@ -27,7 +27,6 @@ pub mod data;
 pub mod files;
 pub mod lafortune;
 pub mod lambertian;
-pub mod toy;
 pub mod lm;
 pub mod no_sharing;
 pub mod parametric;
