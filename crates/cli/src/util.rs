@@ -24,35 +24,6 @@ pub fn load_capture_geometry(dir: &Path) -> Result<refshare::capture::CaptureGeo
     Ok(scene)
 }
 
-/// A library error in the command line's words: an invalid setting (`inputs`, `k`, `m_w`) is
-/// named as its flag (`--inputs`, `--k`, `--m-w`); other errors are unchanged.
-pub fn flagged(e: refshare::Error) -> anyhow::Error {
-    match e {
-        refshare::Error::Invalid { what, problem }
-            if !what.is_empty() && what.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') =>
-        {
-            anyhow::anyhow!("--{}: {problem}", what.replace('_', "-"))
-        }
-        other => other.into(),
-    }
-}
-
-/// The images of `capture` called `names` ([`refshare::policy::images_by_name`]), errors naming
-/// `flag`.
-pub fn images_by_name(capture: &Capture, names: &[String], flag: &str) -> Result<Vec<usize>> {
-    refshare::policy::images_by_name(capture, names, flag.trim_start_matches('-')).map_err(flagged)
-}
-
-/// A fit's inputs from `--inputs`, `--k` and the capture's marks ([`refshare::policy::choose_inputs`]).
-pub fn select_inputs(
-    capture: &Capture,
-    inputs: Option<&[String]>,
-    k: Option<usize>,
-    seed: u64,
-) -> Result<Vec<usize>> {
-    refshare::policy::choose_inputs(capture, inputs, k, seed).map_err(flagged)
-}
-
 /// Parse `X,Y,Z` into a vector.
 pub fn parse_vec3(flag: &str, text: &str) -> Result<Vec3> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();

@@ -48,7 +48,7 @@ fn unknown_image(capture: &Capture, name: &str) -> String {
 }
 
 /// Up to six image names, and how many there are in all when there are more.
-pub fn some_names(capture: &Capture) -> String {
+fn some_names(capture: &Capture) -> String {
     let names: Vec<&str> = capture.images.iter().take(6).map(|im| im.name.as_str()).collect();
     let more = if capture.images.len() > names.len() {
         format!(", … ({} in all)", capture.images.len())

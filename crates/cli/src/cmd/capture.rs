@@ -127,7 +127,7 @@ fn new(args: NewArgs) -> Result<()> {
 /// The inputs `--k`/`--inputs` choose.
 fn choose_inputs(capture: &Capture, args: &NewArgs) -> Result<Vec<usize>> {
     match (&args.inputs, args.k) {
-        (Some(names), _) => util::images_by_name(capture, names, "--inputs"),
+        (Some(names), _) => Ok(refshare::policy::images_by_name(capture, names, "inputs")?),
         (None, Some(k)) => {
             let all: Vec<usize> = (0..capture.images.len()).collect();
             if k == 0 || k >= all.len() {

@@ -36,13 +36,6 @@ pub struct Args {
     pub exposure: Option<f32>,
 }
 
-/// The images `--images` names (`all`, `test`, or names) for a model fitted to `model_inputs`
-/// ([`refshare::policy::choose_images`]).
-pub fn select_images(capture: &Capture, spec: &str, model_inputs: &[String]) -> Result<Vec<usize>> {
-    let choice = refshare::policy::ImageChoice::parse(spec);
-    refshare::policy::choose_images(capture, &choice, model_inputs).map_err(util::flagged)
-}
-
 /// The per-image table and the totals, as printed.
 pub fn report_text(report: &EvalReport) -> String {
     let w = report.images.iter().map(|r| r.name.len()).max().unwrap_or(5).max(5);
@@ -142,7 +135,8 @@ pub fn run(args: Args) -> Result<()> {
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
     let capture = util::load_capture(&args.capture)?;
-    let images = select_images(&capture, &args.images, &file.provenance.inputs)?;
+    let choice = refshare::policy::ImageChoice::parse(&args.images);
+    let images = refshare::policy::choose_images(&capture, &choice, &file.provenance.inputs)?;
     util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
     let inputs_named: Vec<&str> = images
         .iter()

@@ -314,7 +314,7 @@ pub fn run(args: Args) -> Result<()> {
     let settings = settings_from(&args)?;
     util::check_output_file(&args.out, args.force, "--out")?;
     let capture = util::load_capture(&args.capture)?;
-    let inputs = util::select_inputs(&capture, args.inputs.as_deref(), args.k, args.seed)?;
+    let inputs = refshare::policy::choose_inputs(&capture, args.inputs.as_deref(), args.k, args.seed)?;
     let names: Vec<String> = inputs.iter().map(|&i| capture.images[i].name.clone()).collect();
     let what = if args.model == ModelArg::Auto {
         "auto (cross-validation)".to_string()
