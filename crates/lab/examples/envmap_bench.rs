@@ -4,9 +4,10 @@
 //! reference of 4096 samples per pixel (another seed) — the error of a converged render is the
 //! reference's own noise, ≈ 1/√(4096/N) of an N-sample render's.
 //!
-//! `cargo run --release -p refshare-lab --example envmap_bench -- [RUNS] [REFERENCE.exr]`
-//! (default 1 run; the reference, 7–8 minutes on 2 cores, is read from REFERENCE.exr when it
-//! exists and written there otherwise). Prints the load average: times measured at load > 1.5
+//! `cargo run --release -p refshare-lab --example envmap_bench -- [RUNS] [REFERENCE.exr] [ROWS]`
+//! (default 1 run; the reference, 6–8 minutes on 2 cores, is read from REFERENCE.exr when it
+//! exists and written there otherwise; ROWS, e.g. `64,1%`, picks rows by the number in their
+//! name: `64`, `256`, `1024` the fixed counts, `4%`, `2%`, `1%` the noise targets). Prints the load average: times measured at load > 1.5
 //! on a 2-core machine are not comparable.
 
 use refshare::capture::image_io::{read_image, write_exr, Encoding};
@@ -37,6 +38,7 @@ fn main() {
     let runs: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1).max(1);
     let reference_path =
         PathBuf::from(args.next().unwrap_or_else(|| "/tmp/envmap_bench_reference.exr".into()));
+    let rows: Option<Vec<String>> = args.next().map(|r| r.split(',').map(str::to_string).collect());
     println!("load average at start: {}", load());
     let (cap, _) = synthesize(&SynthSpec::s2()).expect("S2");
     let settings = FitSettings::new(ModelKind::Spatial).with("centres", 2000);
@@ -74,9 +76,17 @@ fn main() {
         "| setting | samples / pixel | estimated noise | wall s | wall / {TARGET_S} s | error vs reference |"
     );
     println!("|---|---|---|---|---|---|");
-    let fixed = |n: usize| (format!("fixed {n} spp"), EnvSettings::new(n));
-    let noise = |t: f64| (format!("--noise {} % (cap 1024)", 100.0 * t), EnvSettings::converged(t, 1024));
-    for (name, env) in [fixed(64), fixed(256), fixed(1024), noise(0.04), noise(0.02), noise(0.01)] {
+    let fixed = |n: usize| (n.to_string(), format!("fixed {n} spp"), EnvSettings::new(n));
+    let noise = |t: f64| {
+        (
+            format!("{}%", 100.0 * t),
+            format!("--noise {} % (cap 1024)", 100.0 * t),
+            EnvSettings::converged(t, 1024),
+        )
+    };
+    let all = [fixed(64), fixed(256), fixed(1024), noise(0.04), noise(0.02), noise(0.01)];
+    for (_, name, env) in all.into_iter().filter(|(key, _, _)| rows.as_ref().is_none_or(|r| r.contains(key)))
+    {
         let mut times = Vec::new();
         let mut last: Option<(Vec<[f32; 3]>, EnvStats)> = None;
         for _ in 0..runs {

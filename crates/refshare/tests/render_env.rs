@@ -195,3 +195,25 @@ fn an_adaptive_render_stops_at_its_target_and_is_as_close_to_a_long_render_as_it
     // The reference has noise of its own (about 2 % × √(mean / 8192)).
     assert!(error < 0.02 * 1.3, "{error} against the long render, {stats:?}");
 }
+
+#[test]
+fn lobe_samples_leave_a_glossy_render_unbiased_and_less_noisy() {
+    use refshare::core::models::CookTorrance;
+    use refshare::render_env::render_env_stats;
+    let g = support::sphere_geometry(32);
+    let sky = sunny_sky();
+    let model = CookTorrance { kd: [0.2; 3], ks: [0.6; 3], roughness: 0.08, f0: 0.04 };
+    let render = |lobe_share, seed| {
+        let s = EnvSettings { seed, lobe_share, ..EnvSettings::converged(1e-6, 512) };
+        render_env_stats(&model, &Camera::CANONICAL, &g, &sky, &s, None, None)
+    };
+    let ((with, sw), (without, so)) = (render(4, 1), render(0, 2));
+    eprintln!("noise with lobe samples {:.4}, without {:.4}", sw.noise, so.noise);
+    // Both estimate the same image: they differ by their combined noise, not more.
+    let combined = sw.noise.hypot(so.noise);
+    let difference = relative_difference(&with, &without);
+    assert!(difference < 3.0 * combined, "differ by {difference}, combined noise {combined}");
+    // A Beckmann lobe of roughness 0.08 is far sharper than a cosine: its bins take lobe
+    // samples, and the same samples leave less noise.
+    assert!(sw.noise < 0.8 * so.noise, "with {sw:?}, without {so:?}");
+}

@@ -7,38 +7,47 @@
 //! binned and each bin holds one table over coarse **cells** of the map:
 //!
 //! ```text
-//! P_b(cell) ∝ Φ(cell) · (max(c, 0) + HORIZON_FLOOR)  where c = cos(n_b, d_cell) > −s, else 0
-//! p_b(d)    = P_b(cell(d)) · P(texel(d) | cell) / Ω(texel(d)),  P(texel | cell) ∝ luminance · Ω
+//! P_b(cell) ∝ Φ(cell) · κ(c),   c = cos(n_b, d_cell)
+//! κ(c)      = c where c ≥ s,  (c + s)² / 4s where |c| < s,  0 where c ≤ −s
+//! p_b(d)    = P_b(cell(d)) · P(texel(d) | cell) / Ω(texel(d)),  P(texel | cell) ∝ power
 //! ```
 //!
-//! with `Φ(cell)` the cell's luminance × solid angle, `n_b` the bin's centre, `d_cell` the cell's,
+//! with `Φ(cell)` the cell's power (its texels' radiance per channel over the map's power in that
+//! channel, summed over channels, × solid angle: `texel_power`), `n_b` the bin's centre, `d_cell` the cell's,
 //! and the slack `s = sin(r_bin + r_cell)` (the largest angle from a normal to its bin's centre
-//! plus from a direction to its cell's): every direction above the horizon of every normal in the
-//! bin keeps a positive weight, and the floor keeps a bright source just above some normal's
-//! horizon (but below the bin centre's) in reach. A draw picks a
-//! cell by the bin's alias table, a texel by the cell's, then a point uniform in the texel's solid
-//! angle ([`EnvSampler::point_in_texel`]). The renderer pairs it with cosine sampling by the balance
-//! heuristic, so the estimate stays unbiased even where a bin's table is coarse; the bins only
-//! decide how much of the budget lands where it matters.
+//! plus from a direction to its cell's). `κ` is the clamped cosine averaged over a cosine offset
+//! spread evenly over `±s`, what a bin's normals and a cell's directions see on average: every
+//! direction above the horizon of every normal in the bin keeps a positive weight, so a bright
+//! source just above some normal's horizon (but below the bin centre's) stays in reach, and away
+//! from the horizon the weight is the cosine itself. (An earlier `max(c, 0) + 0.05` over-weighted
+//! every low cell: 1.4× the samples for the same noise on S2 under the sky.) A draw picks a
+//! cell by inverting the bin's cumulative table over the cells ordered brightest first (not an
+//! alias table: inversion keeps stratified uniforms stratified, and a sun is one run of the
+//! table, so a pixel's samples of one pass split between the sun and the sky in proportion,
+//! not by chance), a texel by the cell's alias table, then a point uniform in the
+//! texel's solid angle ([`EnvSampler::point_in_texel`]). The renderer pairs it with cosine
+//! sampling by the balance heuristic, so the estimate stays unbiased even where a bin's table is
+//! coarse; the bins only decide how much of the budget lands where it matters.
 //!
 //! Bins: `BANDS` bands of equal polar angle about `+y` (map frame), each cut into
-//! `max(1, round(2 · BANDS · sin θ))` equal azimuth sectors, about 7.5° square. Cells: at most
-//! `CELLS_W × CELLS_H` blocks of texels (the texels themselves on a smaller map).
+//! `max(1, round(2 · BANDS · sin θ))` equal azimuth sectors, about 3.75° square; the renderer
+//! builds tables only for the bins its pixels use ([`ProductSampler::for_normals`]). Cells: at
+//! most `CELLS_W × CELLS_H` blocks of texels (the texels themselves on a smaller map). Bins and
+//! cells were refined together from 24 bands and 64 × 32 cells, against the samples S2 needs
+//! for 1 % noise under the sky (docs/RESULTS.md, "The sampler").
 
-use crate::env_sampler::{alias_table, EnvSampler, LUMINANCE};
+use crate::env_sampler::{alias_table, EnvSampler};
 use rayon::prelude::*;
 use refshare_capture::envmap::EnvMap;
 use refshare_core::Vec3;
 use std::f64::consts::PI;
 
 /// Polar bands of normal bins.
-pub const BANDS: usize = 24;
-/// The weight of a cell within the slack of the horizon, as a cosine (see `cell_weight`).
-pub const HORIZON_FLOOR: f64 = 0.05;
+pub const BANDS: usize = 48;
 /// Most cell columns across the map.
-pub const CELLS_W: usize = 64;
+pub const CELLS_W: usize = 128;
 /// Most cell rows down the map.
-pub const CELLS_H: usize = 32;
+pub const CELLS_H: usize = 64;
 
 /// The product sampler of one map (module docs).
 pub struct ProductSampler<'a> {
@@ -54,16 +63,40 @@ pub struct ProductSampler<'a> {
     texel_alias: Vec<(f32, u32)>,
     /// Per texel: `P(texel | cell) / Ω(texel)`.
     texel_density: Vec<f64>,
-    /// Per bin, per cell: the alias table and the probability `P_b(cell)` (0 for a bin whose
-    /// cells are all black: nothing above its horizon to draw).
-    bin_alias: Vec<(f32, u32)>,
-    bin_prob: Vec<f32>,
+    /// Per bin, the index of its table, or [`NO_TABLE`] for a bin not asked for.
+    table_of: Vec<u32>,
+    /// Per table, per cell: the cumulative probability up to and including the cell, 1 from the
+    /// last positive cell on (all 0 for a bin whose cells are all black: nothing above its
+    /// horizon to draw). `P_b(cell)` is the step at the cell: the draw inverts this very table,
+    /// so the density it reports is exactly the one it draws from, rounding included.
+    cdf: Vec<f32>,
+    /// The cells in table order, brightest (radiance per solid angle) first, and each cell's
+    /// place in it: a sun's cells are one run of the table, not one per row of cells, so
+    /// stratified draws split between the sun and the sky by its share, not by chance.
+    order: Vec<u32>,
+    rank: Vec<u32>,
     cells: usize,
 }
 
 impl<'a> ProductSampler<'a> {
-    /// The sampler of `sphere`'s map.
+    /// The sampler of `sphere`'s map, with a table for every bin.
     pub fn new(sphere: &'a EnvSampler<'a>) -> ProductSampler<'a> {
+        ProductSampler::build(sphere, None)
+    }
+
+    /// The sampler of `sphere`'s map with tables only for the bins of `normals` (unit, map
+    /// frame): an image's normals face its camera, so about half the bins.
+    pub fn for_normals(
+        sphere: &'a EnvSampler<'a>,
+        normals: impl Iterator<Item = Vec3>,
+    ) -> ProductSampler<'a> {
+        let bands = band_layout();
+        let mut wanted = vec![false; bin_count(&bands)];
+        normals.for_each(|n| wanted[bin_index(&bands, n)] = true);
+        ProductSampler::build(sphere, Some(wanted))
+    }
+
+    fn build(sphere: &'a EnvSampler<'a>, wanted: Option<Vec<bool>>) -> ProductSampler<'a> {
         let map = sphere.map();
         let (w, h) = (map.width, map.height);
         let (cw, ch) = (w.min(CELLS_W), h.min(CELLS_H));
@@ -71,8 +104,7 @@ impl<'a> ProductSampler<'a> {
         let cell_of: Vec<u32> =
             (0..w * h).map(|t| ((t / w * ch / h) * cw + (t % w) * cw / w) as u32).collect();
         let (cell_texels, cell_start) = group_by_cell(&cell_of, cells);
-        let power: Vec<f64> =
-            (0..w * h).map(|t| luminance(map.texels[t]) * texel_solid_angle(map, t)).collect();
+        let power = texel_power(map);
         let (texel_alias, texel_density, cell_power) = within_cells(map, &power, &cell_texels, &cell_start);
         let bands = band_layout();
         let slack = (bin_radius(&bands) + cell_radius(cw, ch)).min(PI / 2.0).sin();
@@ -81,17 +113,27 @@ impl<'a> ProductSampler<'a> {
                 EnvMap::direction_at(((c % cw) as f64 + 0.5) / cw as f64, ((c / cw) as f64 + 0.5) / ch as f64)
             })
             .collect();
-        let bins = bands.last().map_or(0, |&(first, n)| first + n);
-        let tables: Vec<BinTable> = (0..bins)
-            .into_par_iter()
-            .map(|b| bin_table(bin_centre(&bands, b), &cell_dirs, &cell_power, slack))
-            .collect();
-        let (mut bin_alias, mut bin_prob) =
-            (Vec::with_capacity(bins * cells), Vec::with_capacity(bins * cells));
-        for (alias, prob) in tables {
-            bin_alias.extend(alias);
-            bin_prob.extend(prob);
+        let bins = bin_count(&bands);
+        let built: Vec<usize> = (0..bins).filter(|&b| wanted.as_ref().is_none_or(|w| w[b])).collect();
+        let mut table_of = vec![NO_TABLE; bins];
+        for (t, &b) in built.iter().enumerate() {
+            table_of[b] = t as u32;
         }
+        let order = brightest_first(map, &cell_power, &cell_texels, &cell_start);
+        let mut rank = vec![0u32; cells];
+        for (r, &c) in order.iter().enumerate() {
+            rank[c as usize] = r as u32;
+        }
+        let mut cdf = vec![0.0f32; built.len() * cells];
+        // Cell directions and powers in table order, so a bin's weights are one pass over both.
+        let ordered: Vec<(Vec3, f64)> =
+            order.iter().map(|&c| (cell_dirs[c as usize], cell_power[c as usize])).collect();
+        cdf.par_chunks_mut(cells.max(1)).zip(&built).for_each_init(Vec::new, |weights, (table, &b)| {
+            let n = bin_centre(&bands, b);
+            weights.clear();
+            weights.extend(ordered.iter().map(|&(d, power)| power * cell_weight(n.dot(d), slack)));
+            cumulative_into(weights, table)
+        });
         ProductSampler {
             sphere,
             bands,
@@ -100,10 +142,26 @@ impl<'a> ProductSampler<'a> {
             cell_start,
             texel_alias,
             texel_density,
-            bin_alias,
-            bin_prob,
+            table_of,
+            cdf,
+            order,
+            rank,
             cells,
         }
+    }
+
+    /// Bin `bin`'s cumulative table (None: not built).
+    #[inline]
+    fn table(&self, bin: usize) -> Option<&[f32]> {
+        let t = self.table_of[bin];
+        (t != NO_TABLE).then(|| &self.cdf[t as usize * self.cells..(t as usize + 1) * self.cells])
+    }
+
+    /// `P_b(cell)`: the step of bin `bin`'s cumulative table at `cell` (0 for a bin not built).
+    #[inline]
+    pub fn cell_probability(&self, bin: usize, cell: usize) -> f64 {
+        let r = self.rank[cell] as usize;
+        self.table(bin).map_or(0.0, |cdf| cdf[r] as f64 - if r > 0 { cdf[r - 1] as f64 } else { 0.0 })
     }
 
     /// The map it draws from.
@@ -112,32 +170,37 @@ impl<'a> ProductSampler<'a> {
         self.sphere.map()
     }
 
+    /// How many bins of normals.
+    #[inline]
+    pub fn bins(&self) -> usize {
+        self.table_of.len()
+    }
+
     /// The bin of unit normal `n` (map frame).
     #[inline]
     pub fn bin_of(&self, n: Vec3) -> usize {
-        let theta = n.y.clamp(-1.0, 1.0).acos();
-        let band = ((theta / PI * BANDS as f64) as usize).min(BANDS - 1);
-        let (first, sectors) = self.bands[band];
-        first + ((azimuth(n) / (2.0 * PI) * sectors as f64) as usize).min(sectors - 1)
+        bin_index(&self.bands, n)
     }
 
-    /// Whether bin `bin` has anything to draw (a map black over its whole upper side has not).
+    /// Whether bin `bin` has anything to draw (a map black over its whole upper side has not,
+    /// nor a bin [`ProductSampler::for_normals`] was not asked for).
     #[inline]
     pub fn can_draw(&self, bin: usize) -> bool {
-        self.bin_alias[bin * self.cells].0 >= 0.0
+        self.table(bin).is_some_and(|cdf| cdf[self.cells - 1] > 0.0)
     }
 
     /// A direction (map frame), its texel and its density (as
     /// [`ProductSampler::pdf_and_radiance`]), from four uniforms in [0, 1): the cell, the texel
     /// within it, the point within the texel. Only for a bin that [`ProductSampler::can_draw`].
+    /// The cell is `u[0]`'s by inversion, so stratified `u[0]` give stratified cells.
     #[inline]
     pub fn sample(&self, bin: usize, u: [f64; 4]) -> (Vec3, usize, f64) {
-        let table = &self.bin_alias[bin * self.cells..(bin + 1) * self.cells];
-        let cell = pick(table, u[0]);
+        let cdf = self.table(bin).expect("sample() only for a bin that can draw");
+        let cell = self.order[cdf.partition_point(|&c| c as f64 <= u[0]).min(self.cells - 1)] as usize;
         let (start, end) = (self.cell_start[cell] as usize, self.cell_start[cell + 1] as usize);
         let texel = self.cell_texels[start + pick(&self.texel_alias[start..end], u[1])] as usize;
         let d = self.sphere.point_in_texel(texel, u[2], u[3]);
-        (d, texel, self.bin_prob[bin * self.cells + cell] as f64 * self.texel_density[texel])
+        (d, texel, self.cell_probability(bin, cell) * self.texel_density[texel])
     }
 
     /// Density per unit solid angle of drawing direction `d` (map frame) for a normal of `bin`,
@@ -146,7 +209,7 @@ impl<'a> ProductSampler<'a> {
     pub fn pdf_and_radiance(&self, bin: usize, d: Vec3) -> (f64, [f32; 3]) {
         let texel = self.sphere.map().texel_of(d);
         let cell = self.cell_of[texel] as usize;
-        let p = self.bin_prob[bin * self.cells + cell] as f64 * self.texel_density[texel];
+        let p = self.cell_probability(bin, cell) * self.texel_density[texel];
         (p, self.sphere.radiance(texel))
     }
 }
@@ -164,8 +227,23 @@ fn pick(table: &[(f32, u32)], u: f64) -> usize {
     }
 }
 
-fn luminance(c: [f32; 3]) -> f64 {
-    (0..3).map(|k| LUMINANCE[k] * c[k] as f64).sum()
+/// Each texel's **power** as the sampler weighs it: its radiance in each channel over the map's
+/// whole power in that channel, summed over the channels, × its solid angle. One sample serves
+/// all three channels, and a white sun in a blue sky holds a larger share of the red light than
+/// of the blue; weighing each channel by its own share (the mixture of the three channels'
+/// densities) needed 7–10 % fewer samples than luminance on S2 under `refshare sky` with and
+/// without its sun. A map black in a channel leaves that channel out.
+fn texel_power(map: &EnvMap) -> Vec<f64> {
+    let n = map.texels.len();
+    let total: [f64; 3] =
+        std::array::from_fn(|k| (0..n).map(|t| map.texels[t][k] as f64 * texel_solid_angle(map, t)).sum());
+    let scale = total.map(|p| if p > 0.0 { 1.0 / p } else { 0.0 });
+    (0..n)
+        .map(|t| {
+            let c = map.texels[t];
+            (0..3).map(|k| c[k] as f64 * scale[k]).sum::<f64>() * texel_solid_angle(map, t)
+        })
+        .collect()
 }
 
 /// The azimuth of `d` in the map's convention (`direction_at`: `u = a / 2π`), in [0, 2π).
@@ -229,6 +307,21 @@ fn within_cells(
     (alias, density, cell_power)
 }
 
+/// A bin index that no table has.
+const NO_TABLE: u32 = u32::MAX;
+
+fn bin_count(bands: &[(usize, usize)]) -> usize {
+    bands.last().map_or(0, |&(first, n)| first + n)
+}
+
+/// The bin of unit normal `n` (map frame).
+fn bin_index(bands: &[(usize, usize)], n: Vec3) -> usize {
+    let theta = n.y.clamp(-1.0, 1.0).acos();
+    let band = ((theta / PI * BANDS as f64) as usize).min(BANDS - 1);
+    let (first, sectors) = bands[band];
+    first + ((azimuth(n) / (2.0 * PI) * sectors as f64) as usize).min(sectors - 1)
+}
+
 /// Each band's first bin and sector count.
 fn band_layout() -> Vec<(usize, usize)> {
     let mut first = 0;
@@ -271,33 +364,47 @@ fn cell_radius(cw: usize, ch: usize) -> f64 {
     (PI / (2 * ch) as f64).hypot(PI / cw as f64)
 }
 
-/// A bin's alias table over the cells and each cell's probability.
-type BinTable = (Vec<(f32, u32)>, Vec<f32>);
-
-/// The cosine factor of a cell at cosine `c` from the bin's centre: the clamped cosine, plus a
-/// floor of [`HORIZON_FLOOR`] within the slack, so a bright source just above the horizon of
-/// some normal of the bin is still drawn (module docs).
+/// The cosine factor `κ(c)` of a cell at cosine `c` from the bin's centre (module docs).
 fn cell_weight(c: f64, slack: f64) -> f64 {
-    if c > -slack {
-        c.max(0.0) + HORIZON_FLOOR
+    if c >= slack {
+        c
+    } else if c > -slack {
+        (c + slack) * (c + slack) / (4.0 * slack)
     } else {
         0.0
     }
 }
 
-/// A bin's alias table and probabilities over the cells (module docs); a first entry of −1 marks a
-/// bin with nothing to draw.
-fn bin_table(n: Vec3, cell_dirs: &[Vec3], cell_power: &[f64], slack: f64) -> BinTable {
-    let weight: Vec<f64> =
-        cell_dirs.iter().zip(cell_power).map(|(d, &p)| p * cell_weight(n.dot(*d), slack)).collect();
-    let total: f64 = weight.iter().sum();
+/// The cumulative table of `weights` into `cdf` (module docs): 1 from the last positive entry
+/// on, so every `u` in [0, 1) finds an entry that can be drawn; all 0 where every weight is 0
+/// (a bin with nothing to draw).
+pub(crate) fn cumulative_into(weights: &[f64], cdf: &mut [f32]) {
+    let total: f64 = weights.iter().sum();
     if total <= 0.0 {
-        let mut alias = vec![(0.0, 0); weight.len()];
-        alias[0].0 = -1.0;
-        return (alias, vec![0.0; weight.len()]);
+        return;
     }
-    let p: Vec<f64> = weight.iter().map(|w| w / total).collect();
-    (alias_table(&p), p.iter().map(|&x| x as f32).collect())
+    let mut sum = 0.0;
+    for (out, &w) in cdf.iter_mut().zip(weights) {
+        sum += w;
+        *out = (sum / total).min(1.0) as f32;
+    }
+    let last = weights.iter().rposition(|&w| w > 0.0).expect("a positive total has a positive weight");
+    cdf[last..].fill(1.0);
+}
+
+/// The cells by radiance (power over solid angle), brightest first; ties in index order.
+fn brightest_first(map: &EnvMap, cell_power: &[f64], cell_texels: &[u32], cell_start: &[u32]) -> Vec<u32> {
+    let radiance: Vec<f64> = cell_start
+        .windows(2)
+        .zip(cell_power)
+        .map(|(run, &power)| {
+            let texels = &cell_texels[run[0] as usize..run[1] as usize];
+            power / texels.iter().map(|&t| texel_solid_angle(map, t as usize)).sum::<f64>()
+        })
+        .collect();
+    let mut order: Vec<u32> = (0..cell_power.len() as u32).collect();
+    order.sort_by(|&a, &b| radiance[b as usize].total_cmp(&radiance[a as usize]).then(a.cmp(&b)));
+    order
 }
 
 #[cfg(test)]
@@ -342,7 +449,7 @@ mod tests {
             assert!((total - 1.0).abs() < 0.01, "normal {n:?}: ∫ p = {total}");
         }
         // Above the horizon of any normal, where the map is not black, the density is > 0: 1500
-        // normals (about two per bin) against 20 000 directions, and 16 directions just above
+        // normals (one per two bins) against 20 000 directions, and 16 directions just above
         // the horizon of each.
         let dirs = sphere(20_000);
         let mut rng = refshare_rbf::SplitMix64::new(11);
@@ -356,7 +463,7 @@ mod tests {
             for d in dirs.iter().copied().chain(grazing) {
                 let (p, radiance) = s.pdf_and_radiance(bin, d);
                 assert!(
-                    n.dot(d) <= 0.0 || luminance(radiance) <= 0.0 || p > 0.0,
+                    n.dot(d) <= 0.0 || radiance.iter().sum::<f32>() <= 0.0 || p > 0.0,
                     "normal {n:?}, direction {d:?}: above the horizon, lit, and p = 0"
                 );
             }
@@ -386,10 +493,10 @@ mod tests {
         // Each cell is drawn in proportion to its probability: Pearson's χ² over the cells
         // expected 5 times or more is within 6 standard deviations of its degrees of freedom,
         // and the cells expected less than that are drawn about as rarely.
-        let probs = &s.bin_prob[bin * s.cells..(bin + 1) * s.cells];
         let (mut chi2, mut dof, mut rare, mut rare_expected) = (0.0f64, 0.0f64, 0usize, 0.0f64);
-        for (&c, &p) in counts.iter().zip(probs) {
-            let expected = p as f64 * draws as f64;
+        for (cell, &c) in counts.iter().enumerate() {
+            let p = s.cell_probability(bin, cell);
+            let expected = p * draws as f64;
             if expected >= 5.0 {
                 chi2 += (c as f64 - expected).powi(2) / expected;
                 dof += 1.0;

@@ -4,13 +4,15 @@
 //! - [`shadows`]: a height field from the normals, and the [`shadows::Occluder`] shadow rays
 //!   every renderer takes.
 //! - [`render`]: a model at a capture's camera and geometry under point or directional lights.
-//! - [`render_env`], [`env_sampler`] and [`env_product`]: under an environment map, Monte Carlo
-//!   to a noise target; the map's own sampler and the map × cosine product sampler.
+//! - [`render_env`], [`env_sampler`], [`env_product`] and [`env_lobe`]: under an environment map,
+//!   Monte Carlo to a noise target; the map's own sampler, the map × cosine product sampler and
+//!   the model's lobe, tabulated from the model.
 //! - [`transfer`]: the precomputed spherical-harmonic transfer of a view, relit in milliseconds.
 //! - [`env_method`]: which of the two renders a view under a map (`auto`'s pilot).
 //! - [`mesh_views`]: views of a multi-view capture, shadowed by the mesh's rays.
 //! - [`synth`]: the synthetic scenes of docs/protocol.md (S1–S4) and their sky.
 
+pub mod env_lobe;
 pub mod env_method;
 pub mod env_product;
 pub mod env_sampler;

@@ -3,18 +3,20 @@
 //!
 //! ```text
 //! I(x) = ∫ f(x, n, l, v) · L_env(R⁻¹ l) · max(n·l, 0) dl
-//!      ≈ Σ_j f(l_j) L(l_j) (n·l_j) / (N_e p_e(l_j) + N_c p_c(l_j))      (balance heuristic)
+//!      ≈ Σ_j f(l_j) L(l_j) (n·l_j) / (N_e p_e(l_j) + N_l p_l(l_j) + N_c p_c(l_j))   (balance heuristic)
 //! ```
 //!
 //! over `N_e` directions drawn from the map times a clamped cosine about the pixel's normal
-//! ([`ProductSampler`]: the map's luminance × solid angle, per bin of normals) and `N_c`
-//! directions drawn cosine-weighted about the normal (a model is a black box here),
-//! `N_c = ⌈N / COSINE_SHARE⌉` ([`EnvSettings::cosine_share`]), `N_e = N − N_c`. The cosine
+//! ([`ProductSampler`]: the map's luminance × solid angle, per bin of normals), `N_l` from the
+//! model's lobe where its bin's tabulated lobe is sharp ([`LobeGuide`]; `N_l = ⌊N / LOBE_SHARE⌋`
+//! there, 0 elsewhere) and `N_c = ⌈N / COSINE_SHARE⌉` drawn cosine-weighted about the normal
+//! ([`EnvSettings::cosine_share`], [`EnvSettings::lobe_share`]). The cosine
 //! samples are a defensive share: they reach every direction above the horizon, so the estimate
-//! is unbiased wherever the product's bins are coarse, and a sample's weight is at most
+//! is unbiased wherever the other tables are coarse, and a sample's weight is at most
 //! `π L / N_c`. Measured against an even split (docs/RESULTS.md, "Environment lighting by
 //! default"), the product carries most of the variance reduction: under a sky with a sun an even
-//! split needed 2.5× the samples for the same noise. Each pixel draws from its own
+//! split needed 2.5× the samples for the same noise. Within a pass, each strategy's draws are
+//! stratified in the uniform that picks their table cell. Each pixel draws from its own
 //! SplitMix64 stream seeded by `(seed, pixel)`, so the image does not depend on the thread count.
 //! `R` rotates the map about `+y` by `rotate` degrees ([`crate::render::rotate_about_y`]: a
 //! positive angle turns `+z` towards `+x`). Directions below the horizon (`n·l ≤ 0`) and, with an
@@ -35,6 +37,7 @@
 //! one model call holds a pixel's queries of several passes side by side and a spatial kind shares
 //! their `(x, y)` part (16 samples a pass are too few for the grouped kernel's runs of 32).
 
+use crate::env_lobe::{mirror, LobeGuide};
 use crate::env_product::ProductSampler;
 use crate::env_sampler::{EnvSampler, LUMINANCE};
 use crate::render::AboutY;
@@ -58,7 +61,7 @@ pub struct EnvSettings {
     /// Seed of every pixel's random stream.
     pub seed: u64,
     /// Russian roulette before the model is queried: a sample whose weight (luminance of
-    /// `L (n·l) / (N_e p_e + N_c p_c)`, known before the BRDF) is below `roulette ×` the pixel's
+    /// `L (n·l) / (N_e p_e + N_l p_l + N_c p_c)`, known before the BRDF) is below `roulette ×` the pixel's
     /// mean weight is kept with probability `weight / (roulette × mean)` and its weight divided
     /// by that probability (unbiased). 0 keeps every sample.
     pub roulette: f64,
@@ -70,6 +73,9 @@ pub struct EnvSettings {
     /// product sampler ([`COSINE_SHARE`] by default; 2 is an even split, 1 cosine sampling alone,
     /// 0 the product alone).
     pub cosine_share: usize,
+    /// One sample in `lobe_share` (rounded down) is drawn from the model's tabulated lobe
+    /// ([`crate::env_lobe`]; [`LOBE_SHARE`] by default, 0 never), taken from the product's share.
+    pub lobe_share: usize,
 }
 
 impl EnvSettings {
@@ -83,6 +89,7 @@ impl EnvSettings {
             roulette: DEFAULT_ROULETTE,
             noise: None,
             cosine_share: COSINE_SHARE,
+            lobe_share: LOBE_SHARE,
         }
     }
 
@@ -94,7 +101,11 @@ impl EnvSettings {
 
 /// One sample in this many (rounded up) is drawn cosine-weighted, the rest from the product
 /// sampler: a defensive mixture (module docs). The default of [`EnvSettings::cosine_share`].
-pub const COSINE_SHARE: usize = 8;
+pub const COSINE_SHARE: usize = 16;
+
+/// One sample in this many (rounded down) is drawn from the model's tabulated lobe: the default
+/// of [`EnvSettings::lobe_share`].
+pub const LOBE_SHARE: usize = 4;
 
 /// Samples per pixel in one pass of an adaptive render.
 pub const PASS_SAMPLES: usize = 16;
@@ -150,14 +161,22 @@ pub fn render_env_stats(
 ) -> (Vec<[f32; 3]>, EnvStats) {
     let sampler = EnvSampler::new(map);
     let product = ProductSampler::new(&sampler);
+    let to_map = AboutY::new(-settings.rotate);
+    let lobes = (settings.lobe_share > 0).then(|| {
+        LobeGuide::measure(model, camera, geometry, product.bins(), &|i| {
+            let n = Vec3::from_f32(geometry.normal[i]).try_normalize()?;
+            geometry.mask[i].then(|| product.bin_of(to_map.apply(n)))
+        })
+    });
     let scene = Scene {
         camera,
         geometry,
         sampler: &product,
+        lobes: lobes.as_ref(),
         settings,
         shadows,
         to_world: AboutY::new(settings.rotate),
-        to_map: AboutY::new(-settings.rotate),
+        to_map,
     };
     match settings.noise {
         None => {
@@ -430,6 +449,8 @@ struct Scene<'a> {
     camera: &'a Camera,
     geometry: &'a Geometry,
     sampler: &'a ProductSampler<'a>,
+    /// The model's tabulated lobes, per bin of `sampler` (None: no lobe samples).
+    lobes: Option<&'a LobeGuide>,
     settings: &'a EnvSettings,
     shadows: Option<&'a dyn Occluder>,
     /// The map's rotation, and its inverse (computed once, not per sample).
@@ -439,10 +460,10 @@ struct Scene<'a> {
 
 /// Pixel `i`'s `count` sample directions of pass `pass` into `batch` (as pixel `slot` of the
 /// tile), each with its
-/// weight `L(l) (n·l) / (N_e p_e + N_c p_c)`; directions below the horizon or in cast shadow are
+/// weight `L(l) (n·l) / (N_e p_e + N_l p_l + N_c p_c)`; directions below the horizon or in cast shadow are
 /// left out (they contribute 0).
 fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64, batch: &mut Batch) {
-    let Scene { camera, geometry, sampler, settings, shadows, to_world, to_map } = *scene;
+    let Scene { camera, geometry, sampler, lobes, settings, shadows, to_world, to_map } = *scene;
     let map = sampler.map();
     if !geometry.mask[i] {
         return;
@@ -461,26 +482,32 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
         .wrapping_add(pass.wrapping_mul(0x8CB9_2BA7_2F3D_8DD7));
     let mut rng = SplitMix64::new(SplitMix64::new(start).next_u64());
     let bin = sampler.bin_of(to_map.apply(n));
-    // A bin with nothing to draw sees only black above its horizon: cosine samples alone find 0.
-    let n_cos = if sampler.can_draw(bin) {
-        match settings.cosine_share {
-            0 => 0,
-            share => count.div_ceil(share),
-        }
-    } else {
-        count
-    };
-    let n_env = count - n_cos;
+    let split = Split::of(settings, count, sampler.can_draw(bin), lobes.filter(|g| g.can_draw(bin)));
+    let lobe_frame = Frame::from_normal(mirror(n, v));
     let first = batch.queries.len();
     for j in 0..count {
-        let (l, pdf_env, radiance) = if j < n_env {
-            let u = [rng.unit_f64(), rng.unit_f64(), rng.unit_f64(), rng.unit_f64()];
+        let (l, pdf_env, radiance) = if j < split.env {
+            // Stratified over the cells (the sampler inverts its table): each pixel's pass
+            // draws a sun and the sky in proportion, not by chance.
+            let stratum = (j as f64 + rng.unit_f64()) / split.env as f64;
+            let u = [stratum, rng.unit_f64(), rng.unit_f64(), rng.unit_f64()];
             let (d, texel, pdf) = sampler.sample(bin, u);
             (to_world.apply(d), pdf, map.texels[texel])
         } else {
-            let (r, phi) = (rng.unit_f64().sqrt(), 2.0 * PI * rng.unit_f64());
-            let z = (1.0 - r * r).max(0.0).sqrt();
-            let l = frame.to_world(Vec3::new(r * phi.cos(), r * phi.sin(), z));
+            let l = match split.lobes {
+                Some(guide) if j < split.env + split.lobe => {
+                    let stratum = ((j - split.env) as f64 + rng.unit_f64()) / split.lobe as f64;
+                    guide.sample(bin, &lobe_frame, [stratum, rng.unit_f64(), rng.unit_f64()]).0
+                }
+                _ => {
+                    // Stratified in the radius: nearest the normal first.
+                    let k = j - split.env - split.lobe;
+                    let stratum = (k as f64 + rng.unit_f64()) / split.cosine as f64;
+                    let (r, phi) = (stratum.sqrt(), 2.0 * PI * rng.unit_f64());
+                    let z = (1.0 - r * r).max(0.0).sqrt();
+                    frame.to_world(Vec3::new(r * phi.cos(), r * phi.sin(), z))
+                }
+            };
             let (pdf, radiance) = sampler.pdf_and_radiance(bin, to_map.apply(l));
             (l, pdf, radiance)
         };
@@ -489,7 +516,9 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
         if cos_i <= 0.0 || radiance == [0.0; 3] || shadows.is_some_and(|s| s.occluded(i, l)) {
             continue;
         }
-        let mis = n_env as f64 * pdf_env + n_cos as f64 * cos_i / PI;
+        let pdf_lobe = split.lobes.map_or(0.0, |g| g.pdf(bin, &lobe_frame, l));
+        let mis =
+            split.env as f64 * pdf_env + split.cosine as f64 * cos_i / PI + split.lobe as f64 * pdf_lobe;
         if mis <= 0.0 || mis.is_nan() {
             continue; // a map sample rounded onto a texel it cannot draw, with no cosine samples
         }
@@ -499,6 +528,35 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
     }
     if settings.roulette > 0.0 {
         roulette(batch, first, settings.roulette, &mut rng);
+    }
+}
+
+/// How one pixel's `count` samples of a pass are split: the first `env` from the product
+/// sampler, the next `lobe` from the tabulated lobe, the last `cosine` cosine-weighted.
+struct Split<'a> {
+    env: usize,
+    lobe: usize,
+    cosine: usize,
+    lobes: Option<&'a LobeGuide>,
+}
+
+impl<'a> Split<'a> {
+    /// The split for a pixel whose bin the product sampler can (or cannot) draw, with its bin's
+    /// lobe table if it has one. A bin that sees only black above its horizon gets cosine
+    /// samples alone: they find the 0.
+    fn of(settings: &EnvSettings, count: usize, product: bool, lobes: Option<&'a LobeGuide>) -> Split<'a> {
+        if !product {
+            return Split { env: 0, lobe: 0, cosine: count, lobes: None };
+        }
+        let cosine = match settings.cosine_share {
+            0 => 0,
+            share => count.div_ceil(share),
+        };
+        let lobe = match (lobes, settings.lobe_share) {
+            (Some(_), share) if share > 0 => (count / share).min(count - cosine),
+            _ => 0,
+        };
+        Split { env: count - cosine - lobe, lobe, cosine, lobes: lobes.filter(|_| lobe > 0) }
     }
 }
 
