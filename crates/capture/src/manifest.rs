@@ -106,10 +106,19 @@ struct ImageJson {
     saturation: Option<SaturationJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     encoding: Option<Encoding>,
+    /// The image's cross-polarized exposure (same view, same light, diffuse only), read with the
+    /// image's encoding ([`CaptureImage::cross_polarized`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    cross_polarized: Option<String>,
 }
 
 fn is_unmarked(role: &ImageRole) -> bool {
     *role == ImageRole::Unmarked
+}
+
+/// The file an image's cross-polarized exposure is written to: `a.exr` → `a.cross.exr`.
+pub fn cross_file_name(image_file: &str) -> String {
+    Path::new(image_file).with_extension("cross.exr").to_string_lossy().into_owned()
 }
 
 /// The file an image called `name` is written to: the name itself when it ends in `.exr`,
@@ -160,6 +169,20 @@ pub fn write(capture: &Capture, dir: &Path, provenance: serde_json::Value) -> Re
         }
         files.push(file);
     }
+    let cross_files: Vec<Option<String>> = capture
+        .images
+        .iter()
+        .zip(&files)
+        .map(|(im, f)| im.cross_polarized.as_ref().map(|_| cross_file_name(f)))
+        .collect();
+    for (im, cross) in capture.images.iter().zip(&cross_files) {
+        if let Some(cross) = cross.as_ref().filter(|c| files.contains(c)) {
+            return Err(Error::invalid(
+                format!("image name {:?}", im.name),
+                format!("its cross-polarized file {cross} is another image's"),
+            ));
+        }
+    }
     let preview_dir = dir.join("preview");
     std::fs::create_dir_all(&preview_dir).map_err(|e| Error::io(&preview_dir, e))?;
 
@@ -172,8 +195,11 @@ pub fn write(capture: &Capture, dir: &Path, provenance: serde_json::Value) -> Re
 
     let exposure = capture.preview_exposure();
     let mut images = Vec::with_capacity(capture.images.len());
-    for (im, file) in capture.images.iter().zip(&files) {
+    for ((im, file), cross_file) in capture.images.iter().zip(&files).zip(cross_files) {
         image_io::write_exr(&dir.join(file), w, h, &im.pixels)?;
+        if let (Some(cross), Some(name)) = (&im.cross_polarized, &cross_file) {
+            image_io::write_exr(&dir.join(name), w, h, cross)?;
+        }
         let preview = Path::new(file).with_extension("png");
         image_io::write_png_preview(&preview_dir.join(preview), w, h, &im.pixels, exposure)?;
         images.push(ImageJson {
@@ -183,6 +209,7 @@ pub fn write(capture: &Capture, dir: &Path, provenance: serde_json::Value) -> Re
             intensity: im.light.intensity,
             saturation: im.saturation.map(SaturationJson::Rgb),
             encoding: None,
+            cross_polarized: cross_file,
         });
     }
     let manifest = ManifestFile {
@@ -409,6 +436,22 @@ pub fn read(dir: &Path) -> Result<Capture> {
             .or(manifest.saturation)
             .map(SaturationJson::rgb)
             .or(img.bit_depth.default_saturation().map(|s| [s; 3]));
+        let cross_polarized = match &ij.cross_polarized {
+            Some(file) => {
+                let cross_path = dir.join(file);
+                let cross = image_io::read_image(&cross_path, encoding)?;
+                if (cross.width, cross.height) != (w, h) {
+                    return Err(size_error(
+                        &cross_path,
+                        (cross.width, cross.height),
+                        (w, h),
+                        &manifest.geometry.normal,
+                    ));
+                }
+                Some(cross.pixels)
+            }
+            None => None,
+        };
         images.push(CaptureImage {
             name,
             path,
@@ -416,6 +459,7 @@ pub fn read(dir: &Path) -> Result<Capture> {
             light: ij.light(),
             pixels: img.pixels,
             saturation,
+            cross_polarized,
         });
     }
     let capture = Capture { source: dir.to_path_buf(), camera, geometry, images, notes: Vec::new() };

@@ -253,6 +253,7 @@ fn read_image(dir: &Path, m: &ManifestV2, ij: &ImageV2) -> Result<CaptureImage> 
         light: Light { kind: ij.light.kind(), intensity: ij.intensity },
         pixels: img.pixels,
         saturation,
+        cross_polarized: None,
     })
 }
 
@@ -358,6 +359,7 @@ mod tests {
             light,
             pixels,
             saturation: None,
+            cross_polarized: None,
         });
         let mv = MultiView {
             source: dir.to_path_buf(),

@@ -203,6 +203,43 @@ pub fn read_listed_photos(
     Ok(ListedPhotos { images, size: size.unwrap_or((0, 0)), paired_by, pairs })
 }
 
+/// Give each of `images` (read from a photo folder in the order of `rows`, as
+/// [`read_listed_photos`] returns them; all `size`) its cross-polarized exposure from the photos
+/// of `dir`, paired with the images by file name, else by the number in the names, else by sorted
+/// order ([`crate::pairing`]). Each is read with `encoding` and divided by its row's intensity,
+/// as its image was. Returns `pairs[i]`, the index in the listed cross photos (`names`) of image
+/// `i`'s partner, with how they were paired.
+pub fn add_cross_polarized(
+    images: &mut [CaptureImage],
+    rows: &[LightRow],
+    size: (usize, usize),
+    dir: &Path,
+    encoding: Encoding,
+) -> Result<CrossPairing> {
+    let photos = pairing::list_photos(dir, None)?;
+    let names: Vec<String> = photos.iter().map(|p| pairing::file_name(p)).collect();
+    let image_names: Vec<String> = images.iter().map(|im| im.name.clone()).collect();
+    let what = format!("cross-polarized photos in {}", dir.display());
+    let (pairs, paired_by) = pairing::pair(&image_names, &names, &what)?;
+    for ((im, row), &j) in images.iter_mut().zip(rows).zip(&pairs) {
+        let size_of = im.path.display().to_string();
+        let cross = read_photo(&photos[j], encoding, size, &size_of, row.intensity)?;
+        im.cross_polarized = Some(cross.pixels);
+    }
+    Ok(CrossPairing { names, pairs, paired_by })
+}
+
+/// How [`add_cross_polarized`] paired the images with the cross-polarized photos.
+#[derive(Clone, Debug)]
+pub struct CrossPairing {
+    /// The cross-polarized photos' file names.
+    pub names: Vec<String>,
+    /// Per image, the index in `names` of its partner.
+    pub pairs: Vec<usize>,
+    /// How.
+    pub paired_by: PairedBy,
+}
+
 /// One photograph of a `w × h` capture (`size_of` names what fixed the size), divided channel by
 /// channel by its light's intensity, the saturation level with it. Named after its file, lit from
 /// `+z` until the caller sets its light.
@@ -245,6 +282,7 @@ pub(crate) fn read_photo_sized(
         light: Light::directional(Vec3::Z, [1.0; 3]),
         pixels: img.pixels.iter().map(|p| [p[0] / k[0], p[1] / k[1], p[2] / k[2]]).collect(),
         saturation: img.bit_depth.default_saturation().map(|s| k.map(|c| s / c)),
+        cross_polarized: None,
     };
     Ok(SizedPhoto { image, size })
 }

@@ -78,6 +78,7 @@ pub fn sphere_capture(w: usize, h: usize, lights: &[[f64; 3]]) -> Capture {
                 light: Light::directional(l, [1.0, 0.9, 1.1]),
                 pixels,
                 saturation: None,
+                cross_polarized: None,
             }
         })
         .collect();

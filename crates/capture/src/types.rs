@@ -191,6 +191,13 @@ pub struct CaptureImage {
     /// Per-channel value at or above which a pixel is saturated (`None`: never saturated, as in
     /// synthetic f32 data). In the same units as `pixels`.
     pub saturation: Option<[f32; 3]>,
+    /// The same view and light through a camera polariser crossed with the light's: the diffuse
+    /// reflection alone, in the units of `pixels` (`None`: no such exposure). `pixels − cross` is
+    /// taken as the specular part, so the cross exposure must carry the image's diffuse level:
+    /// with ideal polarisers and the image itself taken through a parallel polariser both carry
+    /// half the diffuse light (`parallel = D/2 + S`, `cross = D/2`) and no scaling is needed
+    /// (docs/capture-format.md, "Polarization pairs").
+    pub cross_polarized: Option<Vec<[f32; 3]>>,
 }
 
 /// A capture: one camera, per-pixel geometry, and images under known lights.
@@ -277,9 +284,80 @@ impl Capture {
                 ));
             }
             im.light.validate(&at)?;
+            if let Some(cross) = &im.cross_polarized {
+                check_cross_polarized(cross, n, g.width, &at)?;
+            }
         }
         Ok(())
     }
+
+    /// The capture's polarization pairs as two captures of the same geometry and lights: the
+    /// diffuse one (each image's cross-polarized exposure) and the specular one (`image − cross`,
+    /// at least 0). `None` when no image has a cross-polarized exposure; an error naming the
+    /// first image without one when only some have.
+    pub fn polarization_pair(&self) -> Result<Option<(Capture, Capture)>> {
+        let paired = self.images.iter().filter(|im| im.cross_polarized.is_some()).count();
+        if paired == 0 {
+            return Ok(None);
+        }
+        if let Some(im) = self.images.iter().find(|im| im.cross_polarized.is_none()) {
+            return Err(Error::invalid(
+                "cross_polarized",
+                format!(
+                    "{paired} of {} images of {} have a cross-polarized exposure, {} has none: \
+                     pair every image or none",
+                    self.images.len(),
+                    self.source.display(),
+                    im.name
+                ),
+            ));
+        }
+        // A pixel saturated in the image has no measured specular part: both halves carry the
+        // saturation level there, so sample extraction leaves the pair out together.
+        let part = |im: &CaptureImage, of: &dyn Fn([f32; 3], [f32; 3]) -> [f32; 3]| -> Vec<[f32; 3]> {
+            let cross = im.cross_polarized.as_ref().expect("checked above");
+            im.pixels
+                .iter()
+                .zip(cross)
+                .map(|(&p, &d)| match im.saturation {
+                    Some(s) if (0..3).any(|k| p[k] >= s[k]) => s,
+                    _ => of(p, d),
+                })
+                .collect()
+        };
+        let with_pixels = |of: &dyn Fn([f32; 3], [f32; 3]) -> [f32; 3]| Capture {
+            images: self
+                .images
+                .iter()
+                .map(|im| CaptureImage { pixels: part(im, of), cross_polarized: None, ..im.clone() })
+                .collect(),
+            ..self.clone()
+        };
+        let diffuse = with_pixels(&|_, d| d);
+        let specular = with_pixels(&|p, d| std::array::from_fn(|k| (p[k] - d[k]).max(0.0)));
+        Ok(Some((diffuse, specular)))
+    }
+}
+
+/// A cross-polarized exposure has the image's size and finite values that are not negative.
+fn check_cross_polarized(cross: &[[f32; 3]], n: usize, width: usize, at: &std::path::Path) -> Result<()> {
+    if cross.len() != n {
+        return Err(Error::format(
+            at,
+            format!("cross-polarized exposure has {} pixels, expected {n}", cross.len()),
+        ));
+    }
+    if let Some(i) = cross.iter().position(|p| !p.iter().all(|c| c.is_finite() && *c >= 0.0)) {
+        return Err(Error::format(
+            at,
+            format!(
+                "cross-polarized exposure: negative or non-finite value at (row {}, column {})",
+                i / width,
+                i % width
+            ),
+        ));
+    }
+    Ok(())
 }
 
 impl Geometry {

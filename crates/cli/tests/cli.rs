@@ -231,3 +231,19 @@ fn demo_writes_grid_model_and_capture_and_prints_the_error() {
     assert!(text.contains(&format!("{rms:.4}")), "demo printed a different error than eval's {rms}:\n{text}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn synth_writes_cross_polarized_pairs_where_the_material_has_a_known_diffuse_part() {
+    let dir = scratch("synth-cross");
+    let out = dir.join("s1");
+    #[rustfmt::skip]
+    ok(&["synth", "--scene", "s1", "--material", "red-plastic", "--size", "16", "--lights", "3",
+        "--test-lights", "2", "--cross-polarized", "--out", s(&out)]);
+    assert!(out.join("input-00.cross.exr").is_file() && out.join("test-01.cross.exr").is_file());
+    let capture = refshare::capture::load_capture(&out).unwrap();
+    assert!(capture.images.iter().all(|im| im.cross_polarized.is_some()));
+    #[rustfmt::skip]
+    let e = fails(&["synth", "--scene", "s1", "--material", "blue-metallic-paint", "--size", "16",
+        "--cross-polarized", "--out", s(&dir.join("merl"))]);
+    assert!(e.contains("blue-metallic-paint") && e.contains("diffuse part"), "{e}");
+}

@@ -214,3 +214,59 @@ fn bad_calibration_photos_are_clear_errors() {
     ]);
     assert!(e.contains("no mask"), "{e}");
 }
+
+#[test]
+fn cross_polarized_photos_pair_with_the_photos_and_fit_the_dichromatic_kind() {
+    let dir = scratch("own-photos-cross");
+    photograph(&dir);
+    // The object's diffuse part alone, numbered like the photos but named otherwise.
+    let cross = dir.join("obj-cross");
+    std::fs::create_dir_all(&cross).unwrap();
+    for (k, &(l, e)) in lights().iter().enumerate() {
+        let px = sphere(99.0, 80.0, 60.0, 0.0, |n| e * 0.4 * n.dot(l).max(0.0));
+        write_png16_linear(&cross.join(format!("diffuse_{k}.png")), W, H, &px).unwrap();
+    }
+    let out = dir.join("cap");
+    #[rustfmt::skip]
+    let o = ok(&[
+        "capture", "new", "--photos", s(&dir.join("obj")), "--mirror-ball", s(&dir.join("chrome")),
+        "--matte-ball", s(&dir.join("gray")), "--normals", "ps", "--cross-polarized", s(&cross),
+        "--k", "4", "--out", s(&out),
+    ]);
+    assert!(o.contains("cross-polarized: 5 photos"), "{o}");
+    let capture = load_capture(&out).unwrap();
+    let g = &capture.geometry;
+    for im in &capture.images {
+        let c = im.cross_polarized.as_ref().expect("every image is paired");
+        // Divided by the same light intensity as its photo: where the highlight is absent
+        // (far from the half vector) the pair agrees; nowhere is the cross brighter.
+        let inside = (0..g.len()).filter(|&i| g.mask[i]);
+        let (mut agree, mut count) = (0usize, 0usize);
+        for i in inside {
+            assert!(c[i][0] <= im.pixels[i][0] * 1.001 + 1e-4, "{} pixel {i}", im.name);
+            count += 1;
+            agree += ((c[i][0] - im.pixels[i][0]).abs() <= 2e-3 * im.pixels[i][0].max(0.05)) as usize;
+        }
+        assert!(agree * 2 > count, "{}: {agree} of {count} pixels agree", im.name);
+    }
+    let model = dir.join("m.rsm");
+    let o = ok(&["fit", "--capture", s(&out), "--model", "dichromatic", "--out", s(&model)]);
+    assert!(o.contains("cross-polarized pairs"), "{o}");
+    let e = fails(&[
+        "capture",
+        "new",
+        "--photos",
+        s(&dir.join("obj")),
+        "--mirror-ball",
+        s(&dir.join("chrome")),
+        "--normals",
+        "ps",
+        "--cross-polarized",
+        s(&dir.join("nowhere")),
+        "--k",
+        "4",
+        "--out",
+        s(&dir.join("cap2")),
+    ]);
+    assert!(e.contains("nowhere"), "{e}");
+}

@@ -74,10 +74,44 @@ pub(crate) fn above_horizon(l: Vec3, v: Vec3) -> bool {
 
 /// Names known to [`material_by_name`], in the order they are listed in error messages.
 pub fn material_names() -> Vec<&'static str> {
-    let mut names =
-        vec!["lambertian", "oren-nayar", "cook-torrance", "ward", "lafortune", "s2-cook-torrance"];
+    let mut names = vec![
+        "lambertian",
+        "oren-nayar",
+        "cook-torrance",
+        "ward",
+        "lafortune",
+        "s2-cook-torrance",
+        "red-plastic",
+    ];
     names.extend(NBRDF_MATERIALS.iter().map(|(name, _)| *name));
     names
+}
+
+/// The diffuse albedo of the analytic glossy materials (and of S2's Cook–Torrance).
+const GLOSSY_KD: [f64; 3] = [0.4; 3];
+/// `red-plastic`'s diffuse albedo.
+const RED_PLASTIC_KD: [f64; 3] = [0.45, 0.25, 0.15];
+
+/// The diffuse part of the material `name`: what a camera sees of it through a polariser
+/// crossed with the light's (the single-bounce specular reflection keeps the light's
+/// polarisation and is blocked), at the diffuse level of the unfiltered image. The diffuse
+/// materials are their own diffuse part; the analytic glossy ones their `kd / π`; the measured
+/// (MERL) materials have none that is known, an error.
+pub fn diffuse_part_by_name(name: &str) -> Result<Box<dyn Reflectance>> {
+    Ok(match name {
+        "lambertian" | "oren-nayar" => material_by_name(name)?,
+        "cook-torrance" | "ward" | "lafortune" | "s2-cook-torrance" => {
+            Box::new(Lambertian { albedo: GLOSSY_KD })
+        }
+        "red-plastic" => Box::new(Lambertian { albedo: RED_PLASTIC_KD }),
+        other => {
+            material_by_name(other)?;
+            return Err(Error::invalid(
+                "material",
+                format!("{other} is a measured BRDF: its diffuse part is not known, so it has no cross-polarized image"),
+            ));
+        }
+    })
 }
 
 /// A reference material by name, with these defaults:
@@ -90,6 +124,7 @@ pub fn material_names() -> Vec<&'static str> {
 /// | `ward` | [`Ward`], kd 0.4, ks 0.4, α 0.15 |
 /// | `lafortune` | [`Lafortune`], kd 0.4, one Phong-like lobe (cxy −1, cz 1, n 30) of specular albedo ≈ 0.5 |
 /// | `s2-cook-torrance` | [`s2_cook_torrance`]: PROTOCOL S2's spatially varying Cook–Torrance |
+/// | `red-plastic` | [`CookTorrance`], kd (0.45, 0.25, 0.15), ks 0.5 (white), roughness 0.4: a coloured glossy material |
 /// | `blue-metallic-paint`, … | [`Nbrdf::builtin`]: the seven vendored MERL fits |
 ///
 /// Unknown names give [`Error::invalid`] listing the known ones.
@@ -97,13 +132,16 @@ pub fn material_by_name(name: &str) -> Result<Box<dyn Reflectance>> {
     Ok(match name {
         "lambertian" => Box::new(Lambertian { albedo: [0.8; 3] }),
         "oren-nayar" => Box::new(OrenNayar { albedo: [0.8; 3], sigma: 0.35 }),
-        "cook-torrance" => Box::new(CookTorrance { kd: [0.4; 3], ks: [0.5; 3], roughness: 0.2, f0: 0.04 }),
-        "ward" => Box::new(Ward { kd: [0.4; 3], ks: [0.4; 3], alpha: 0.15 }),
+        "cook-torrance" => Box::new(CookTorrance { kd: GLOSSY_KD, ks: [0.5; 3], roughness: 0.2, f0: 0.04 }),
+        "ward" => Box::new(Ward { kd: GLOSSY_KD, ks: [0.4; 3], alpha: 0.15 }),
+        "red-plastic" => {
+            Box::new(CookTorrance { kd: RED_PLASTIC_KD, ks: [0.5; 3], roughness: 0.4, f0: 0.04 })
+        }
         "lafortune" => {
             let exponent = 30.0;
             let rho = 0.5 * (exponent + 2.0) / (2.0 * std::f64::consts::PI);
             Box::new(Lafortune {
-                kd: [0.4; 3],
+                kd: GLOSSY_KD,
                 lobes: vec![LafortuneLobe { cxy: -1.0, cz: 1.0, exponent, rho: [rho; 3] }],
             })
         }

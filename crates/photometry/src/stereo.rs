@@ -264,6 +264,7 @@ mod tests {
                     light: Light::directional(l, [1.0; 3]),
                     pixels,
                     saturation: Some([1.0; 3]),
+                    cross_polarized: None,
                 }
             })
             .collect();

@@ -398,6 +398,7 @@ mod tests {
             light,
             pixels: px,
             saturation: sat,
+            cross_polarized: None,
         };
         Capture {
             source: "mem".into(),
@@ -490,6 +491,7 @@ mod tests {
                     light,
                     pixels: crate::render::render(&truth, &Camera::CANONICAL, &geometry, &light, None),
                     saturation: None,
+                    cross_polarized: None,
                 }
             })
             .collect();

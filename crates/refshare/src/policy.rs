@@ -187,6 +187,7 @@ mod tests {
                 light: Light::directional(l.normalize(), [1.0; 3]),
                 pixels: vec![[0.5; 3]],
                 saturation: None,
+                cross_polarized: None,
             })
             .collect();
         Capture { source: "mem".into(), camera: Camera::CANONICAL, geometry, images, notes: Vec::new() }

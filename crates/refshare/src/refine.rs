@@ -155,6 +155,7 @@ mod tests {
                     light,
                     pixels: render(&model, &Camera::CANONICAL, &geometry, &light, None),
                     saturation: None,
+                    cross_polarized: None,
                 }
             })
             .collect();

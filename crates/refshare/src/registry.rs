@@ -138,6 +138,19 @@ pub fn fit(
     for &i in inputs.iter().filter(|&&i| i < capture.images.len()) {
         refshare_capture::checks::check_input_usable(capture, i)?;
     }
+    // The dichromatic kind separates diffuse from specular by the polarization pairs where the
+    // capture has them, by colour otherwise; every other kind fits the images as they are.
+    if settings.kind == ModelKind::Dichromatic {
+        if let Some((diffuse, specular)) = capture.polarization_pair()? {
+            let (model, mut report) = fit_dichromatic_pair(&diffuse, &specular, inputs, settings, progress)?;
+            report.notes.push(
+                "diffuse and specular separated by the capture's cross-polarized pairs (diffuse: the \
+                 cross exposure; specular: image − cross), not by colour"
+                    .into(),
+            );
+            return Ok((model, report));
+        }
+    }
     progress(&FitProgress::Stage("extracting samples".into()));
     let samples = samples::extract(capture, inputs, &settings.samples)?;
     let mut report = FitReport { samples: samples.report, ..FitReport::default() };

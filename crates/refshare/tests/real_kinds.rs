@@ -185,6 +185,7 @@ fn leave_one_out_fooling_capture() -> Capture {
                 light: refshare::capture::Light::directional(l, [1.0; 3]),
                 pixels,
                 saturation: None,
+                cross_polarized: None,
             }
         })
         .collect();

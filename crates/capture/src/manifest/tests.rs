@@ -45,6 +45,32 @@ fn write_then_read_gives_the_same_capture() {
 }
 
 #[test]
+fn cross_polarized_exposures_round_trip_and_bad_ones_are_named() {
+    let (dir, mut cap) = written("cross");
+    for (i, im) in cap.images.iter_mut().enumerate() {
+        im.cross_polarized = Some(im.pixels.iter().map(|p| p.map(|c| c * (0.3 + 0.1 * i as f32))).collect());
+    }
+    write(&cap, &dir, serde_json::Value::Null).unwrap();
+    assert!(dir.join("img-01.cross.exr").is_file());
+    let back = read(&dir).unwrap();
+    for (a, b) in back.images.iter().zip(&cap.images) {
+        assert_eq!(a.cross_polarized, b.cross_polarized, "{}", a.name);
+    }
+    // A cross file of another size, and one that is missing, are errors naming the file.
+    let (w, h) = (cap.width(), cap.height());
+    image_io::write_exr(&dir.join("img-01.cross.exr"), w + 1, h, &vec![[0.1; 3]; (w + 1) * h]).unwrap();
+    let msg = read_err(&dir);
+    assert!(msg.contains("img-01.cross.exr"), "{msg}");
+    std::fs::remove_file(dir.join("img-01.cross.exr")).unwrap();
+    let msg = read_err(&dir);
+    assert!(msg.contains("img-01.cross.exr"), "{msg}");
+    // Negative light through a polariser is not a measurement.
+    cap.images[2].cross_polarized.as_mut().unwrap()[0] = [-1.0, 0.0, 0.0];
+    let msg = write(&cap, &dir, serde_json::Value::Null).unwrap_err().to_string();
+    assert!(msg.contains("cross-polarized") && msg.contains("negative"), "{msg}");
+}
+
+#[test]
 fn provenance_is_kept() {
     let (dir, _) = written("provenance");
     assert_eq!(read_provenance(&dir).unwrap(), serde_json::json!({"scene": "test", "seed": 7}));

@@ -54,6 +54,12 @@ pub struct NewArgs {
     /// With `--normals ps`: the estimator.
     #[arg(long, value_enum, default_value = "robust")]
     pub normals_method: crate::cmd::normals::MethodArg,
+    /// A folder of cross-polarized photos, one per photo of --photos (same view and light, the
+    /// camera's polariser crossed with the light's: diffuse only), paired with them like the
+    /// mirror-ball frames; the `dichromatic` kind then separates by the pairs
+    /// (docs/capture-format.md, "Polarization pairs").
+    #[arg(long, requires = "photos")]
+    pub cross_polarized: Option<PathBuf>,
     /// The mask of --photos (default: the folder's file named *mask*; with a normal map, where
     /// the normals are non-zero).
     #[arg(long)]
@@ -176,12 +182,15 @@ fn read_source(args: &NewArgs) -> Result<(Capture, Vec<usize>, String)> {
             mask: refshare::capture::pairing::find_mask(dir, args.mask.as_deref())?,
             encoding: args.encoding.into(),
         };
-        let capture = photos::read_with_lights(&folder, &rows)?;
+        let mut capture = photos::read_with_lights(&folder, &rows)?;
+        let size = (capture.width(), capture.height());
+        add_cross_polarized(&mut capture.images, &rows, size, args)?;
         let inputs = choose_inputs(&capture, args)?;
         return Ok((capture, inputs, normals.display().to_string()));
     }
-    let listed =
+    let mut listed =
         photos::read_listed_photos(dir, &rows, &table, args.encoding.into(), Some(args.mask.as_deref()))?;
+    add_cross_polarized(&mut listed.images, &rows, listed.size, args)?;
     let names: Vec<String> = listed.images.iter().map(|im| im.name.clone()).collect();
     let row_names: Vec<String> = listed.pairs.iter().map(|(r, _)| r.clone()).collect();
     let order: Vec<usize> = (0..names.len()).collect();
@@ -216,6 +225,29 @@ fn read_source(args: &NewArgs) -> Result<(Capture, Vec<usize>, String)> {
     let note = stereo_note(args, used, capture.geometry.mask_count(), result.unsolved);
     println!("normals: {note}");
     Ok((capture, inputs, note))
+}
+
+/// With --cross-polarized: each photo's cross-polarized exposure (`images` in the order of
+/// `rows`), the pairing printed as the lights' is.
+fn add_cross_polarized(
+    images: &mut [refshare::capture::CaptureImage],
+    rows: &[photos::LightRow],
+    size: (usize, usize),
+    args: &NewArgs,
+) -> Result<()> {
+    let Some(dir) = &args.cross_polarized else { return Ok(()) };
+    let paired = photos::add_cross_polarized(images, rows, size, dir, args.encoding.into())?;
+    let names: Vec<String> = images.iter().map(|im| im.name.clone()).collect();
+    crate::cmd::calibrate::print_pairing(
+        &names,
+        &paired.names,
+        &paired.pairs,
+        paired.paired_by,
+        "photos",
+        "cross-polarized photos",
+    );
+    println!("cross-polarized: {} photos from {}", images.len(), dir.display());
+    Ok(())
 }
 
 /// The lights table's rows (from --lights, or calibrated from the balls) and what to name as

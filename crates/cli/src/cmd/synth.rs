@@ -4,7 +4,7 @@
 
 use anyhow::{bail, Context};
 use refshare::capture::manifest;
-use refshare::synth::{provenance, synthesize, Scene, SynthSpec, S1_DEFAULT_MATERIAL};
+use refshare::synth::{add_cross_polarized, provenance, synthesize, Scene, SynthSpec, S1_DEFAULT_MATERIAL};
 use std::path::PathBuf;
 
 /// Which synthetic scene.
@@ -54,6 +54,10 @@ pub struct Args {
     /// S3: held-out views (test images only) [default: 2].
     #[arg(long = "heldout-views")]
     pub heldout_views: Option<usize>,
+    /// S1, S2, bump: give every image its cross-polarized exposure (the material's diffuse part
+    /// under the same light; docs/capture-format.md, "Polarization pairs").
+    #[arg(long)]
+    pub cross_polarized: bool,
     /// Output capture directory (created if missing).
     #[arg(long)]
     pub out: PathBuf,
@@ -73,6 +77,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         SceneArg::S3 | SceneArg::S4 => {
             if args.material.is_some() {
                 bail!("--material: S3's and S4's materials are fixed (docs/multiview.md); --material applies to s1");
+            }
+            if args.cross_polarized {
+                bail!("--cross-polarized applies to single-view scenes (s1, s2, bump); multi-view captures have no polarization pairs");
             }
             if !args.force && is_non_empty_dir(&args.out)? {
                 bail!(
@@ -101,7 +108,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.force && is_non_empty_dir(&args.out)? {
         bail!("{}: directory exists and is not empty (use --force to write into it)", args.out.display());
     }
-    let (capture, model) = synthesize(&spec)?;
+    let (mut capture, model) = synthesize(&spec)?;
+    if args.cross_polarized {
+        add_cross_polarized(&spec, &mut capture)?;
+    }
     manifest::write(&capture, &args.out, provenance(&spec, model.as_ref()))
         .with_context(|| format!("writing the capture to {}", args.out.display()))?;
 

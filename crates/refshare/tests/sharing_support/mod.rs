@@ -86,6 +86,7 @@ pub fn capture(model: &dyn Reflectance, size: usize, inputs: usize, tests: usize
                 light: Light::directional(l, intensity),
                 pixels: render(model, &g, l, intensity),
                 saturation: None,
+                cross_polarized: None,
             });
         }
     }

@@ -22,7 +22,7 @@ pub mod sky;
 pub use geometry::{ball_view, hemisphere_geometry, sphere_geometry, Solid};
 pub use refshare_core::models::s2_roughness;
 pub use scenes::{
-    provenance, s2_model, s2_novel_views, synthesize, NovelView, Scene, SynthSpec, MAX_LIGHTS,
-    S1_DEFAULT_MATERIAL,
+    add_cross_polarized, provenance, s2_model, s2_novel_views, synthesize, NovelView, Scene, SynthSpec,
+    MAX_LIGHTS, S1_DEFAULT_MATERIAL,
 };
 pub use sky::{sky_map, SkySpec};

@@ -256,6 +256,7 @@ pub fn synthesize_s3(spec: &S3Spec) -> Result<(MultiView, Box<dyn Reflectance>)>
                     light: *light,
                     pixels,
                     saturation: None,
+                    cross_polarized: None,
                 });
             }
         }

@@ -6,7 +6,7 @@ use crate::render::{render, render_with, rotate_about_y, RenderSettings};
 use crate::shadows::{HeightField, Occluder};
 use crate::Reflectance;
 use refshare_capture::{Camera, Capture, CaptureImage, Geometry, ImageRole, Light};
-use refshare_core::models::{material_by_name, s2_cook_torrance};
+use refshare_core::models::{diffuse_part_by_name, material_by_name, s2_cook_torrance};
 use refshare_core::{Error, Result, Vec3};
 use std::path::PathBuf;
 
@@ -142,6 +142,7 @@ pub fn synthesize(spec: &SynthSpec) -> Result<(Capture, Box<dyn Reflectance>)> {
                     None,
                 ),
                 saturation: None,
+                cross_polarized: None,
             });
         }
     }
@@ -154,6 +155,32 @@ pub fn synthesize(spec: &SynthSpec) -> Result<(Capture, Box<dyn Reflectance>)> {
     };
     capture.validate()?;
     Ok((capture, model))
+}
+
+/// Give every image of `capture` (made by [`synthesize`] from `spec`) its cross-polarized
+/// exposure: the scene's material's diffuse part ([`diffuse_part_by_name`]) under the same light,
+/// with the same cast shadows. A measured material has no known diffuse part: an error.
+pub fn add_cross_polarized(spec: &SynthSpec, capture: &mut Capture) -> Result<()> {
+    let diffuse = match &spec.scene {
+        Scene::S1 { material } => diffuse_part_by_name(material)?,
+        Scene::S2 | Scene::Bump => diffuse_part_by_name("s2-cook-torrance")?,
+    };
+    let heights = match spec.scene {
+        Scene::Bump => Some(HeightField::from_geometry(&capture.geometry, &capture.camera)?),
+        _ => None,
+    };
+    for im in &mut capture.images {
+        im.cross_polarized = Some(render_with(
+            diffuse.as_ref(),
+            &capture.camera,
+            &capture.geometry,
+            &im.light,
+            &RenderSettings::default(),
+            heights.as_ref().map(|h| h as &dyn Occluder),
+            None,
+        ));
+    }
+    capture.validate()
 }
 
 /// docs/protocol.md's S2 ground truth: Cook–Torrance with roughness linear in `x`
