@@ -32,7 +32,9 @@ def test_a_relit_transfer_matches_the_converged_sampled_render(ball, lambertian,
     assert relit.shape == (ball.height, ball.width, 3) and relit.dtype == np.float32
     sampled = refshare.render(lambertian, ball, envmap=soft_sky, rotate=30.0, noise=0.003, samples=16384)
     err = rel_rms(relit[ball.mask], sampled[ball.mask])
-    # Measured 0.0069 (the sampled render capped at 16384 samples, its noise in it).
+    # Measured 0.0036 (0.0069 with the sampler before the stratified one; the sampled render's
+    # noise, at most 0.3 %, is in it).
+    print(f"transfer vs converged sampled render: {err:.4f}")
     assert err <= 0.02, f"transfer vs converged sampled render: {err:.4f}"
     # A rotation is not a no-op: the sun moves.
     assert rel_rms(t.relight(soft_sky)[ball.mask], relit[ball.mask]) > 0.05
@@ -71,9 +73,11 @@ def test_transfer_settings_and_maps_are_checked(ball, lambertian, soft_sky, tmp_
 def test_render_under_a_map_converges_by_default(ball, lambertian, soft_sky):
     reference = refshare.render(lambertian, ball, envmap=soft_sky, noise=0, samples=4096, seed=7)[ball.mask]
     default = refshare.render(lambertian, ball, envmap=soft_sky)[ball.mask]
-    fixed64 = refshare.render(lambertian, ball, envmap=soft_sky, noise=0, samples=64)[ball.mask]
-    # The default samples to 1 % estimated noise or 1024 per pixel: measured 0.032 against 0.118
-    # for 64 fixed samples (the reference's own noise, about 0.118 / 8, is in both).
-    assert rel_rms(default, reference) < 0.6 * rel_rms(fixed64, reference)
+    fixed16 = refshare.render(lambertian, ball, envmap=soft_sky, noise=0, samples=16)[ball.mask]
+    # The default samples to 1 % estimated noise or 1024 per pixel. Measured with the stratified
+    # sampler: 0.0098, against 0.0124 for 64 fixed samples (so 16 fixed ones carry about 2.5 %);
+    # the reference's own noise, about 1/8 of a 64-sample render's, is in each.
+    assert rel_rms(default, reference) < 0.013
+    assert rel_rms(default, reference) < 0.6 * rel_rms(fixed16, reference)
     with pytest.raises(refshare.RefshareError, match="noise"):
         refshare.render(lambertian, ball, envmap=soft_sky, noise=-1)
