@@ -234,7 +234,32 @@ fn cross_polarized_photos_pair_with_the_photos_and_fit_the_dichromatic_kind() {
         "--k", "4", "--out", s(&out),
     ]);
     assert!(o.contains("cross-polarized: 5 photos"), "{o}");
+    assert!(o.contains("photometric stereo") && o.contains("from 4 cross-polarized exposures"), "{o}");
     let capture = load_capture(&out).unwrap();
+    // Photometric stereo on the diffuse-only exposures, against the same on the glossy photos.
+    let plain = dir.join("cap-plain");
+    #[rustfmt::skip]
+    ok(&[
+        "capture", "new", "--photos", s(&dir.join("obj")), "--mirror-ball", s(&dir.join("chrome")),
+        "--matte-ball", s(&dir.join("gray")), "--normals", "ps", "--k", "4", "--out", s(&plain),
+    ]);
+    let error = |c: &refshare::capture::Capture| {
+        let g = &c.geometry;
+        let inside: Vec<usize> = (0..g.len()).filter(|&i| g.mask[i]).collect();
+        let sum: f64 = inside
+            .iter()
+            .map(|&i| {
+                let (x, y) = ((i % W) as f64 + 0.5, (i / W) as f64 + 0.5);
+                let (nx, ny) = ((x - 99.0) / 60.0, -(y - 80.0) / 60.0);
+                let truth = Vec3::new(nx, ny, (1.0 - nx * nx - ny * ny).max(0.0).sqrt()).normalize();
+                Vec3::from_f32(g.normal[i]).dot(truth).clamp(-1.0, 1.0).acos().to_degrees()
+            })
+            .sum();
+        sum / inside.len() as f64
+    };
+    let (with_cross, without) = (error(&capture), error(&load_capture(&plain).unwrap()));
+    eprintln!("mean normal error: {with_cross:.2}° from the cross exposures, {without:.2}° from the photos");
+    assert!(with_cross < without, "{with_cross}° against {without}°");
     let g = &capture.geometry;
     for im in &capture.images {
         let c = im.cross_polarized.as_ref().expect("every image is paired");

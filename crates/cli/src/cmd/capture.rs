@@ -163,7 +163,7 @@ fn read_source(args: &NewArgs) -> Result<(Capture, Vec<usize>, String)> {
                 let settings = args.normals_method.settings();
                 let (capture, result) =
                     refshare_photometry::own_photos::with_stereo_normals(capture, &used, &settings)?;
-                let note = stereo_note(args, used.len(), capture.geometry.mask_count(), result.unsolved);
+                let note = stereo_note(args, &capture, used.len(), result.unsolved);
                 println!("normals: {note}");
                 Ok((capture, inputs, note))
             }
@@ -222,7 +222,7 @@ fn read_source(args: &NewArgs) -> Result<(Capture, Vec<usize>, String)> {
         ImagesArg::All => choose_inputs(&capture, args)?,
     };
     let used = if from == ImagesArg::Inputs { inputs.len() } else { capture.images.len() };
-    let note = stereo_note(args, used, capture.geometry.mask_count(), result.unsolved);
+    let note = stereo_note(args, &capture, used, result.unsolved);
     println!("normals: {note}");
     Ok((capture, inputs, note))
 }
@@ -280,10 +280,14 @@ fn lights_rows(args: &NewArgs) -> Result<(Vec<photos::LightRow>, PathBuf)> {
     Ok((rows, mirror.clone()))
 }
 
-fn stereo_note(args: &NewArgs, used: usize, pixels: usize, unsolved: usize) -> String {
+fn stereo_note(args: &NewArgs, capture: &Capture, used: usize, unsolved: usize) -> String {
+    let pixels = capture.geometry.mask_count();
+    let cross = capture.images.iter().any(|im| im.cross_polarized.is_some());
     format!(
-        "photometric stereo ({:?}) from {used} photos ({:?}): {pixels} pixels, {unsolved} without a normal",
-        args.normals_method, args.normals_from
+        "photometric stereo ({:?}) from {used} {} ({:?}): {pixels} pixels, {unsolved} without a normal",
+        args.normals_method,
+        if cross { "cross-polarized exposures (diffuse only)" } else { "photos" },
+        args.normals_from
     )
 }
 
