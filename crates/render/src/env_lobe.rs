@@ -20,7 +20,9 @@
 //! direction, a lobe that moves with the normal within a bin moves with it. A table is only a
 //! guide: the renderer weights every sample by the balance heuristic over all three strategies
 //! (cosine samples reach every direction above the horizon), so a table that is wrong for some
-//! pixel of the bin costs noise there, never bias. The table costs `ALPHA_BANDS × SECTORS ×
+//! pixel of the bin costs noise there, never bias. A bin whose table is no more concentrated than
+//! [`MIN_SHARPNESS`] × a clamped cosine keeps none (its pixels draw no lobe samples): the product
+//! sampler already follows so broad a lobe. The table costs `ALPHA_BANDS × SECTORS ×
 //! REPRESENTATIVES` model queries per occupied bin, ≈ 512 (against hundreds per pixel).
 
 use crate::env_product::cumulative_into;
