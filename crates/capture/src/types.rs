@@ -296,6 +296,19 @@ impl Capture {
     /// at least 0). `None` when no image has a cross-polarized exposure; an error naming the
     /// first image without one when only some have.
     pub fn polarization_pair(&self) -> Result<Option<(Capture, Capture)>> {
+        let Some(diffuse) = self.paired_part(&|_, d| d)? else { return Ok(None) };
+        let specular = self.paired_part(&|p, d| std::array::from_fn(|k| (p[k] - d[k]).max(0.0)))?;
+        Ok(Some((diffuse, specular.expect("paired like the diffuse part"))))
+    }
+
+    /// The diffuse half of [`Capture::polarization_pair`] alone.
+    pub fn diffuse_part(&self) -> Result<Option<Capture>> {
+        self.paired_part(&|_, d| d)
+    }
+
+    /// The capture whose every pixel is `of(image, cross)`, the images' cross exposures dropped
+    /// (see [`Capture::polarization_pair`]).
+    fn paired_part(&self, of: &dyn Fn([f32; 3], [f32; 3]) -> [f32; 3]) -> Result<Option<Capture>> {
         let paired = self.images.iter().filter(|im| im.cross_polarized.is_some()).count();
         if paired == 0 {
             return Ok(None);
@@ -314,7 +327,7 @@ impl Capture {
         }
         // A pixel saturated in the image has no measured specular part: both halves carry the
         // saturation level there, so sample extraction leaves the pair out together.
-        let part = |im: &CaptureImage, of: &dyn Fn([f32; 3], [f32; 3]) -> [f32; 3]| -> Vec<[f32; 3]> {
+        let part = |im: &CaptureImage| -> Vec<[f32; 3]> {
             let cross = im.cross_polarized.as_ref().expect("checked above");
             im.pixels
                 .iter()
@@ -325,17 +338,22 @@ impl Capture {
                 })
                 .collect()
         };
-        let with_pixels = |of: &dyn Fn([f32; 3], [f32; 3]) -> [f32; 3]| Capture {
-            images: self
-                .images
-                .iter()
-                .map(|im| CaptureImage { pixels: part(im, of), cross_polarized: None, ..im.clone() })
-                .collect(),
-            ..self.clone()
-        };
-        let diffuse = with_pixels(&|_, d| d);
-        let specular = with_pixels(&|p, d| std::array::from_fn(|k| (p[k] - d[k]).max(0.0)));
-        Ok(Some((diffuse, specular)))
+        // Field by field: `..clone()` would copy every image's pixels only to replace them.
+        let images = self
+            .images
+            .iter()
+            .map(|im| CaptureImage {
+                name: im.name.clone(),
+                path: im.path.clone(),
+                role: im.role,
+                light: im.light,
+                pixels: part(im),
+                saturation: im.saturation,
+                cross_polarized: None,
+            })
+            .collect();
+        let (source, camera, geometry) = (self.source.clone(), self.camera, self.geometry.clone());
+        Ok(Some(Capture { source, camera, geometry, images, notes: self.notes.clone() }))
     }
 }
 

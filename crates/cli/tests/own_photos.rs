@@ -50,6 +50,34 @@ fn disc_mask(cx: f64, cy: f64, r: f64) -> Vec<bool> {
         .collect()
 }
 
+/// The true normals of the object sphere of [`photograph`].
+fn object_normals() -> Vec<[f32; 3]> {
+    (0..W * H)
+        .map(|i| {
+            let (nx, ny) = (((i % W) as f64 + 0.5 - 99.0) / 60.0, -((i / W) as f64 + 0.5 - 80.0) / 60.0);
+            let nz = (1.0 - nx * nx - ny * ny).max(0.0).sqrt();
+            [nx as f32, ny as f32, nz as f32]
+        })
+        .collect()
+}
+
+/// `capture new` on the object's photos of [`photograph`], lights from both balls, normals by
+/// photometric stereo on 4 inputs, with `extra` flags, into `out`.
+fn from_balls(dir: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
+    let (obj, chrome, gray) = (dir.join("obj"), dir.join("chrome"), dir.join("gray"));
+    let mut args: Vec<String> = ["capture", "new", "--photos", s(&obj), "--mirror-ball", s(&chrome)]
+        .into_iter()
+        .chain(["--matte-ball", s(&gray), "--normals", "ps", "--k", "4", "--out", s(out)])
+        .map(String::from)
+        .collect();
+    args.extend(extra.iter().map(|a| a.to_string()));
+    args
+}
+
+fn strs(args: &[String]) -> Vec<&str> {
+    args.iter().map(String::as_str).collect()
+}
+
 /// Mirror ball, matte ball and a glossy object sphere under [`lights`], in three folders.
 fn photograph(dir: &Path) {
     let lamp = 3.0f64.to_radians().cos();
@@ -128,13 +156,7 @@ fn photos_with_two_balls_become_a_capture_with_calibrated_lights_and_normals() {
     ]);
     assert!(o.contains("4 input, 1 test"), "{o}");
     let c = load_capture(&cap).unwrap();
-    let truth: Vec<[f32; 3]> = (0..W * H)
-        .map(|i| {
-            let (nx, ny) = (((i % W) as f64 + 0.5 - 99.0) / 60.0, -((i / W) as f64 + 0.5 - 80.0) / 60.0);
-            let nz = (1.0 - nx * nx - ny * ny).max(0.0).sqrt();
-            [nx as f32, ny as f32, nz as f32]
-        })
-        .collect();
+    let truth = object_normals();
     use refshare_photometry::stereo::{angular_error, photometric_stereo, StereoMethod, StereoSettings};
     let (mean, _) = angular_error(&c.geometry.normal, &truth, &c.geometry.mask).unwrap();
     let inputs = c.with_role(refshare::capture::ImageRole::Input);
@@ -145,22 +167,7 @@ fn photos_with_two_balls_become_a_capture_with_calibrated_lights_and_normals() {
     eprintln!("normals from 4 inputs: robust {mean:.2}°, least squares {ls_mean:.2}°");
     assert!(mean < 4.0 && mean < 0.5 * ls_mean, "robust normals {mean:.2}° off, least squares {ls_mean:.2}°");
     // The same in one command, straight from the balls.
-    let o = ok(&[
-        "capture",
-        "new",
-        "--photos",
-        s(&dir.join("obj")),
-        "--mirror-ball",
-        s(&dir.join("chrome")),
-        "--matte-ball",
-        s(&dir.join("gray")),
-        "--normals",
-        "ps",
-        "--k",
-        "4",
-        "--out",
-        s(&dir.join("capture2")),
-    ]);
+    let o = ok(&strs(&from_balls(&dir, &dir.join("capture2"), &[])));
     assert!(o.contains("4 input, 1 test"), "{o}");
     ok(&["fit", "--capture", s(&cap), "--model", "lambertian", "--out", s(&dir.join("m.rsm"))]);
     // `refshare normals` on the capture, against its own (photometric-stereo) normals: zero.
@@ -227,35 +234,16 @@ fn cross_polarized_photos_pair_with_the_photos_and_fit_the_dichromatic_kind() {
         write_png16_linear(&cross.join(format!("diffuse_{k}.png")), W, H, &px).unwrap();
     }
     let out = dir.join("cap");
-    #[rustfmt::skip]
-    let o = ok(&[
-        "capture", "new", "--photos", s(&dir.join("obj")), "--mirror-ball", s(&dir.join("chrome")),
-        "--matte-ball", s(&dir.join("gray")), "--normals", "ps", "--cross-polarized", s(&cross),
-        "--k", "4", "--out", s(&out),
-    ]);
+    let o = ok(&strs(&from_balls(&dir, &out, &["--cross-polarized", s(&cross)])));
     assert!(o.contains("cross-polarized: 5 photos"), "{o}");
     assert!(o.contains("photometric stereo") && o.contains("from 4 cross-polarized exposures"), "{o}");
     let capture = load_capture(&out).unwrap();
     // Photometric stereo on the diffuse-only exposures, against the same on the glossy photos.
     let plain = dir.join("cap-plain");
-    #[rustfmt::skip]
-    ok(&[
-        "capture", "new", "--photos", s(&dir.join("obj")), "--mirror-ball", s(&dir.join("chrome")),
-        "--matte-ball", s(&dir.join("gray")), "--normals", "ps", "--k", "4", "--out", s(&plain),
-    ]);
+    ok(&strs(&from_balls(&dir, &plain, &[])));
+    use refshare_photometry::stereo::angular_error;
     let error = |c: &refshare::capture::Capture| {
-        let g = &c.geometry;
-        let inside: Vec<usize> = (0..g.len()).filter(|&i| g.mask[i]).collect();
-        let sum: f64 = inside
-            .iter()
-            .map(|&i| {
-                let (x, y) = ((i % W) as f64 + 0.5, (i / W) as f64 + 0.5);
-                let (nx, ny) = ((x - 99.0) / 60.0, -(y - 80.0) / 60.0);
-                let truth = Vec3::new(nx, ny, (1.0 - nx * nx - ny * ny).max(0.0).sqrt()).normalize();
-                Vec3::from_f32(g.normal[i]).dot(truth).clamp(-1.0, 1.0).acos().to_degrees()
-            })
-            .sum();
-        sum / inside.len() as f64
+        angular_error(&c.geometry.normal, &object_normals(), &c.geometry.mask).unwrap().0
     };
     let (with_cross, without) = (error(&capture), error(&load_capture(&plain).unwrap()));
     eprintln!("mean normal error: {with_cross:.2}° from the cross exposures, {without:.2}° from the photos");
@@ -277,21 +265,7 @@ fn cross_polarized_photos_pair_with_the_photos_and_fit_the_dichromatic_kind() {
     let model = dir.join("m.rsm");
     let o = ok(&["fit", "--capture", s(&out), "--model", "dichromatic", "--out", s(&model)]);
     assert!(o.contains("cross-polarized pairs"), "{o}");
-    let e = fails(&[
-        "capture",
-        "new",
-        "--photos",
-        s(&dir.join("obj")),
-        "--mirror-ball",
-        s(&dir.join("chrome")),
-        "--normals",
-        "ps",
-        "--cross-polarized",
-        s(&dir.join("nowhere")),
-        "--k",
-        "4",
-        "--out",
-        s(&dir.join("cap2")),
-    ]);
+    let nowhere = dir.join("nowhere");
+    let e = fails(&strs(&from_balls(&dir, &dir.join("cap2"), &["--cross-polarized", s(&nowhere)])));
     assert!(e.contains("nowhere"), "{e}");
 }

@@ -70,17 +70,13 @@ pub fn stereo_capture(
 }
 
 /// `capture` with its normals replaced by photometric stereo over `images`; pixels without an
-/// estimate leave the mask, counted in the capture's notes. A capture with polarization pairs
-/// is solved on its cross-polarized exposures: diffuse only, what photometric stereo assumes.
+/// estimate leave the mask, counted in the capture's notes.
 pub fn with_stereo_normals(
     mut capture: Capture,
     images: &[usize],
     settings: &StereoSettings,
 ) -> Result<(Capture, StereoResult)> {
-    let result = match capture.polarization_pair()? {
-        Some((diffuse, _)) => photometric_stereo(&diffuse, images, settings)?,
-        None => photometric_stereo(&capture, images, settings)?,
-    };
+    let result = photometric_stereo(&capture, images, settings)?;
     let g = &mut capture.geometry;
     for (p, n) in result.normal.iter().enumerate() {
         if g.mask[p] {

@@ -75,12 +75,17 @@ pub struct StereoResult {
     pub unsolved: usize,
 }
 
-/// Photometric stereo on `capture`'s images `images` (indices), every mask pixel.
+/// Photometric stereo on `capture`'s images `images` (indices), every mask pixel; a capture with
+/// polarization pairs on their cross-polarized exposures.
 pub fn photometric_stereo(
     capture: &Capture,
     images: &[usize],
     settings: &StereoSettings,
 ) -> Result<StereoResult> {
+    // A capture with polarization pairs is solved on its cross-polarized exposures: diffuse
+    // only, what photometric stereo assumes.
+    let diffuse = capture.diffuse_part()?;
+    let capture = diffuse.as_ref().unwrap_or(capture);
     let g = &capture.geometry;
     let chosen: Vec<&CaptureImage> = images.iter().map(|&i| &capture.images[i]).collect();
     stereo_on(&chosen, &g.mask, &g.position, capture.camera, settings)

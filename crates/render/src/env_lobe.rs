@@ -150,8 +150,8 @@ impl LobeGuide {
     #[inline]
     pub fn pdf(&self, bin: usize, frame: &Frame, l: Vec3) -> f64 {
         let local = frame.to_local(l);
-        let alpha = local.z.clamp(-1.0, 1.0).acos();
-        let band = ((alpha / PI).sqrt() * ALPHA_BANDS as f64) as usize;
+        // The band from the edges the draws use (no `acos` per sample): the first edge below.
+        let band = self.cos_edges[1..].partition_point(|&c| c > local.z);
         let mut phi = local.y.atan2(local.x);
         if phi < 0.0 {
             phi += 2.0 * PI;

@@ -483,7 +483,8 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
     let mut rng = SplitMix64::new(SplitMix64::new(start).next_u64());
     let bin = sampler.bin_of(to_map.apply(n));
     let split = Split::of(settings, count, sampler.can_draw(bin), lobes.filter(|g| g.can_draw(bin)));
-    let lobe_frame = Frame::from_normal(mirror(n, v));
+    // Only a pixel that draws lobe samples needs the frame about its mirror direction.
+    let lobe_frame = split.lobes.map(|_| Frame::from_normal(mirror(n, v)));
     let first = batch.queries.len();
     for j in 0..count {
         let (l, pdf_env, radiance) = if j < split.env {
@@ -494,10 +495,10 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
             let (d, texel, pdf) = sampler.sample(bin, u);
             (to_world.apply(d), pdf, map.texels[texel])
         } else {
-            let l = match split.lobes {
-                Some(guide) if j < split.env + split.lobe => {
+            let l = match split.lobes.zip(lobe_frame.as_ref()) {
+                Some((guide, lobe_frame)) if j < split.env + split.lobe => {
                     let stratum = ((j - split.env) as f64 + rng.unit_f64()) / split.lobe as f64;
-                    guide.sample(bin, &lobe_frame, [stratum, rng.unit_f64(), rng.unit_f64()]).0
+                    guide.sample(bin, lobe_frame, [stratum, rng.unit_f64(), rng.unit_f64()]).0
                 }
                 _ => {
                     // Stratified in the radius: nearest the normal first.
@@ -516,7 +517,7 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
         if cos_i <= 0.0 || radiance == [0.0; 3] || shadows.is_some_and(|s| s.occluded(i, l)) {
             continue;
         }
-        let pdf_lobe = split.lobes.map_or(0.0, |g| g.pdf(bin, &lobe_frame, l));
+        let pdf_lobe = split.lobes.zip(lobe_frame.as_ref()).map_or(0.0, |(g, f)| g.pdf(bin, f, l));
         let mis =
             split.env as f64 * pdf_env + split.cosine as f64 * cos_i / PI + split.lobe as f64 * pdf_lobe;
         if mis <= 0.0 || mis.is_nan() {

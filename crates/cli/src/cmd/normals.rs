@@ -65,12 +65,10 @@ pub fn run(args: Args) -> Result<()> {
     util::check_output_file(&args.out, args.force, "--out")?;
     let capture = util::load_capture(&args.capture)?;
     let images = chosen_images(&capture, args.images, &args.capture)?;
-    // A paired capture is solved on its cross-polarized (diffuse-only) exposures.
-    let diffuse = capture.polarization_pair()?.map(|(d, _)| d);
-    if diffuse.is_some() {
+    if capture.images.iter().any(|im| im.cross_polarized.is_some()) {
         println!("solving on the cross-polarized exposures (diffuse only)");
     }
-    let result = photometric_stereo(diffuse.as_ref().unwrap_or(&capture), &images, &args.method.settings())?;
+    let result = photometric_stereo(&capture, &images, &args.method.settings())?;
     let g = &capture.geometry;
     image_io::write_exr(&args.out, g.width, g.height, &result.normal)?;
     let png = args.out.with_extension("png");
