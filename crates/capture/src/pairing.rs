@@ -59,9 +59,9 @@ pub fn find_mask(dir: &Path, given: Option<&Path>) -> Result<Option<PathBuf>> {
     masks.sort();
     match masks.len() {
         0 | 1 => Ok(masks.pop()),
-        _ => Err(Error::format(
-            dir,
-            format!("holds {} files named *mask*: say which with --mask", masks.len()),
+        _ => Err(Error::invalid(
+            "mask",
+            format!("{} holds {} files named *mask*: name the one to use", dir.display(), masks.len()),
         )),
     }
 }

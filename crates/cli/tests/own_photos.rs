@@ -219,7 +219,14 @@ fn bad_calibration_photos_are_clear_errors() {
         "--out",
         s(&dir.join("l2.txt")),
     ]);
-    assert!(e.contains("no mask"), "{e}");
+    assert!(e.contains("no mask") && e.contains("--mask"), "{e}");
+    // Two masks in the mirror ball's folder: each command names the flag that picks one.
+    let chrome = dir.join("chrome");
+    std::fs::copy(chrome.join("chrome.mask.png"), chrome.join("other-mask.png")).unwrap();
+    let e = fails(&["calibrate", "lights", "--mirror-ball", s(&chrome), "--out", s(&dir.join("l3.txt"))]);
+    assert!(e.contains("--mask:") && e.contains("2 files named *mask*"), "{e}");
+    let e = fails(&strs(&from_balls(&dir, &dir.join("cap"), &[])));
+    assert!(e.contains("--mirror-mask:") && e.contains("2 files named *mask*"), "{e}");
 }
 
 #[test]

@@ -42,9 +42,12 @@ impl SphereFrames {
     /// named `*mask*`).
     pub fn read(dir: &Path, mask: Option<&Path>, encoding: Encoding) -> Result<SphereFrames> {
         let mask = find_mask(dir, mask)?.ok_or_else(|| {
-            Error::format(
-                dir,
-                "no mask of the ball: put a file named *mask* in the folder, or pass --mask FILE",
+            Error::invalid(
+                "mask",
+                format!(
+                    "no mask of the ball in {}: put a file named *mask* there, or name one",
+                    dir.display()
+                ),
             )
         })?;
         let m = read_image(&mask, Encoding::Linear)?;

@@ -90,7 +90,7 @@ pub fn run(command: Command) -> Result<()> {
 
 fn lights(args: LightsArgs) -> Result<()> {
     util::check_output_file(&args.out, args.force, "--out")?;
-    let ball = read_ball(&args.mirror_ball, args.mask.as_deref(), &args.camera, "--mirror-ball")?;
+    let ball = read_ball(&args.mirror_ball, args.mask.as_deref(), &args.camera, "--mirror-ball", "--mask")?;
     let projection = projection(&args.camera, &ball)?;
     let lights = calibrate_lights(&ball, projection)?;
     let reference = match &args.reference {
@@ -164,7 +164,7 @@ fn intensities(args: IntensitiesArgs) -> Result<()> {
         bail!("--out: {} is --lights; pass --force to replace it", args.out.display());
     }
     let mut rows = read_lights_table(&args.lights)?;
-    let ball = read_ball(&args.matte_ball, args.mask.as_deref(), &args.camera, "--matte-ball")?;
+    let ball = read_ball(&args.matte_ball, args.mask.as_deref(), &args.camera, "--matte-ball", "--mask")?;
     let names: Vec<String> =
         rows.iter().map(|r| refshare::capture::pairing::file_name(Path::new(&r.file))).collect();
     let (pairs, by) = pair(&ball.names(), &names, &args.lights.display().to_string())?;
@@ -196,10 +196,22 @@ fn intensities(args: IntensitiesArgs) -> Result<()> {
     Ok(())
 }
 
-/// Read a calibration ball's folder, saying how its photos are read.
-pub fn read_ball(dir: &Path, mask: Option<&Path>, camera: &CameraArgs, flag: &str) -> Result<SphereFrames> {
-    let ball = SphereFrames::read(dir, mask, camera.encoding.into())
-        .with_context(|| format!("{flag}: {}", dir.display()))?;
+/// Read a calibration ball's folder (given by `flag`, its mask by `mask_flag`), saying how its
+/// photos are read.
+pub fn read_ball(
+    dir: &Path,
+    mask: Option<&Path>,
+    camera: &CameraArgs,
+    flag: &str,
+    mask_flag: &str,
+) -> Result<SphereFrames> {
+    let ball = SphereFrames::read(dir, mask, camera.encoding.into()).map_err(|e| match e {
+        // The library names its `mask` setting; this command sets it with `mask_flag`.
+        refshare::Error::Invalid { what, problem } if what == "mask" => {
+            anyhow::anyhow!("{mask_flag}: {problem}")
+        }
+        e => anyhow::Error::from(e).context(format!("{flag}: {}", dir.display())),
+    })?;
     eprintln!(
         "{flag}: {} photos read as {}, mask {}: disc centre {:.2},{:.2}, radius {:.2} px",
         ball.frames.len(),

@@ -260,9 +260,11 @@ fn lights_rows(args: &NewArgs) -> Result<(Vec<photos::LightRow>, PathBuf)> {
         bail!("--photos needs its lights: --lights TABLE or --mirror-ball DIR [--matte-ball DIR]");
     };
     let camera = CameraArgs { encoding: args.encoding, focal: None, principal: None };
-    let ball = read_ball(mirror, args.mirror_mask.as_deref(), &camera, "--mirror-ball")?;
+    let ball = read_ball(mirror, args.mirror_mask.as_deref(), &camera, "--mirror-ball", "--mirror-mask")?;
     let matte = match &args.matte_ball {
-        Some(dir) => Some(read_ball(dir, args.matte_mask.as_deref(), &camera, "--matte-ball")?),
+        Some(dir) => {
+            Some(read_ball(dir, args.matte_mask.as_deref(), &camera, "--matte-ball", "--matte-mask")?)
+        }
         None => None,
     };
     let rows =
