@@ -35,7 +35,7 @@
 //! reported ([`EnvStats`]). Passes are drawn in steps: the minimum passes at
 //! once, then as many as the tile's estimate says it still needs (at most as many as it has), so
 //! one model call holds a pixel's queries of several passes side by side and a spatial kind shares
-//! their `(x, y)` part (16 samples a pass are too few for the grouped kernel's runs of 32).
+//! their `(x, y)` part (the grouped kernel takes runs of 32 or more).
 
 use crate::env_lobe::{mirror, LobeGuide};
 use crate::env_product::ProductSampler;
@@ -107,10 +107,14 @@ pub const COSINE_SHARE: usize = 16;
 /// of [`EnvSettings::lobe_share`].
 pub const LOBE_SHARE: usize = 4;
 
-/// Samples per pixel in one pass of an adaptive render.
-pub const PASS_SAMPLES: usize = 16;
-/// Passes before an adaptive render trusts its noise estimate.
-pub const MIN_PASSES: usize = 4;
+/// Samples per pixel in one pass of an adaptive render. Stratified draws make a pass's variance
+/// fall faster than 1 / its samples, so larger passes carry more per sample; 32 with 2 passes
+/// first (the same floor of 64 samples as 16 × 4 before) needed 15 % fewer samples for 1 % under
+/// the synthetic skies and as many under a constant map (docs/RESULTS.md, "Passes").
+pub const PASS_SAMPLES: usize = 32;
+/// Passes before an adaptive render trusts its noise estimate (pooled over a tile's pixels and
+/// channels: 48 values with one degree of freedom each).
+pub const MIN_PASSES: usize = 2;
 /// A tile's noise is relative to `max(its RMS value, FLOOR_SHARE × the image's mean)`: a
 /// tile in deep shadow is done when its noise is small against the image, not against itself.
 pub const FLOOR_SHARE: f64 = 0.1;
