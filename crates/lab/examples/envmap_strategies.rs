@@ -90,8 +90,14 @@ fn lobe_table(geometry: &refshare::capture::Geometry, cases: &[Case<'_>]) {
 }
 
 fn cosine_table(geometry: &refshare::capture::Geometry, cases: &[Case<'_>]) {
-    let shares: [(usize, &str); 5] =
-        [(2, "1 in 2 cosine"), (4, "1 in 4"), (8, "1 in 8"), (16, "1 in 16 (default)"), (0, "product only")];
+    let shares: [(usize, &str); 6] = [
+        (2, "1 in 2 cosine"),
+        (4, "1 in 4"),
+        (8, "1 in 8"),
+        (16, "1 in 16"),
+        (32, "1 in 32 (default)"),
+        (0, "product only"),
+    ];
     let base = EnvSettings { lobe_share: 0, ..EnvSettings::converged(0.01, 4096) };
     let settings: Vec<(EnvSettings, &str)> =
         shares.iter().map(|&(share, name)| (EnvSettings { cosine_share: share, ..base }, name)).collect();

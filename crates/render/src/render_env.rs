@@ -100,8 +100,9 @@ impl EnvSettings {
 }
 
 /// One sample in this many (rounded up) is drawn cosine-weighted, the rest from the product
-/// sampler: a defensive mixture (module docs). The default of [`EnvSettings::cosine_share`].
-pub const COSINE_SHARE: usize = 16;
+/// sampler: a defensive mixture (module docs), one sample per pass of [`PASS_SAMPLES`]. The
+/// default of [`EnvSettings::cosine_share`].
+pub const COSINE_SHARE: usize = 32;
 
 /// One sample in this many (rounded down) is drawn from the model's tabulated lobe: the default
 /// of [`EnvSettings::lobe_share`].

@@ -51,7 +51,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, requires = "envmap")]
     pub rotate: f64,
     /// With --envmap: the most samples per pixel (from the map × cosine, from the model's lobe
-    /// where it is sharp, 1 in 16 cosine-weighted); with --noise 0, exactly this many.
+    /// where it is sharp, 1 in 32 cosine-weighted); with --noise 0, exactly this many.
     #[arg(long, default_value_t = 1024, requires = "envmap")]
     pub samples: usize,
     /// With --envmap: sample each tile until its estimated relative noise is at most this (0: a
