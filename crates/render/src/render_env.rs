@@ -110,8 +110,9 @@ pub const LOBE_SHARE: usize = 4;
 
 /// Samples per pixel in one pass of an adaptive render. Stratified draws make a pass's variance
 /// fall faster than 1 / its samples, so larger passes carry more per sample; 32 with 2 passes
-/// first (the same floor of 64 samples as 16 × 4 before) needed 15 % fewer samples for 1 % under
-/// the synthetic skies and as many under a constant map (docs/RESULTS.md, "Passes").
+/// first (the same floor of 64 samples as 16 × 4 before) needed 14–16 % fewer samples for 1 %
+/// under the synthetic skies and about as many under a constant map (101 against 98;
+/// docs/RESULTS.md, "Passes").
 pub const PASS_SAMPLES: usize = 32;
 /// Passes before an adaptive render trusts its noise estimate (pooled over a tile's pixels and
 /// channels: 48 values with one degree of freedom each).
