@@ -98,19 +98,45 @@ const RED_PLASTIC_KD: [f64; 3] = [0.45, 0.25, 0.15];
 /// materials are their own diffuse part; the analytic glossy ones their `kd / π`; the measured
 /// (MERL) materials have none that is known, an error.
 pub fn diffuse_part_by_name(name: &str) -> Result<Box<dyn Reflectance>> {
-    Ok(match name {
-        "lambertian" | "oren-nayar" => material_by_name(name)?,
-        "cook-torrance" | "ward" | "lafortune" | "s2-cook-torrance" => {
-            Box::new(Lambertian { albedo: GLOSSY_KD })
-        }
-        "red-plastic" => Box::new(Lambertian { albedo: RED_PLASTIC_KD }),
-        other => {
-            material_by_name(other)?;
-            return Err(Error::invalid(
+    match analytic_material(name) {
+        Some((_, diffuse)) => Ok(diffuse),
+        None => {
+            material_by_name(name)?;
+            Err(Error::invalid(
                 "material",
-                format!("{other} is a measured BRDF: its diffuse part is not known, so it has no cross-polarized image"),
-            ));
+                format!("{name} is a measured BRDF: its diffuse part is not known, so it has no cross-polarized image"),
+            ))
         }
+    }
+}
+
+/// An analytic material of [`material_by_name`] and its diffuse part ([`diffuse_part_by_name`]),
+/// side by side so that neither list can miss a material; None for any other name.
+fn analytic_material(name: &str) -> Option<(Box<dyn Reflectance>, Box<dyn Reflectance>)> {
+    let lambertian = |albedo| Box::new(Lambertian { albedo }) as Box<dyn Reflectance>;
+    Some(match name {
+        "lambertian" => (lambertian([0.8; 3]), lambertian([0.8; 3])),
+        "oren-nayar" => {
+            let model = || Box::new(OrenNayar { albedo: [0.8; 3], sigma: 0.35 });
+            (model(), model())
+        }
+        "cook-torrance" => (
+            Box::new(CookTorrance { kd: GLOSSY_KD, ks: [0.5; 3], roughness: 0.2, f0: 0.04 }),
+            lambertian(GLOSSY_KD),
+        ),
+        "ward" => (Box::new(Ward { kd: GLOSSY_KD, ks: [0.4; 3], alpha: 0.15 }), lambertian(GLOSSY_KD)),
+        "red-plastic" => (
+            Box::new(CookTorrance { kd: RED_PLASTIC_KD, ks: [0.5; 3], roughness: 0.4, f0: 0.04 }),
+            lambertian(RED_PLASTIC_KD),
+        ),
+        "lafortune" => {
+            let exponent = 30.0;
+            let rho = 0.5 * (exponent + 2.0) / (2.0 * std::f64::consts::PI);
+            let lobes = vec![LafortuneLobe { cxy: -1.0, cz: 1.0, exponent, rho: [rho; 3] }];
+            (Box::new(Lafortune { kd: GLOSSY_KD, lobes }), lambertian(GLOSSY_KD))
+        }
+        "s2-cook-torrance" => (Box::new(s2_cook_torrance()), lambertian(GLOSSY_KD)),
+        _ => return None,
     })
 }
 
@@ -129,31 +155,14 @@ pub fn diffuse_part_by_name(name: &str) -> Result<Box<dyn Reflectance>> {
 ///
 /// Unknown names give [`Error::invalid`] listing the known ones.
 pub fn material_by_name(name: &str) -> Result<Box<dyn Reflectance>> {
-    Ok(match name {
-        "lambertian" => Box::new(Lambertian { albedo: [0.8; 3] }),
-        "oren-nayar" => Box::new(OrenNayar { albedo: [0.8; 3], sigma: 0.35 }),
-        "cook-torrance" => Box::new(CookTorrance { kd: GLOSSY_KD, ks: [0.5; 3], roughness: 0.2, f0: 0.04 }),
-        "ward" => Box::new(Ward { kd: GLOSSY_KD, ks: [0.4; 3], alpha: 0.15 }),
-        "red-plastic" => {
-            Box::new(CookTorrance { kd: RED_PLASTIC_KD, ks: [0.5; 3], roughness: 0.4, f0: 0.04 })
-        }
-        "lafortune" => {
-            let exponent = 30.0;
-            let rho = 0.5 * (exponent + 2.0) / (2.0 * std::f64::consts::PI);
-            Box::new(Lafortune {
-                kd: GLOSSY_KD,
-                lobes: vec![LafortuneLobe { cxy: -1.0, cz: 1.0, exponent, rho: [rho; 3] }],
-            })
-        }
-        "s2-cook-torrance" => Box::new(s2_cook_torrance()),
-        other => match Nbrdf::builtin(other) {
-            Some(model) => Box::new(model),
-            None => {
-                return Err(Error::invalid(
-                    "material",
-                    format!("unknown material {other:?}; known: {}", material_names().join(", ")),
-                ))
-            }
-        },
-    })
+    if let Some((model, _)) = analytic_material(name) {
+        return Ok(model);
+    }
+    match Nbrdf::builtin(name) {
+        Some(model) => Ok(Box::new(model)),
+        None => Err(Error::invalid(
+            "material",
+            format!("unknown material {name:?}; known: {}", material_names().join(", ")),
+        )),
+    }
 }

@@ -160,8 +160,7 @@ impl<'a> ProductSampler<'a> {
     /// `P_b(cell)`: the step of bin `bin`'s cumulative table at `cell` (0 for a bin not built).
     #[inline]
     pub fn cell_probability(&self, bin: usize, cell: usize) -> f64 {
-        let r = self.rank[cell] as usize;
-        self.table(bin).map_or(0.0, |cdf| cdf[r] as f64 - if r > 0 { cdf[r - 1] as f64 } else { 0.0 })
+        self.table(bin).map_or(0.0, |cdf| step(cdf, self.rank[cell] as usize))
     }
 
     /// The map it draws from.
@@ -196,11 +195,12 @@ impl<'a> ProductSampler<'a> {
     #[inline]
     pub fn sample(&self, bin: usize, u: [f64; 4]) -> (Vec3, usize, f64) {
         let cdf = self.table(bin).expect("sample() only for a bin that can draw");
-        let cell = self.order[cdf.partition_point(|&c| c as f64 <= u[0]).min(self.cells - 1)] as usize;
+        let r = cdf.partition_point(|&c| c as f64 <= u[0]).min(self.cells - 1);
+        let cell = self.order[r] as usize;
         let (start, end) = (self.cell_start[cell] as usize, self.cell_start[cell + 1] as usize);
         let texel = self.cell_texels[start + pick(&self.texel_alias[start..end], u[1])] as usize;
         let d = self.sphere.point_in_texel(texel, u[2], u[3]);
-        (d, texel, self.cell_probability(bin, cell) * self.texel_density[texel])
+        (d, texel, step(cdf, r) * self.texel_density[texel])
     }
 
     /// Density per unit solid angle of drawing direction `d` (map frame) for a normal of `bin`,
@@ -212,6 +212,12 @@ impl<'a> ProductSampler<'a> {
         let p = self.cell_probability(bin, cell) * self.texel_density[texel];
         (p, self.sphere.radiance(texel))
     }
+}
+
+/// The probability of place `r` of a cumulative table: its step.
+#[inline]
+fn step(cdf: &[f32], r: usize) -> f64 {
+    cdf[r] as f64 - if r > 0 { cdf[r - 1] as f64 } else { 0.0 }
 }
 
 /// One alias-table draw from `u` in [0, 1): the slot, kept or sent to its alias.

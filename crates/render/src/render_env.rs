@@ -166,12 +166,16 @@ pub fn render_env_stats(
     progress: Option<crate::render::Progress<'_>>,
 ) -> (Vec<[f32; 3]>, EnvStats) {
     let sampler = EnvSampler::new(map);
-    let product = ProductSampler::new(&sampler);
     let to_map = AboutY::new(-settings.rotate);
+    // Each rendered pixel's normal in the map's frame, as `draw_pixel` bins it.
+    let map_normal = |i: usize| {
+        let n = Vec3::from_f32(geometry.normal[i]).try_normalize()?;
+        geometry.mask[i].then(|| to_map.apply(n))
+    };
+    let product = ProductSampler::for_normals(&sampler, (0..geometry.len()).filter_map(map_normal));
     let lobes = (settings.lobe_share > 0).then(|| {
         LobeGuide::measure(model, camera, geometry, product.bins(), &|i| {
-            let n = Vec3::from_f32(geometry.normal[i]).try_normalize()?;
-            geometry.mask[i].then(|| product.bin_of(to_map.apply(n)))
+            map_normal(i).map(|n| product.bin_of(n))
         })
     });
     let scene = Scene {
@@ -490,7 +494,7 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
     let bin = sampler.bin_of(to_map.apply(n));
     let split = Split::of(settings, count, sampler.can_draw(bin), lobes.filter(|g| g.can_draw(bin)));
     // Only a pixel that draws lobe samples needs the frame about its mirror direction.
-    let lobe_frame = split.lobes.map(|_| Frame::from_normal(mirror(n, v)));
+    let lobe = split.lobes.map(|guide| (guide, Frame::from_normal(mirror(n, v))));
     let first = batch.queries.len();
     for j in 0..count {
         let (l, pdf_env, radiance) = if j < split.env {
@@ -501,7 +505,7 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
             let (d, texel, pdf) = sampler.sample(bin, u);
             (to_world.apply(d), pdf, map.texels[texel])
         } else {
-            let l = match split.lobes.zip(lobe_frame.as_ref()) {
+            let l = match &lobe {
                 Some((guide, lobe_frame)) if j < split.env + split.lobe => {
                     let stratum = ((j - split.env) as f64 + rng.unit_f64()) / split.lobe as f64;
                     guide.sample(bin, lobe_frame, [stratum, rng.unit_f64(), rng.unit_f64()]).0
@@ -523,7 +527,7 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
         if cos_i <= 0.0 || radiance == [0.0; 3] || shadows.is_some_and(|s| s.occluded(i, l)) {
             continue;
         }
-        let pdf_lobe = split.lobes.zip(lobe_frame.as_ref()).map_or(0.0, |(g, f)| g.pdf(bin, f, l));
+        let pdf_lobe = lobe.as_ref().map_or(0.0, |(g, f)| g.pdf(bin, f, l));
         let mis =
             split.env as f64 * pdf_env + split.cosine as f64 * cos_i / PI + split.lobe as f64 * pdf_lobe;
         if mis <= 0.0 || mis.is_nan() {
