@@ -44,6 +44,7 @@ __all__ = [
     "load_model",
     "load_transfer",
     "photometric_stereo",
+    "with_chosen_normals",
     "render",
     "transfer",
     "with_stereo_normals",
@@ -165,6 +166,41 @@ def with_stereo_normals(capture: Union[Capture, PathLike], images="inputs", meth
     """
     cap = _as_capture(capture)
     return _refshare.capture_with_stereo_normals(cap, _stereo_images(cap, images), method)
+
+
+def with_chosen_normals(
+    capture: Union[Capture, PathLike],
+    images="inputs",
+    candidates=("robust", "least-squares", "robust refined"),
+    seed: int = 0,
+) -> tuple:
+    """The capture with the normals that predict left-out photos best (docs/method.md §5,
+    "Choosing the normals"), as ``refshare capture new --normals ps`` chooses them.
+
+    Each candidate estimates its normals from some of ``images`` and is scored by how well the
+    per-pixel diffuse base fitted under them predicts the others; the best one then estimates
+    the normals from all of ``images``.
+
+    Parameters
+    ----------
+    capture : Capture or path
+    images : ``"inputs"``, ``"all"`` or list of int
+        The photos that shape and judge the normals (by default the inputs only).
+    candidates : sequence of str
+        ``"robust"``, ``"least-squares"`` (photometric stereo) or ``"given"`` (the capture's
+        normals), each optionally followed by ``" refined"`` (refined by the shared reflectance).
+    seed : int
+        Seed of the scoring model's fits.
+
+    Returns
+    -------
+    (Capture, list of str)
+        The capture under the chosen normals (with a photometric-stereo candidate, pixels robust
+        photometric stereo cannot solve leave the mask), and the report: each candidate's score,
+        the chosen one marked.
+    """
+    cap = _as_capture(capture)
+    return _refshare.capture_with_chosen_normals(cap, _stereo_images(cap, images), list(candidates), seed)
 
 
 def load_model(path: PathLike) -> Model:

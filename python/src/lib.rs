@@ -51,6 +51,7 @@ fn _refshare(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(stereo::photometric_stereo_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(stereo::capture_with_stereo_normals, m)?)?;
+    m.add_function(wrap_pyfunction!(stereo::capture_with_chosen_normals, m)?)?;
     m.add_function(wrap_pyfunction!(transfer::transfer, m)?)?;
     m.add_function(wrap_pyfunction!(transfer::load_transfer, m)?)?;
     m.add_function(wrap_pyfunction!(policy::choose_images, m)?)?;

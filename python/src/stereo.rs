@@ -5,6 +5,7 @@ use crate::capture::PyCapture;
 use crate::{invalid, to_py};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
+use refshare::normals::{choose_normals, scoring_fit, NormalsCandidate};
 use refshare_photometry::own_photos::with_stereo_normals;
 use refshare_photometry::stereo::{photometric_stereo, StereoMethod, StereoSettings};
 use std::sync::Arc;
@@ -62,4 +63,34 @@ pub fn capture_with_stereo_normals(
     let cap = (*capture.inner).clone();
     let (out, _) = py.detach(|| with_stereo_normals(cap, &images, &s)).map_err(to_py)?;
     Ok(PyCapture { inner: Arc::new(out) })
+}
+
+/// The capture with its normals chosen by folds over `images` among `candidates` (names as
+/// `NormalsCandidate::parse` reads them), and the choice's report lines. With a photometric-stereo
+/// candidate the pixels robust photometric stereo cannot solve leave the mask first, as in
+/// `refshare capture new --normals ps`.
+#[pyfunction]
+pub fn capture_with_chosen_normals(
+    py: Python<'_>,
+    capture: &PyCapture,
+    images: Vec<usize>,
+    candidates: Vec<String>,
+    seed: u64,
+) -> PyResult<(PyCapture, Vec<String>)> {
+    check_images(capture, &images)?;
+    let candidates: Vec<NormalsCandidate> =
+        candidates.iter().map(|n| NormalsCandidate::parse(n)).collect::<Result<_, _>>().map_err(to_py)?;
+    let cap = (*capture.inner).clone();
+    let (out, lines) = py
+        .detach(|| -> refshare::Result<_> {
+            let mut cap = match candidates.iter().any(NormalsCandidate::is_stereo) {
+                true => with_stereo_normals(cap, &images, &StereoSettings::default())?.0,
+                false => cap,
+            };
+            let choice = choose_normals(&cap, &images, &candidates, &scoring_fit(seed), &mut |_| {})?;
+            cap.geometry.normal = choice.normal.clone();
+            Ok((cap, choice.lines()))
+        })
+        .map_err(to_py)?;
+    Ok((PyCapture { inner: Arc::new(out) }, lines))
 }

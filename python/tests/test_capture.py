@@ -163,3 +163,14 @@ def test_python_defaults_are_the_command_lines(cli):
         theirs = _cli_default(cli, command, flag)
         same = ours == theirs if isinstance(ours, str) else float(ours) == float(theirs)
         assert same, f"{function.__name__}({name}={ours!r}) but `refshare {command} {flag}` defaults to {theirs}"
+
+
+def test_with_chosen_normals_scores_every_candidate_and_names_bad_ones(ball):
+    # 8 vendored ball photos, 6 of them shaping and judging the normals: 5 folds of 4 or 5.
+    est, report = refshare.with_chosen_normals(ball, images=[0, 1, 2, 3, 4, 5])
+    assert report[0].startswith("normals chosen over 5 folds"), report
+    assert len(report) == 4 and sum("<- chosen" in line for line in report) == 1, report
+    assert est.mask.sum() <= ball.mask.sum()
+    assert _mean_angle(est.normals, ball.normals, est.mask) < 10.0
+    with pytest.raises(refshare.RefshareError, match="lsq"):
+        refshare.with_chosen_normals(ball, images=[0, 1, 2, 3], candidates=["robust", "lsq"])

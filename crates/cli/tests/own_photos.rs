@@ -62,17 +62,21 @@ fn object_normals() -> Vec<[f32; 3]> {
 }
 
 /// `capture new` on the object's photos of [`photograph`], lights from both balls, normals by
-/// photometric stereo on 4 inputs, with `extra` flags, into `out`.
+/// robust photometric stereo on 4 inputs (no choice by folds), with `extra` flags, into `out`.
 fn from_balls(dir: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
     let (obj, chrome, gray) = (dir.join("obj"), dir.join("chrome"), dir.join("gray"));
     let mut args: Vec<String> = ["capture", "new", "--photos", s(&obj), "--mirror-ball", s(&chrome)]
         .into_iter()
         .chain(["--matte-ball", s(&gray), "--normals", "ps", "--k", "4", "--out", s(out)])
+        .chain(ROBUST_ONLY)
         .map(String::from)
         .collect();
     args.extend(extra.iter().map(|a| a.to_string()));
     args
 }
+
+/// Robust photometric stereo, no choice of normals by folds.
+const ROBUST_ONLY: [&str; 4] = ["--normals-method", "robust", "--refine-normals", "off"];
 
 fn strs(args: &[String]) -> Vec<&str> {
     args.iter().map(String::as_str).collect()
@@ -153,6 +157,10 @@ fn photos_with_two_balls_become_a_capture_with_calibrated_lights_and_normals() {
         "4",
         "--out",
         s(&cap),
+        ROBUST_ONLY[0],
+        ROBUST_ONLY[1],
+        ROBUST_ONLY[2],
+        ROBUST_ONLY[3],
     ]);
     assert!(o.contains("4 input, 1 test"), "{o}");
     let c = load_capture(&cap).unwrap();
@@ -174,6 +182,34 @@ fn photos_with_two_balls_become_a_capture_with_calibrated_lights_and_normals() {
     let o = ok(&["normals", "--capture", s(&cap), "--out", s(&dir.join("n.exr"))]);
     assert!(o.contains("mean 0.00°"), "{o}");
     assert!(dir.join("n.png").is_file());
+}
+
+#[test]
+fn by_default_the_folds_choose_the_normals_from_the_inputs() {
+    let dir = scratch("own-photos-choice");
+    photograph(&dir);
+    let out = dir.join("cap");
+    let mut args = from_balls(&dir, &out, &[]);
+    args.truncate(args.len() - ROBUST_ONLY.len());
+    let o = ok(&strs(&args));
+    // Three candidates (robust, least squares, robust refined), each scored over 4 folds of 3
+    // training photos; one chosen, and its normals are the capture's.
+    assert!(o.contains("normals chosen over 4 folds"), "{o}");
+    for label in [
+        "photometric stereo (robust)",
+        "photometric stereo (least squares)",
+        "photometric stereo (robust), refined",
+    ] {
+        assert!(o.lines().any(|l| l.trim_start().starts_with(label)), "{label} missing:\n{o}");
+    }
+    assert_eq!(o.matches("<- chosen").count(), 1, "{o}");
+    let c = load_capture(&out).unwrap();
+    let provenance = std::fs::read_to_string(out.join("capture.json")).unwrap();
+    assert!(provenance.contains("normals_choice") && provenance.contains("<- chosen"), "{provenance}");
+    use refshare_photometry::stereo::angular_error;
+    let (mean, _) = angular_error(&c.geometry.normal, &object_normals(), &c.geometry.mask).unwrap();
+    eprintln!("{o}\nchosen normals: mean {mean:.2}° off");
+    assert!(mean < 6.0, "chosen normals {mean:.2}° off");
 }
 
 #[test]

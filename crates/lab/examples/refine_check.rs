@@ -1,7 +1,7 @@
 //! One round of normal refinement (refshare::refine) on a capture with input roles, by a fitted
 //! model: writes the capture with refined normals, for `refshare fit` and `eval` to compare.
 //!
-//! `cargo run --release -p refshare-lab --example refine_check -- START CAPTURE MODEL.rsm OUT [PRIOR]`
+//! `cargo run --release -p refshare-lab --example refine_check -- START CAPTURE MODEL.rsm OUT [PRIOR [MAX_TILT]]`
 //!
 //! START: the capture whose normals refinement began from (the prior pulls towards them).
 
@@ -18,6 +18,9 @@ fn main() {
     let mut settings = RefineSettings::default();
     if let Some(p) = args.get(4) {
         settings.prior = p.parse().expect("PRIOR");
+    }
+    if let Some(t) = args.get(5) {
+        settings.max_tilt_deg = t.parse().expect("MAX_TILT (degrees)");
     }
     let inputs = capture.with_role(ImageRole::Input);
     let t = std::time::Instant::now();

@@ -29,6 +29,7 @@ pub mod fitting;
 mod kinds;
 pub mod limits;
 pub mod multiview;
+pub mod normals;
 pub mod policy;
 pub mod refine;
 pub mod registry;

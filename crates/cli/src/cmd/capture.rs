@@ -7,7 +7,7 @@ use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::photos::{self, PhotoFolder};
 use refshare::capture::{manifest, Capture, ImageRole};
-use refshare_photometry::Projection;
+use refshare_photometry::{Projection, StereoMethod};
 use std::path::PathBuf;
 
 /// `refshare capture …`.
@@ -51,9 +51,10 @@ pub struct NewArgs {
     /// photos never shape the geometry).
     #[arg(long, value_enum, default_value = "inputs")]
     pub normals_from: crate::cmd::normals::ImagesArg,
-    /// With `--normals ps`: the estimator.
-    #[arg(long, value_enum, default_value = "robust")]
-    pub normals_method: crate::cmd::normals::MethodArg,
+    /// With `--normals ps`: the estimator; `auto` chooses between them by folds over the inputs
+    /// (docs/method.md, "Choosing the normals").
+    #[arg(long, value_enum, default_value = "auto")]
+    pub normals_method: StereoChoiceArg,
     /// A folder of cross-polarized photos, one per photo of --photos (same view and light, the
     /// camera's polariser crossed with the light's: diffuse only), paired with them like the
     /// mirror-ball frames; the `dichromatic` kind then separates by the pairs
@@ -82,6 +83,45 @@ pub struct NewArgs {
     /// Write into --out even if it holds files.
     #[arg(long)]
     pub force: bool,
+    /// Refine the normals by the shared reflectance (docs/method.md, "Choosing the normals"):
+    /// `auto` offers the refined normals to the folds as one more candidate (the default with
+    /// `--normals ps`), `on` refines whatever is chosen, `off` never refines (the default with
+    /// given normals).
+    #[arg(long, value_enum)]
+    pub refine_normals: Option<RefineArg>,
+}
+
+/// `capture new --normals-method`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum StereoChoiceArg {
+    /// Robust or least squares, whichever predicts held-out inputs better.
+    Auto,
+    /// Shadows and highlights rejected per pixel.
+    Robust,
+    /// Least squares over every unclipped value.
+    LeastSquares,
+}
+
+impl StereoChoiceArg {
+    /// The estimator's settings (`auto` starts from the robust one).
+    fn settings(self) -> refshare_photometry::StereoSettings {
+        let method = match self {
+            StereoChoiceArg::LeastSquares => StereoMethod::LeastSquares,
+            _ => StereoMethod::Robust,
+        };
+        refshare_photometry::StereoSettings { method, ..Default::default() }
+    }
+}
+
+/// When `capture new` refines the normals.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RefineArg {
+    /// Where the folds over the inputs say it helps.
+    Auto,
+    /// Always.
+    On,
+    /// Never.
+    Off,
 }
 
 /// Run `refshare capture …`.
@@ -103,6 +143,7 @@ fn new(args: NewArgs) -> Result<()> {
     for (i, im) in capture.images.iter_mut().enumerate() {
         im.role = if inputs.contains(&i) { ImageRole::Input } else { ImageRole::Test };
     }
+    let normals_choice = choose_normals(&mut capture, &inputs, &args)?;
     // The names the written capture gives its images (its files are EXR).
     let names: Vec<String> =
         inputs.iter().map(|&i| manifest::exr_file_name(&capture.images[i].name)).collect();
@@ -113,6 +154,7 @@ fn new(args: NewArgs) -> Result<()> {
         "seed": args.seed,
         "lights": lights_note(&args),
         "normals": normals_note,
+        "normals_choice": normals_choice,
     });
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("--out: cannot create {}", args.out.display()))?;
@@ -128,6 +170,65 @@ fn new(args: NewArgs) -> Result<()> {
     );
     println!("inputs: {}", names.join(", "));
     Ok(())
+}
+
+/// Choose the capture's normals by folds over the inputs where `--normals-method auto` or
+/// `--refine-normals` offer more than one candidate (refshare::normals); what was done, for the
+/// provenance.
+fn choose_normals(capture: &mut Capture, inputs: &[usize], args: &NewArgs) -> Result<Vec<String>> {
+    use refshare::normals::{self, NormalsCandidate};
+    let ps = args.normals.as_deref().is_some_and(|p| p.as_os_str() == "ps");
+    let starts = match (ps, args.normals_method) {
+        (false, _) => vec![NormalsCandidate::given()],
+        (true, StereoChoiceArg::Auto) => {
+            vec![
+                NormalsCandidate::stereo(StereoMethod::Robust),
+                NormalsCandidate::stereo(StereoMethod::LeastSquares),
+            ]
+        }
+        (true, method) => vec![NormalsCandidate::stereo(method.settings().method)],
+    };
+    let mut candidates =
+        match args.refine_normals.unwrap_or(if ps { RefineArg::Auto } else { RefineArg::Off }) {
+            RefineArg::Off => starts,
+            RefineArg::On => starts.into_iter().map(NormalsCandidate::refined).collect(),
+            RefineArg::Auto => {
+                let refined = starts[0].clone().refined();
+                starts.into_iter().chain([refined]).collect()
+            }
+        };
+    let mut images = inputs.to_vec();
+    let mut lines = Vec::new();
+    if ps && args.normals_from == ImagesArg::All {
+        // The test photos shaped the normals: folds over the inputs cannot judge them.
+        candidates.truncate(1);
+        candidates[0].refine = None;
+        images = (0..capture.images.len()).collect();
+        lines.push(
+            "--normals-from all: no choice by folds and no refinement (test photos shaped the normals)"
+                .into(),
+        );
+    }
+    if candidates == [NormalsCandidate::given()]
+        || (ps && candidates.len() == 1 && candidates[0].refine.is_none())
+    {
+        return Ok(lines); // read_source made these normals already
+    }
+    let bar = util::Progress::new(0, "choosing normals");
+    let choice = normals::choose_normals(
+        capture,
+        &images,
+        &candidates,
+        &normals::scoring_fit(args.seed),
+        &mut crate::cmd::fit::on_fit_progress(&bar),
+    )?;
+    bar.finish();
+    lines.extend(choice.lines());
+    for line in &lines {
+        println!("{line}");
+    }
+    capture.geometry.normal = choice.normal;
+    Ok(lines)
 }
 
 /// The inputs `--k`/`--inputs` choose.
@@ -286,8 +387,13 @@ fn stereo_note(args: &NewArgs, capture: &Capture, used: usize, unsolved: usize) 
     let pixels = capture.geometry.mask_count();
     let cross = capture.images.iter().any(|im| im.cross_polarized.is_some());
     format!(
-        "photometric stereo ({:?}) from {used} {} ({:?}): {pixels} pixels, {unsolved} without a normal",
-        args.normals_method,
+        "photometric stereo ({:?}{}) from {used} {} ({:?}): {pixels} pixels, {unsolved} without a normal",
+        args.normals_method.settings().method,
+        if args.normals_method == StereoChoiceArg::Auto {
+            ", the folds may choose otherwise below"
+        } else {
+            ""
+        },
         if cross { "cross-polarized exposures (diffuse only)" } else { "photos" },
         args.normals_from
     )
