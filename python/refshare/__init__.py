@@ -171,7 +171,7 @@ def with_stereo_normals(capture: Union[Capture, PathLike], images="inputs", meth
 def with_chosen_normals(
     capture: Union[Capture, PathLike],
     images="inputs",
-    candidates=("robust", "least-squares", "robust refined"),
+    candidates=("robust", "least-squares"),
     seed: int = 0,
 ) -> tuple:
     """The capture with the normals that predict left-out photos best (docs/method.md §5,

@@ -169,7 +169,7 @@ def test_with_chosen_normals_scores_every_candidate_and_names_bad_ones(ball):
     # 8 vendored ball photos, 6 of them shaping and judging the normals: 5 folds of 4 or 5.
     est, report = refshare.with_chosen_normals(ball, images=[0, 1, 2, 3, 4, 5])
     assert report[0].startswith("normals chosen over 5 folds"), report
-    assert len(report) == 4 and sum("<- chosen" in line for line in report) == 1, report
+    assert len(report) == 3 and sum("<- chosen" in line for line in report) == 1, report
     assert est.mask.sum() <= ball.mask.sum()
     assert _mean_angle(est.normals, ball.normals, est.mask) < 10.0
     with pytest.raises(refshare.RefshareError, match="lsq"):

@@ -191,9 +191,13 @@ fn by_default_the_folds_choose_the_normals_from_the_inputs() {
     let out = dir.join("cap");
     let mut args = from_balls(&dir, &out, &[]);
     args.truncate(args.len() - ROBUST_ONLY.len());
+    // By default two candidates (robust, least squares); `--refine-normals auto` adds robust
+    // refined. Each scored over 4 folds of 3 training photos; one chosen, and its normals are
+    // the capture's.
     let o = ok(&strs(&args));
-    // Three candidates (robust, least squares, robust refined), each scored over 4 folds of 3
-    // training photos; one chosen, and its normals are the capture's.
+    assert!(o.contains("normals chosen over 4 folds") && !o.contains("refined"), "{o}");
+    args.extend(["--refine-normals".to_string(), "auto".to_string(), "--force".to_string()]);
+    let o = ok(&strs(&args));
     assert!(o.contains("normals chosen over 4 folds"), "{o}");
     for label in [
         "photometric stereo (robust)",

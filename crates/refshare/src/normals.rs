@@ -67,21 +67,26 @@ impl NormalsCandidate {
             "robust" => NormalsCandidate::stereo(StereoMethod::Robust),
             "least-squares" => NormalsCandidate::stereo(StereoMethod::LeastSquares),
             "given" => NormalsCandidate::given(),
-            _ => return Err(Error::invalid(
-                "normals",
-                format!(
+            _ => {
+                return Err(Error::invalid(
+                    "normals",
+                    format!(
                     "{name:?}: expected robust, least-squares or given, optionally followed by \" refined\""
                 ),
-            )),
+                ))
+            }
         };
         Ok(if refined { c.refined() } else { c })
     }
 
-    /// The candidates photometric stereo offers by default: robust, least squares, and robust
-    /// refined.
+    /// The candidates photometric stereo offers by default: robust and least squares. Robust
+    /// refined is not among them: over the eight DiLiGenT objects at K = 5 the folds chose it
+    /// once (the ball), where it predicted the test photos worse (docs/RESULTS.md).
     pub fn stereo_defaults() -> Vec<NormalsCandidate> {
-        let robust = NormalsCandidate::stereo(StereoMethod::Robust);
-        vec![robust.clone(), NormalsCandidate::stereo(StereoMethod::LeastSquares), robust.refined()]
+        vec![
+            NormalsCandidate::stereo(StereoMethod::Robust),
+            NormalsCandidate::stereo(StereoMethod::LeastSquares),
+        ]
     }
 
     /// Whether photometric stereo makes this candidate's normals.
@@ -150,7 +155,8 @@ impl NormalsChoice {
     /// The report's lines: one per candidate, the chosen one marked.
     pub fn lines(&self) -> Vec<String> {
         let mut lines = vec![if self.folds == 0 {
-            "normals: one candidate, or too few inputs to fold (photometric stereo needs 3 per fold)"
+            "normals not scored: one candidate, or too few inputs to fold (each fold needs 3 training \
+             photos); the first candidate is used"
                 .to_string()
         } else {
             format!(
@@ -160,7 +166,8 @@ impl NormalsChoice {
         }];
         for (i, (label, rms)) in self.scores.iter().enumerate() {
             let mark = if i == self.chosen { "  <- chosen" } else { "" };
-            lines.push(format!("  {label:<44} {rms:.4}{mark}"));
+            let score = if rms.is_nan() { "not scored".to_string() } else { format!("{rms:.4}") };
+            lines.push(format!("  {label:<44} {score}{mark}"));
         }
         lines
     }
@@ -253,10 +260,8 @@ mod tests {
 
     #[test]
     fn candidates_parse_from_their_names() {
-        assert_eq!(
-            NormalsCandidate::parse("robust refined").unwrap(),
-            NormalsCandidate::stereo_defaults()[2]
-        );
+        let robust = NormalsCandidate::stereo_defaults().swap_remove(0);
+        assert_eq!(NormalsCandidate::parse("robust refined").unwrap(), robust.refined());
         assert_eq!(
             NormalsCandidate::parse(" least-squares ").unwrap(),
             NormalsCandidate::stereo(StereoMethod::LeastSquares)

@@ -84,11 +84,11 @@ pub struct NewArgs {
     #[arg(long)]
     pub force: bool,
     /// Refine the normals by the shared reflectance (docs/method.md, "Choosing the normals"):
-    /// `auto` offers the refined normals to the folds as one more candidate (the default with
-    /// `--normals ps`), `on` refines whatever is chosen, `off` never refines (the default with
-    /// given normals).
-    #[arg(long, value_enum)]
-    pub refine_normals: Option<RefineArg>,
+    /// `auto` offers the refined normals to the folds as one more candidate, `on` refines
+    /// whatever is chosen, `off` never refines (the default: on the eight DiLiGenT objects the
+    /// folds chose a refinement once, where it lost; docs/RESULTS.md).
+    #[arg(long, value_enum, default_value = "off")]
+    pub refine_normals: RefineArg,
 }
 
 /// `capture new --normals-method`.
@@ -180,38 +180,33 @@ fn choose_normals(capture: &mut Capture, inputs: &[usize], args: &NewArgs) -> Re
     let ps = args.normals.as_deref().is_some_and(|p| p.as_os_str() == "ps");
     let starts = match (ps, args.normals_method) {
         (false, _) => vec![NormalsCandidate::given()],
-        (true, StereoChoiceArg::Auto) => {
-            vec![
-                NormalsCandidate::stereo(StereoMethod::Robust),
-                NormalsCandidate::stereo(StereoMethod::LeastSquares),
-            ]
-        }
+        (true, StereoChoiceArg::Auto) => NormalsCandidate::stereo_defaults(),
         (true, method) => vec![NormalsCandidate::stereo(method.settings().method)],
     };
-    let mut candidates =
-        match args.refine_normals.unwrap_or(if ps { RefineArg::Auto } else { RefineArg::Off }) {
-            RefineArg::Off => starts,
-            RefineArg::On => starts.into_iter().map(NormalsCandidate::refined).collect(),
-            RefineArg::Auto => {
-                let refined = starts[0].clone().refined();
-                starts.into_iter().chain([refined]).collect()
-            }
-        };
+    let mut candidates = match args.refine_normals {
+        RefineArg::Off => starts,
+        RefineArg::On => starts.into_iter().map(NormalsCandidate::refined).collect(),
+        RefineArg::Auto => {
+            let refined = starts[0].clone().refined();
+            starts.into_iter().chain([refined]).collect()
+        }
+    };
     let mut images = inputs.to_vec();
     let mut lines = Vec::new();
     if ps && args.normals_from == ImagesArg::All {
+        images = (0..capture.images.len()).collect();
+    }
+    if ps && args.normals_from == ImagesArg::All && candidates.len() > 1 {
         // The test photos shaped the normals: folds over the inputs cannot judge them.
         candidates.truncate(1);
-        candidates[0].refine = None;
-        images = (0..capture.images.len()).collect();
-        lines.push(
-            "--normals-from all: no choice by folds and no refinement (test photos shaped the normals)"
-                .into(),
+        let line = format!(
+            "--normals-from all: no choice by folds (test photos shaped the normals); {}",
+            candidates[0].label()
         );
+        println!("{line}");
+        lines.push(line);
     }
-    if candidates == [NormalsCandidate::given()]
-        || (ps && candidates.len() == 1 && candidates[0].refine.is_none())
-    {
+    if candidates.len() == 1 && candidates[0].refine.is_none() {
         return Ok(lines); // read_source made these normals already
     }
     let bar = util::Progress::new(0, "choosing normals");
@@ -223,9 +218,9 @@ fn choose_normals(capture: &mut Capture, inputs: &[usize], args: &NewArgs) -> Re
         &mut crate::cmd::fit::on_fit_progress(&bar),
     )?;
     bar.finish();
-    lines.extend(choice.lines());
-    for line in &lines {
+    for line in choice.lines() {
         println!("{line}");
+        lines.push(line);
     }
     capture.geometry.normal = choice.normal;
     Ok(lines)
