@@ -68,7 +68,8 @@ pub fn capture_with_stereo_normals(
 /// The capture with its normals chosen by folds over `images` among `candidates` (names as
 /// `NormalsCandidate::parse` reads them), and the choice's report lines. With a photometric-stereo
 /// candidate the pixels robust photometric stereo cannot solve leave the mask first, as in
-/// `refshare capture new --normals ps`.
+/// `refshare capture new --normals ps`; the other pixels keep the capture's normals for a
+/// `given` candidate.
 #[pyfunction]
 pub fn capture_with_chosen_normals(
     py: Python<'_>,
@@ -83,10 +84,20 @@ pub fn capture_with_chosen_normals(
     let cap = (*capture.inner).clone();
     let (out, lines) = py
         .detach(|| -> refshare::Result<_> {
-            let mut cap = match candidates.iter().any(NormalsCandidate::is_stereo) {
-                true => with_stereo_normals(cap, &images, &StereoSettings::default())?.0,
-                false => cap,
-            };
+            let mut cap = cap;
+            if candidates.iter().any(NormalsCandidate::is_stereo) {
+                // Only the mask from robust photometric stereo: a "given" candidate keeps the
+                // capture's own normals.
+                let solved = with_stereo_normals(cap.clone(), &images, &StereoSettings::default())?.0;
+                let g = &mut cap.geometry;
+                for (p, &kept) in solved.geometry.mask.iter().enumerate() {
+                    if g.mask[p] && !kept {
+                        g.mask[p] = false;
+                        g.normal[p] = [0.0; 3];
+                    }
+                }
+                cap.notes = solved.notes;
+            }
             let choice = choose_normals(&cap, &images, &candidates, &scoring_fit(seed), &mut |_| {})?;
             cap.geometry.normal = choice.normal.clone();
             Ok((cap, choice.lines()))

@@ -174,3 +174,8 @@ def test_with_chosen_normals_scores_every_candidate_and_names_bad_ones(ball):
     assert _mean_angle(est.normals, ball.normals, est.mask) < 10.0
     with pytest.raises(refshare.RefshareError, match="lsq"):
         refshare.with_chosen_normals(ball, images=[0, 1, 2, 3], candidates=["robust", "lsq"])
+    # The ball's true normals against photometric stereo from the same photos: the true ones
+    # predict better and are kept as they were.
+    est, report = refshare.with_chosen_normals(ball, images=[0, 1, 2, 3, 4, 5], candidates=["given", "robust"])
+    assert "given normals" in report[1] and "<- chosen" in report[1] and len(report) == 3, report
+    np.testing.assert_array_equal(est.normals[est.mask], ball.normals[est.mask])
