@@ -149,6 +149,8 @@ pub struct NormalsChoice {
     pub chosen: usize,
     /// Its normals from every input.
     pub normal: Vec<[f32; 3]>,
+    /// The candidates that failed in a fold, and why (their score is infinite).
+    pub failures: Vec<String>,
 }
 
 impl NormalsChoice {
@@ -166,9 +168,14 @@ impl NormalsChoice {
         }];
         for (i, (label, rms)) in self.scores.iter().enumerate() {
             let mark = if i == self.chosen { "  <- chosen" } else { "" };
-            let score = if rms.is_nan() { "not scored".to_string() } else { format!("{rms:.4}") };
+            let score = match rms {
+                r if r.is_nan() => "not scored".to_string(),
+                r if r.is_infinite() => "failed".to_string(),
+                r => format!("{r:.4}"),
+            };
             lines.push(format!("  {label:<44} {score}{mark}"));
         }
+        lines.extend(self.failures.iter().map(|f| format!("  ({f})")));
         lines
     }
 }
@@ -191,19 +198,45 @@ pub fn choose_normals(
     };
     let foldable = candidates.len() > 1 && folds >= 2 && (0..folds).all(|f| fold(f, false).len() >= 3);
     let mut sums = vec![ErrorSums::default(); candidates.len()];
+    // A candidate that fails in a fold (photometric stereo or the fit refused) is out, with why.
+    let mut failed: Vec<Option<String>> = vec![None; candidates.len()];
     for f in (0..folds).filter(|_| foldable) {
         let (held, train) = (fold(f, true), fold(f, false));
-        for (c, total) in candidates.iter().zip(&mut sums) {
+        for ((c, total), why) in
+            candidates.iter().zip(&mut sums).zip(&mut failed).filter(|(_, w)| w.is_none())
+        {
             progress(&FitProgress::Stage(format!("normals: fold {} of {folds}, {}", f + 1, c.label())));
-            let under = with_normals(capture, c.normals(capture, &train, fit)?);
-            let (model, _) = registry::fit(&under, &train, fit, &mut |_| {})?;
-            total.merge(&held_out(model.as_ref(), &under, &held)?);
+            let scored = || -> Result<ErrorSums> {
+                let under = with_normals(capture, c.normals(capture, &train, fit)?);
+                let (model, _) = registry::fit(&under, &train, fit, &mut |_| {})?;
+                held_out(model.as_ref(), &under, &held)
+            };
+            match scored() {
+                Ok(sums) => total.merge(&sums),
+                Err(e) => *why = Some(format!("failed in fold {}: {e}", f + 1)),
+            }
         }
+    }
+    let failures: Vec<String> = candidates
+        .iter()
+        .zip(&failed)
+        .filter_map(|(c, why)| why.as_ref().map(|w| format!("{} {w}", c.label())))
+        .collect();
+    if foldable && failures.len() == candidates.len() {
+        return Err(Error::invalid("normals", format!("every candidate failed: {}", failures.join("; "))));
     }
     let scores: Vec<(String, f64)> = candidates
         .iter()
         .zip(&sums)
-        .map(|(c, s)| (c.label(), if foldable { s.relative_rms() } else { f64::NAN }))
+        .zip(&failed)
+        .map(|((c, s), why)| {
+            let rms = match (foldable, why) {
+                (false, _) => f64::NAN,
+                (true, Some(_)) => f64::INFINITY,
+                (true, None) => s.relative_rms(),
+            };
+            (c.label(), rms)
+        })
         .collect();
     let mut chosen = 0;
     for (i, (_, rms)) in scores.iter().enumerate() {
@@ -211,9 +244,10 @@ pub fn choose_normals(
             chosen = i;
         }
     }
+
     progress(&FitProgress::Stage(format!("normals: {} from every input", candidates[chosen].label())));
     let normal = candidates[chosen].normals(capture, inputs, fit)?;
-    Ok(NormalsChoice { folds: if foldable { folds } else { 0 }, scores, chosen, normal })
+    Ok(NormalsChoice { folds: if foldable { folds } else { 0 }, scores, chosen, normal, failures })
 }
 
 /// `capture` under other normals (the mask and everything else kept).
@@ -269,6 +303,18 @@ mod tests {
         assert!(NormalsCandidate::parse("given refined").unwrap().refine.is_some());
         let e = NormalsCandidate::parse("lsq").unwrap_err().to_string();
         assert!(e.contains("\"lsq\"") && e.contains("least-squares"), "{e}");
+    }
+
+    #[test]
+    fn candidates_that_all_fail_are_a_clear_error() {
+        let (capture, _) = tilted_sphere(24, &FIVE_LIGHTS, 3.0);
+        let candidates = NormalsCandidate::stereo_defaults();
+        // More centres than samples: every fold's fit is refused.
+        let fit = scoring_fit(1).with("centres", 1_000_000usize);
+        let e = choose_normals(&capture, &[0, 1, 2, 3, 4], &candidates, &fit, &mut |_| {}).unwrap_err();
+        let e = e.to_string();
+        eprintln!("{e}");
+        assert!(e.contains("every candidate failed") && e.contains("(robust) failed in fold 1"), "{e}");
     }
 
     #[test]

@@ -31,7 +31,7 @@ pub struct RefineSettings {
     pub max_tilt_deg: f64,
     /// The prior's weight per squared degree of tilt, in units of relative squared residual
     /// (the default chosen by leave-one-object-out over DiLiGenT buddha, cow, goblet, pot1 and
-    /// pot2, docs/RESULTS.md "Normal refinement").
+    /// pot2, docs/RESULTS.md "Choosing the normals").
     pub prior: f64,
 }
 
