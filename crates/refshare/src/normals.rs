@@ -197,43 +197,40 @@ pub fn choose_normals(
         inputs.iter().enumerate().filter(|(j, _)| (j % folds == f) == held).map(|(_, &i)| i).collect()
     };
     let foldable = candidates.len() > 1 && folds >= 2 && (0..folds).all(|f| fold(f, false).len() >= 3);
-    let mut sums = vec![ErrorSums::default(); candidates.len()];
-    // A candidate that fails in a fold (photometric stereo or the fit refused) is out, with why.
-    let mut failed: Vec<Option<String>> = vec![None; candidates.len()];
+    // Per candidate its pooled sums, or why it failed in a fold (photometric stereo or the fit
+    // refused): such a candidate is out.
+    let mut outcome: Vec<std::result::Result<ErrorSums, String>> =
+        vec![Ok(ErrorSums::default()); candidates.len()];
+    // One copy of the capture, its normals replaced per candidate (the images are not copied again).
+    let mut under = capture.clone();
     for f in (0..folds).filter(|_| foldable) {
         let (held, train) = (fold(f, true), fold(f, false));
-        for ((c, total), why) in
-            candidates.iter().zip(&mut sums).zip(&mut failed).filter(|(_, w)| w.is_none())
-        {
+        for (c, result) in candidates.iter().zip(&mut outcome) {
+            let Ok(total) = result else { continue };
             progress(&FitProgress::Stage(format!("normals: fold {} of {folds}, {}", f + 1, c.label())));
-            let scored = || -> Result<ErrorSums> {
-                let under = with_normals(capture, c.normals(capture, &train, fit)?);
+            let mut scored = || -> Result<ErrorSums> {
+                under.geometry.normal = c.normals(capture, &train, fit)?;
                 let (model, _) = registry::fit(&under, &train, fit, &mut |_| {})?;
                 held_out(model.as_ref(), &under, &held)
             };
             match scored() {
                 Ok(sums) => total.merge(&sums),
-                Err(e) => *why = Some(format!("failed in fold {}: {e}", f + 1)),
+                Err(e) => *result = Err(format!("{} failed in fold {}: {e}", c.label(), f + 1)),
             }
         }
     }
-    let failures: Vec<String> = candidates
-        .iter()
-        .zip(&failed)
-        .filter_map(|(c, why)| why.as_ref().map(|w| format!("{} {w}", c.label())))
-        .collect();
+    let failures: Vec<String> = outcome.iter().filter_map(|r| r.as_ref().err().cloned()).collect();
     if foldable && failures.len() == candidates.len() {
         return Err(Error::invalid("normals", format!("every candidate failed: {}", failures.join("; "))));
     }
     let scores: Vec<(String, f64)> = candidates
         .iter()
-        .zip(&sums)
-        .zip(&failed)
-        .map(|((c, s), why)| {
-            let rms = match (foldable, why) {
+        .zip(&outcome)
+        .map(|(c, result)| {
+            let rms = match (foldable, result) {
                 (false, _) => f64::NAN,
-                (true, Some(_)) => f64::INFINITY,
-                (true, None) => s.relative_rms(),
+                (true, Err(_)) => f64::INFINITY,
+                (true, Ok(sums)) => sums.relative_rms(),
             };
             (c.label(), rms)
         })
@@ -244,7 +241,6 @@ pub fn choose_normals(
             chosen = i;
         }
     }
-
     progress(&FitProgress::Stage(format!("normals: {} from every input", candidates[chosen].label())));
     let normal = candidates[chosen].normals(capture, inputs, fit)?;
     Ok(NormalsChoice { folds: if foldable { folds } else { 0 }, scores, chosen, normal, failures })

@@ -2,12 +2,12 @@
 //! DiLiGenT folder, another capture, or a folder of one's own photos plus a lights table.
 
 use crate::cmd::calibrate::{read_ball, CameraArgs, EncodingArg};
-use crate::cmd::normals::ImagesArg;
+use crate::cmd::normals::{ImagesArg, MethodArg};
 use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::photos::{self, PhotoFolder};
 use refshare::capture::{manifest, Capture, ImageRole};
-use refshare_photometry::{Projection, StereoMethod};
+use refshare_photometry::Projection;
 use std::path::PathBuf;
 
 /// `refshare capture …`.
@@ -103,13 +103,13 @@ pub enum StereoChoiceArg {
 }
 
 impl StereoChoiceArg {
-    /// The estimator's settings (`auto` starts from the robust one).
+    /// The estimator `read_source` starts from (`auto`: robust, which the folds may replace).
     fn settings(self) -> refshare_photometry::StereoSettings {
         let method = match self {
-            StereoChoiceArg::LeastSquares => StereoMethod::LeastSquares,
-            _ => StereoMethod::Robust,
+            StereoChoiceArg::LeastSquares => MethodArg::LeastSquares,
+            _ => MethodArg::Robust,
         };
-        refshare_photometry::StereoSettings { method, ..Default::default() }
+        method.settings()
     }
 }
 
@@ -196,7 +196,7 @@ fn choose_normals(capture: &mut Capture, inputs: &[usize], args: &NewArgs) -> Re
     if ps && args.normals_from == ImagesArg::All {
         images = (0..capture.images.len()).collect();
     }
-    if ps && args.normals_from == ImagesArg::All && candidates.len() > 1 {
+    if images.len() > inputs.len() && candidates.len() > 1 {
         // The test photos shaped the normals: folds over the inputs cannot judge them.
         candidates.truncate(1);
         let line = format!(
