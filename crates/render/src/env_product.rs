@@ -24,7 +24,8 @@
 //! cell by inverting the bin's cumulative table over the cells ordered brightest first (not an
 //! alias table: inversion keeps stratified uniforms stratified, and a sun is one run of the
 //! table, so a pixel's samples of one pass split between the sun and the sky in proportion,
-//! not by chance), a texel by the cell's alias table, then a point uniform in the
+//! not by chance; a guide of `GUIDE` places per table narrows the search to a short
+//! stretch), a texel by the cell's alias table, then a point uniform in the
 //! texel's solid angle ([`EnvSampler::point_in_texel`]). The renderer pairs it with cosine
 //! sampling by the balance heuristic, so the estimate stays unbiased even where a bin's table is
 //! coarse; the bins only decide how much of the budget lands where it matters.
@@ -56,11 +57,11 @@ pub struct ProductSampler<'a> {
     bands: Vec<(usize, usize)>,
     /// Per texel: its cell.
     cell_of: Vec<u32>,
-    /// Texels grouped by cell: the cell's run is `cell_start[c]..cell_start[c + 1]`.
-    cell_texels: Vec<u32>,
-    cell_start: Vec<u32>,
-    /// Per cell run position: the alias table over the cell's texels (local indices).
-    texel_alias: Vec<(f32, u32)>,
+    /// Per place in table order: the run of [`ProductSampler::slots`] of that cell's texels.
+    runs: Vec<(u32, u32)>,
+    /// Texels grouped by cell, each with what a draw of it reads (one record, not four lookups
+    /// in four texel-sized arrays: those loads missed the cache on nearly every sample).
+    slots: Vec<TexelSlot>,
     /// Per texel: `P(texel | cell) / Ω(texel)`.
     texel_density: Vec<f64>,
     /// Per bin, the index of its table, or [`NO_TABLE`] for a bin not asked for.
@@ -70,10 +71,12 @@ pub struct ProductSampler<'a> {
     /// horizon to draw). `P_b(cell)` is the step at the cell: the draw inverts this very table,
     /// so the density it reports is exactly the one it draws from, rounding included.
     cdf: Vec<f32>,
-    /// The cells in table order, brightest (radiance per solid angle) first, and each cell's
-    /// place in it: a sun's cells are one run of the table, not one per row of cells, so
-    /// stratified draws split between the sun and the sky by its share, not by chance.
-    order: Vec<u32>,
+    /// Per table, [`GUIDE`] + 1 places: where in its cumulative table `u = k / GUIDE` lands, so
+    /// that inverting the table searches one short stretch instead of all of it.
+    guide: Vec<u32>,
+    /// Each cell's place in table order, brightest (radiance per solid angle) first: a sun's
+    /// cells are one run of the table, not one per row of cells, so stratified draws split
+    /// between the sun and the sky by its share, not by chance.
     rank: Vec<u32>,
     cells: usize,
 }
@@ -106,6 +109,17 @@ impl<'a> ProductSampler<'a> {
         let (cell_texels, cell_start) = group_by_cell(&cell_of, cells);
         let power = texel_power(map);
         let (texel_alias, texel_density, cell_power) = within_cells(map, &power, &cell_texels, &cell_start);
+        let slots = cell_texels
+            .iter()
+            .zip(&texel_alias)
+            .map(|(&t, &(keep, other))| TexelSlot {
+                keep,
+                other,
+                texel: t,
+                radiance: map.texels[t as usize],
+                density: texel_density[t as usize],
+            })
+            .collect();
         let bands = band_layout();
         let slack = (bin_radius(&bands) + cell_radius(cw, ch)).min(PI / 2.0).sin();
         let cell_dirs: Vec<Vec3> = (0..cells)
@@ -124,6 +138,7 @@ impl<'a> ProductSampler<'a> {
         for (r, &c) in order.iter().enumerate() {
             rank[c as usize] = r as u32;
         }
+        let runs = order.iter().map(|&c| (cell_start[c as usize], cell_start[c as usize + 1])).collect();
         let mut cdf = vec![0.0f32; built.len() * cells];
         // Cell directions and powers in table order, so a bin's weights are one pass over both.
         let ordered: Vec<(Vec3, f64)> =
@@ -134,17 +149,17 @@ impl<'a> ProductSampler<'a> {
             weights.extend(ordered.iter().map(|&(d, power)| power * cell_weight(n.dot(d), slack)));
             cumulative_into(weights, table)
         });
+        let guide = cdf.par_chunks(cells.max(1)).flat_map_iter(guide_of).collect();
         ProductSampler {
             sphere,
             bands,
             cell_of,
-            cell_texels,
-            cell_start,
-            texel_alias,
+            runs,
+            slots,
             texel_density,
             table_of,
             cdf,
-            order,
+            guide,
             rank,
             cells,
         }
@@ -188,19 +203,27 @@ impl<'a> ProductSampler<'a> {
         self.table(bin).is_some_and(|cdf| cdf[self.cells - 1] > 0.0)
     }
 
-    /// A direction (map frame), its texel and its density (as
-    /// [`ProductSampler::pdf_and_radiance`]), from four uniforms in [0, 1): the cell, the texel
-    /// within it, the point within the texel. Only for a bin that [`ProductSampler::can_draw`].
-    /// The cell is `u[0]`'s by inversion, so stratified `u[0]` give stratified cells.
+    /// A direction (map frame), its texel, its density (as
+    /// [`ProductSampler::pdf_and_radiance`]) and the map's radiance there, from four uniforms in
+    /// [0, 1): the cell, the texel within it, the point within the texel. Only for a bin that
+    /// [`ProductSampler::can_draw`]. The cell is `u[0]`'s by inversion, so stratified `u[0]` give
+    /// stratified cells.
     #[inline]
-    pub fn sample(&self, bin: usize, u: [f64; 4]) -> (Vec3, usize, f64) {
-        let cdf = self.table(bin).expect("sample() only for a bin that can draw");
-        let r = cdf.partition_point(|&c| c as f64 <= u[0]).min(self.cells - 1);
-        let cell = self.order[r] as usize;
-        let (start, end) = (self.cell_start[cell] as usize, self.cell_start[cell + 1] as usize);
-        let texel = self.cell_texels[start + pick(&self.texel_alias[start..end], u[1])] as usize;
-        let d = self.sphere.point_in_texel(texel, u[2], u[3]);
-        (d, texel, step(cdf, r) * self.texel_density[texel])
+    pub fn sample(&self, bin: usize, u: [f64; 4]) -> Draw {
+        let t = self.table_of[bin];
+        assert!(t != NO_TABLE, "sample() only for a bin that can draw");
+        let cdf = &self.cdf[t as usize * self.cells..(t as usize + 1) * self.cells];
+        let guide = &self.guide[t as usize * (GUIDE + 1)..(t as usize + 1) * (GUIDE + 1)];
+        let r = invert(cdf, guide, u[0]).min(self.cells - 1);
+        let (start, end) = self.runs[r];
+        let run = &self.slots[start as usize..end as usize];
+        let slot = &run[pick(run, u[1])];
+        Draw {
+            direction: self.sphere.point_in_texel(slot.texel as usize, u[2], u[3]),
+            texel: slot.texel as usize,
+            pdf: step(cdf, r) * slot.density,
+            radiance: slot.radiance,
+        }
     }
 
     /// Density per unit solid angle of drawing direction `d` (map frame) for a normal of `bin`,
@@ -214,6 +237,48 @@ impl<'a> ProductSampler<'a> {
     }
 }
 
+/// A draw of [`ProductSampler::sample`].
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    /// Unit direction, map frame.
+    pub direction: Vec3,
+    /// The texel it lies in.
+    pub texel: usize,
+    /// Its density per unit solid angle.
+    pub pdf: f64,
+    /// The map's radiance there.
+    pub radiance: [f32; 3],
+}
+
+/// One texel of a cell's run: its alias-table slot (`keep`, and `other` within the run), the
+/// texel, its radiance and `P(texel | cell) / Ω(texel)`.
+#[derive(Clone, Copy)]
+struct TexelSlot {
+    keep: f32,
+    other: u32,
+    texel: u32,
+    radiance: [f32; 3],
+    density: f64,
+}
+
+/// Places in each table's guide (a power of two, so `u · GUIDE` and `k / GUIDE` are exact).
+const GUIDE: usize = 256;
+
+/// A table's guide: for `k = 0..=GUIDE`, how many of its entries are `≤ k / GUIDE`.
+fn guide_of(cdf: &[f32]) -> impl Iterator<Item = u32> + '_ {
+    (0..=GUIDE).map(|k| cdf.partition_point(|&c| c as f64 <= k as f64 / GUIDE as f64) as u32)
+}
+
+/// How many entries of `cdf` are `≤ u` (`u` in [0, 1)): what `partition_point` over the whole
+/// table gives, searched between the guide's bounds for `u`'s stretch. The count is monotone in
+/// `u`, so for `k / GUIDE ≤ u < (k + 1) / GUIDE` it lies between `guide[k]` and `guide[k + 1]`.
+#[inline]
+fn invert(cdf: &[f32], guide: &[u32], u: f64) -> usize {
+    let k = ((u * GUIDE as f64) as usize).min(GUIDE - 1);
+    let (lo, hi) = (guide[k] as usize, guide[k + 1] as usize);
+    lo + cdf[lo..hi].partition_point(|&c| c as f64 <= u)
+}
+
 /// The probability of place `r` of a cumulative table: its step.
 #[inline]
 fn step(cdf: &[f32], r: usize) -> f64 {
@@ -222,14 +287,13 @@ fn step(cdf: &[f32], r: usize) -> f64 {
 
 /// One alias-table draw from `u` in [0, 1): the slot, kept or sent to its alias.
 #[inline]
-fn pick(table: &[(f32, u32)], u: f64) -> usize {
-    let x = u * table.len() as f64;
-    let slot = (x as usize).min(table.len() - 1);
-    let (keep, other) = table[slot];
-    if ((x - slot as f64) as f32) < keep {
+fn pick(run: &[TexelSlot], u: f64) -> usize {
+    let x = u * run.len() as f64;
+    let slot = (x as usize).min(run.len() - 1);
+    if ((x - slot as f64) as f32) < run[slot].keep {
         slot
     } else {
-        other as usize
+        run[slot].other as usize
     }
 }
 
@@ -489,7 +553,8 @@ mod tests {
         let mut counts = vec![0usize; s.cells];
         for _ in 0..draws {
             let u = [rng.unit_f64(), rng.unit_f64(), rng.unit_f64(), rng.unit_f64()];
-            let (d, texel, p) = s.sample(bin, u);
+            let crate::env_product::Draw { direction: d, texel, pdf: p, radiance } = s.sample(bin, u);
+            assert_eq!(radiance, map.texels[texel]);
             assert!((d.length() - 1.0).abs() < 1e-9);
             assert_eq!(map.texel_of(d), texel, "{d:?}");
             let (q, _) = s.pdf_and_radiance(bin, d);
@@ -517,6 +582,30 @@ mod tests {
             "χ² {chi2} on {dof} degrees of freedom"
         );
         assert!((rare as f64) < 2.0 * rare_expected + 20.0, "{rare} rare draws, {rare_expected} expected");
+    }
+
+    #[test]
+    fn the_guided_inversion_finds_what_a_search_of_the_whole_table_finds() {
+        let map = sunny();
+        let sphere_sampler = EnvSampler::new(&map);
+        let s = ProductSampler::new(&sphere_sampler);
+        let mut rng = refshare_rbf::SplitMix64::new(5);
+        // Every 16th table: the tables differ only in their weights.
+        for t in (0..s.cdf.len() / s.cells).step_by(16) {
+            let cdf = &s.cdf[t * s.cells..(t + 1) * s.cells];
+            let guide = &s.guide[t * (GUIDE + 1)..(t + 1) * (GUIDE + 1)];
+            // Random points, the guide's own edges, and every table entry's value and the
+            // floats either side of it: where a search could step off by one.
+            let edges = (0..GUIDE).map(|k| k as f64 / GUIDE as f64);
+            let entries = cdf.iter().filter(|&&c| c < 1.0).flat_map(|&c| {
+                [c.next_down(), c, c.next_up()].into_iter().map(f64::from).filter(|u| (0.0..1.0).contains(u))
+            });
+            let random = (0..200).map(|_| rng.unit_f64());
+            for u in edges.chain(entries).chain(random) {
+                let whole = cdf.partition_point(|&c| c as f64 <= u);
+                assert_eq!(invert(cdf, guide, u), whole, "table {t}, u = {u}");
+            }
+        }
     }
 
     #[test]

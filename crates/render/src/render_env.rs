@@ -474,7 +474,6 @@ struct Scene<'a> {
 /// left out (they contribute 0).
 fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64, batch: &mut Batch) {
     let Scene { camera, geometry, sampler, lobes, settings, shadows, to_world, to_map } = *scene;
-    let map = sampler.map();
     if !geometry.mask[i] {
         return;
     }
@@ -502,8 +501,8 @@ fn draw_pixel(scene: &Scene<'_>, i: usize, slot: usize, count: usize, pass: u64,
             // draws a sun and the sky in proportion, not by chance.
             let stratum = (j as f64 + rng.unit_f64()) / split.env as f64;
             let u = [stratum, rng.unit_f64(), rng.unit_f64(), rng.unit_f64()];
-            let (d, texel, pdf) = sampler.sample(bin, u);
-            (to_world.apply(d), pdf, map.texels[texel])
+            let draw = sampler.sample(bin, u);
+            (to_world.apply(draw.direction), draw.pdf, draw.radiance)
         } else {
             let l = match &lobe {
                 Some((guide, lobe_frame)) if j < split.env + split.lobe => {
