@@ -58,10 +58,11 @@ fn every_path_matches_reference_ten_thousand_centres() {
 }
 
 /// Queries in runs that share their first `shared` coordinates (lengths below, at and far above
-/// the grouping threshold, and single queries between them).
+/// the grouping threshold, tails either side of the padded one, and single queries between
+/// them).
 fn queries_in_runs(dim: usize, shared: usize, rng: &mut SplitMix64) -> Vec<f32> {
     let mut q = Vec::new();
-    for len in [1, 5, 15, 16, 17, 40, 1, 1, 300, 2, 1100, 33] {
+    for len in [1, 5, 15, 16, 17, 40, 1, 1, 300, 2, 1100, 33, 24, 25, 31, 61, 1, 1048, 1049] {
         let prefix: Vec<f32> = (0..shared).map(|_| rng.unit_f64() as f32).collect();
         for _ in 0..len {
             q.extend_from_slice(&prefix);

@@ -22,6 +22,11 @@ pub(crate) const GROUP: usize = 32;
 pub(crate) const BLOCK: usize = 128;
 /// Queries per rayon task.
 const CHUNK: usize = 8 * GROUP;
+/// The shortest tail of a run (fewer than [`GROUP`] queries) that the grouped kernel takes,
+/// padded to a whole group, rather than the plain one: with 2 shared of 5 coordinates a padded
+/// group costs 13 vector operations per centre and 8 lanes where each of its queries would cost
+/// 17 in the plain kernel, so from 25 of 32 lanes on padding is cheaper.
+const PADDED_TAIL: usize = 25;
 
 /// What the queries of one kernel call share: their first `skip` coordinates, whose squared
 /// distance to each centre of the block is `offsets[i]` (`skip = 0`: nothing shared).
@@ -170,8 +175,9 @@ impl Evaluator {
     /// distance over the shared coordinates is computed once, and the kernel adds only the rest:
     /// for 2 shared of 5 coordinates, 26 instead of 34 vector operations per centre and 32
     /// queries. Runs are maximal stretches of consecutive queries whose shared coordinates are
-    /// bitwise equal, found here (no promise asked of the caller); only whole groups of 32 take
-    /// the grouped kernel, the rest of each run (and runs shorter than 32) the plain one. The
+    /// bitwise equal, found here (no promise asked of the caller); whole groups of 32 take the
+    /// grouped kernel, and so does a run's tail of 25 to 31 (padded), the rest of each run (and
+    /// runs shorter than 25) the plain one. The
     /// result is **bitwise** that of [`Evaluator::eval`]: the shared part is summed in the order
     /// and with the (fused or plain) operations of the kernel it stands in for.
     ///
@@ -352,8 +358,9 @@ impl Evaluator {
 }
 
 /// The whole groups of the runs of queries with bitwise equal first `shared` coordinates: per run
-/// of length `L`, its first `32 ⌊L/32⌋` queries, cut into pieces of at most `4 × CHUNK` (whole
-/// groups) to spread over the threads.
+/// of length `L`, its first `32 ⌊L/32⌋` queries, or all `L` where the tail is at least
+/// [`PADDED_TAIL`], cut into pieces of at most `4 × CHUNK` (whole groups, the last piece with the
+/// tail) to spread over the threads.
 fn full_group_runs(queries: &[f32], dim: usize, shared: usize) -> Vec<std::ops::Range<usize>> {
     let m = queries.len() / dim;
     let key = |i: usize| &queries[i * dim..i * dim + shared];
@@ -365,10 +372,14 @@ fn full_group_runs(queries: &[f32], dim: usize, shared: usize) -> Vec<std::ops::
         while j < m && same(key(i), key(j)) {
             j += 1;
         }
-        let whole = i + (j - i) / GROUP * GROUP;
+        let whole = match i + (j - i) / GROUP * GROUP {
+            w if j - w >= PADDED_TAIL => j,
+            w => w,
+        };
         let mut s = i;
         while s < whole {
             let e = (s + 4 * CHUNK).min(whole);
+            let e = if whole - e < GROUP { whole } else { e }; // the tail rides with the last piece
             out.push(s..e);
             s = e;
         }
