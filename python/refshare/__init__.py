@@ -36,6 +36,7 @@ __all__ = [
     "RefshareError",
     "SampleCounts",
     "Transfer",
+    "Views",
     "evaluate",
     "fit",
     "geometry",
@@ -43,6 +44,7 @@ __all__ = [
     "load_capture",
     "load_model",
     "load_transfer",
+    "load_views",
     "photometric_stereo",
     "with_chosen_normals",
     "render",
@@ -53,6 +55,7 @@ __all__ = [
 
 Model = _refshare.Model
 Transfer = _refshare.Transfer
+Views = _refshare.Views
 
 
 def __dir__() -> list:
@@ -81,6 +84,29 @@ def load_capture(directory: PathLike) -> Capture:
         The folder is not a capture, or a file in it is damaged (the message names it).
     """
     return _refshare.load_capture(str(directory))
+
+
+def load_views(directory: PathLike) -> Views:
+    """Read a multi-view capture: a mesh seen from calibrated pinhole views (docs/multiview.md).
+
+    Parameters
+    ----------
+    directory : str or os.PathLike
+        A folder with a version-2 ``capture.json`` (or that file), or a DiLiGenT-MV object folder.
+
+    Returns
+    -------
+    Views
+        Its view ``names``, and ``capture(name)``: one view's images, lights and geometry (cast
+        from the mesh) as a :class:`Capture`. :func:`render` and :func:`transfer` take it with
+        ``view_of=`` and shadow with the mesh.
+
+    Raises
+    ------
+    RefshareError
+        The folder is not a multi-view capture, or a file in it is damaged (the message names it).
+    """
+    return _refshare.load_views(os.fspath(directory))
 
 
 def geometry(normals, mask=None, surface=None, positions=None, view=(0.0, 0.0, 1.0)) -> Capture:
@@ -304,7 +330,7 @@ def _lighting(model, capture, light, point_light, intensity, envmap, rotate, sam
 
 def render(
     model: Model,
-    capture: Union[Capture, PathLike],
+    capture: Union[Capture, Views, PathLike],
     light=None,
     *,
     point_light=None,
@@ -317,13 +343,16 @@ def render(
     seed: int = 0,
     shadows: bool = True,
     camera=None,
+    view_of: Optional[str] = None,
 ) -> np.ndarray:
     """Render ``model`` at the capture's (or :func:`geometry`'s) pixels.
 
     Parameters
     ----------
     model : Model
-    capture : Capture or path
+    capture : Capture, Views or path
+        A :class:`Views` (:func:`load_views`) renders its view ``view_of`` with cast shadows
+        from the mesh's shadow rays, as ``refshare render --view-of``.
     light : sequence of 3 floats, optional
         Direction towards a directional light. Default (no ``light``, ``point_light`` or
         ``envmap``): the light of the capture's first test image, as ``refshare render``.
@@ -351,12 +380,25 @@ def render(
         ``Capture.camera`` tuple): the same pixels shaded with the new view direction.
     view : sequence of 3 floats, optional
         Shorthand for an orthographic ``camera`` towards it.
+    view_of : str, optional
+        With a :class:`Views`: the view to render (default: the first). Its default light is its
+        own first test image's.
 
     Returns
     -------
     numpy.ndarray
         (h, w, 3) float32 linear radiance, 0 outside the mask.
     """
+    if isinstance(capture, Views):
+        if camera is not None or view is not None:
+            raise RefshareError("camera: a multi-view capture renders its own views; name one with view_of=")
+        if not shadows:
+            raise RefshareError("shadows: a view of a multi-view capture is always shadowed by its mesh")
+        own = capture.capture(view_of if view_of is not None else capture.names[0])
+        lighting = _lighting(model, own, light, point_light, intensity, envmap, rotate, samples, seed, noise)
+        return _refshare.render_view(model, capture, lighting, view_of)
+    if view_of is not None:
+        raise RefshareError("view_of: only for a multi-view capture (refshare.load_views)")
     cap = _as_capture(capture)
     lighting = _lighting(model, cap, light, point_light, intensity, envmap, rotate, samples, seed, noise)
     if view is not None and camera is not None:
@@ -369,25 +411,31 @@ def render(
 
 def transfer(
     model: Model,
-    capture: Union[Capture, PathLike],
+    capture: Union[Capture, Views, PathLike],
     *,
     order: int = 8,
     directions: int = 4096,
     shadows: bool = True,
+    view_of: Optional[str] = None,
 ) -> Transfer:
     """Precompute ``model``'s SH transfer at the capture's view, as ``refshare transfer``.
 
     Parameters
     ----------
     model : Model
-    capture : Capture or path
+    capture : Capture, Views or path
+        A :class:`Views` gives view ``view_of``'s transfer, visibility from the mesh's shadow
+        rays, as ``refshare transfer --view-of``.
     order : int
         SH order L: ``(L+1)²`` coefficients per pixel and channel (at most 16).
     directions : int
         Fibonacci quadrature directions (at least twice the coefficients; about half are one
         model query per pixel).
     shadows : bool
-        Cast shadows from the capture's height field for the kinds :func:`render` gives them to.
+        Cast shadows from the capture's height field for the kinds :func:`render` gives them to
+        (with a :class:`Views`: the mesh's visibility).
+    view_of : str, optional
+        With a :class:`Views`: the view (default: the first).
 
     Returns
     -------
@@ -395,6 +443,10 @@ def transfer(
         ``Transfer.relight(envmap, rotate)`` renders any map or rotation by a dot product per
         pixel; ``Transfer.save(path)`` writes the file ``refshare relight`` reads.
     """
+    if isinstance(capture, Views):
+        return _refshare.transfer_view(model, capture, int(order), int(directions), bool(shadows), view_of)
+    if view_of is not None:
+        raise RefshareError("view_of: only for a multi-view capture (refshare.load_views)")
     return _refshare.transfer(model, _as_capture(capture), int(order), int(directions), bool(shadows))
 
 

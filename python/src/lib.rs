@@ -14,6 +14,7 @@ mod policy;
 mod render;
 mod stereo;
 mod transfer;
+mod views;
 
 use pyo3::prelude::*;
 
@@ -42,6 +43,7 @@ fn _refshare(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<capture::PyCapture>()?;
     m.add_class::<model::PyModel>()?;
     m.add_class::<transfer::PyTransfer>()?;
+    m.add_class::<views::PyViews>()?;
     m.add_function(wrap_pyfunction!(capture::load_capture, m)?)?;
     m.add_function(wrap_pyfunction!(capture::geometry_capture, m)?)?;
     m.add_function(wrap_pyfunction!(model::load_model, m)?)?;
@@ -54,6 +56,9 @@ fn _refshare(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stereo::capture_with_chosen_normals, m)?)?;
     m.add_function(wrap_pyfunction!(transfer::transfer, m)?)?;
     m.add_function(wrap_pyfunction!(transfer::load_transfer, m)?)?;
+    m.add_function(wrap_pyfunction!(views::load_views, m)?)?;
+    m.add_function(wrap_pyfunction!(views::render_view, m)?)?;
+    m.add_function(wrap_pyfunction!(views::transfer_view, m)?)?;
     m.add_function(wrap_pyfunction!(policy::choose_images, m)?)?;
     m.add_function(wrap_pyfunction!(policy::test_images, m)?)?;
     m.add_function(wrap_pyfunction!(policy::images_by_name, m)?)?;

@@ -6,6 +6,7 @@ use crate::model::PyModel;
 use crate::{invalid, to_py};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
+use refshare::capture::envmap::EnvMap;
 use refshare::capture::{Camera, Capture, Light, LightKind};
 use refshare::core::Vec3;
 use refshare::render::RenderSettings;
@@ -14,7 +15,7 @@ use refshare::Reflectance;
 use std::path::PathBuf;
 
 /// The light: "directional" towards `xyz` (normalized) or "point" at `xyz`, of RGB `intensity`.
-fn light_of(kind: &str, xyz: [f64; 3], intensity: [f32; 3]) -> PyResult<Light> {
+pub(crate) fn light_of(kind: &str, xyz: [f64; 3], intensity: [f32; 3]) -> PyResult<Light> {
     if !xyz.iter().all(|c| c.is_finite()) || !intensity.iter().all(|c| c.is_finite() && *c >= 0.0) {
         return Err(invalid(
             "light",
@@ -47,7 +48,11 @@ fn camera_of(kind: &str, xyz: [f64; 3]) -> PyResult<Camera> {
 }
 
 /// The (h, w, 3) array of a rendered image.
-fn image<'py>(py: Python<'py>, capture: &Capture, pixels: Vec<[f32; 3]>) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn image<'py>(
+    py: Python<'py>,
+    capture: &Capture,
+    pixels: Vec<[f32; 3]>,
+) -> PyResult<Bound<'py, PyAny>> {
     let flat: Vec<f32> = pixels.into_iter().flatten().collect();
     Ok(PyArray1::from_vec(py, flat).reshape([capture.height(), capture.width(), 3])?.into_any())
 }
@@ -62,6 +67,22 @@ pub enum Lighting {
     /// `samples`)): an environment map.
     #[pyo3(transparent)]
     Env((PathBuf, f64, usize, u64, f64)),
+}
+
+/// The map and sampling settings of [`Lighting::Env`], checked.
+pub(crate) fn env_map_and_settings(
+    py: Python<'_>,
+    (path, rotate, samples, seed, noise): (PathBuf, f64, usize, u64, f64),
+) -> PyResult<(EnvMap, EnvSettings)> {
+    if samples == 0 || !rotate.is_finite() || !(noise.is_finite() && noise >= 0.0) {
+        return Err(invalid(
+            "envmap",
+            "samples must be ≥ 1, rotate a finite number of degrees and noise a finite number ≥ 0",
+        ));
+    }
+    let map = py.detach(|| refshare::capture::envmap::read_envmap(&path)).map_err(to_py)?;
+    let noise = (noise > 0.0).then_some(noise);
+    Ok((map, EnvSettings { rotate, seed, noise, ..EnvSettings::new(samples) }))
 }
 
 /// Render `model` at `capture`'s geometry (its pixels, normals, surface coordinates) seen from
@@ -108,16 +129,8 @@ pub fn render<'py>(
                 )
             })
         }
-        Lighting::Env((path, rotate, samples, seed, noise)) => {
-            if samples == 0 || !rotate.is_finite() || !(noise.is_finite() && noise >= 0.0) {
-                return Err(invalid(
-                    "envmap",
-                    "samples must be ≥ 1, rotate a finite number of degrees and noise a finite number ≥ 0",
-                ));
-            }
-            let map = py.detach(|| refshare::capture::envmap::read_envmap(&path)).map_err(to_py)?;
-            let noise = (noise > 0.0).then_some(noise);
-            let settings = EnvSettings { rotate, seed, noise, ..EnvSettings::new(samples) };
+        Lighting::Env(env) => {
+            let (map, settings) = env_map_and_settings(py, env)?;
             py.detach(|| {
                 refshare::render_env::render_env(
                     model,

@@ -93,18 +93,7 @@ pub fn transfer(
     directions: usize,
     shadows: bool,
 ) -> PyResult<PyTransfer> {
-    let settings = TransferSettings { order, directions };
-    settings.validate().map_err(|_| {
-        invalid(
-            "transfer",
-            format!(
-                "order={order} must be at most {} and directions={directions} in {}..={}",
-                refshare::transfer::MAX_ORDER,
-                2 * refshare::transfer::coefficients(order.min(refshare::transfer::MAX_ORDER)),
-                1 << 20
-            ),
-        )
-    })?;
+    let settings = checked_settings(order, directions)?;
     let capture = &*capture.inner;
     let reflectance: &dyn Reflectance = &*model.inner;
     let heights = if shadows {
@@ -118,14 +107,44 @@ pub fn transfer(
             Transfer::compute(reflectance, &capture.camera, &capture.geometry, &settings, occluder, None)
         })
         .map_err(to_py)?;
-    let provenance = Provenance::now(
-        capture.source.display().to_string(),
-        model.provenance.inputs.clone(),
-        serde_json::json!({ "model": model.inner.name(), "transfer": settings }),
-        0,
-    )
-    .of_size(inner.width, inner.height);
-    Ok(PyTransfer { inner: Arc::new(inner), provenance })
+    Ok(PyTransfer::computed(inner, &capture.source, model, &settings))
+}
+
+/// The settings `order`, `directions`, checked.
+pub(crate) fn checked_settings(order: usize, directions: usize) -> PyResult<TransferSettings> {
+    let settings = TransferSettings { order, directions };
+    settings.validate().map_err(|_| {
+        invalid(
+            "transfer",
+            format!(
+                "order={order} must be at most {} and directions={directions} in {}..={}",
+                refshare::transfer::MAX_ORDER,
+                2 * refshare::transfer::coefficients(order.min(refshare::transfer::MAX_ORDER)),
+                1 << 20
+            ),
+        )
+    })?;
+    Ok(settings)
+}
+
+impl PyTransfer {
+    /// A transfer just computed from `model` at a view of the capture in `source`, with the
+    /// provenance `refshare transfer` writes.
+    pub(crate) fn computed(
+        inner: Transfer,
+        source: &std::path::Path,
+        model: &PyModel,
+        settings: &TransferSettings,
+    ) -> PyTransfer {
+        let provenance = Provenance::now(
+            source.display().to_string(),
+            model.provenance.inputs.clone(),
+            serde_json::json!({ "model": model.inner.name(), "transfer": settings }),
+            0,
+        )
+        .of_size(inner.width, inner.height);
+        PyTransfer { inner: Arc::new(inner), provenance }
+    }
 }
 
 /// Read a transfer file written by `refshare transfer` or `Transfer.save`.

@@ -1,0 +1,79 @@
+"""Multi-view captures from Python: `load_views`, a view rendered under a light and a map with the
+mesh's shadows, and a view's SH transfer, against the command line and the converged sampled
+render. The capture is refshare's synthetic S3 (a crater mesh, written by `refshare synth`)."""
+
+import numpy as np
+import pytest
+
+import refshare
+
+from conftest import read_exr
+
+
+def rel_rms(a, b):
+    return float(np.sqrt(np.mean((a - b) ** 2) / np.mean(b**2)))
+
+
+@pytest.fixture(scope="module")
+def s3(cli, tmp_path_factory):
+    """S3 at 32², one input and one held-out view, and a per-texel Lambertian fitted to it."""
+    d = tmp_path_factory.mktemp("s3")
+    cap = d / "s3"
+    cli("synth", "--scene", "s3", "--out", cap, "--size", 32, "--views", 1, "--heldout-views", 1,
+        "--lights", 4, "--test-lights", 1)
+    model = d / "m.rsm"
+    cli("fit", "--capture", cap, "--model", "lambertian", "--out", model)
+    sky = d / "soft.exr"
+    cli("sky", "--height", "32", "--sun-radius", "12", "--sun-radiance", "8", "--out", sky)
+    return cap, refshare.load_views(cap), refshare.load_model(model), sky
+
+
+def test_views_name_their_views_and_give_each_as_a_capture(s3):
+    cap, views, _, _ = s3
+    assert views.names == ["v00", "v01"] and len(views) == 2 and views.triangles > 100
+    assert views.source == str(cap) and "2 views" in repr(views)
+    one = views.capture("v01")
+    assert (one.width, one.height) == (32, 32) and one.camera[0] == "perspective"
+    assert all(n.startswith("v01/") for n in one.names)
+    with pytest.raises(refshare.RefshareError, match="no view called v9.*v00, v01"):
+        views.capture("v9")
+    with pytest.raises(refshare.RefshareError, match="not a capture directory|capture.json"):
+        refshare.load_views(cap / "nope")
+
+
+def test_a_view_renders_as_the_command_line_renders_it(s3, cli, tmp_path):
+    cap, views, model, sky = s3
+    path = cap.parent / "m.rsm"
+    out = tmp_path / "env.exr"
+    cli("render", "--model", path, "--capture", cap, "--view-of", "v01", "--envmap", sky,
+        "--method", "sampled", "--noise", 0, "--samples", 32, "--seed", 3, "--out", out)
+    ours = refshare.render(model, views, view_of="v01", envmap=sky, noise=0, samples=32, seed=3)
+    assert np.array_equal(ours, read_exr(out))
+    out = tmp_path / "light.exr"
+    cli("render", "--model", path, "--capture", cap, "--view-of", "v01", "--light", "dir:0.3,0.2,0.93",
+        "--out", out)
+    ours = refshare.render(model, views, [0.3, 0.2, 0.93], view_of="v01")
+    assert np.array_equal(ours, read_exr(out))
+    # The mesh shadows the view: the crater's inner wall is darker than the same pixels rendered
+    # as a plain capture (no occluder for a perspective view's cast geometry).
+    grazing = [0.9, 0.0, 0.2]
+    shadowed = refshare.render(model, views, grazing, view_of="v01")
+    plain = refshare.render(model, views.capture("v01"), grazing, shadows=False)
+    assert shadowed.sum() < 0.9 * plain.sum()  # 0.70 when written
+    with pytest.raises(refshare.RefshareError, match="view_of"):
+        refshare.render(model, views.capture("v01"), grazing, view_of="v01")
+    with pytest.raises(refshare.RefshareError, match="camera"):
+        refshare.render(model, views, grazing, view=[0, 0, 1])
+
+
+def test_a_views_relit_transfer_matches_its_converged_sampled_render(s3):
+    _, views, model, sky = s3
+    t = refshare.transfer(model, views, view_of="v01", order=8, directions=4096)
+    assert (t.width, t.height, t.shadows) == (32, 32, True)
+    relit = t.relight(sky, rotate=40.0)
+    sampled = refshare.render(model, views, view_of="v01", envmap=sky, rotate=40.0, noise=0.004, samples=16384)
+    mask = views.capture("v01").mask
+    assert rel_rms(relit[mask], sampled[mask]) < 0.02
+    # Without the mesh's visibility the transfer is far from it: the shadows are in the test.
+    unshadowed = refshare.transfer(model, views, view_of="v01", shadows=False).relight(sky, rotate=40.0)
+    assert rel_rms(unshadowed[mask], sampled[mask]) > 0.05
