@@ -160,7 +160,7 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
     let kind = refshare::registry::ModelKind::Dichromatic;
     let settings = refshare::registry::FitSettings::new(kind).with("centres", 300);
     let (fitted, _) =
-        refshare::registry::fit_dichromatic_pair(&capture, &capture, &inputs, &settings, &mut |_| {})
+        refshare::sharing::dichromatic::fit_pair(&capture, &capture, &inputs, &settings, &mut |_| {})
             .unwrap();
     fitted.to_file().save(&pair).unwrap();
     matches_render(browser.as_deref(), &dir, &cap, &object, "dichromatic", Model::File(&pair), LIGHT, "2");

@@ -289,6 +289,18 @@ pub trait Kind {
         Ok(false)
     }
 
+    /// Fit from the capture itself, where it holds what samples do not carry (the dichromatic
+    /// kind reads a capture's cross-polarized pairs); `None`, the default: extract the samples
+    /// and [`Kind::fit`] them.
+    fn fit_capture(
+        _capture: &refshare_capture::Capture,
+        _inputs: &[usize],
+        _settings: &FitSettings,
+        _progress: &mut dyn FnMut(&FitProgress),
+    ) -> Option<Result<(Box<dyn SavedModel>, FitReport)>> {
+        None
+    }
+
     /// Fit to the samples.
     fn fit(
         samples: &SampleSet,

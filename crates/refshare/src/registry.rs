@@ -7,9 +7,7 @@ pub use crate::fitting::{FitProgress, FitReport, FitSettings, ModelKind, SavedMo
 
 use crate::fitting::{self, resolve, FitContext, Kind};
 use crate::model_file::{ModelFile, Provenance};
-use crate::samples::{self, SampleOptions, SampleSet};
-use crate::sharing::dichromatic::DichromaticModel;
-use crate::sharing::SpatialParams;
+use crate::samples::{self, SampleSet};
 use refshare_capture::Capture;
 use refshare_core::{Error, Result};
 use serde_json::{Map, Value};
@@ -25,6 +23,17 @@ macro_rules! define_dispatch {
         ) -> Result<Box<dyn SavedModel>> {
             match settings.kind {
                 $(ModelKind::$variant => fit_with::<$imp>(samples, settings, report, progress),)*
+            }
+        }
+
+        fn fit_capture_kind(
+            capture: &Capture,
+            inputs: &[usize],
+            settings: &FitSettings,
+            progress: &mut dyn FnMut(&FitProgress),
+        ) -> Option<Result<(Box<dyn SavedModel>, FitReport)>> {
+            match settings.kind {
+                $(ModelKind::$variant => <$imp as Kind>::fit_capture(capture, inputs, settings, progress),)*
             }
         }
 
@@ -138,18 +147,8 @@ pub fn fit(
     for &i in inputs.iter().filter(|&&i| i < capture.images.len()) {
         refshare_capture::checks::check_input_usable(capture, i)?;
     }
-    // The dichromatic kind separates diffuse from specular by the polarization pairs where the
-    // capture has them, by colour otherwise; every other kind fits the images as they are.
-    if settings.kind == ModelKind::Dichromatic {
-        if let Some((diffuse, specular)) = capture.polarization_pair()? {
-            let (model, mut report) = fit_dichromatic_pair(&diffuse, &specular, inputs, settings, progress)?;
-            report.notes.push(
-                "diffuse and specular separated by the capture's cross-polarized pairs (diffuse: the \
-                 cross exposure; specular: image − cross), not by colour"
-                    .into(),
-            );
-            return Ok((model, report));
-        }
+    if let Some(fitted) = fit_capture_kind(capture, inputs, settings, progress) {
+        return fitted;
     }
     progress(&FitProgress::Stage("extracting samples".into()));
     let samples = samples::extract(capture, inputs, &settings.samples)?;
@@ -167,42 +166,6 @@ pub fn fit_samples(
     progress: &mut dyn FnMut(&FitProgress),
 ) -> Result<Box<dyn SavedModel>> {
     fit_kind(samples, settings, report, progress)
-}
-
-/// Fit the dichromatic model from a separate diffuse capture (e.g. cross-polarized) and specular
-/// capture (parallel − cross) of the same object, camera and lights; `inputs` index both.
-/// `settings.params` are the dichromatic kind's.
-pub fn fit_dichromatic_pair(
-    diffuse: &Capture,
-    specular: &Capture,
-    inputs: &[usize],
-    settings: &FitSettings,
-    progress: &mut dyn FnMut(&FitProgress),
-) -> Result<(Box<dyn SavedModel>, FitReport)> {
-    let start = std::time::Instant::now();
-    if diffuse.geometry.len() != specular.geometry.len() || diffuse.images.len() != specular.images.len() {
-        return Err(Error::invalid(
-            "specular capture",
-            format!(
-                "{} does not match the diffuse capture {} (image size or count differs)",
-                specular.source.display(),
-                diffuse.source.display()
-            ),
-        ));
-    }
-    let params = resolve::<crate::sharing::dichromatic::DichromaticKind>(&settings.params)?;
-    progress(&FitProgress::Stage("extracting samples".into()));
-    let d = samples::extract(diffuse, inputs, &settings.samples)?;
-    // Specular samples may be dark (no highlight): never drop them as dark.
-    let spec_opts = SampleOptions { dark_floor: None, ..settings.samples.clone() };
-    let s = samples::extract(specular, inputs, &spec_opts)?;
-    let rbf = SpatialParams::rbf(&params, settings.seed);
-    let (m, rounds) =
-        DichromaticModel::fit_separated(&d, &s, &rbf, &mut |part, r| progress(&FitProgress::round(part, r)))?;
-    let mut report = FitReport { samples: d.report, seconds: 0.0, ..FitReport::default() };
-    report.set_rounds(rounds, m.centres());
-    report.seconds = start.elapsed().as_secs_f64();
-    Ok((Box::new(m), report))
 }
 
 /// Rebuild a model from a model file, dispatching on its kind.

@@ -97,9 +97,14 @@ fn dichromatic_models_predict_new_lights() {
     // From a polarization-style pair: diffuse-only and specular-only captures of the same scene.
     let diffuse = support::capture(&orange(true, false), 32, 10, 8);
     let specular = support::capture(&orange(false, true), 32, 10, 8);
-    let (paired, _) =
-        registry::fit_dichromatic_pair(&diffuse, &specular, &inputs(&diffuse), &settings, &mut |_| {})
-            .unwrap();
+    let (paired, _) = refshare::sharing::dichromatic::fit_pair(
+        &diffuse,
+        &specular,
+        &inputs(&diffuse),
+        &settings,
+        &mut |_| {},
+    )
+    .unwrap();
     let pair_err = support::relative_rms(paired.as_ref(), &cap, &tests(&cap));
     let albedo = FitSettings::new(ModelKind::Albedo).seeded(5).with("centres", 400);
     let (albedo, _) = registry::fit(&cap, &inputs(&cap), &albedo, &mut |_| {}).unwrap();

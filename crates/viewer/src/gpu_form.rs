@@ -921,7 +921,7 @@ mod tests {
         let kind = refshare::fitting::ModelKind::from_name("dichromatic").unwrap();
         let settings = refshare::fitting::FitSettings::new(kind).with("centres", json!(60));
         let (fitted, _) =
-            refshare::registry::fit_dichromatic_pair(&capture, &capture, &inputs, &settings, &mut |_| {})
+            refshare::sharing::dichromatic::fit_pair(&capture, &capture, &inputs, &settings, &mut |_| {})
                 .unwrap();
         let file = fitted.to_file();
         let model = refshare::registry::model_from_file(&file).unwrap();

@@ -26,10 +26,13 @@
 use super::albedo::AlbedoMap;
 use super::shared::{clamp_brdf, Domain, RbfMeta, RbfPart, RbfSettings, SpatialParams};
 use super::GreedyRound;
-use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::fitting::{
+    FitContext, FitProgress, FitReport, FitSettings, Kind, ModelKind, SavedModel, SubLoader,
+};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use crate::texture::Grid;
+use refshare_capture::Capture;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
 
 /// `|UV| / |f|` below which a sample's colour says nothing about its diffuse hue.
@@ -259,8 +262,8 @@ impl SavedModel for DichromaticModel {
     }
 }
 
-/// The kind `dichromatic`, separated by colour from one capture (for a separate diffuse and
-/// specular capture see the registry's `fit_dichromatic_pair`).
+/// The kind `dichromatic`: separated by the capture's cross-polarized pairs where it has them
+/// ([`fit_pair`]), by colour otherwise.
 pub struct DichromaticKind;
 
 impl Kind for DichromaticKind {
@@ -269,6 +272,26 @@ impl Kind for DichromaticKind {
 
     fn dense_centres(settings: &SpatialParams) -> usize {
         settings.centres
+    }
+    fn fit_capture(
+        capture: &Capture,
+        inputs: &[usize],
+        settings: &FitSettings,
+        progress: &mut dyn FnMut(&FitProgress),
+    ) -> Option<Result<(Box<dyn SavedModel>, FitReport)>> {
+        let (diffuse, specular) = match capture.polarization_pair() {
+            Ok(Some(pair)) => pair,
+            Ok(None) => return None, // no pairs: separated by colour, from the samples
+            Err(e) => return Some(Err(e)),
+        };
+        Some(fit_pair(&diffuse, &specular, inputs, settings, progress).map(|(model, mut report)| {
+            report.notes.push(
+                "diffuse and specular separated by the capture's cross-polarized pairs (diffuse: the \
+                 cross exposure; specular: image − cross), not by colour"
+                    .into(),
+            );
+            (model, report)
+        }))
     }
     fn fit(
         samples: &SampleSet,
@@ -316,4 +339,40 @@ impl Reflectance for DichromaticModel {
             }
         }
     }
+}
+
+/// Fit the dichromatic model from a separate diffuse capture (e.g. cross-polarized) and specular
+/// capture (parallel − cross) of the same object, camera and lights; `inputs` index both.
+/// `settings.params` are the dichromatic kind's.
+pub fn fit_pair(
+    diffuse: &Capture,
+    specular: &Capture,
+    inputs: &[usize],
+    settings: &FitSettings,
+    progress: &mut dyn FnMut(&FitProgress),
+) -> Result<(Box<dyn SavedModel>, FitReport)> {
+    let start = std::time::Instant::now();
+    if diffuse.geometry.len() != specular.geometry.len() || diffuse.images.len() != specular.images.len() {
+        return Err(Error::invalid(
+            "specular capture",
+            format!(
+                "{} does not match the diffuse capture {} (image size or count differs)",
+                specular.source.display(),
+                diffuse.source.display()
+            ),
+        ));
+    }
+    let params = crate::fitting::resolve::<DichromaticKind>(&settings.params)?;
+    progress(&FitProgress::Stage("extracting samples".into()));
+    let d = crate::samples::extract(diffuse, inputs, &settings.samples)?;
+    // Specular samples may be dark (no highlight): never drop them as dark.
+    let spec_opts = crate::samples::SampleOptions { dark_floor: None, ..settings.samples.clone() };
+    let s = crate::samples::extract(specular, inputs, &spec_opts)?;
+    let rbf = params.rbf(settings.seed);
+    let (m, rounds) =
+        DichromaticModel::fit_separated(&d, &s, &rbf, &mut |part, r| progress(&FitProgress::round(part, r)))?;
+    let mut report = FitReport { samples: d.report, seconds: 0.0, ..FitReport::default() };
+    report.set_rounds(rounds, m.centres());
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok((Box::new(m), report))
 }
