@@ -244,6 +244,12 @@ def load_model(path: PathLike) -> Model:
 
 
 def _as_capture(capture: Union[Capture, PathLike]) -> Capture:
+    if isinstance(capture, Views):
+        raise RefshareError(
+            f"capture: {capture!r} is a multi-view capture: render and transfer take it (view_of=); "
+            "fit and score it with the command line (refshare fit, refshare eval), or pick one view's "
+            "Capture with .capture(name)"
+        )
     return capture if isinstance(capture, Capture) else load_capture(capture)
 
 

@@ -7,7 +7,7 @@ import pytest
 
 import refshare
 
-from conftest import read_exr
+from conftest import BALL, read_exr
 
 
 def rel_rms(a, b):
@@ -37,8 +37,16 @@ def test_views_name_their_views_and_give_each_as_a_capture(s3):
     assert all(n.startswith("v01/") for n in one.names)
     with pytest.raises(refshare.RefshareError, match="no view called v9.*v00, v01"):
         views.capture("v9")
-    with pytest.raises(refshare.RefshareError, match="not a capture directory|capture.json"):
+    with pytest.raises(refshare.RefshareError, match="nope"):
         refshare.load_views(cap / "nope")
+    # Each reader says which kind it found, and the functions for one view refuse all views.
+    with pytest.raises(refshare.RefshareError, match="single-view capture.*multi-view"):
+        refshare.load_views(BALL)
+    with pytest.raises(refshare.RefshareError, match="multi-view.*load_views"):
+        refshare.load_capture(cap)
+    for call in (lambda: refshare.fit(views, "lambertian"), lambda: refshare.evaluate(None, views)):
+        with pytest.raises(refshare.RefshareError, match="is a multi-view capture.*refshare fit"):
+            call()
 
 
 def test_a_view_renders_as_the_command_line_renders_it(s3, cli, tmp_path):

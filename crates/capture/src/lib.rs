@@ -84,10 +84,17 @@ pub fn load_capture(dir: &Path) -> Result<Capture> {
 pub fn load_multiview(dir: &Path) -> Result<MultiView> {
     let dir = if dir.is_file() { dir.parent().unwrap_or(Path::new(".")) } else { dir };
     if diligent_mv::is_diligent_mv_dir(dir) {
-        diligent_mv::read(dir)
-    } else {
-        multiview::read(dir)
+        return diligent_mv::read(dir);
     }
+    let single = manifest::manifest_path(dir).is_file() || diligent::is_diligent_dir(dir);
+    if single && !multiview::is_multiview(dir) {
+        return Err(Error::format(
+            dir,
+            "is a single-view capture, and this needs a multi-view one (a version-2 capture.json or a \
+             DiLiGenT-MV object folder)",
+        ));
+    }
+    multiview::read(dir)
 }
 
 #[cfg(test)]
@@ -110,5 +117,10 @@ mod load_tests {
         assert!(msg.contains("capture.json") && msg.contains("filenames.txt"), "{msg}");
         let msg = load_capture(&empty.join("nope")).unwrap_err().to_string();
         assert!(msg.contains("nope") && msg.contains("does not exist"), "{msg}");
+        // Each reader refuses the other's captures, saying which kind it found.
+        for single in [dir.as_ref(), mini.as_path()] {
+            let msg = load_multiview(single).err().expect("a single-view capture is refused").to_string();
+            assert!(msg.contains("is a single-view capture") && msg.contains("multi-view"), "{msg}");
+        }
     }
 }

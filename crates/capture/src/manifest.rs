@@ -276,7 +276,8 @@ fn parse_manifest(path: &Path) -> Result<ManifestFile> {
     if manifest_version(path).ok() == Some(MULTIVIEW_FORMAT_VERSION as u64) {
         return Err(Error::format(
             path,
-            "a version-2 (multi-view) capture: read it with refshare's multi-view reader (`fit`, `eval` and `render` do)",
+            "a version-2 (multi-view) capture: read it with refshare's multi-view reader (`fit`, `eval` \
+             and `render` do; from Python, `refshare.load_views`)",
         ));
     }
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
