@@ -177,9 +177,9 @@ impl Evaluator {
     /// queries. Runs are maximal stretches of consecutive queries whose shared coordinates are
     /// bitwise equal, found here (no promise asked of the caller); whole groups of 32 take the
     /// grouped kernel, and so does a run's tail of 25 to 31 (padded), the rest of each run (and
-    /// runs shorter than 25) the plain one. The
-    /// result is **bitwise** that of [`Evaluator::eval`]: the shared part is summed in the order
-    /// and with the (fused or plain) operations of the kernel it stands in for.
+    /// runs shorter than 25) the plain one. The result is **bitwise** that of
+    /// [`Evaluator::eval`]: the shared part is summed in the order and with the (fused or plain)
+    /// operations of the kernel it stands in for.
     ///
     /// # Panics
     /// As [`Evaluator::eval`], and if `shared >= dim`.
