@@ -246,9 +246,8 @@ def load_model(path: PathLike) -> Model:
 def _as_capture(capture: Union[Capture, PathLike]) -> Capture:
     if isinstance(capture, Views):
         raise RefshareError(
-            f"capture: {capture!r} is a multi-view capture: render and transfer take it (view_of=); "
-            "fit and score it with the command line (refshare fit, refshare eval), or pick one view's "
-            "Capture with .capture(name)"
+            f"capture: {capture!r} is a multi-view capture: fit, evaluate, render and transfer take "
+            "it; for this, pick one view's Capture with .capture(name)"
         )
     return capture if isinstance(capture, Capture) else load_capture(capture)
 
@@ -268,7 +267,10 @@ def fit(
 
     Parameters
     ----------
-    capture : Capture or path
+    capture : Capture, Views or path
+        A :class:`Views` is fitted as ``refshare fit`` fits a multi-view capture: the union of
+        its input images' samples, the mesh's shadows left out, per texel where a kind is per
+        point (docs/multiview.md); no ``k`` or ``cast_shadows``.
     model : str
         ``"auto"`` (cross-validation over the inputs, the default) or any kind of :func:`kinds`.
     inputs : sequence of str, optional
@@ -300,9 +302,15 @@ def fit(
     RefshareError
         Naming the setting (``k``, ``inputs``, ``centres``...) and the problem.
     """
-    cap = _as_capture(capture)
     names = None if inputs is None else [str(n) for n in inputs]
     callback = None if progress is None else (lambda text: progress(json.loads(text)))
+    if isinstance(capture, Views):
+        if k is not None:
+            raise RefshareError("k: not for a multi-view capture; mark the inputs in its manifest or name them")
+        if cast_shadows is not None:
+            raise RefshareError("cast_shadows: a multi-view capture's samples always leave out the mesh's shadows")
+        return _refshare.fit_views(capture, str(model), names, int(seed), json.dumps(settings), callback)
+    cap = _as_capture(capture)
     return _refshare.fit(
         cap, str(model), names, k, int(seed), cast_shadows, json.dumps(settings), callback
     )
@@ -470,21 +478,33 @@ def load_transfer(path: PathLike) -> Transfer:
     return _refshare.load_transfer(os.fspath(path))
 
 
-def evaluate(model: Model, capture: Union[Capture, PathLike], images="test") -> EvalReport:
+def evaluate(model: Model, capture: Union[Capture, Views, PathLike], images="test") -> EvalReport:
     """``refshare eval --json``'s report: relative RMS and PSNR per image and over the set.
 
     Parameters
     ----------
     model : Model
-    capture : Capture or path
+    capture : Capture, Views or path
+        A :class:`Views`: every chosen image predicted at its own view with the mesh's shadows,
+        pooled into one report (names are paths such as ``v00/l00.exr``).
     images : ``"test"``, ``"all"``, or a sequence of names and indices
         ``"test"`` (the default, as the CLI): the images marked test, else every image that was
-        not one of the model's inputs.
+        not one of the model's inputs. With a :class:`Views`, names only.
 
     Returns
     -------
     EvalReport
     """
+    if isinstance(capture, Views):
+        if isinstance(images, str) and images in ("all", "test"):
+            choice, names = images, []
+        else:
+            given = [images] if isinstance(images, str) else list(images)
+            if not all(isinstance(n, str) for n in given):
+                raise RefshareError("images: a multi-view capture's images are named (v00/l00.exr), not numbered")
+            choice, names = "named", given
+        report_views: EvalReport = json.loads(_refshare.evaluate_views(model, capture, choice, names))
+        return report_views
     cap = _as_capture(capture)
     report: EvalReport = json.loads(_refshare.evaluate(model, cap, _image_indices(model, cap, images)))
     return report

@@ -1,7 +1,8 @@
 //! Multi-view captures (`refshare.load_views`): a mesh seen from calibrated pinhole views, each
-//! view's pixels as a single-view `Capture`, and a view rendered (one light or an environment
-//! map) or its SH transfer precomputed with the **mesh's shadow rays**, as `refshare render
-//! --view-of` and `refshare transfer --view-of` do.
+//! view's pixels as a single-view `Capture`, a view rendered (one light or an environment map) or
+//! its SH transfer precomputed with the **mesh's shadow rays**, as `refshare render --view-of`
+//! and `refshare transfer --view-of` do, and a model scored on every view's images as `refshare
+//! eval` does (fitting: `fit::fit_views`).
 
 use crate::capture::PyCapture;
 use crate::model::PyModel;
@@ -10,6 +11,7 @@ use crate::transfer::{checked_settings, PyTransfer};
 use crate::{invalid, to_py};
 use pyo3::prelude::*;
 use refshare::capture::multiview::{MultiView, View};
+use refshare::policy::ImageChoice;
 use refshare::Reflectance;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -18,7 +20,7 @@ use std::sync::Arc;
 /// it), the surface coordinates they share (docs/multiview.md).
 #[pyclass(name = "Views", module = "refshare._refshare", frozen)]
 pub struct PyViews {
-    inner: Arc<MultiView>,
+    pub(crate) inner: Arc<MultiView>,
 }
 
 impl PyViews {
@@ -127,4 +129,27 @@ pub fn transfer_view(
         .detach(|| refshare::multiview::transfer_view(reflectance, mv, view, &settings, shadows, None))
         .map_err(to_py)?;
     Ok(PyTransfer::computed(inner, &mv.source, model, &settings))
+}
+
+/// Score `model` against the images of `views` that `choice` names ("all", "test", or "named":
+/// `names`): `refshare eval --json`'s pooled `report`, as JSON text.
+#[pyfunction]
+pub fn evaluate_views(
+    py: Python<'_>,
+    model: &PyModel,
+    views: &PyViews,
+    choice: &str,
+    names: Vec<String>,
+) -> PyResult<String> {
+    let choice = match choice {
+        "all" => ImageChoice::All,
+        "test" => ImageChoice::Test,
+        _ => ImageChoice::Named(names),
+    };
+    let mv: &MultiView = &views.inner;
+    let images =
+        refshare::policy::choose_view_images(mv, &choice, &model.provenance.inputs).map_err(to_py)?;
+    let reflectance: &dyn Reflectance = &*model.inner;
+    let report = py.detach(|| refshare::multiview::evaluate(reflectance, mv, &images)).map_err(to_py)?;
+    serde_json::to_string(&report).map_err(|e| invalid("report", e))
 }

@@ -2,6 +2,8 @@
 mesh's shadows, and a view's SH transfer, against the command line and the converged sampled
 render. The capture is refshare's synthetic S3 (a crater mesh, written by `refshare synth`)."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -44,9 +46,8 @@ def test_views_name_their_views_and_give_each_as_a_capture(s3):
         refshare.load_views(BALL)
     with pytest.raises(refshare.RefshareError, match="multi-view.*load_views"):
         refshare.load_capture(cap)
-    for call in (lambda: refshare.fit(views, "lambertian"), lambda: refshare.evaluate(None, views)):
-        with pytest.raises(refshare.RefshareError, match="is a multi-view capture.*refshare fit"):
-            call()
+    with pytest.raises(refshare.RefshareError, match="is a multi-view capture.*capture\\(name\\)"):
+        refshare.photometric_stereo(views)
 
 
 def test_a_view_renders_as_the_command_line_renders_it(s3, cli, tmp_path):
@@ -85,3 +86,31 @@ def test_a_views_relit_transfer_matches_its_converged_sampled_render(s3):
     # Without the mesh's visibility the transfer is far from it: the shadows are in the test.
     unshadowed = refshare.transfer(model, views, view_of="v01", shadows=False).relight(sky, rotate=40.0)
     assert rel_rms(unshadowed[mask], sampled[mask]) > 0.05
+
+
+def test_views_fit_and_score_as_the_command_line_does(s3, cli):
+    cap, views, model, _ = s3
+    # The same inputs (those marked), kind and settings as `refshare fit` above: the same model,
+    # so the same images; scored on the held-out images as `refshare eval --json` scores it.
+    ours = refshare.fit(views, "lambertian")
+    assert ours.provenance["inputs"] == model.provenance["inputs"]
+    light = [0.3, 0.2, 0.93]
+    for name in views.names:
+        assert np.array_equal(refshare.render(ours, views, light, view_of=name),
+                              refshare.render(model, views, light, view_of=name))
+    report = refshare.evaluate(ours, views)
+    from_cli = json.loads(cli("eval", "--model", cap.parent / "m.rsm", "--capture", cap, "--json").stdout)
+    assert report["relative_rms"] == pytest.approx(from_cli["report"]["relative_rms"], rel=1e-12)
+    assert [r["name"] for r in report["images"]] == [r["name"] for r in from_cli["report"]["images"]]
+    one = refshare.evaluate(ours, views, images=[report["images"][0]["name"]])
+    assert len(one["images"]) == 1
+    picked = refshare.fit(views, "lambertian", inputs=model.provenance["inputs"][:2])
+    assert picked.provenance["inputs"] == model.provenance["inputs"][:2]
+    auto = refshare.fit(views)  # the mesh's candidates, validated over the input images
+    assert auto.report is not None and len(auto.report["auto"] or []) > 1 and auto.kind in refshare.kinds()
+    with pytest.raises(refshare.RefshareError, match="k: not for a multi-view"):
+        refshare.fit(views, "lambertian", k=2)
+    with pytest.raises(refshare.RefshareError, match="inputs: no image called v00/nope.exr.*paths like"):
+        refshare.fit(views, "lambertian", inputs=["v00/nope.exr"])
+    with pytest.raises(refshare.RefshareError, match="images: .*named"):
+        refshare.evaluate(ours, views, images=[0])

@@ -6,7 +6,7 @@
 //! in its own words (`--inputs`, `inputs=`).
 
 use crate::fitting::did_you_mean;
-use refshare_capture::{select::spread_lights, Capture, ImageRole};
+use refshare_capture::{select::spread_lights, Capture, ImageRole, MultiView};
 use refshare_core::{Error, Result};
 use std::path::Path;
 
@@ -149,6 +149,83 @@ pub fn choose_images(capture: &Capture, choice: &ImageChoice, model_inputs: &[St
             test_images(capture.images.iter().map(|im| (im.name.as_str(), im.role)), model_inputs)
         }
         ImageChoice::Named(names) => images_by_name(capture, names, "images")?,
+    };
+    if chosen.is_empty() {
+        return Err(Error::invalid(
+            "images",
+            "no image left to evaluate on (every image of the capture was an input)",
+        ));
+    }
+    Ok(chosen)
+}
+
+/// The `(view, image)` pairs of a multi-view capture's images called `names` (paths such as
+/// `v00/l00.exr`, unique across views), in that order; an unknown name is an error naming
+/// `setting` and a few of the capture's names.
+pub fn view_images_by_name(mv: &MultiView, names: &[String], setting: &str) -> Result<Vec<(usize, usize)>> {
+    let mut out = Vec::with_capacity(names.len());
+    for name in names.iter().map(|n| n.trim()).filter(|n| !n.is_empty()) {
+        let Some(found) = mv.find_image(name) else {
+            let some: Vec<&str> = mv
+                .all_images()
+                .iter()
+                .take(4)
+                .map(|&(v, i)| mv.views[v].capture.images[i].name.as_str())
+                .collect();
+            let names = some.join(", ");
+            return Err(Error::invalid(
+                setting,
+                format!("no image called {name} (names are paths like {names})"),
+            ));
+        };
+        if out.contains(&found) {
+            return Err(Error::invalid(setting, format!("image `{name}` is listed twice")));
+        }
+        out.push(found);
+    }
+    if out.is_empty() {
+        return Err(Error::invalid(setting, "the list names no image"));
+    }
+    Ok(out)
+}
+
+/// The inputs of a fit to a multi-view capture: the images called `names`, else every image
+/// marked input (none is an error naming `inputs`). No `k`: spread-out lights mean little when
+/// the views see the object from different sides.
+pub fn choose_view_inputs(mv: &MultiView, names: Option<&[String]>) -> Result<Vec<(usize, usize)>> {
+    if let Some(names) = names {
+        return view_images_by_name(mv, names, "inputs");
+    }
+    let marked: Vec<(usize, usize)> = mv
+        .all_images()
+        .into_iter()
+        .filter(|&(v, i)| mv.views[v].capture.images[i].role == ImageRole::Input)
+        .collect();
+    if marked.is_empty() {
+        return Err(Error::invalid(
+            "inputs",
+            format!("{}: no image is marked input; name the inputs", mv.source.display()),
+        ));
+    }
+    Ok(marked)
+}
+
+/// [`choose_images`] over every view of a multi-view capture: the test rule ([`test_images`])
+/// applies to all the views' images together.
+pub fn choose_view_images(
+    mv: &MultiView,
+    choice: &ImageChoice,
+    model_inputs: &[String],
+) -> Result<Vec<(usize, usize)>> {
+    let all = mv.all_images();
+    let chosen = match choice {
+        ImageChoice::All => all,
+        ImageChoice::Test => {
+            let image = |&(v, i): &(usize, usize)| &mv.views[v].capture.images[i];
+            let named = all.iter().map(|p| (image(p).name.as_str(), image(p).role));
+            test_images(named, model_inputs).into_iter().map(|k| all[k]).collect()
+        }
+        ImageChoice::Named(names) => view_images_by_name(mv, names, "images")?,
     };
     if chosen.is_empty() {
         return Err(Error::invalid(

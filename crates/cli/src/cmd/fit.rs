@@ -388,13 +388,7 @@ fn run_multiview(args: &Args) -> Result<()> {
     };
     util::check_output_file(&args.out, args.force, "--out")?;
     let mv = super::multiview::load(&args.capture)?;
-    let inputs = match &args.inputs {
-        Some(names) => super::multiview::names_to_images(&mv, names, "--inputs")?,
-        None => super::multiview::with_role(&mv, refshare::capture::ImageRole::Input),
-    };
-    if inputs.is_empty() {
-        bail!("{}: no image is marked input; name them with --inputs", args.capture.display());
-    }
+    let inputs = refshare::policy::choose_view_inputs(&mv, args.inputs.as_deref())?;
     let names: Vec<String> =
         inputs.iter().map(|&(v, i)| mv.views[v].capture.images[i].name.clone()).collect();
     let views: std::collections::BTreeSet<&str> =

@@ -5,7 +5,7 @@
 use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::multiview::{self, MultiView};
-use refshare::capture::{ImageRole, Light, Pinhole};
+use refshare::capture::{Light, Pinhole};
 use refshare::model_file::ModelFile;
 use refshare::policy::ImageChoice;
 use refshare_core::Vec3;
@@ -35,45 +35,6 @@ pub(crate) fn load(dir: &Path) -> Result<MultiView> {
         start.elapsed().as_secs_f64()
     );
     Ok(mv)
-}
-
-pub(crate) fn names_to_images(mv: &MultiView, names: &[String], flag: &str) -> Result<Vec<(usize, usize)>> {
-    names
-        .iter()
-        .map(|n| {
-            mv.find_image(n.trim()).with_context(|| {
-                let some: Vec<String> = mv
-                    .all_images()
-                    .iter()
-                    .take(4)
-                    .map(|&(v, i)| mv.views[v].capture.images[i].name.clone())
-                    .collect();
-                format!("{flag}: no image called {n} (names are paths like {})", some.join(", "))
-            })
-        })
-        .collect()
-}
-
-pub(crate) fn with_role(mv: &MultiView, role: ImageRole) -> Vec<(usize, usize)> {
-    mv.all_images().into_iter().filter(|&(v, i)| mv.views[v].capture.images[i].role == role).collect()
-}
-
-pub(crate) fn select(mv: &MultiView, spec: &str, model_inputs: &[String]) -> Result<Vec<(usize, usize)>> {
-    let all = mv.all_images();
-    let chosen = match refshare::policy::ImageChoice::parse(spec) {
-        ImageChoice::All => all,
-        // The single-view rule (refshare::policy) over every view's images.
-        ImageChoice::Test => {
-            let image = |&(v, i): &(usize, usize)| &mv.views[v].capture.images[i];
-            let named = all.iter().map(|p| (image(p).name.as_str(), image(p).role));
-            refshare::policy::test_images(named, model_inputs).into_iter().map(|k| all[k]).collect()
-        }
-        ImageChoice::Named(names) => names_to_images(mv, &names, "--images")?,
-    };
-    if chosen.is_empty() {
-        bail!("--images {spec}: no image left to evaluate on");
-    }
-    Ok(chosen)
 }
 
 /// The camera of `render --camera`: `look-at:EX,EY,EZ,TX,TY,TZ,UX,UY,UZ,FOV` (vertical field of
@@ -135,6 +96,11 @@ pub fn choose_view(
         }
         (None, None) => (mv.views[0].clone(), format!("the camera of view {}", mv.views[0].name)),
     })
+}
+
+/// The images `--images` names (`all`, `test` or names), by the library's rule.
+pub(crate) fn select(mv: &MultiView, spec: &str, model_inputs: &[String]) -> Result<Vec<(usize, usize)>> {
+    Ok(refshare::policy::choose_view_images(mv, &ImageChoice::parse(spec), model_inputs)?)
 }
 
 /// The light a render (or the viewer) uses when none is given: the first test image's.
