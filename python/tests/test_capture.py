@@ -116,6 +116,10 @@ error: float = report["relative_rms"] + report["images"][0]["psnr"]
 inputs: list[str] = model.provenance["inputs"]
 fit = model.report
 rounds: int = fit["rounds"] if fit is not None else 0
+views: refshare.Views = refshare.load_views("y")
+view_names: list[str] = views.names
+one: refshare.Capture = views.capture(view_names[0])
+pooled: float = refshare.evaluate(model, views)["relative_rms"]
 """
 
 
@@ -132,6 +136,8 @@ def test_the_stubs_type_check_attributes_and_catch_a_misspelt_one(tmp_path):
     assert status == 0, text
     status, text = _mypy(tmp_path, MYPY_OK + "h: int = cap.heigth\n")
     assert status != 0 and "heigth" in text, text
+    status, text = _mypy(tmp_path, MYPY_OK + "t: int = views.triangels\n")
+    assert status != 0 and "triangels" in text, text
     # The reports are typed dicts: a misspelt key is caught too.
     status, text = _mypy(tmp_path, MYPY_OK + 'e: float = report["relative_rsm"]\n')
     assert status != 0 and "relative_rsm" in text, text
