@@ -150,6 +150,11 @@ pub fn choose_images(capture: &Capture, choice: &ImageChoice, model_inputs: &[St
         }
         ImageChoice::Named(names) => images_by_name(capture, names, "images")?,
     };
+    left_to_evaluate(chosen)
+}
+
+/// `chosen`, unless no image is left (an error naming `images`).
+fn left_to_evaluate<T>(chosen: Vec<T>) -> Result<Vec<T>> {
     if chosen.is_empty() {
         return Err(Error::invalid(
             "images",
@@ -227,13 +232,7 @@ pub fn choose_view_images(
         }
         ImageChoice::Named(names) => view_images_by_name(mv, names, "images")?,
     };
-    if chosen.is_empty() {
-        return Err(Error::invalid(
-            "images",
-            "no image left to evaluate on (every image of the capture was an input)",
-        ));
-    }
-    Ok(chosen)
+    left_to_evaluate(chosen)
 }
 
 #[cfg(test)]

@@ -168,8 +168,19 @@ impl<'a> ProductSampler<'a> {
     /// Bin `bin`'s cumulative table (None: not built).
     #[inline]
     fn table(&self, bin: usize) -> Option<&[f32]> {
-        let t = self.table_of[bin];
-        (t != NO_TABLE).then(|| &self.cdf[t as usize * self.cells..(t as usize + 1) * self.cells])
+        self.table_and_guide(bin).map(|(cdf, _)| cdf)
+    }
+
+    /// Bin `bin`'s cumulative table and its guide (None: not built).
+    #[inline]
+    fn table_and_guide(&self, bin: usize) -> Option<(&[f32], &[u32])> {
+        let t = self.table_of[bin] as usize;
+        (self.table_of[bin] != NO_TABLE).then(|| {
+            (
+                &self.cdf[t * self.cells..(t + 1) * self.cells],
+                &self.guide[t * (GUIDE + 1)..(t + 1) * (GUIDE + 1)],
+            )
+        })
     }
 
     /// `P_b(cell)`: the step of bin `bin`'s cumulative table at `cell` (0 for a bin not built).
@@ -210,10 +221,7 @@ impl<'a> ProductSampler<'a> {
     /// stratified cells.
     #[inline]
     pub fn sample(&self, bin: usize, u: [f64; 4]) -> Draw {
-        let t = self.table_of[bin];
-        assert!(t != NO_TABLE, "sample() only for a bin that can draw");
-        let cdf = &self.cdf[t as usize * self.cells..(t as usize + 1) * self.cells];
-        let guide = &self.guide[t as usize * (GUIDE + 1)..(t as usize + 1) * (GUIDE + 1)];
+        let (cdf, guide) = self.table_and_guide(bin).expect("sample() only for a bin that can draw");
         let r = invert(cdf, guide, u[0]).min(self.cells - 1);
         let (start, end) = self.runs[r];
         let run = &self.slots[start as usize..end as usize];
