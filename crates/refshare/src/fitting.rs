@@ -310,6 +310,10 @@ pub trait Kind {
 
     /// Rebuild from a model file of this kind (errors name the file).
     fn load(file: &ModelFile, load_sub: SubLoader<'_>) -> Result<Box<dyn SavedModel>>;
+
+    /// Its GPU form ([`crate::gpu`]): how a model file of this kind is drawn by the viewer's
+    /// shaders, or `None` for a kind the viewer does not draw. No default: every kind decides.
+    const GPU_FORM: Option<crate::gpu::GpuRecipeFn>;
 }
 
 /// The setting names of kind `K` (the fields of its settings type).

@@ -14,6 +14,7 @@
 //! - [`segment`]: materials by clustering, for the regions model.
 //! - [`baselines`]: Lambertian, parametric (Ward, Cook–Torrance, Lafortune) and no-sharing fits.
 //! - [`kinds`]-generated [`registry`]: every model kind by name, `fit`, `load_model`, `save_model`.
+//! - [`gpu`]: each kind's GPU form (the viewer's shader programs and the tensors they take).
 //! - [`model_file`] (from `refshare-core`): the versioned, Python-readable model file.
 //! - [`limits`]: memory estimate of a fit, and the refusal of one that cannot fit in memory.
 //! - [`multiview`]: fitting and scoring multi-view (mesh + pinhole) captures.
@@ -26,6 +27,7 @@ pub mod auto;
 pub mod baselines;
 pub mod eval;
 pub mod fitting;
+pub mod gpu;
 mod kinds;
 pub mod limits;
 pub mod multiview;

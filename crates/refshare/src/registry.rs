@@ -6,6 +6,7 @@
 pub use crate::fitting::{FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
 
 use crate::fitting::{self, resolve, FitContext, Kind};
+use crate::gpu::{GpuRecipe, GpuRecipeFn};
 use crate::model_file::{ModelFile, Provenance};
 use crate::samples::{self, SampleSet};
 use refshare_capture::Capture;
@@ -43,6 +44,12 @@ macro_rules! define_dispatch {
             }
         }
 
+        fn gpu_form_of(kind: ModelKind) -> Option<GpuRecipeFn> {
+            match kind {
+                $(ModelKind::$variant => <$imp as Kind>::GPU_FORM,)*
+            }
+        }
+
         /// The setting names of `kind` (its flags without `--`, `_` for `-`).
         pub fn setting_names(kind: ModelKind) -> Vec<String> {
             match kind {
@@ -71,6 +78,33 @@ macro_rules! define_dispatch {
 }
 
 crate::kinds::with_every_kind!(define_dispatch);
+
+/// Whether models of `kind` have a GPU form ([`Kind::GPU_FORM`]).
+pub fn has_gpu_form(kind: ModelKind) -> bool {
+    gpu_form_of(kind).is_some()
+}
+
+/// The names of the kinds with a GPU form, comma-separated (for error messages).
+pub fn gpu_kind_names() -> String {
+    let names: Vec<&str> = ModelKind::ALL.iter().filter(|&&k| has_gpu_form(k)).map(|k| k.name()).collect();
+    names.join(", ")
+}
+
+/// The GPU form of a model file as its kind states it ([`crate::gpu`]); `None` for a kind
+/// without one. A combinator's parts are asked the same way, and a part without a form is an
+/// error naming its kind.
+pub fn gpu_recipe(file: &ModelFile) -> Result<Option<GpuRecipe>> {
+    let Some(recipe) = gpu_form_of(ModelKind::from_name(&file.kind)?) else { return Ok(None) };
+    let sub = |part: &ModelFile| {
+        gpu_recipe(part)?.ok_or_else(|| {
+            Error::invalid(
+                format!("model {}", file.path.display()),
+                format!("its part of kind `{}` has no GPU form", part.kind),
+            )
+        })
+    };
+    recipe(file, &sub).map(Some)
+}
 
 fn to_json(settings: &impl serde::Serialize) -> Result<Value> {
     serde_json::to_value(settings).map_err(|e| Error::invalid("settings", e.to_string()))

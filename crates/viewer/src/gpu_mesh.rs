@@ -5,34 +5,32 @@
 //! Unlike the single-view [`crate::gpu_form`], nothing can be baked per pixel: the camera moves.
 //! The model's per-point data therefore stays on its **texel grid** over the surface coordinates
 //! and the shader looks it up with [`Grid::texel_of`]'s rule (`col = clamp(⌊x W⌋)`,
-//! `row = clamp(⌊(1 − y) H⌋)`), as the CPU models do:
+//! `row = clamp(⌊(1 − y) H⌋)`), as the CPU models do. A kind's recipe ([`refshare::gpu`]) is
+//! baked term by term:
 //!
-//! | kind | on the texel grid | in the shader |
-//! |---|---|---|
-//! | `homogeneous`, `spatial` | — | `max(rbf(q), 0)` |
-//! | `albedo` | the albedo map | `max(A · rbf(q), 0)` |
-//! | `single-image` | the albedo map divided by π | `max(a/π + max(g(x, y, u, v), 0), 0)`, `g` one channel |
-//! | `dichromatic` | the albedo map | `max(max(A · d(q), 0) + max(g(q), 0), 0)`: diffuse RBF `d`, one-channel specular RBF `g` |
-//! | `diffuse-base` | the diffuse map, the ambient map | `max(a + rbf(u, v, w), 0)`, ambient |
-//! | `lambertian` | each fitted point (at most one a texel) and its `ρ/π` | the nearest point's `ρ/π` |
-//! | `ward`, `cook-torrance`, `lafortune` (homogeneous) | — | the lobe with its one parameter set |
-//! | the same fitted `--per-point` | each fitted point (at most one a texel) and its parameters | the nearest point's lobe |
-//! | `hybrid` | the diffuse and ambient maps; a per-point lobe's points and parameters | `max(max(lobe, 0) + (a + rbf(u, v, w)), 0)`, ambient |
+//! | term | on the texel grid |
+//! |---|---|
+//! | an RBF, a specular RBF | — (the shader evaluates them at the rasterised point) |
+//! | [`Factor::Map`] | the map as the model reads it, times its scale |
+//! | [`Factor::NearestPoint`] | each fitted point (at most one a texel) and the model's value there |
+//! | a lobe with one parameter set | — (the one set) |
+//! | a per-point lobe | each fitted point (on the maps' grid when there are maps) and its parameters |
+//! | the ambient term | the model's ambient at each texel centre, as the renderer adds it |
 //!
 //! Per-point models (a per-texel Lambertian, per-point lobes) answer with their **nearest**
 //! fitted point (not the texel's), so the shader searches the grid in rings around the query's
 //! texel as the models' own point map does.
 
 use crate::gpu_form::{
-    check_centres, dichromatic_rbfs, gpu_kind_names, lobe_family, rbf, rbf_of, region_forms, GpuLobe, GpuRbf,
-    GpuRegions, Program,
+    check_centres, checked_family, rbfs, region_forms, GpuLobe, GpuRbf, GpuRegions, Program,
 };
-use refshare::fitting::ModelKind;
+use refshare::gpu::{Factor, GpuRecipe, LobePart, Terms};
 use refshare::model_file::ModelFile;
+use refshare::registry;
 use refshare::sharing::albedo::AlbedoMap;
 use refshare::texture::{Grid, TexelMap};
-use refshare::Reflectance;
-use refshare_core::{Error, Result};
+use refshare::{Reflectance, ShadingPoint};
+use refshare_core::{Error, Result, Vec3};
 
 /// Largest texel grid side (a WebGL2 texture of 4096 texels is supported everywhere).
 pub const MAX_GRID_SIDE: usize = 4096;
@@ -82,7 +80,8 @@ impl MeshGpuModel {
 /// `grid` (the capture's texel grid, `refshare::multiview::texel_grid`; a Lambertian's points are
 /// placed on it). Kinds without a form are an error naming the ones with.
 pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<MeshGpuModel> {
-    let form = kind_form(file, model, grid)?;
+    let mut form = kind_form(file, model, grid)?;
+    form.ambient = model.has_ambient().then(|| ambient_map(model, form.grid.unwrap_or(grid)));
     // `casts_shadows` asks for the single-view height field; on a mesh capture render (and this
     // page, by its shadow map) shades every kind with the mesh's own cast shadows instead.
     check_centres(file, &form.rbfs())?;
@@ -93,73 +92,60 @@ pub fn mesh_gpu_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> R
     Ok(form)
 }
 
-/// The form of one kind.
+/// The form of one model as its kind states it ([`refshare::gpu`]), without its ambient term.
 fn kind_form(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<MeshGpuModel> {
-    let none = MeshGpuModel {
-        program: Program::Rbf,
-        rbf: None,
-        specular: None,
-        texels: None,
+    match registry::gpu_recipe(file)? {
+        Some(GpuRecipe::Terms(terms)) => terms_form(&terms, model, grid),
+        Some(GpuRecipe::Regions) => regions(file, grid),
+        None => Err(unsupported(file, "")),
+    }
+}
+
+/// A formula's terms on the texel grid: maps as the model reads them, a per-point model's fitted
+/// points (and their values, asked of the model) placed on `grid`, and a per-point lobe's points
+/// on the maps' grid when there are maps (one grid for every look-up), else on `grid`.
+fn terms_form(terms: &Terms, model: &dyn Reflectance, grid: Grid) -> Result<MeshGpuModel> {
+    let (rbf, specular) = rbfs(terms)?;
+    let (texels, points) = match &terms.factor {
+        None => (None, None),
+        Some(Factor::Map { file, tensor, scale }) => {
+            let map = texel_map(file, tensor)?;
+            let texels = map.texels.iter().map(|p| p.map(|p| p * scale)).collect();
+            (Some(TexelMap { grid: map.grid, texels }), None)
+        }
+        Some(Factor::NearestPoint { file }) => {
+            let (values, points) = nearest_point_values(file, model, grid)?;
+            (Some(values), Some(points))
+        }
+    };
+    let on = texels.as_ref().map_or(grid, |t| t.grid);
+    let (lobe, lobe_grid, lobe_points) = match &terms.lobe {
+        Some(part) => {
+            let (lobe, g, p) = mesh_lobe(part, on)?;
+            (Some(lobe), g, p)
+        }
+        None => (None, None, None),
+    };
+    if points.is_some() && lobe_points.is_some() {
+        return Err(unsupported(file_of(terms), " with two per-point parts"));
+    }
+    Ok(MeshGpuModel {
+        program: terms.program,
+        rbf,
+        specular,
+        grid: lobe_grid.or(texels.as_ref().map(|t| t.grid)),
+        texels,
         ambient: None,
-        lobe: None,
-        grid: None,
-        points: None,
+        lobe,
+        points: points.or(lobe_points),
         regions: None,
-    };
-    use ModelKind::*;
-    let form = match ModelKind::from_name(&file.kind)? {
-        Homogeneous | Spatial => MeshGpuModel { rbf: Some(rbf(file, "rbf.")?), ..none },
-        Albedo => MeshGpuModel {
-            program: Program::TimesRbf,
-            rbf: Some(rbf(file, "rbf.")?),
-            texels: Some(texel_map(file, "albedo")?),
-            ..none
-        },
-        Dichromatic => {
-            let (diffuse, specular) = dichromatic_rbfs(file)?;
-            MeshGpuModel {
-                program: Program::Dichromatic,
-                rbf: Some(diffuse),
-                specular: Some(specular),
-                texels: Some(texel_map(file, "albedo")?),
-                ..none
-            }
-        }
-        SingleImage => {
-            let map = texel_map(file, "albedo")?;
-            let texels = map.texels.iter().map(|a| a.map(|a| a * std::f32::consts::FRAC_1_PI)).collect();
-            MeshGpuModel {
-                program: Program::PlusGloss,
-                rbf: Some(rbf_of(file, "specular.", 1)?),
-                texels: Some(TexelMap { grid: map.grid, texels }),
-                ..none
-            }
-        }
-        DiffuseBase => diffuse_base(file, model)?,
-        Lambertian => lambertian(file, grid)?,
-        Ward | CookTorrance | Lafortune => {
-            let (lobe, grid, points) = mesh_lobe(file, grid)?;
-            MeshGpuModel { program: Program::Lobe, lobe: Some(lobe), grid, points, ..none }
-        }
-        Hybrid => {
-            let (lobe_file, rest) = refshare::sharing::hybrid::parts(file)?;
-            let rest = diffuse_base(&rest, model)?;
-            // The lobe's points go on the diffuse map's grid: one grid for every look-up.
-            let on = rest.texels.as_ref().map_or(grid, |t| t.grid);
-            let (lobe, _, points) = mesh_lobe(&lobe_file, on)?;
-            MeshGpuModel { program: Program::LobePlusRbf, lobe: Some(lobe), points, ..rest }
-        }
-        Regions => regions(file, model, grid)?,
-        NoSharing => return Err(unsupported(file, "")),
-    };
-    // The maps' grid unless the form names its own.
-    Ok(MeshGpuModel { grid: form.grid.or(form.texels.as_ref().map(|t| t.grid)), ..form })
+    })
 }
 
 /// A `regions` model whose regions' kind is one of the RBF kinds with per-texel maps (its
 /// default, `diffuse-base`, among them): every texel takes its region's map values and the
 /// shader its region's RBF. Regions of lobes or per-point models are refused.
-fn regions(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<MeshGpuModel> {
+fn regions(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
     let (regions, forms) = region_forms(file, |sub, m| kind_form(sub, m, grid))?;
     let bad = |what: String| Error::invalid(format!("model {}", file.path.display()), what);
     let first = &forms[0];
@@ -187,14 +173,13 @@ fn regions(file: &ModelFile, model: &dyn Reflectance, grid: Grid) -> Result<Mesh
             .map(|(t, &r)| forms[r as usize].texels.as_ref().expect("one kind, one shape").texels[t])
             .collect(),
     });
-    let ambient = model.has_ambient().then(|| ambient_map(model, labels));
     let rbfs = forms.iter().filter_map(|f| f.rbf.clone()).collect();
     Ok(MeshGpuModel {
         program: first.program,
         rbf: None,
         specular: None,
         texels,
-        ambient,
+        ambient: None,
         lobe: None,
         grid: Some(labels),
         points: None,
@@ -222,7 +207,7 @@ fn ambient_map(model: &dyn Reflectance, grid: Grid) -> TexelMap<[f32; 3]> {
 fn unsupported(file: &ModelFile, why: &str) -> Error {
     Error::invalid(
         format!("model kind `{}`{why}", file.kind),
-        format!("has no GPU form on mesh captures; kinds with one: {}", gpu_kind_names()),
+        format!("has no GPU form on mesh captures; kinds with one: {}", registry::gpu_kind_names()),
     )
 }
 
@@ -244,24 +229,6 @@ fn check_grid(file: &ModelFile, grid: Grid) -> Result<()> {
     Ok(())
 }
 
-/// `diffuse-base`: the diffuse map plus the residual RBF over `(u, v, w)`, and the ambient map
-/// baked as the renderer adds it.
-fn diffuse_base(file: &ModelFile, model: &dyn Reflectance) -> Result<MeshGpuModel> {
-    let texels = texel_map(file, "diffuse")?;
-    let ambient = model.has_ambient().then(|| ambient_map(model, texels.grid));
-    Ok(MeshGpuModel {
-        program: Program::PlusRbf,
-        rbf: Some(rbf(file, "residual.")?),
-        specular: None,
-        texels: Some(texels),
-        ambient,
-        lobe: None,
-        grid: None,
-        points: None,
-        regions: None,
-    })
-}
-
 /// Per texel of a grid, the fitted point of a per-point model in it, if any.
 pub type FittedPoints = Vec<Option<[f32; 2]>>;
 
@@ -270,10 +237,10 @@ type MeshLobe = (GpuLobe, Option<Grid>, Option<FittedPoints>);
 
 /// A parametric model's lobe: its one parameter set, or (fitted per point) each fitted point on
 /// its texel of `grid` with its parameters, for the shader's nearest-point search.
-fn mesh_lobe(file: &ModelFile, grid: Grid) -> Result<MeshLobe> {
-    let (meta, family) = lobe_family(file)?;
+fn mesh_lobe(part: &LobePart, grid: Grid) -> Result<MeshLobe> {
+    let (file, family) = (&part.file, checked_family(part)?);
     let stride = family.params();
-    if !meta.per_point {
+    if !part.per_point {
         let (_, p) = file.get_f64("params", &[Some(stride)])?;
         return Ok((GpuLobe { family, params: p.iter().map(|&v| v as f32).collect() }, None, None));
     }
@@ -312,27 +279,34 @@ fn place_points(file: &ModelFile, grid: Grid) -> Result<(FittedPoints, Vec<usize
     Ok((points, texel))
 }
 
-/// A per-texel Lambertian: each fitted point on its texel of `grid` with `ρ/π` (as the model
-/// divides), so that the shader can search the nearest one in rings of texels.
-fn lambertian(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
+/// A direction-free per-point model (a per-texel Lambertian): each fitted point on its texel of
+/// `grid` with the model's own value there (light and view along the normal), so that the shader
+/// can search the nearest one in rings of texels.
+fn nearest_point_values(
+    file: &ModelFile,
+    model: &dyn Reflectance,
+    grid: Grid,
+) -> Result<(TexelMap<[f32; 3]>, FittedPoints)> {
     check_grid(file, grid)?;
     let (points, texel) = place_points(file, grid)?;
-    let (_, albedo) = file.get_f32("albedo", &[Some(texel.len()), Some(3)])?;
-    let mut values = vec![[0.0f32; 3]; grid.len()];
-    for (i, &t) in texel.iter().enumerate() {
-        values[t] = std::array::from_fn(|k| albedo[3 * i + k] / std::f32::consts::PI);
+    let at =
+        |p: [f32; 2]| ShadingPoint { xy: [p[0] as f64, p[1] as f64], n: Vec3::Z, l: Vec3::Z, v: Vec3::Z };
+    let queries: Vec<ShadingPoint> = texel.iter().map(|&t| at(points[t].expect("placed"))).collect();
+    let mut values = vec![[0.0f32; 3]; queries.len()];
+    model.eval_batch(&queries, &mut values);
+    let mut texels = vec![[0.0f32; 3]; grid.len()];
+    for (&t, v) in texel.iter().zip(values) {
+        texels[t] = v;
     }
-    Ok(MeshGpuModel {
-        program: Program::PerPixel,
-        rbf: None,
-        specular: None,
-        texels: Some(TexelMap { grid, texels: values }),
-        ambient: None,
-        lobe: None,
-        grid: None,
-        points: Some(points),
-        regions: None,
-    })
+    Ok((TexelMap { grid, texels }, points))
+}
+
+/// The file a recipe's terms come from (for error messages).
+fn file_of(terms: &Terms) -> &ModelFile {
+    let factor = terms.factor.as_ref().map(|f| match f {
+        Factor::Map { file, .. } | Factor::NearestPoint { file } => file,
+    });
+    factor.or(terms.lobe.as_ref().map(|l| &l.file)).expect("a recipe with two per-point parts has both")
 }
 
 #[cfg(test)]
@@ -455,7 +429,7 @@ mod tests {
         let file = ModelFile::new("no-sharing", json!({}));
         let err = mesh_gpu_form(&file, model.as_ref(), grid).unwrap_err().to_string();
         assert!(err.contains("`no-sharing`") && err.contains("mesh captures"), "{err}");
-        assert!(err.contains(&gpu_kind_names()), "{err}");
+        assert!(err.contains(&registry::gpu_kind_names()), "{err}");
     }
 
     #[test]

@@ -8,8 +8,9 @@
 //! - [`page`]: the self-contained HTML pages (`assets/`: the two pages and their shared script)
 //!   filled with a form, the geometry and the photographs.
 //!
-//! It knows the model kinds through their stored files and `refshare`'s public types; nothing
-//! below it knows of the viewer.
+//! It knows no model kind by name: each kind states its GPU form in its own file
+//! ([`refshare::gpu`], a recipe of shader terms and the tensors that feed them), and the two
+//! form builders bake any recipe. Nothing below it knows of the viewer.
 
 pub mod gpu_form;
 pub mod gpu_mesh;

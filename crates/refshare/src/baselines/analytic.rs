@@ -11,10 +11,12 @@
 //! The roughness is bounded through a logistic in log space: `α = lo·(hi/lo)^σ(t)`.
 
 use super::data::SplitMix64;
+use super::files::lobe_recipe;
 use super::files::{parametric_from_file, ParametricMeta, StoredFamily};
 use super::parametric::{Family, ParametricOptions};
 use super::{fit_parametric, ParametricParams};
 use crate::fitting::{FitContext, Kind, ModelKind, SavedModel, SubLoader};
+use crate::gpu::{GpuRecipeFn, LobeFamily};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::models::{CookTorrance, Ward};
@@ -189,6 +191,7 @@ pub struct WardKind;
 impl Kind for WardKind {
     const KIND: ModelKind = ModelKind::Ward;
     type Settings = ParametricParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(|file, _| lobe_recipe(file, LobeFamily::Ward));
 
     fn fit(
         samples: &SampleSet,
@@ -209,6 +212,7 @@ pub struct CookTorranceKind;
 impl Kind for CookTorranceKind {
     const KIND: ModelKind = ModelKind::CookTorrance;
     type Settings = ParametricParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(|file, _| lobe_recipe(file, LobeFamily::CookTorrance));
 
     fn fit(
         samples: &SampleSet,

@@ -14,6 +14,7 @@
 
 use super::parametric::{Family, Homogeneous, PerPoint};
 use crate::fitting::{ModelKind, SavedModel};
+use crate::gpu::{GpuRecipe, LobeFamily, LobePart, Program, Terms};
 use crate::model_file::ModelFile;
 use refshare_core::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -47,6 +48,14 @@ pub trait StoredFamily: Family + Sized {
     fn meta(&self) -> ParametricMeta;
     /// The family described by `meta` (errors name the file).
     fn from_meta(meta: &ParametricMeta, file: &ModelFile) -> Result<Self>;
+}
+
+/// The GPU form of a parametric model file of `family`: `max(lobe, 0)`, one parameter set or one
+/// per fitted point as its metadata says.
+pub(crate) fn lobe_recipe(file: &ModelFile, family: LobeFamily) -> Result<GpuRecipe> {
+    let meta: ParametricMeta = file.meta_as()?;
+    let lobe = LobePart { file: file.clone(), family, per_point: meta.per_point };
+    Ok(Terms { lobe: Some(lobe), ..Terms::new(Program::Lobe) }.into())
 }
 
 fn with_meta(family: ParametricMeta, per_point: bool) -> ParametricMeta {

@@ -33,10 +33,12 @@
 
 use super::analytic::{bounded_from_unconstrained, unconstrained_from_bounded};
 use super::data::{LocalSamples, SplitMix64};
+use super::files::lobe_recipe;
 use super::files::{parametric_from_file, ParametricMeta, StoredFamily};
 use super::parametric::{Family, ParametricOptions};
 use super::{fit_parametric, LAFORTUNE_FIT_SAMPLES};
 use crate::fitting::{FitContext, Kind, ModelKind, SavedModel, SubLoader};
+use crate::gpu::{GpuRecipe, GpuRecipeFn, LobeFamily, SubRecipe};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::models::{Lafortune, LafortuneLobe};
@@ -227,12 +229,21 @@ impl Default for LafortuneParams {
     }
 }
 
+/// The lobe with its file's lobe count.
+fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
+    let meta: ParametricMeta = file.meta_as()?;
+    let lobes =
+        meta.lobes.ok_or_else(|| Error::format(&file.path, "model metadata has no number `meta.lobes`"))?;
+    lobe_recipe(file, LobeFamily::Lafortune { lobes })
+}
+
 /// The kind `lafortune` (homogeneous only).
 pub struct LafortuneKind;
 
 impl Kind for LafortuneKind {
     const KIND: ModelKind = ModelKind::Lafortune;
     type Settings = LafortuneParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(gpu_recipe);
 
     fn fit(
         samples: &SampleSet,

@@ -17,6 +17,7 @@ use super::parametric::CostReport;
 use super::point_map::PointMap;
 use super::{check_samples, model_cost, record_cost};
 use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::gpu::{Factor, GpuRecipe, GpuRecipeFn, Program, SubRecipe, Terms};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
@@ -146,12 +147,19 @@ impl Default for LambertianMeta {
 #[serde(default, deny_unknown_fields)]
 pub struct LambertianParams {}
 
+/// `ρ/π` of the nearest fitted point (in tensor `points`), asked of the model itself.
+fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
+    let factor = Some(Factor::NearestPoint { file: file.clone() });
+    Ok(Terms { factor, ..Terms::new(Program::PerPixel) }.into())
+}
+
 /// The kind `lambertian`.
 pub struct LambertianKind;
 
 impl Kind for LambertianKind {
     const KIND: ModelKind = ModelKind::Lambertian;
     type Settings = LambertianParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(gpu_recipe);
 
     fn fit(
         samples: &SampleSet,

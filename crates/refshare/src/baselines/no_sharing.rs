@@ -19,6 +19,7 @@ use super::parametric::CostReport;
 use super::point_map::PointMap;
 use super::{check_samples, model_cost, record_cost};
 use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::gpu::GpuRecipeFn;
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use crate::sharing::DEFAULT_M_W;
@@ -293,6 +294,7 @@ pub struct NoSharingKind;
 impl Kind for NoSharingKind {
     const KIND: ModelKind = ModelKind::NoSharing;
     type Settings = NoSharingParams;
+    const GPU_FORM: Option<GpuRecipeFn> = None;
 
     fn fit(
         samples: &SampleSet,

@@ -16,6 +16,7 @@
 use super::shared::{clamp_brdf, Domain, RbfMeta, RbfPart, RbfSettings, SpatialParams};
 use super::GreedyRound;
 use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::gpu::{Factor, GpuRecipe, GpuRecipeFn, Program, StoredRbf, SubRecipe, Terms};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use crate::stats::median;
@@ -203,6 +204,7 @@ pub struct AlbedoKind;
 impl Kind for AlbedoKind {
     const KIND: ModelKind = ModelKind::Albedo;
     type Settings = SpatialParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(gpu_recipe);
 
     fn dense_centres(settings: &SpatialParams) -> usize {
         settings.centres
@@ -222,6 +224,16 @@ impl Kind for AlbedoKind {
     fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
         Ok(Box::new(AlbedoModel::from_file(file)?))
     }
+}
+
+/// `max(A · rbf, 0)`: the albedo map `albedo` times the RBF under `rbf.`.
+fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
+    Ok(Terms {
+        rbf: Some(StoredRbf::new(file, "rbf.", 3)),
+        factor: Some(Factor::map(file, "albedo", 1.0)),
+        ..Terms::new(Program::TimesRbf)
+    }
+    .into())
 }
 
 impl Reflectance for AlbedoModel {

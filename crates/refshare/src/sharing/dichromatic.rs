@@ -29,6 +29,7 @@ use super::GreedyRound;
 use crate::fitting::{
     FitContext, FitProgress, FitReport, FitSettings, Kind, ModelKind, SavedModel, SubLoader,
 };
+use crate::gpu::{Factor, GpuRecipe, GpuRecipeFn, Program, StoredRbf, SubRecipe, Terms};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use crate::texture::Grid;
@@ -262,6 +263,18 @@ impl SavedModel for DichromaticModel {
     }
 }
 
+/// `max(max(A · d, 0) + max(g, 0), 0)`: the albedo map, the diffuse RBF `d` under `diffuse.` and
+/// the one-channel specular RBF `g` under `specular.`.
+fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
+    Ok(Terms {
+        rbf: Some(StoredRbf::new(file, "diffuse.", 3)),
+        specular: Some(StoredRbf::new(file, "specular.", 1)),
+        factor: Some(Factor::map(file, "albedo", 1.0)),
+        ..Terms::new(Program::Dichromatic)
+    }
+    .into())
+}
+
 /// The kind `dichromatic`: separated by the capture's cross-polarized pairs where it has them
 /// ([`fit_pair`]), by colour otherwise.
 pub struct DichromaticKind;
@@ -269,6 +282,7 @@ pub struct DichromaticKind;
 impl Kind for DichromaticKind {
     const KIND: ModelKind = ModelKind::Dichromatic;
     type Settings = SpatialParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(gpu_recipe);
 
     fn dense_centres(settings: &SpatialParams) -> usize {
         settings.centres

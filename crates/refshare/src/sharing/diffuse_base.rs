@@ -40,6 +40,7 @@ use super::albedo::AlbedoMap;
 use super::anchors::zero_anchors;
 use super::shared::{clamp_brdf, Domain, RbfPart};
 use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::gpu::{Factor, GpuRecipe, GpuRecipeFn, Program, StoredRbf, SubRecipe, Terms};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use crate::texture::Grid;
@@ -695,12 +696,24 @@ impl SavedModel for DiffuseBaseModel {
     }
 }
 
+/// `max(a + rbf(u, v, w), 0)`: the diffuse map `diffuse` plus the residual RBF under `residual.`
+/// (the ambient term and cast shadows come from the model itself).
+fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
+    Ok(Terms {
+        rbf: Some(StoredRbf::new(file, "residual.", 3)),
+        factor: Some(Factor::map(file, "diffuse", 1.0)),
+        ..Terms::new(Program::PlusRbf)
+    }
+    .into())
+}
+
 /// The kind `diffuse-base`.
 pub struct DiffuseBaseKind;
 
 impl Kind for DiffuseBaseKind {
     const KIND: ModelKind = ModelKind::DiffuseBase;
     type Settings = DiffuseBaseParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(gpu_recipe);
 
     fn dense_centres(_: &DiffuseBaseParams) -> usize {
         0 // normal equations of a few hundred coefficients only

@@ -24,6 +24,7 @@ use super::diffuse_base::{DiffuseBaseModel, DiffuseBaseParams};
 use crate::fitting::{
     FitContext, FitProgress, FitReport, FitSettings, Kind, ModelKind, SavedModel, SubLoader,
 };
+use crate::gpu::{GpuRecipe, GpuRecipeFn, Program, SubRecipe, Terms};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
@@ -159,12 +160,25 @@ impl SavedModel for HybridModel {
     }
 }
 
+/// `max(max(lobe, 0) + (a + rbf), 0)`: the lobe part's lobe and the diffuse-base rest's map and
+/// residual, each as its own kind states it.
+fn gpu_recipe(file: &ModelFile, sub: SubRecipe<'_>) -> Result<GpuRecipe> {
+    let (lobe_file, rest_file) = parts(file)?;
+    let bad = |what: &str| Error::format(&file.path, format!("hybrid model: its {what} has no GPU form"));
+    let (GpuRecipe::Terms(lobe), GpuRecipe::Terms(rest)) = (sub(&lobe_file)?, sub(&rest_file)?) else {
+        return Err(bad("lobe or rest"));
+    };
+    let lobe = lobe.lobe.ok_or_else(|| bad("lobe"))?;
+    Ok(Terms { program: Program::LobePlusRbf, lobe: Some(lobe), ..*rest }.into())
+}
+
 /// The kind `hybrid`.
 pub struct HybridKind;
 
 impl Kind for HybridKind {
     const KIND: ModelKind = ModelKind::Hybrid;
     type Settings = HybridParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(gpu_recipe);
 
     fn predicts_cast_shadows(_: &Self::Settings, _: &dyn Fn(&FitSettings) -> Result<bool>) -> Result<bool> {
         Ok(true) // its diffuse base is shaded with shadow rays

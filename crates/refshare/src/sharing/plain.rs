@@ -14,6 +14,7 @@
 use super::shared::{clamp_brdf, Domain, HomogeneousParams, RbfMeta, RbfPart, RbfSettings, SpatialParams};
 use super::GreedyRound;
 use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::gpu::{GpuRecipe, GpuRecipeFn, Program, StoredRbf, SubRecipe, Terms};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use refshare_core::{Error, Reflectance, Result, ShadingPoint};
@@ -106,6 +107,7 @@ pub struct HomogeneousKind;
 impl Kind for HomogeneousKind {
     const KIND: ModelKind = ModelKind::Homogeneous;
     type Settings = HomogeneousParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(rbf_recipe);
 
     fn dense_centres(settings: &HomogeneousParams) -> usize {
         settings.centres
@@ -128,6 +130,7 @@ pub struct SpatialKind;
 impl Kind for SpatialKind {
     const KIND: ModelKind = ModelKind::Spatial;
     type Settings = SpatialParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(rbf_recipe);
 
     fn dense_centres(settings: &SpatialParams) -> usize {
         settings.centres
@@ -142,6 +145,11 @@ impl Kind for SpatialKind {
     fn load(file: &ModelFile, _: SubLoader<'_>) -> Result<Box<dyn SavedModel>> {
         Ok(Box::new(RbfModel::from_file(file, Domain::Spatial)?))
     }
+}
+
+/// `max(rbf, 0)`, the RBF under `rbf.`.
+fn rbf_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
+    Ok(Terms { rbf: Some(StoredRbf::new(file, "rbf.", 3)), ..Terms::new(Program::Rbf) }.into())
 }
 
 impl Reflectance for RbfModel {

@@ -12,6 +12,7 @@
 use crate::fitting::{
     FitContext, FitProgress, FitReport, FitSettings, Kind, ModelKind, SavedModel, SubFitter, SubLoader,
 };
+use crate::gpu::{GpuRecipe, GpuRecipeFn};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use crate::texture::{Grid, TexelMap};
@@ -250,6 +251,7 @@ pub struct RegionsKind;
 impl Kind for RegionsKind {
     const KIND: ModelKind = ModelKind::Regions;
     type Settings = RegionsParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(|_, _| Ok(GpuRecipe::Regions));
 
     fn predicts_cast_shadows(
         settings: &RegionsParams,

@@ -14,6 +14,7 @@ use super::dichromatic::separate_by_colour_windowed;
 use super::shared::{clamp_brdf, Domain, RbfMeta, RbfPart, RbfSettings, SingleImageParams};
 use super::GreedyRound;
 use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
+use crate::gpu::{Factor, GpuRecipe, GpuRecipeFn, Program, StoredRbf, SubRecipe, Terms};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use crate::texture::Grid;
@@ -143,12 +144,24 @@ impl SavedModel for SingleImageModel {
     }
 }
 
+/// `max(a/π + max(g(x, y, u, v), 0), 0)`: the albedo map divided by π (as the model divides, in
+/// f32) and the one-channel RBF under `specular.`.
+fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
+    Ok(Terms {
+        rbf: Some(StoredRbf::new(file, "specular.", 1)),
+        factor: Some(Factor::map(file, "albedo", std::f32::consts::FRAC_1_PI)),
+        ..Terms::new(Program::PlusGloss)
+    }
+    .into())
+}
+
 /// The kind `single-image`.
 pub struct SingleImageKind;
 
 impl Kind for SingleImageKind {
     const KIND: ModelKind = ModelKind::SingleImage;
     type Settings = SingleImageParams;
+    const GPU_FORM: Option<GpuRecipeFn> = Some(gpu_recipe);
 
     fn dense_centres(settings: &SingleImageParams) -> usize {
         settings.centres
