@@ -33,6 +33,35 @@ pub const MAX_PHOTOS: usize = 48;
 pub const MAX_BYTES: usize = 256 << 20;
 /// Texels per row of the centre textures (the page's `ROW`).
 const ROW: usize = 1024;
+/// Texels per row of the mesh texture (two a triangle corner).
+const MESH_ROW: usize = 4096;
+/// The shadow map's side (texels); its texel size sets the bias (docs/viewer.md, "Cast shadows").
+const SHADOW_SIDE: usize = 2048;
+/// A point light inside the bounding sphere: six 90-degree faces (+x, −x, +y, −y, +z, −z) in tiles
+/// of this many texels, 3 by 2, of the shadow map.
+const FACE_SIDE: usize = SHADOW_SIDE / 3;
+
+/// The one table of the numbers the pages' scripts and shaders share: each page gets
+/// `const NAME = value;` in its script and `const int NAME = value;` in every shader.
+const PAGE_CONSTANTS: &[(&str, usize)] = &[
+    ("ROW", ROW),
+    ("MAX_REGIONS", crate::gpu_form::MAX_REGIONS),
+    ("MESH_ROW", MESH_ROW),
+    ("SHADOW_SIDE", SHADOW_SIDE),
+    ("FACE_SIDE", FACE_SIDE),
+];
+
+/// The shaders (`assets/glsl/`), by the name the pages' scripts know them under (`SHADERS.name`).
+const SHADER_FILES: &[(&str, &str)] = &[
+    ("capture_vert", include_str!("../assets/glsl/capture.vert")),
+    ("capture_frag", include_str!("../assets/glsl/capture.frag")),
+    ("mesh_vert", include_str!("../assets/glsl/mesh.vert")),
+    ("mesh_frag", include_str!("../assets/glsl/mesh.frag")),
+    ("shadow_vert", include_str!("../assets/glsl/shadow.vert")),
+    ("shadow_frag", include_str!("../assets/glsl/shadow.frag")),
+];
+/// The BRDF code the fragment shaders include at `#pragma refshare_brdf`.
+const BRDF_GLSL: &str = include_str!("../assets/glsl/brdf.glsl");
 
 /// A page and a line saying what it shows.
 pub struct Page {
@@ -149,8 +178,38 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
 fn fill(template: &str, data: &serde_json::Value) -> String {
     // `</` cannot end the script block early: JSON escapes of '<' keep the data inert.
     let text = data.to_string().replace('<', "\\u003c");
-    let common = COMMON_SCRIPT.replacen("/*REFSHARE_PROGRAMS*/", &glsl_program_constants(), 1);
-    template.replacen("/*REFSHARE_DATA*/", &text, 1).replacen("/*REFSHARE_COMMON*/", &common, 1)
+    template.replacen("/*REFSHARE_DATA*/", &text, 1).replacen("/*REFSHARE_COMMON*/", &common_script(), 1)
+}
+
+/// The shared script with the constants and the assembled shaders filled in.
+fn common_script() -> String {
+    let constants: String = PAGE_CONSTANTS.iter().map(|(name, v)| format!("const {name} = {v};\n")).collect();
+    let shaders: serde_json::Map<String, serde_json::Value> =
+        SHADER_FILES.iter().map(|&(name, text)| (name.to_string(), json!(shader_source(text)))).collect();
+    let shaders = serde_json::Value::Object(shaders).to_string().replace('<', "\\u003c");
+    COMMON_SCRIPT.replacen("/*REFSHARE_CONSTANTS*/", &constants, 1).replacen(
+        "/*REFSHARE_SHADERS*/",
+        &shaders,
+        1,
+    )
+}
+
+/// A shader file as the page compiles it: the shared constants right after its `#version` line
+/// (which WebGL2 wants first), and the BRDF code with the program constants at its pragma.
+fn shader_source(text: &str) -> String {
+    let (version, rest) = text.split_once('\n').unwrap_or((text, ""));
+    let constants: String =
+        PAGE_CONSTANTS.iter().map(|(name, v)| format!("const int {name} = {v};\n")).collect();
+    let brdf = at_pragma(BRDF_GLSL, "refshare_programs", &glsl_program_constants());
+    format!("{version}\n{constants}{}", at_pragma(rest, "refshare_brdf", &brdf))
+}
+
+/// `text` with its line `#pragma NAME` (if any) replaced by `with`.
+fn at_pragma(text: &str, name: &str, with: &str) -> String {
+    let line = format!("#pragma {name}");
+    text.lines()
+        .map(|l| if l.trim() == line { with.trim_end().to_string() } else { l.to_string() } + "\n")
+        .collect()
 }
 
 /// The mesh page: vertices, the model's texel grid and RBF, the first view's camera and
@@ -374,10 +433,36 @@ mod tests {
     }
 
     #[test]
-    fn the_pages_constants_are_the_rust_ones() {
-        assert!(COMMON_SCRIPT.contains(&format!("const ROW = {ROW};")));
-        let regions = crate::gpu_form::MAX_REGIONS;
-        assert!(COMMON_SCRIPT.contains(&format!("const MAX_REGIONS = {regions};")));
+    fn the_pages_constants_and_shaders_come_from_the_rust_tables() {
+        let common = common_script();
+        for (name, value) in PAGE_CONSTANTS {
+            assert!(common.contains(&format!("const {name} = {value};")), "{name}");
+            for page in [TEMPLATE, MESH_TEMPLATE, COMMON_SCRIPT] {
+                assert!(!page.contains(&format!("const {name} =")), "{name} defined by hand in a page");
+            }
+        }
+        for (name, text) in SHADER_FILES {
+            let source = shader_source(text);
+            assert!(source.starts_with("#version 300 es\n"), "{name}: #version must come first");
+            assert!(!source.contains("#pragma refshare_") && !source.contains("${"), "{name}");
+            for (constant, value) in PAGE_CONSTANTS {
+                assert!(source.contains(&format!("const int {constant} = {value};")), "{name}");
+            }
+            let shades = matches!(*name, "capture_frag" | "mesh_frag");
+            assert_eq!(shades, source.contains("vec3 rbfOf("), "{name}: the BRDF code where it shades");
+        }
+        // Every shader a page links is one of the table's, and every one of the table's is used.
+        for (name, _) in SHADER_FILES {
+            let used = [TEMPLATE, MESH_TEMPLATE].iter().any(|p| p.contains(&format!("SHADERS.{name}")));
+            assert!(used, "{name} is linked by no page");
+        }
+        for page in [TEMPLATE, MESH_TEMPLATE] {
+            for (at, _) in page.match_indices("SHADERS.") {
+                let name: String =
+                    page[at + 8..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+                assert!(SHADER_FILES.iter().any(|(n, _)| *n == name), "SHADERS.{name}: no such shader");
+            }
+        }
     }
 
     #[test]
@@ -387,14 +472,14 @@ mod tests {
             assert_eq!(p.id() as usize, i);
             assert!(constants.contains(&format!("const int {} = {i};", p.glsl_constant())), "{constants}");
         }
-        let common = COMMON_SCRIPT.replacen("/*REFSHARE_PROGRAMS*/", &constants, 1);
-        assert!(common.contains("const int PROGRAM_PLUS_GLOSS = 7;"), "the constants reach the shared GLSL");
-        for page in [TEMPLATE, MESH_TEMPLATE] {
+        let capture = shader_source(SHADER_FILES[1].1);
+        assert!(capture.contains("const int PROGRAM_PLUS_GLOSS = 7;"), "the constants reach the shaders");
+        for (name, text) in SHADER_FILES.iter().filter(|(n, _)| n.ends_with("_frag")) {
             let mut uses = 0;
-            for (at, _) in page.match_indices("uProgram") {
-                let rest = page[at + "uProgram".len()..].trim_start();
-                if rest.starts_with(',') || rest.starts_with(';') || rest.starts_with('"') {
-                    continue; // its declaration, or the uniform's name in JavaScript
+            for (at, _) in text.match_indices("uProgram") {
+                let rest = text[at + "uProgram".len()..].trim_start();
+                if rest.starts_with(',') || rest.starts_with(';') {
+                    continue; // its declaration
                 }
                 let operand = rest.trim_start_matches(['=', '!', '<', '>']).trim_start();
                 let known = crate::gpu_form::Program::ALL.iter().any(|p| {
@@ -402,12 +487,11 @@ mod tests {
                 });
                 assert!(
                     known,
-                    "uProgram compared with something other than a PROGRAM_ constant: {:.60}",
-                    rest
+                    "{name}: uProgram compared with something other than a PROGRAM_ constant: {rest:.60}"
                 );
                 uses += 1;
             }
-            assert!(uses >= 6, "{uses}");
+            assert!(name == &"shadow_frag" || uses >= 6, "{name}: {uses}");
         }
     }
 
