@@ -1,6 +1,7 @@
-// What both viewer pages share (viewer.html: the capture's fixed view; viewer_mesh.html: the mesh
-// from any camera), one copy: the constants and the shaders page.rs fills in, and the script that
-// loads the model's textures and uniforms for the BRDF shader code (assets/glsl/brdf.glsl).
+// What the page's script (viewer_page.js) and both view modules (view_capture.js: the capture's
+// fixed view; view_mesh.js: the mesh from any camera) use: the constants and the shaders page.rs
+// fills in, vectors, the lights' syntax, and the loading of the model's textures and uniforms for
+// the BRDF shader code (assets/glsl/brdf.glsl).
 "use strict";
 // The constants the pages and their shaders share (page.rs's one table: ROW, MAX_REGIONS,
 // MESH_ROW, SHADOW_SIDE, FACE_SIDE), and the shaders (assets/glsl/, assembled by page.rs).
@@ -8,6 +9,13 @@
 const SHADERS = /*REFSHARE_SHADERS*/;
 
 const TONES = { srgb: 0, reinhard: 1, linear: 2 };
+
+// ---- 3-vectors ----
+const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+const add = (a, b) => [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
+const scale = (a, s) => [a[0] * s, a[1] * s, a[2] * s];
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
 
 // ---- lights and intensities in render's --light / --intensity syntax ----
 const fmt = (v) => v.map((c) => +c.toFixed(5)).join(",");

@@ -543,7 +543,7 @@ mod tests {
         v
     }
 
-    /// The shader's `occluded()` (viewer.html), in f32, line by line.
+    /// The shader's `occluded()` (assets/glsl/capture.frag), in f32, line by line.
     fn occluded_f32(s: &GpuShadows, w: usize, h: usize, pixel: usize, l: [f32; 3]) -> bool {
         use refshare::shadows::{MARGIN, MIN_HORIZONTAL, START, STEP};
         let start = s.heights[pixel];
@@ -582,7 +582,7 @@ mod tests {
         std::array::from_fn(|k| a * x[k] + y[k])
     }
 
-    /// The shader's `lobe()` (viewer.html), in f32, line by line.
+    /// The shader's `lobe()` (assets/glsl/brdf.glsl), in f32, line by line.
     fn lobe_f32(family: LobeFamily, p: &[f32], n: [f32; 3], l: [f32; 3], v: [f32; 3]) -> [f32; 3] {
         use std::f32::consts::{FRAC_1_PI, PI};
         let (lz, vz) = (dot(n, l), dot(n, v));

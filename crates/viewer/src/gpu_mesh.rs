@@ -1,6 +1,6 @@
 //! The GPU form of a model on a multi-view (mesh) capture: what a fragment shader that
 //! rasterises the mesh from any camera needs to reproduce [`refshare::multiview::render_view`]
-//! (the viewer's mesh page, docs/viewer.md).
+//! (the viewer's view of a mesh capture, docs/viewer.md).
 //!
 //! Unlike the single-view [`crate::gpu_form`], nothing can be baked per pixel: the camera moves.
 //! The model's per-point data therefore stays on its **texel grid** over the surface coordinates

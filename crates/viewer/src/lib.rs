@@ -5,8 +5,8 @@
 //!   for cast shadows), and the program the shader runs for it.
 //! - [`gpu_mesh`]: the same on a multi-view capture's texel grid, for a mesh rasterised from any
 //!   camera.
-//! - [`page`]: the self-contained HTML pages (`assets/`: the two pages and their shared script)
-//!   filled with a form, the geometry and the photographs.
+//! - [`page`]: the self-contained HTML page (`assets/`: one page, its script, a view module per
+//!   kind of capture, the GLSL shaders) filled with a form, the geometry and the photographs.
 //!
 //! It knows no model kind by name: each kind states its GPU form in its own file
 //! ([`refshare::gpu`], a recipe of shader terms and the tensors that feed them), and the two

@@ -3,9 +3,11 @@
 //! are embedded as base64 f32 textures, the captured photographs as PNG previews; the page loads
 //! nothing from anywhere.
 //!
-//! A multi-view capture gets the mesh page instead (`assets/viewer_mesh.html`): any pinhole
-//! camera, orbited by dragging, the model's per-point data on its texel grid
-//! ([`crate::gpu_mesh`]) and cast shadows from a shadow map.
+//! One page serves both kinds of capture (`assets/viewer.html` with `viewer_page.js`: the
+//! controls, URL hash and text lines); what differs is its view module — `view_capture.js`, the
+//! capture's fixed view, or for a multi-view capture `view_mesh.js`: any pinhole camera, orbited
+//! by dragging, the model's per-point data on its texel grid ([`crate::gpu_mesh`]) and cast
+//! shadows from a shadow map.
 
 use crate::gpu_form::{
     glsl_program_constants, gpu_form, GpuLobe, GpuModel, GpuRbf, GpuRegions, GpuShadows, LobeFamily,
@@ -18,12 +20,22 @@ use refshare::model_file::ModelFile;
 use refshare::{Error, Reflectance, Result};
 use serde_json::json;
 
-/// The page; `/*REFSHARE_DATA*/` is replaced by the JSON of the model, geometry and photos.
+/// The one page: `/*REFSHARE_DATA*/` is replaced by the JSON of the model, geometry and photos,
+/// `/*REFSHARE_COMMON*/` by the shared script, `/*REFSHARE_VIEW*/` by the capture's view module
+/// and `/*REFSHARE_PAGE*/` by the page's script.
 const TEMPLATE: &str = include_str!("../assets/viewer.html");
-/// The mesh page (multi-view captures), with the same two placeholders.
-const MESH_TEMPLATE: &str = include_str!("../assets/viewer_mesh.html");
-/// What both pages share (the BRDF shader code, texture loading); replaces `/*REFSHARE_COMMON*/`.
+/// What the page's script and both view modules share (constants, shaders, lights' syntax, texture
+/// loading).
 const COMMON_SCRIPT: &str = include_str!("../assets/viewer_common.js");
+/// The controls, URL hash and text lines around either view module.
+const PAGE_SCRIPT: &str = include_str!("../assets/viewer_page.js");
+/// The view module of a single-view capture: its fixed view, one pixel a capture pixel.
+const CAPTURE_VIEW: &str = include_str!("../assets/view_capture.js");
+/// The view module of a multi-view capture: the mesh from any camera, shadow-mapped.
+const MESH_VIEW: &str = include_str!("../assets/view_mesh.js");
+/// Both view modules, for the tests that read every script.
+#[cfg(test)]
+const VIEWS: [&str; 2] = [CAPTURE_VIEW, MESH_VIEW];
 /// Most mesh triangles a page takes: 32 bytes a corner, so 1 M triangles are 96 MB of vertices
 /// (128 MB in base64), half of [`MAX_BYTES`].
 pub const MAX_TRIANGLES: usize = 1_000_000;
@@ -171,14 +183,29 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "exposure": exposure,
         "photos": photos(capture, centre, exposure)?,
     });
-    Ok(fill(TEMPLATE, &data))
+    Ok(fill(CAPTURE_VIEW, &data))
 }
 
-/// `template` with its data and the shared script.
-fn fill(template: &str, data: &serde_json::Value) -> String {
+/// The page with its data, the shared script, the view module `view` and the page's script, each
+/// at its placeholder (in the template's order, so that nothing filled in is searched again).
+fn fill(view: &str, data: &serde_json::Value) -> String {
     // `</` cannot end the script block early: JSON escapes of '<' keep the data inert.
     let text = data.to_string().replace('<', "\\u003c");
-    template.replacen("/*REFSHARE_DATA*/", &text, 1).replacen("/*REFSHARE_COMMON*/", &common_script(), 1)
+    let parts = [
+        ("/*REFSHARE_DATA*/", text.as_str()),
+        ("/*REFSHARE_COMMON*/", &common_script()),
+        ("/*REFSHARE_VIEW*/", view),
+        ("/*REFSHARE_PAGE*/", PAGE_SCRIPT),
+    ];
+    let (mut page, mut rest) = (String::with_capacity(TEMPLATE.len() + text.len()), TEMPLATE);
+    for (marker, with) in parts {
+        let (before, after) = rest.split_once(marker).expect("the template holds its placeholders in order");
+        page.push_str(before);
+        page.push_str(with);
+        rest = after;
+    }
+    page.push_str(rest);
+    page
 }
 
 /// The shared script with the constants and the assembled shaders filled in.
@@ -275,7 +302,7 @@ fn mesh_page(mv: &MultiView, form: &MeshGpuModel, title: &str, light: &Light) ->
         "lobe": form.lobe.as_ref().map(lobe_layers),
         "lobeOnGrid": form.lobe_on_grid(),
     });
-    Ok(fill(MESH_TEMPLATE, &data))
+    Ok(fill(MESH_VIEW, &data))
 }
 
 /// The triangles the CPU ray cast can hit (the BVH leaves out degenerate ones) with their face
@@ -437,7 +464,7 @@ mod tests {
         let common = common_script();
         for (name, value) in PAGE_CONSTANTS {
             assert!(common.contains(&format!("const {name} = {value};")), "{name}");
-            for page in [TEMPLATE, MESH_TEMPLATE, COMMON_SCRIPT] {
+            for page in [TEMPLATE, COMMON_SCRIPT, PAGE_SCRIPT, CAPTURE_VIEW, MESH_VIEW] {
                 assert!(!page.contains(&format!("const {name} =")), "{name} defined by hand in a page");
             }
         }
@@ -453,15 +480,29 @@ mod tests {
         }
         // Every shader a page links is one of the table's, and every one of the table's is used.
         for (name, _) in SHADER_FILES {
-            let used = [TEMPLATE, MESH_TEMPLATE].iter().any(|p| p.contains(&format!("SHADERS.{name}")));
+            let used = VIEWS.iter().any(|p| p.contains(&format!("SHADERS.{name}")));
             assert!(used, "{name} is linked by no page");
         }
-        for page in [TEMPLATE, MESH_TEMPLATE] {
+        for page in VIEWS {
             for (at, _) in page.match_indices("SHADERS.") {
                 let name: String =
                     page[at + 8..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
                 assert!(SHADER_FILES.iter().any(|(n, _)| *n == name), "SHADERS.{name}: no such shader");
             }
+        }
+    }
+
+    #[test]
+    fn one_page_takes_either_view_module_and_fills_each_placeholder_once() {
+        // Data that names a placeholder must stay data.
+        let data = json!({"title": "/*REFSHARE_COMMON*/ </script>"});
+        for view in VIEWS {
+            let page = fill(view, &data);
+            assert!(page.contains(view) && page.contains(PAGE_SCRIPT), "the module and the page's script");
+            assert!(page.contains("\"/*REFSHARE_COMMON*/ \\u003c/script>\""), "the data as given, inert");
+            assert_eq!(page.matches("function makeView(").count(), 1, "one view module");
+            let rest = page.replace("/*REFSHARE_COMMON*/ \\u003c", "");
+            assert!(!rest.contains("/*REFSHARE_"), "a placeholder left");
         }
     }
 
