@@ -79,6 +79,26 @@ pub fn load_capture(dir: &Path) -> Result<Capture> {
     }
 }
 
+/// How many views a capture folder (or its manifest) holds, by its files alone.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CaptureKind {
+    /// A single view: a version-1 manifest, a DiLiGenT object, or anything else (whose reading
+    /// then says what is wrong).
+    OneView,
+    /// Several views of a mesh: a version-2 manifest or a DiLiGenT-MV object folder.
+    Views,
+}
+
+/// Which kind of capture `path` (a folder or its `capture.json`) is ([`CaptureKind`]).
+pub fn capture_kind(path: &Path) -> CaptureKind {
+    let folder = if path.is_file() { path.parent().unwrap_or(Path::new(".")) } else { path };
+    if multiview::is_version_2(path) || diligent_mv::is_diligent_mv_dir(folder) {
+        CaptureKind::Views
+    } else {
+        CaptureKind::OneView
+    }
+}
+
 /// Read a multi-view capture directory of either supported kind: a version-2 refshare manifest
 /// ([`multiview::read`]) or a DiLiGenT-MV object folder ([`diligent_mv::read`]).
 pub fn load_multiview(dir: &Path) -> Result<MultiView> {
@@ -87,7 +107,7 @@ pub fn load_multiview(dir: &Path) -> Result<MultiView> {
         return diligent_mv::read(dir);
     }
     let single = manifest::manifest_path(dir).is_file() || diligent::is_diligent_dir(dir);
-    if single && !multiview::is_multiview(dir) {
+    if single && !multiview::is_version_2(dir) {
         return Err(Error::format(
             dir,
             "is a single-view capture, and this needs a multi-view one (a version-2 capture.json or a \

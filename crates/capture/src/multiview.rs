@@ -128,7 +128,7 @@ impl MultiView {
 }
 
 /// True when the directory (or `capture.json` path) holds a version-2 manifest.
-pub fn is_multiview(dir: &Path) -> bool {
+pub fn is_version_2(dir: &Path) -> bool {
     let path = if dir.is_file() { dir.to_path_buf() } else { dir.join(MANIFEST_NAME) };
     crate::manifest::manifest_version(&path).ok() == Some(FORMAT_VERSION as u64)
 }
@@ -377,7 +377,7 @@ mod tests {
     fn a_written_multiview_capture_reads_back() {
         let dir = scratch("mv-roundtrip");
         let mv = written(&dir);
-        assert!(is_multiview(&dir));
+        assert!(is_version_2(&dir));
         let back = read(&dir).unwrap();
         assert_eq!(back.views.len(), 1);
         let (a, b) = (&mv.views[0], &back.views[0]);

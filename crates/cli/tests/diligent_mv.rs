@@ -38,6 +38,25 @@ fn a_diligent_mv_folder_fits_on_some_views_and_predicts_a_held_out_one() {
     // the sphere no input view saw; everywhere else it is predicted as well as the inputs.
     assert!(err < 0.12, "held-out view relative RMS {err}");
     assert_eq!(v["views"][0]["kind"], "held-out view", "{v}");
+    // Error maps: a folder per view with scored images, each with its maps and its picture grid.
+    let maps = dir.join("maps");
+    let two: Vec<String> = [(1, 1), (4, 2)].iter().map(|(v, i)| format!("view_{v:02}/{i:03}.png")).collect();
+    ok(&[
+        "eval",
+        "--model",
+        m,
+        "--capture",
+        o,
+        "--images",
+        &two.join(","),
+        "--error-maps",
+        maps.to_str().unwrap(),
+    ]);
+    for (view, image) in [("view_01", "001"), ("view_04", "002")] {
+        assert!(maps.join(view).join(format!("{image}-error.png")).is_file(), "{view}");
+        assert!(maps.join(view).join("grid.png").is_file(), "{view}");
+    }
+    assert!(!maps.join("view_02").exists(), "a view without scored images gets no folder");
     let out = dir.join("v4.exr");
     let r =
         ok(&["render", "--model", m, "--capture", o, "--view-of", "view_04", "--out", out.to_str().unwrap()]);

@@ -18,6 +18,8 @@
 //! - [`model_file`] (from `refshare-core`): the versioned, Python-readable model file.
 //! - [`limits`]: memory estimate of a fit, and the refusal of one that cannot fit in memory.
 //! - [`multiview`]: fitting and scoring multi-view (mesh + pinhole) captures.
+//! - [`scene`]: a capture of one view or many behind one interface (images, predictions,
+//!   scores).
 //! - [`eval`]: predictions and error metrics (relative RMS radiance error, PSNR).
 //! - [`policy`]: the choices the CLI and Python share: a fit's inputs, the test images.
 //!
@@ -37,6 +39,7 @@ pub mod refine;
 pub mod registry;
 pub mod robust;
 pub mod samples;
+pub mod scene;
 pub mod screen;
 pub mod segment;
 pub mod sharing;

@@ -113,19 +113,41 @@ pub fn evaluate_keeping(
     if images.is_empty() {
         return Err(Error::invalid("images", "no images to evaluate on"));
     }
-    let predicted: Vec<Vec<[f32; 3]>> = images
-        .iter()
-        .map(|&(v, i)| render_view(model, mv, &mv.views[v], &mv.views[v].capture.images[i].light))
-        .collect();
-    let rows = images
-        .iter()
-        .zip(&predicted)
-        .map(|(&(v, i), p)| {
-            let c = &mv.views[v].capture;
-            (global_index(mv, v, i), c.images[i].name.clone(), image_sums(c, i, p))
-        })
-        .collect();
-    Ok((score_sums(rows), predicted))
+    let predicted: Vec<Vec<[f32; 3]>> = images.iter().map(|&at| predict(model, mv, at)).collect();
+    Ok((score(mv, images, &predicted)?, predicted))
+}
+
+/// `model` rendered at image `(view, image)`'s view under its light, with mesh cast shadows.
+pub fn predict(model: &dyn Reflectance, mv: &MultiView, (v, i): (usize, usize)) -> Vec<[f32; 3]> {
+    render_view(model, mv, &mv.views[v], &mv.views[v].capture.images[i].light)
+}
+
+/// The listed `(view, image)` pairs scored against their predictions (same order), pooled into
+/// one report (rows named by image).
+pub fn score(mv: &MultiView, images: &[(usize, usize)], predicted: &[Vec<[f32; 3]>]) -> Result<EvalReport> {
+    if images.is_empty() || predicted.len() != images.len() {
+        return Err(Error::invalid(
+            "images",
+            format!("{} predictions for {} images to evaluate on", predicted.len(), images.len()),
+        ));
+    }
+    let mut rows = Vec::with_capacity(images.len());
+    for (&(v, i), p) in images.iter().zip(predicted) {
+        let c = &mv.views[v].capture;
+        if p.len() != c.geometry.len() {
+            return Err(Error::invalid(
+                "evaluation",
+                format!(
+                    "prediction for {} has {} pixels, expected {}",
+                    c.images[i].name,
+                    p.len(),
+                    c.geometry.len()
+                ),
+            ));
+        }
+        rows.push((global_index(mv, v, i), c.images[i].name.clone(), image_sums(c, i, p)));
+    }
+    Ok(score_sums(rows))
 }
 
 /// `auto`'s candidates on a multi-view capture (a mesh seen from calibrated views): as

@@ -17,6 +17,8 @@ use base64::Engine as _;
 use refshare::capture::multiview::MultiView;
 use refshare::capture::{Capture, Light, LightKind};
 use refshare::model_file::ModelFile;
+use refshare::policy::ImageChoice;
+use refshare::scene::Scene;
 use refshare::{Error, Reflectance, Result};
 use serde_json::json;
 
@@ -81,6 +83,21 @@ pub struct Page {
     pub html: String,
     /// What it shows, e.g. `spatial at 128x128`.
     pub what: String,
+}
+
+/// The page of `model` (read from `file`) on `scene`: a single view's fixed view, or a mesh from
+/// any camera lit as its first test image (the images `eval` scores by default).
+pub fn scene_page(file: &ModelFile, model: &dyn Reflectance, scene: &Scene) -> Result<Page> {
+    match scene {
+        Scene::OneView(capture) => capture_page(file, model, capture),
+        Scene::Views(mv) => {
+            let tests = scene.choose_images(&ImageChoice::Test, &file.provenance.inputs)?;
+            let light = tests
+                .first()
+                .map_or(mv.views[0].capture.images[0].light, |&at| scene.capture(at).images[at.1].light);
+            multiview_page(file, model, mv, &light)
+        }
+    }
 }
 
 /// The page of `model` (read from `file`) at a single-view `capture`'s view.

@@ -66,7 +66,7 @@ pub fn run_transfer(args: TransferArgs) -> Result<()> {
     settings.validate()?;
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
-    if super::multiview::is_multiview(&args.capture) {
+    if super::multiview::is_views(&args.capture) {
         return transfer_of_view(&args, &settings, &file, model.as_ref());
     }
     if args.view_of.is_some() || args.camera.is_some() {

@@ -2,11 +2,12 @@
 //! relative RMS radiance error (docs/protocol.md), PSNR and a per-image table; error maps on request.
 
 use crate::util;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use refshare::capture::Capture;
 use refshare::eval::{self, EvalReport};
 use refshare::model_file::ModelFile;
 use refshare::registry;
+use refshare::scene::{ImageAt, Scene};
 use refshare_lab::figures::{self, colormap};
 use std::path::{Path, PathBuf};
 
@@ -27,7 +28,8 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Write one error-map PNG per image (`<image>-error.png`, one shared scale) and a picture
-    /// grid (`grid.png`: true / predicted / error for up to 4 images) into this folder.
+    /// grid (`grid.png`: true / predicted / error for up to 4 images) into this folder; on a
+    /// multi-view capture into one subfolder per view.
     #[arg(long = "error-maps")]
     pub error_maps: Option<PathBuf>,
     /// Exposure of the previews in the picture grid [default: the capture's preview exposure,
@@ -127,117 +129,134 @@ pub fn pick_spread(n: usize, k: usize) -> Vec<usize> {
     out
 }
 
-/// Run `refshare eval`.
+/// Run `refshare eval`: one path for a capture of one view or many ([`Scene`]).
 pub fn run(args: Args) -> Result<()> {
-    if super::multiview::is_multiview(&args.capture) {
-        return run_multiview(&args);
-    }
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
-    let capture = util::load_capture(&args.capture)?;
+    let scene = super::multiview::load_scene(&args.capture)?;
     let choice = refshare::policy::ImageChoice::parse(&args.images);
-    let images = refshare::policy::choose_images(&capture, &choice, &file.provenance.inputs)?;
-    util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
-    let inputs_named: Vec<&str> = images
-        .iter()
-        .map(|&i| capture.images[i].name.as_str())
-        .filter(|n| file.provenance.inputs.iter().any(|m| m == n))
-        .collect();
-    if !inputs_named.is_empty() {
-        util::warn(&format!(
-            "--images includes {} of the model's own inputs ({}): their error is how well the fit \
-             reproduces its data, not a prediction",
-            inputs_named.len(),
-            inputs_named.join(", ")
-        ));
+    let images = scene.choose_images(&choice, &file.provenance.inputs)?;
+    if let Scene::OneView(capture) = &scene {
+        util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
     }
+    warn_if_inputs_among(&scene, &images, &file.provenance.inputs);
     let bar = util::Progress::new(images.len() as u64, "rendering");
     bar.stage(&format!("{} images", images.len()));
-    let heights = eval::shadows_for(model.as_ref(), &capture)?;
-    let mut predicted = Vec::with_capacity(images.len());
-    for &i in &images {
-        predicted.extend(eval::predict_with(model.as_ref(), &capture, &[i], heights.as_ref())?);
-        bar.inc();
-    }
+    let predicted = scene.predict(model.as_ref(), &images, &mut || bar.inc())?;
     bar.finish();
-    let report = eval::score(&capture, &images, &predicted)?;
+    let report = scene.score(&images, &predicted)?;
+    let per_view = per_view_scores(&scene, &images, &predicted, &file.provenance.inputs)?;
     if args.json {
-        let doc = serde_json::json!({
+        let mut doc = serde_json::json!({
             "model": args.model.display().to_string(),
             "kind": file.kind,
             "capture": args.capture.display().to_string(),
             "inputs": file.provenance.inputs,
             "report": report,
         });
+        if scene.views().len() > 1 {
+            let views: Vec<serde_json::Value> = per_view
+                .iter()
+                .map(|v| serde_json::json!({"view": v.name, "kind": v.seen, "images": v.images, "relative_rms": v.error}))
+                .collect();
+            doc["views"] = serde_json::Value::Array(views);
+        }
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
-        println!("{} on {} ({} images)", model.name(), args.capture.display(), images.len());
+        let views =
+            if scene.views().len() > 1 { format!(", {} views", per_view.len()) } else { String::new() };
+        println!("{} on {} ({} images{views})", model.name(), args.capture.display(), images.len());
         print!("{}", report_text(&report));
+        if scene.views().len() > 1 {
+            for v in &per_view {
+                let error = util::fraction_and_percent(v.error);
+                println!("view {} ({}, {} images): relative RMS {error}", v.name, v.seen, v.images);
+            }
+        }
     }
     if let Some(dir) = &args.error_maps {
-        let written = write_error_maps(
-            dir,
-            &capture,
-            &images,
-            &predicted,
-            args.exposure.unwrap_or_else(|| capture.preview_exposure()),
-        )?;
-        eprintln!("wrote {} error map(s) and grid.png into {}", written.len() - 1, dir.display());
+        let written = write_scene_error_maps(dir, &scene, &images, &predicted, args.exposure)?;
+        eprintln!("wrote {written} error map(s) and their picture grids into {}", dir.display());
     }
     Ok(())
 }
 
-/// `refshare eval` on a multi-view capture: every image predicted at its view with mesh cast
-/// shadows; the table, a line per view, and the pooled error.
-fn run_multiview(args: &Args) -> Result<()> {
-    if args.error_maps.is_some() {
-        bail!("--error-maps: not available for multi-view captures yet");
-    }
-    let file = ModelFile::load(&args.model)?;
-    let model = registry::model_from_file(&file)?;
-    let mv = super::multiview::load(&args.capture)?;
-    let images = super::multiview::select(&mv, &args.images, &file.provenance.inputs)?;
-    let input_views: std::collections::BTreeSet<String> = file
-        .provenance
-        .inputs
+/// Say when the images scored include the model's own inputs: their error is a fit, not a
+/// prediction.
+fn warn_if_inputs_among(scene: &Scene, images: &[ImageAt], inputs: &[String]) {
+    let named: Vec<&str> = images
         .iter()
-        .filter_map(|n| mv.find_image(n).map(|(v, _)| mv.views[v].name.clone()))
+        .map(|&at| scene.capture(at).images[at.1].name.as_str())
+        .filter(|n| inputs.iter().any(|m| m == n))
         .collect();
-    let bar = util::Progress::new(images.len() as u64, "rendering");
-    let report = refshare::multiview::evaluate(model.as_ref(), &mv, &images)?;
-    bar.finish();
-    let mut per_view = Vec::new();
-    for (v, view) in mv.views.iter().enumerate() {
-        let mine: Vec<(usize, usize)> = images.iter().copied().filter(|&(w, _)| w == v).collect();
-        if !mine.is_empty() {
-            let r = refshare::multiview::evaluate(model.as_ref(), &mv, &mine)?;
-            let seen = if input_views.contains(&view.name) { "input view" } else { "held-out view" };
-            per_view.push((view.name.clone(), seen, mine.len(), r.relative_rms));
+    if !named.is_empty() {
+        util::warn(&format!(
+            "--images includes {} of the model's own inputs ({}): their error is how well the fit \
+             reproduces its data, not a prediction",
+            named.len(),
+            named.join(", ")
+        ));
+    }
+}
+
+/// One view's share of an evaluation.
+struct ViewScore {
+    name: String,
+    /// "input view" (some of the model's inputs are its images) or "held-out view".
+    seen: &'static str,
+    images: usize,
+    error: f64,
+}
+
+/// The scores of each view that has scored images, from the predictions already made.
+fn per_view_scores(
+    scene: &Scene,
+    images: &[ImageAt],
+    predicted: &[Vec<[f32; 3]>],
+    inputs: &[String],
+) -> Result<Vec<ViewScore>> {
+    let mut out = Vec::new();
+    for (v, (name, capture)) in scene.views().into_iter().enumerate() {
+        let (mine, theirs): (Vec<ImageAt>, Vec<Vec<[f32; 3]>>) =
+            images.iter().zip(predicted).filter(|(at, _)| at.0 == v).map(|(&at, p)| (at, p.clone())).unzip();
+        if mine.is_empty() {
+            continue;
         }
-    }
-    if args.json {
-        let views: Vec<serde_json::Value> = per_view
-            .iter()
-            .map(|(n, s, k, e)| serde_json::json!({"view": n, "kind": s, "images": k, "relative_rms": e}))
-            .collect();
-        let doc = serde_json::json!({
-            "model": args.model.display().to_string(), "kind": file.kind,
-            "capture": args.capture.display().to_string(), "inputs": file.provenance.inputs,
-            "views": views, "report": report,
+        let input_view = inputs.iter().any(|n| capture.find_image(n).is_some());
+        out.push(ViewScore {
+            name: name.to_string(),
+            seen: if input_view { "input view" } else { "held-out view" },
+            images: mine.len(),
+            error: scene.score(&mine, &theirs)?.relative_rms,
         });
-        println!("{}", serde_json::to_string_pretty(&doc)?);
-        return Ok(());
     }
-    println!(
-        "{} on {} ({} images, {} views)",
-        model.name(),
-        args.capture.display(),
-        images.len(),
-        per_view.len()
-    );
-    print!("{}", report_text(&report));
-    for (name, seen, k, e) in &per_view {
-        println!("view {name} ({seen}, {k} images): relative RMS {}", util::fraction_and_percent(*e));
+    Ok(out)
+}
+
+/// [`write_error_maps`] for each view with scored images: into `dir` for a single view, into
+/// `dir/VIEW/` for each of several. Returns the number of error maps written.
+fn write_scene_error_maps(
+    dir: &Path,
+    scene: &Scene,
+    images: &[ImageAt],
+    predicted: &[Vec<[f32; 3]>],
+    exposure: Option<f32>,
+) -> Result<usize> {
+    let views = scene.views();
+    let mut written = 0;
+    for (v, (name, capture)) in views.iter().enumerate() {
+        let (mine, theirs): (Vec<usize>, Vec<Vec<[f32; 3]>>) = images
+            .iter()
+            .zip(predicted)
+            .filter(|(at, _)| at.0 == v)
+            .map(|(&at, p)| (at.1, p.clone()))
+            .unzip();
+        if mine.is_empty() {
+            continue;
+        }
+        let out = if views.len() == 1 { dir.to_path_buf() } else { dir.join(name) };
+        let exposure = exposure.unwrap_or_else(|| capture.preview_exposure());
+        written += write_error_maps(&out, capture, &mine, &theirs, exposure)?.len() - 1;
     }
-    Ok(())
+    Ok(written)
 }

@@ -308,7 +308,7 @@ fn write_labels(model: &dyn SavedModel, path: &std::path::Path) -> Result<()> {
 
 /// Run `refshare fit`.
 pub fn run(args: Args) -> Result<()> {
-    if super::multiview::is_multiview(&args.capture) {
+    if super::multiview::is_views(&args.capture) {
         return run_multiview(&args);
     }
     let settings = settings_from(&args)?;

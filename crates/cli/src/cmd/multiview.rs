@@ -5,16 +5,30 @@
 use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::multiview::{self, MultiView};
-use refshare::capture::{Light, Pinhole};
+use refshare::capture::{CaptureKind, Light, Pinhole};
 use refshare::model_file::ModelFile;
 use refshare::policy::ImageChoice;
+use refshare::scene::Scene;
 use refshare_core::Vec3;
 use std::path::Path;
 
 /// True when `--capture` names a multi-view capture: a version-2 manifest or a DiLiGenT-MV object
-/// folder.
-pub fn is_multiview(dir: &Path) -> bool {
-    multiview::is_multiview(dir) || refshare::capture::diligent_mv::is_diligent_mv_dir(dir)
+/// folder (the commands whose single-view and multi-view paths are still apart: fit, render,
+/// transfer).
+pub fn is_views(dir: &Path) -> bool {
+    refshare::capture::capture_kind(dir) == CaptureKind::Views
+}
+
+/// Read a capture of either kind and say what was read (a multi-view capture's line; either's
+/// reader notes as warnings).
+pub(crate) fn load_scene(path: &Path) -> Result<Scene> {
+    let start = std::time::Instant::now();
+    let scene = Scene::load(path).with_context(|| format!("cannot load capture {}", path.display()))?;
+    scene.notes().iter().for_each(|note| util::warn(note));
+    if let Scene::Views(mv) = &scene {
+        say_read(mv, start.elapsed().as_secs_f64());
+    }
+    Ok(scene)
 }
 
 /// Read a multi-view capture (a folder or its manifest) and say what was read.
@@ -24,17 +38,20 @@ pub(crate) fn load(dir: &Path) -> Result<MultiView> {
     let mv = refshare::capture::load_multiview(dir)
         .with_context(|| format!("reading the multi-view capture {}", dir.display()))?;
     mv.views.iter().flat_map(|v| &v.capture.notes).for_each(|note| util::warn(note));
+    say_read(&mv, start.elapsed().as_secs_f64());
+    Ok(mv)
+}
+
+fn say_read(mv: &MultiView, seconds: f64) {
     let images: usize = mv.views.iter().map(|v| v.capture.images.len()).sum();
     eprintln!(
-        "read {}: {} views, {} images, mesh {} triangles ({} surface coordinates), geometry cast in {:.2} s",
-        dir.display(),
+        "read {}: {} views, {} images, mesh {} triangles ({} surface coordinates), geometry cast in {seconds:.2} s",
+        mv.source.display(),
         mv.views.len(),
         images,
         mv.mesh.triangles.len(),
         if mv.domain == refshare::capture::SurfaceDomain::Uv { "UV" } else { "spherical" },
-        start.elapsed().as_secs_f64()
     );
-    Ok(mv)
 }
 
 /// The camera of `render --camera`: `look-at:EX,EY,EZ,TX,TY,TZ,UX,UY,UZ,FOV` (vertical field of

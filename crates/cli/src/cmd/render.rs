@@ -166,7 +166,7 @@ pub fn run(args: Args) -> Result<()> {
         bail!("--out: {} must end in .exr or .png", args.out.display());
     }
     let exposure = relight::parse_exposure(args.exposure.as_deref())?;
-    if super::multiview::is_multiview(&args.capture) {
+    if super::multiview::is_views(&args.capture) {
         return run_multiview(&args, exposure);
     }
     if args.camera.is_some() || args.view_of.is_some() {

@@ -5,7 +5,7 @@ use crate::util;
 use anyhow::{Context, Result};
 use refshare::model_file::ModelFile;
 use refshare::registry;
-use refshare_viewer::page::{capture_page, multiview_page, Page};
+use refshare_viewer::page::{scene_page, Page};
 use std::path::PathBuf;
 
 /// Arguments of `refshare view`.
@@ -36,16 +36,12 @@ pub fn run(args: Args) -> Result<()> {
     util::check_output_file(&args.out, args.force, "--out")?;
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
-    let page = if super::multiview::is_multiview(&args.capture) {
-        let mv = super::multiview::load(&args.capture)?;
-        let light = super::multiview::default_light(&mv, &file)?;
-        multiview_page(&file, model.as_ref(), &mv, &light)
-    } else {
-        let capture = util::load_capture(&args.capture)?;
+    let scene = super::multiview::load_scene(&args.capture)?;
+    if let refshare::scene::Scene::OneView(capture) = &scene {
         util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
-        capture_page(&file, model.as_ref(), &capture)
     }
-    .with_context(|| format!("--model {}", args.model.display()))?;
+    let page = scene_page(&file, model.as_ref(), &scene)
+        .with_context(|| format!("--model {}", args.model.display()))?;
     write_page(&args, &page)
 }
 

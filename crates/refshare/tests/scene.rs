@@ -1,0 +1,67 @@
+//! `Scene` — one interface for a capture of one view or many — gives what the single-view and
+//! multi-view evaluations give.
+
+use refshare::capture::ImageRole;
+use refshare::policy::ImageChoice;
+use refshare::registry::{self, FitSettings, ModelKind};
+use refshare::scene::Scene;
+use refshare::synth::s3::{synthesize_s3, S3Spec};
+use refshare::synth::{synthesize, Scene as Synthetic, SynthSpec};
+
+#[test]
+fn one_view_scores_as_the_single_view_evaluation() {
+    let spec = SynthSpec { scene: Synthetic::S2, size: 20, input_lights: 6, test_lights: 3, seed: 0 };
+    let (capture, _) = synthesize(&spec).unwrap();
+    let inputs = capture.with_role(ImageRole::Input);
+    let (model, _) =
+        registry::fit(&capture, &inputs, &FitSettings::new(ModelKind::Lambertian), &mut |_| {}).unwrap();
+    let tests = capture.with_role(ImageRole::Test);
+    let want = refshare::eval::evaluate(model.as_ref(), &capture, &tests).unwrap();
+    let scene = Scene::OneView(capture);
+    let images = scene.choose_images(&ImageChoice::Test, &[]).unwrap();
+    assert_eq!(images, tests.iter().map(|&i| (0, i)).collect::<Vec<_>>());
+    let mut done = 0;
+    let predicted = scene.predict(model.as_ref(), &images, &mut || done += 1).unwrap();
+    assert_eq!(done, images.len());
+    let got = scene.score(&images, &predicted).unwrap();
+    assert_eq!(got.relative_rms.to_bits(), want.relative_rms.to_bits());
+    assert_eq!(got.images.len(), want.images.len());
+    assert_eq!(scene.views().len(), 1);
+}
+
+#[test]
+fn views_score_as_the_multi_view_evaluation_pooled_and_per_view() {
+    let spec = S3Spec {
+        size: 20,
+        cells: 20,
+        input_views: 2,
+        heldout_views: 1,
+        input_lights: 3,
+        test_lights: 2,
+        seed: 0,
+        shape: Default::default(),
+    };
+    let mv = synthesize_s3(&spec).unwrap().0;
+    let inputs: Vec<(usize, usize)> = mv
+        .all_images()
+        .into_iter()
+        .filter(|&(v, i)| mv.views[v].capture.images[i].role == ImageRole::Input)
+        .collect();
+    let settings = FitSettings::new(ModelKind::Lambertian);
+    let (model, _) = refshare::multiview::fit(&mv, &inputs, &settings, &mut |_| {}).unwrap();
+    let tests = refshare::policy::choose_view_images(&mv, &ImageChoice::Test, &[]).unwrap();
+    let (want, want_images) = refshare::multiview::evaluate_keeping(model.as_ref(), &mv, &tests).unwrap();
+    let scene = Scene::Views(mv);
+    let images = scene.choose_images(&ImageChoice::Test, &[]).unwrap();
+    assert_eq!(images, tests);
+    let predicted = scene.predict(model.as_ref(), &images, &mut || {}).unwrap();
+    assert_eq!(predicted, want_images);
+    let got = scene.score(&images, &predicted).unwrap();
+    assert_eq!(got.relative_rms.to_bits(), want.relative_rms.to_bits());
+    assert_eq!(scene.views().len(), 3);
+    // One view's images scored alone are that view's share.
+    let first: Vec<_> = images.iter().copied().filter(|at| at.0 == 0).collect();
+    let alone = scene.score(&first, &predicted[..first.len()]).unwrap();
+    assert_eq!(alone.images.len(), first.len());
+    assert!(scene.score(&images, &predicted[1..]).is_err(), "a prediction short is refused");
+}
