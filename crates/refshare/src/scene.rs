@@ -5,10 +5,14 @@
 
 use crate::eval::{self, EvalReport};
 use crate::policy::{self, ImageChoice};
+use crate::render::Progress;
+use crate::shadows::{HeightField, Occluder};
+use crate::transfer::{Transfer, TransferSettings};
 use crate::Reflectance;
-use refshare_capture::multiview::MultiView;
-use refshare_capture::{Capture, CaptureKind};
-use refshare_core::Result;
+use refshare_capture::multiview::{MultiView, View};
+use refshare_capture::{Capture, CaptureKind, MeshBvh, Pinhole};
+use refshare_core::{Error, Result};
+use std::borrow::Cow;
 use std::path::Path;
 
 /// A capture folder of either kind, as read.
@@ -114,5 +118,113 @@ impl Scene {
             }
             Scene::Views(mv) => crate::multiview::score(mv, images, predicted),
         }
+    }
+}
+
+/// Which view of a scene to work at.
+#[derive(Clone, Copy, Debug)]
+pub enum ViewChoice<'a> {
+    /// The first view (a single view's own).
+    First,
+    /// The view of this name (multi-view captures).
+    Named(&'a str),
+    /// A new pinhole camera of this size, its geometry cast from the mesh (multi-view captures).
+    Camera(&'a Pinhole, (usize, usize)),
+}
+
+/// Whether cast shadows darken a view's transfer or render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shadows {
+    /// A mesh's always; a single view's height field for a model that asks for it
+    /// ([`Reflectance::casts_shadows`]).
+    Auto,
+    /// Always.
+    On,
+    /// Never.
+    Off,
+}
+
+/// One view of a scene: its camera and geometry, and where its cast shadows come from.
+pub struct SceneView<'a> {
+    /// The view as a capture: its camera, geometry and images (none for a new camera).
+    pub capture: Cow<'a, Capture>,
+    /// The mesh whose shadow rays cast its shadows; `None`: its own height field.
+    bvh: Option<&'a MeshBvh>,
+}
+
+impl Scene {
+    /// The view `choice` names, and how to say which (`""` for a single view's own).
+    pub fn view(&self, choice: ViewChoice<'_>) -> Result<(SceneView<'_>, String)> {
+        match (self, choice) {
+            (Scene::OneView(c), ViewChoice::First) => {
+                Ok((SceneView { capture: Cow::Borrowed(c), bvh: None }, String::new()))
+            }
+            (Scene::OneView(_), ViewChoice::Named(_)) => Err(needs_views("view_of")),
+            (Scene::OneView(_), ViewChoice::Camera(..)) => Err(needs_views("camera")),
+            (Scene::Views(mv), choice) => {
+                let (view, from) = mesh_view(mv, choice)?;
+                Ok((SceneView { capture: view, bvh: Some(&mv.bvh) }, from))
+            }
+        }
+    }
+}
+
+fn needs_views(setting: &str) -> Error {
+    Error::invalid(
+        setting,
+        "needs a multi-view capture (manifest version 2 or DiLiGenT-MV, docs/multiview.md)",
+    )
+}
+
+/// A multi-view capture's view by `choice`, with how to say which.
+fn mesh_view<'a>(mv: &'a MultiView, choice: ViewChoice<'_>) -> Result<(Cow<'a, Capture>, String)> {
+    let borrowed = |v: &'a View| (Cow::Borrowed(&v.capture), format!("the camera of view {}", v.name));
+    match choice {
+        ViewChoice::First => Ok(borrowed(&mv.views[0])),
+        ViewChoice::Named(name) => mv.view(name).map(borrowed).ok_or_else(|| {
+            let names: Vec<&str> = mv.views.iter().map(|v| v.name.as_str()).collect();
+            Error::invalid("view_of", format!("{name}: no such view (the capture has {})", names.join(", ")))
+        }),
+        ViewChoice::Camera(camera, size) => {
+            let cast = refshare_capture::multiview::cast_view;
+            let view = cast(&mv.mesh, &mv.bvh, "camera", camera, size, mv.domain, &mv.source)?;
+            Ok((
+                Cow::Owned(view.capture),
+                format!("a new pinhole camera at {:?}", camera.centre().to_array()),
+            ))
+        }
+    }
+}
+
+impl SceneView<'_> {
+    /// The occluder of light from any direction (environment lighting, transfer), by `shadows`.
+    fn towards_directions(
+        &self,
+        model: &dyn Reflectance,
+        shadows: Shadows,
+    ) -> Result<Option<Box<dyn Occluder + '_>>> {
+        let c = &self.capture;
+        Ok(match (self.bvh, shadows) {
+            (_, Shadows::Off) => None,
+            (Some(bvh), _) => {
+                Some(Box::new(crate::multiview::MeshShadows::towards_directions(bvh, &c.geometry)))
+            }
+            (None, Shadows::Auto) if !model.casts_shadows() => None,
+            (None, _) => Some(Box::new(HeightField::from_geometry(&c.geometry, &c.camera)?)),
+        })
+    }
+
+    /// The precomputed SH transfer of `model` at this view ([`Transfer::compute`]), cast shadows
+    /// by `shadows`.
+    pub fn transfer(
+        &self,
+        model: &dyn Reflectance,
+        settings: &TransferSettings,
+        shadows: Shadows,
+        progress: Option<Progress<'_>>,
+    ) -> Result<Transfer> {
+        let occluder = self.towards_directions(model, shadows)?;
+        let c = &self.capture;
+        Transfer::compute(model, &c.camera, &c.geometry, settings, occluder.as_deref(), progress)
     }
 }

@@ -65,3 +65,47 @@ fn views_score_as_the_multi_view_evaluation_pooled_and_per_view() {
     assert_eq!(alone.images.len(), first.len());
     assert!(scene.score(&images, &predicted[1..]).is_err(), "a prediction short is refused");
 }
+
+#[test]
+fn a_views_transfer_is_the_mesh_views_and_a_single_views_its_own() {
+    use refshare::scene::{Shadows, ViewChoice};
+    use refshare::transfer::{Transfer, TransferSettings};
+    let settings = TransferSettings { order: 2, directions: 64 };
+    let spec = SynthSpec { scene: Synthetic::S2, size: 16, input_lights: 4, test_lights: 1, seed: 0 };
+    let (capture, _) = synthesize(&spec).unwrap();
+    let inputs = capture.with_role(ImageRole::Input);
+    let (model, _) =
+        registry::fit(&capture, &inputs, &FitSettings::new(ModelKind::Lambertian), &mut |_| {}).unwrap();
+    let want =
+        Transfer::compute(model.as_ref(), &capture.camera, &capture.geometry, &settings, None, None).unwrap();
+    let scene = Scene::OneView(capture);
+    let (view, from) = scene.view(ViewChoice::First).unwrap();
+    assert_eq!(from, "");
+    let got = view.transfer(model.as_ref(), &settings, Shadows::Auto, None).unwrap();
+    assert_eq!(got, want, "no shadows for a model without them");
+    let e = scene.view(ViewChoice::Named("v00")).err().unwrap().to_string();
+    assert!(e.contains("view_of") && e.contains("multi-view"), "{e}");
+
+    let s3 = S3Spec {
+        size: 16,
+        cells: 16,
+        input_views: 2,
+        heldout_views: 0,
+        input_lights: 2,
+        test_lights: 1,
+        seed: 0,
+        shape: Default::default(),
+    };
+    let mv = synthesize_s3(&s3).unwrap().0;
+    let name = mv.views[1].name.clone();
+    let want =
+        refshare::multiview::transfer_view(model.as_ref(), &mv, &mv.views[1], &settings, true, None).unwrap();
+    let scene = Scene::Views(mv);
+    let (view, from) = scene.view(ViewChoice::Named(&name)).unwrap();
+    assert!(from.contains(&name), "{from}");
+    let got = view.transfer(model.as_ref(), &settings, Shadows::Auto, None).unwrap();
+    assert_eq!(got, want, "the mesh's shadow rays, as transfer_view");
+    assert!(got.shadows);
+    let e = scene.view(ViewChoice::Named("nope")).err().unwrap().to_string();
+    assert!(e.contains("no such view"), "{e}");
+}

@@ -7,6 +7,7 @@ use anyhow::{bail, Result};
 use refshare::capture::envmap::read_envmap;
 use refshare::model_file::{ModelFile, Provenance};
 use refshare::registry;
+use refshare::scene::{Scene, Shadows};
 use refshare::synth::{sky_map, SkySpec};
 use refshare::transfer::{Transfer, TransferSettings};
 use std::path::PathBuf;
@@ -66,64 +67,30 @@ pub fn run_transfer(args: TransferArgs) -> Result<()> {
     settings.validate()?;
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
-    if super::multiview::is_views(&args.capture) {
-        return transfer_of_view(&args, &settings, &file, model.as_ref());
+    let scene = super::multiview::load_scene(&args.capture)?;
+    if let Scene::OneView(capture) = &scene {
+        util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
     }
-    if args.view_of.is_some() || args.camera.is_some() {
-        bail!("--view-of and --camera need a multi-view capture (manifest version 2, docs/multiview.md)");
-    }
-    let capture = util::load_capture(&args.capture)?;
-    util::warn_if_other_capture(&file, (capture.width(), capture.height()), &args.capture);
-    let heights = match args.shadows {
-        ShadowsArg::Auto => refshare::eval::shadows_for(model.as_ref(), &capture)?,
-        ShadowsArg::On => {
-            Some(refshare::shadows::HeightField::from_geometry(&capture.geometry, &capture.camera)?)
-        }
-        ShadowsArg::Off => None,
-    };
-    let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
-    let bar = util::Progress::new(capture.geometry.mask_count() as u64, "transfer");
-    bar.stage(&format!(
-        "projecting onto SH order {} over {} directions",
-        settings.order, settings.directions
-    ));
-    let progress = |done: usize, _total: usize| bar.set_position(done as u64);
-    let start = std::time::Instant::now();
-    let transfer = Transfer::compute(
-        model.as_ref(),
-        &capture.camera,
-        &capture.geometry,
-        &settings,
-        occluder,
-        Some(&progress),
-    )?;
-    bar.finish();
-    save_transfer(&args, &file, &model.name(), &transfer, start.elapsed().as_secs_f64(), "")
-}
-
-/// `refshare transfer` on a multi-view capture: the chosen view's transfer, the mesh's shadow rays
-/// for visibility (unless `--shadows off`).
-fn transfer_of_view(
-    args: &TransferArgs,
-    settings: &TransferSettings,
-    file: &ModelFile,
-    model: &dyn registry::SavedModel,
-) -> Result<()> {
-    let mv = super::multiview::load(&args.capture)?;
     let (view, view_from) =
-        super::multiview::choose_view(&mv, args.camera.as_deref(), args.view_of.as_deref(), args.size)?;
-    let shadows = args.shadows != ShadowsArg::Off;
+        super::multiview::scene_view(&scene, args.camera.as_deref(), args.view_of.as_deref(), args.size)?;
+    let shadows = match args.shadows {
+        ShadowsArg::Auto => Shadows::Auto,
+        ShadowsArg::On => Shadows::On,
+        ShadowsArg::Off => Shadows::Off,
+    };
     let bar = util::Progress::new(view.capture.geometry.mask_count() as u64, "transfer");
+    let from = if view_from.is_empty() { String::new() } else { format!(", {view_from}") };
     bar.stage(&format!(
-        "projecting onto SH order {} over {} directions, {view_from}",
+        "projecting onto SH order {} over {} directions{from}",
         settings.order, settings.directions
     ));
     let progress = |done: usize, _total: usize| bar.set_position(done as u64);
     let start = std::time::Instant::now();
-    let transfer = refshare::multiview::transfer_view(model, &mv, &view, settings, shadows, Some(&progress))?;
+    let transfer = view.transfer(model.as_ref(), &settings, shadows, Some(&progress))?;
     bar.finish();
     let seconds = start.elapsed().as_secs_f64();
-    save_transfer(args, file, &model.name(), &transfer, seconds, &format!(", view: {view_from}"))
+    let from = if view_from.is_empty() { String::new() } else { format!(", view: {view_from}") };
+    save_transfer(&args, &file, &model.name(), &transfer, seconds, &from)
 }
 
 /// Write `transfer` with its provenance and say what it is.

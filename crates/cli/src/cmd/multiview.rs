@@ -8,13 +8,13 @@ use refshare::capture::multiview::{self, MultiView};
 use refshare::capture::{CaptureKind, Light, Pinhole};
 use refshare::model_file::ModelFile;
 use refshare::policy::ImageChoice;
-use refshare::scene::Scene;
+use refshare::scene::{Scene, SceneView, ViewChoice};
 use refshare_core::Vec3;
 use std::path::Path;
 
 /// True when `--capture` names a multi-view capture: a version-2 manifest or a DiLiGenT-MV object
-/// folder (the commands whose single-view and multi-view paths are still apart: fit, render,
-/// transfer).
+/// folder (for the commands whose single-view and multi-view paths are still apart: fit and
+/// render).
 pub fn is_views(dir: &Path) -> bool {
     refshare::capture::capture_kind(dir) == CaptureKind::Views
 }
@@ -113,6 +113,25 @@ pub fn choose_view(
         }
         (None, None) => (mv.views[0].clone(), format!("the camera of view {}", mv.views[0].name)),
     })
+}
+
+/// The view `--camera` (a new pinhole of `--size`, by default the first view's) or `--view-of`
+/// names on `scene`, else its first; and how to say which (`""` for a single view's own).
+pub(crate) fn scene_view<'a>(
+    scene: &'a Scene,
+    camera: Option<&str>,
+    view_of: Option<&str>,
+    size: Option<(usize, usize)>,
+) -> Result<(SceneView<'a>, String)> {
+    let first = &scene.views()[0].1;
+    let size = size.unwrap_or((first.width(), first.height()));
+    let pinhole = camera.map(|text| parse_camera(text, size)).transpose()?;
+    let choice = match (&pinhole, view_of) {
+        (Some(p), _) => ViewChoice::Camera(p, size),
+        (None, Some(name)) => ViewChoice::Named(name),
+        (None, None) => ViewChoice::First,
+    };
+    Ok(scene.view(choice)?)
 }
 
 /// The images `--images` names (`all`, `test` or names), by the library's rule.
