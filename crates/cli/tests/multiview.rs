@@ -42,6 +42,26 @@ fn a_version_2_capture_loads_fits_renders_and_evaluates() {
     let out = dir.join("v02.exr");
     let r = ok(&["render", "--model", s(&model), "--capture", s(&cap), "--view-of", "v02", "--out", s(&out)]);
     assert!(out.is_file() && dir.join("v02.png").is_file() && r.contains("cast shadow"), "{r}");
+    // A turntable of the light at a view, as on a single view: one frame a light.
+    let turn = dir.join("turn.exr");
+    let r = ok(&[
+        "render",
+        "--model",
+        s(&model),
+        "--capture",
+        s(&cap),
+        "--view-of",
+        "v01",
+        "--orbit",
+        "3",
+        "--out",
+        s(&turn),
+    ]);
+    assert!(r.contains("under 3 lights") && r.contains("view v01"), "{r}");
+    assert!((0..3).all(|i| dir.join(format!("turn-{i:03}.png")).is_file()), "{r}");
+    let e =
+        fails(&["render", "--model", s(&model), "--capture", s(&cap), "--view", "0,0,1", "--out", s(&turn)]);
+    assert!(e.contains("--view") && e.contains("--camera or --view-of"), "{e}");
     // A new camera straight above, under a low light from +x: the crater's walls cast shadows.
     let new = dir.join("above.exr");
     let r = ok(&[

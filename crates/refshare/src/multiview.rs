@@ -21,7 +21,8 @@ use rayon::prelude::*;
 use refshare_capture::multiview::MultiView;
 use refshare_core::{Error, Result};
 pub use refshare_render::mesh_views::{
-    render_view, render_view_env, render_view_env_stats, shadowed_fraction, transfer_view, MeshShadows,
+    render_view, render_view_env, render_view_env_stats, shadowed_fraction, shadowed_fraction_at,
+    transfer_view, MeshShadows,
 };
 
 /// The texel grid of the union's per-point maps: about as many texels as the largest view has

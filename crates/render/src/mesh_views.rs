@@ -106,8 +106,12 @@ pub fn transfer_view(
 
 /// Fraction of a view's object pixels in cast shadow of `light` (for reports and warnings).
 pub fn shadowed_fraction(mv: &MultiView, view: &View, light: &Light) -> f64 {
-    let g = &view.capture.geometry;
-    let shadows = MeshShadows::new(&mv.bvh, g, light);
+    shadowed_fraction_at(&mv.bvh, &view.capture.geometry, light)
+}
+
+/// [`shadowed_fraction`] of the lit pixels of `g` (a view's geometry cast from the mesh of `bvh`).
+pub fn shadowed_fraction_at(bvh: &MeshBvh, g: &Geometry, light: &Light) -> f64 {
+    let shadows = MeshShadows::new(bvh, g, light);
     let (mut lit, mut shadowed) = (0usize, 0usize);
     for px in (0..g.len()).filter(|&px| g.mask[px]) {
         let (l, _) = light.towards(Vec3::from_f32(g.position[px]));

@@ -1,20 +1,19 @@
-//! What `fit`, `eval`, `render`, `transfer` and `view` share on multi-view captures (manifest
-//! version 2 or a DiLiGenT-MV folder, docs/multiview.md): telling one, reading it, naming its
-//! images, cameras and views. Each command's multi-view path lives in the command's own file.
+//! What the commands share on captures of one view or many (a multi-view capture: manifest
+//! version 2 or a DiLiGenT-MV folder, docs/multiview.md): reading either kind and saying what was
+//! read, and choosing a view (`--camera`, `--view-of`). `eval`, `view`, `transfer` and `render`
+//! have one path for both kinds; `fit` still keeps its multi-view path in its own file.
 
 use crate::util;
 use anyhow::{bail, Context, Result};
 use refshare::capture::multiview::{self, MultiView};
-use refshare::capture::{CaptureKind, Light, Pinhole};
-use refshare::model_file::ModelFile;
-use refshare::policy::ImageChoice;
+use refshare::capture::{CaptureKind, Pinhole};
 use refshare::scene::{Scene, SceneView, ViewChoice};
 use refshare_core::Vec3;
 use std::path::Path;
 
 /// True when `--capture` names a multi-view capture: a version-2 manifest or a DiLiGenT-MV object
-/// folder (for the commands whose single-view and multi-view paths are still apart: fit and
-/// render).
+/// folder: what `fit` forks on, and what `render` reads a capture by (a single view without its
+/// pixels, which a render does not need).
 pub fn is_views(dir: &Path) -> bool {
     refshare::capture::capture_kind(dir) == CaptureKind::Views
 }
@@ -132,15 +131,4 @@ pub(crate) fn scene_view<'a>(
         (None, None) => ViewChoice::First,
     };
     Ok(scene.view(choice)?)
-}
-
-/// The images `--images` names (`all`, `test` or names), by the library's rule.
-pub(crate) fn select(mv: &MultiView, spec: &str, model_inputs: &[String]) -> Result<Vec<(usize, usize)>> {
-    Ok(refshare::policy::choose_view_images(mv, &ImageChoice::parse(spec), model_inputs)?)
-}
-
-/// The light a render (or the viewer) uses when none is given: the first test image's.
-pub(crate) fn default_light(mv: &MultiView, file: &ModelFile) -> Result<Light> {
-    let (v, i) = select(mv, "test", &file.provenance.inputs)?[0];
-    Ok(mv.views[v].capture.images[i].light)
 }

@@ -4,13 +4,16 @@
 use super::relight;
 use crate::util;
 use anyhow::{bail, Context, Result};
-use refshare::capture::{Camera, CaptureGeometry, Geometry, Light};
+use refshare::capture::{Camera, CaptureGeometry, Geometry, ImageInfo, Light};
 use refshare::env_method::Pilot;
 use refshare::model_file::ModelFile;
+use refshare::multiview::MeshShadows;
 use refshare::registry;
 use refshare::render_env::EnvStats;
+use refshare::shadows::{HeightField, Occluder};
 use refshare::synth::{ball_view, Scene, Solid, SynthSpec};
 use refshare::transfer::TransferSettings;
+use refshare::Reflectance;
 use refshare_core::Vec3;
 use std::path::{Path, PathBuf};
 
@@ -159,53 +162,143 @@ fn view_of(
     Ok((camera, geometry, "the capture's pixels shaded with the new view direction"))
 }
 
-/// Run `refshare render`.
+/// What `render` renders at: the chosen view's camera and geometry, the capture's images (their
+/// names, roles and lights: the default light is the first test image's), and where cast shadows
+/// come from.
+struct Target {
+    /// The view, as a capture without pixels; its `images` are every view's.
+    scene: CaptureGeometry,
+    /// A multi-view capture: its mesh's shadow rays cast the shadows. `None`: the height field of
+    /// a single view's own camera, for a model that asks for it.
+    mesh: Option<refshare::capture::MultiView>,
+    /// The capture's own camera (a single view's height field exists only there).
+    own_view: bool,
+    /// How the view was chosen, for the output line.
+    view_from: String,
+}
+
+impl Target {
+    /// The capture at the view `--camera`/`--view-of` (multi-view) or `--view` (single view)
+    /// names. A single view is read without its pixels: a render needs none.
+    fn load(args: &Args, file: &ModelFile) -> Result<Target> {
+        if !super::multiview::is_views(&args.capture) {
+            if args.camera.is_some() || args.view_of.is_some() {
+                bail!("--camera and --view-of need a multi-view capture (manifest version 2, docs/multiview.md)");
+            }
+            let scene = util::load_capture_geometry(&args.capture)?;
+            util::warn_if_other_capture(file, (scene.geometry.width, scene.geometry.height), &args.capture);
+            let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
+            let (camera, geometry, from) = view_of(scene.camera, scene.geometry, &args.capture, view)?;
+            let scene = CaptureGeometry { camera, geometry, ..scene };
+            return Ok(Target { scene, mesh: None, own_view: view.is_none(), view_from: from.into() });
+        }
+        if args.view.is_some() {
+            bail!("--view: not available on a multi-view capture: use --camera or --view-of");
+        }
+        let mv = super::multiview::load(&args.capture)?;
+        let (view, view_from) = chosen_view(args, &mv)?;
+        let info = |im: &refshare::capture::CaptureImage| ImageInfo {
+            name: im.name.clone(),
+            role: im.role,
+            light: im.light,
+        };
+        let scene = CaptureGeometry {
+            source: mv.source.clone(),
+            camera: view.capture.camera,
+            geometry: view.capture.geometry,
+            images: mv.views.iter().flat_map(|v| v.capture.images.iter().map(info)).collect(),
+            preview_exposure: Some(mv.views[0].capture.preview_exposure()),
+            notes: Vec::new(),
+        };
+        Ok(Target { scene, mesh: Some(mv), own_view: false, view_from })
+    }
+
+    /// The height field a single view's render is shadowed by: `model`'s choice, on the capture's
+    /// own view only.
+    fn height_field(&self, model: &dyn Reflectance) -> Result<Option<HeightField>> {
+        let wanted = self.mesh.is_none() && self.own_view && model.casts_shadows();
+        Ok(wanted
+            .then(|| HeightField::from_geometry(&self.scene.geometry, &self.scene.camera))
+            .transpose()?)
+    }
+
+    /// `model` under each of `lights`, with this target's cast shadows (`heights` from
+    /// [`Target::height_field`]): a mesh's shadow rays per light, or one height field for all.
+    fn render(
+        &self,
+        model: &dyn Reflectance,
+        lights: &[Light],
+        heights: Option<&HeightField>,
+    ) -> Vec<Vec<[f32; 3]>> {
+        let (camera, geometry) = (&self.scene.camera, &self.scene.geometry);
+        let settings = refshare::render::RenderSettings::default();
+        match &self.mesh {
+            Some(mv) => lights
+                .iter()
+                .map(|light| {
+                    let shadows = MeshShadows::new(&mv.bvh, geometry, light);
+                    refshare::render::render_with(
+                        model,
+                        camera,
+                        geometry,
+                        light,
+                        &settings,
+                        Some(&shadows),
+                        None,
+                    )
+                })
+                .collect(),
+            None => {
+                let occluder = heights.map(|h| h as &dyn Occluder);
+                refshare::render::render_lights(model, camera, geometry, lights, &settings, occluder, None)
+            }
+        }
+    }
+
+    /// The fraction of `light`'s lit pixels in the mesh's cast shadow (`None` for a single view).
+    fn shadowed(&self, light: &Light) -> Option<f64> {
+        self.mesh
+            .as_ref()
+            .map(|mv| refshare::multiview::shadowed_fraction_at(&mv.bvh, &self.scene.geometry, light))
+    }
+}
+
+/// Run `refshare render`: one path for a capture of one view or many, once its view is read
+/// ([`Target`]).
 pub fn run(args: Args) -> Result<()> {
     let ext = args.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if !matches!(ext.as_deref(), Some("exr") | Some("png")) {
         bail!("--out: {} must end in .exr or .png", args.out.display());
     }
     let exposure = relight::parse_exposure(args.exposure.as_deref())?;
-    if super::multiview::is_views(&args.capture) {
-        return run_multiview(&args, exposure);
-    }
-    if args.camera.is_some() || args.view_of.is_some() {
-        bail!("--camera and --view-of need a multi-view capture (manifest version 2, docs/multiview.md)");
-    }
     if let Some(path) = &args.envmap {
         for p in [args.out.with_extension("exr"), args.out.with_extension("png")] {
             util::check_output_file(&p, args.force, "--out")?;
         }
+        env_settings(&args)?; // the flags first
+                              // The map before the capture: a bad map is reported without reading (or casting) it.
+        let map = refshare::capture::envmap::read_envmap(path)?;
         let file = ModelFile::load(&args.model)?;
         let model = registry::model_from_file(&file)?;
-        // Only the geometry, as for point lights: the preview's exposure comes from the render.
-        let scene = util::load_capture_geometry(&args.capture)?;
-        util::warn_if_other_capture(&file, (scene.geometry.width, scene.geometry.height), &args.capture);
-        return render_under_envmap(&args, path, model.as_ref(), scene, exposure);
+        let target = Target::load(&args, &file)?;
+        return render_under_envmap(&args, path, &map, model.as_ref(), &target, exposure);
     }
     let start = std::time::Instant::now();
     let file = ModelFile::load(&args.model)?;
     let model = registry::model_from_file(&file)?;
-    // Only the geometry: the images are what makes a full read slow, and a render needs none.
-    let scene = util::load_capture_geometry(&args.capture)?;
-    util::warn_if_other_capture(&file, (scene.geometry.width, scene.geometry.height), &args.capture);
-    let lights = lights_of(&args, &scene, &file.provenance.inputs)?;
+    let target = Target::load(&args, &file)?;
+    let scene = &target.scene;
+    let lights = lights_of(&args, scene, &file.provenance.inputs)?;
     for i in 0..lights.len() {
         let (exr, png) = relight::frame_paths(&args.out, i, lights.len());
         util::check_output_file(&exr, args.force, "--out")?;
         util::check_output_file(&png, args.force, "--out")?;
     }
-    let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
-    let exposure = relight::resolve_exposure(exposure, &scene, &args.capture)?;
-    // Cast shadows for a model fitted without them, on the capture's own view only (the height
-    // field is of that view).
-    let heights = (model.casts_shadows() && view.is_none())
-        .then(|| refshare::shadows::HeightField::from_geometry(&scene.geometry, &scene.camera))
-        .transpose()?;
-    let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
-    let (camera, geometry, view_from) = view_of(scene.camera, scene.geometry, &args.capture, view)?;
-    if lights.len() == 1 && relight::lit_and_seen(&geometry, &camera, &lights[0].light) == 0 {
-        let flags = match (args.point_light.is_some(), view.is_some()) {
+    let exposure = relight::resolve_exposure(exposure, scene, &args.capture)?;
+    let heights = target.height_field(model.as_ref())?;
+    let (camera, geometry, view_from) = (&scene.camera, &scene.geometry, &target.view_from);
+    if lights.len() == 1 && relight::lit_and_seen(geometry, camera, &lights[0].light) == 0 {
+        let flags = match (args.point_light.is_some(), args.view.is_some()) {
             (false, false) => "--light",
             (true, false) => "--point-light",
             (false, true) => "--light/--view",
@@ -216,19 +309,22 @@ pub fn run(args: Args) -> Result<()> {
             lights[0].from
         );
     }
+    let shadowed = target.shadowed(&lights[0].light);
+    if lights.len() == 1 && shadowed.is_some_and(|f| f >= 1.0) {
+        util::warn("every lit pixel of the view is in cast shadow: the image is black");
+    }
     let load = start.elapsed().as_secs_f64();
-    let settings = refshare::render::RenderSettings::default();
-    let render_some = |lights: &[Light]| {
-        refshare::render::render_lights(model.as_ref(), &camera, &geometry, lights, &settings, occluder, None)
-    };
-    let seen = |light: &Light| relight::lit_and_seen(&geometry, &camera, light) > 0;
+    let render_some = |lights: &[Light]| target.render(model.as_ref(), lights, heights.as_ref());
+    let seen = |light: &Light| relight::lit_and_seen(geometry, camera, light) > 0;
     let size = (geometry.width, geometry.height);
     let split = relight::render_frames(&lights, &args.out, size, exposure, &render_some, &seen)?;
     let split = relight::Split { load, ..split };
     let (w, h) = size;
     if let [one] = lights.as_slice() {
+        let shadow =
+            shadowed.map_or(String::new(), |f| format!(", {:.1} % of lit pixels in cast shadow", 100.0 * f));
         println!(
-            "rendered {} {w}x{h} under {}, view: {view_from} ({}); peak radiance {:.4}",
+            "rendered {} {w}x{h} under {}, view: {view_from}{shadow} ({}); peak radiance {:.4}",
             model.name(),
             one.from,
             split.line(),
@@ -297,31 +393,29 @@ fn lights_of(args: &Args, scene: &CaptureGeometry, inputs: &[String]) -> Result<
     }
 }
 
-/// `render --envmap`: the capture's own view under an environment map.
+/// `render --envmap`: the target's view under an environment map, a shadow ray towards every
+/// sampled direction on a mesh, the height field on a single view's own camera.
 fn render_under_envmap(
     args: &Args,
     path: &Path,
+    map: &refshare::capture::envmap::EnvMap,
     model: &dyn registry::SavedModel,
-    scene: CaptureGeometry,
+    target: &Target,
     exposure: relight::Exposure,
 ) -> Result<()> {
-    env_settings(args)?; // the flags are checked before the map is read
-    let map = refshare::capture::envmap::read_envmap(path)?;
-    let view = args.view.as_deref().map(|t| util::parse_direction("--view", t)).transpose()?;
-    // Cast shadows on the capture's own view only (the height field is of that view).
-    let heights = (model.casts_shadows() && view.is_none())
-        .then(|| refshare::shadows::HeightField::from_geometry(&scene.geometry, &scene.camera))
-        .transpose()?;
-    let (camera, geometry, view_from) = view_of(scene.camera, scene.geometry, &args.capture, view)?;
-    let occluder = heights.as_ref().map(|h| h as &dyn refshare::shadows::Occluder);
-    let scene = refshare::env_method::EnvScene {
-        model,
-        camera: &camera,
-        geometry: &geometry,
-        shadows: occluder,
-        map: &map,
+    let (camera, geometry) = (&target.scene.camera, &target.scene.geometry);
+    let heights = target.height_field(model)?;
+    let mesh = target.mesh.as_ref().map(|mv| MeshShadows::towards_directions(&mv.bvh, geometry));
+    let shadows = match (&mesh, &heights) {
+        (Some(m), _) => Some(m as &dyn Occluder),
+        (None, h) => h.as_ref().map(|h| h as &dyn Occluder),
     };
-    write_env_render(args, path, &scene, exposure, view_from)
+    let scene = refshare::env_method::EnvScene { model, camera, geometry, shadows, map };
+    let view_from = match target.mesh {
+        Some(_) => format!("{}, mesh shadow rays per sample", target.view_from),
+        None => target.view_from.clone(),
+    };
+    write_env_render(args, path, &scene, exposure, &view_from)
 }
 
 /// How the image was made, in words: the samples drawn and the noise reached, or the transfer;
@@ -447,83 +541,4 @@ fn chosen_view(
     mv: &refshare::capture::MultiView,
 ) -> Result<(refshare::capture::multiview::View, String)> {
     super::multiview::choose_view(mv, args.camera.as_deref(), args.view_of.as_deref(), args.size)
-}
-
-/// `refshare render --camera/--view-of` on a multi-view capture.
-fn run_multiview(args: &Args, exposure: relight::Exposure) -> Result<()> {
-    for p in [args.out.with_extension("exr"), args.out.with_extension("png")] {
-        util::check_output_file(&p, args.force, "--out")?;
-    }
-    if args.lights.is_some() || args.orbit.is_some() || args.view.is_some() {
-        bail!("--lights, --orbit and --view are not available on a multi-view capture yet: use --light, --point-light or --envmap with --camera or --view-of");
-    }
-    if let Some(path) = &args.envmap {
-        return render_envmap_multiview(args, path, exposure);
-    }
-    let file = ModelFile::load(&args.model)?;
-    let model = registry::model_from_file(&file)?;
-    let mv = super::multiview::load(&args.capture)?;
-    let (view, view_from) = chosen_view(args, &mv)?;
-    let intensity = relight::parse_intensity(args.intensity.as_deref())?;
-    let light = match (&args.light, &args.point_light) {
-        (None, Some(p)) => util::parse_point_light("--point-light", p, intensity)?,
-        (Some(text), _) => util::parse_light("--light", text, intensity)?,
-        (None, None) => super::multiview::default_light(&mv, &file)?,
-    };
-    if args.intensity.is_none() && (args.light.is_some() || args.point_light.is_some()) {
-        let own = mv.views.iter().flat_map(|v| v.capture.images.iter().map(|im| &im.light));
-        util::warn_if_weak_light(&light, own, if args.light.is_some() { "--light" } else { "--point-light" });
-    }
-    if !refshare::capture::checks::lights_any_pixel(&view.capture.geometry, &light) {
-        bail!(
-            "--light: {} lights no pixel of the view (n·l ≤ 0 everywhere)",
-            refshare::capture::checks::describe_light(&light.kind)
-        );
-    }
-    let shadowed = refshare::multiview::shadowed_fraction(&mv, &view, &light);
-    if shadowed >= 1.0 {
-        util::warn("every lit pixel of the view is in cast shadow: the image is black");
-    }
-    let start = std::time::Instant::now();
-    let pixels = refshare::multiview::render_view(model.as_ref(), &mv, &view, &light);
-    let seconds = start.elapsed().as_secs_f64();
-    let g = &view.capture.geometry;
-    let exposure = match exposure {
-        relight::Exposure::Fixed(e) => e,
-        relight::Exposure::Auto => mv.views[0].capture.preview_exposure(),
-    };
-    let (exr, png) = util::write_image_pair(&args.out, g.width, g.height, &pixels, exposure)?;
-    println!(
-        "rendered {} {}x{} under {}, view: {view_from}, {:.1} % of lit pixels in cast shadow ({seconds:.3} s)",
-        model.name(),
-        g.width,
-        g.height,
-        refshare::capture::checks::describe_light(&light.kind),
-        100.0 * shadowed
-    );
-    println!("wrote {} and {}", exr.display(), png.display());
-    Ok(())
-}
-
-/// `render --envmap` on a multi-view capture: the chosen view under the map, a mesh shadow ray
-/// towards every sampled direction (`refshare::multiview::render_view_env`).
-fn render_envmap_multiview(args: &Args, path: &Path, exposure: relight::Exposure) -> Result<()> {
-    env_settings(args)?; // the flags first
-                         // The map before the capture: a bad map is reported without casting every view first.
-    let map = refshare::capture::envmap::read_envmap(path)?;
-    let file = ModelFile::load(&args.model)?;
-    let model = registry::model_from_file(&file)?;
-    let mv = super::multiview::load(&args.capture)?;
-    let (view, view_from) = chosen_view(args, &mv)?;
-    let c = &view.capture;
-    let shadows = refshare::multiview::MeshShadows::towards_directions(&mv.bvh, &c.geometry);
-    let scene = refshare::env_method::EnvScene {
-        model: model.as_ref(),
-        camera: &c.camera,
-        geometry: &c.geometry,
-        shadows: Some(&shadows),
-        map: &map,
-    };
-    let view_from = format!("{view_from}, mesh shadow rays per sample");
-    write_env_render(args, path, &scene, exposure, &view_from)
 }
