@@ -62,6 +62,8 @@ fn a_version_2_capture_loads_fits_renders_and_evaluates() {
     let e =
         fails(&["render", "--model", s(&model), "--capture", s(&cap), "--view", "0,0,1", "--out", s(&turn)]);
     assert!(e.contains("--view") && e.contains("--camera or --view-of"), "{e}");
+    let e = fails(&["fit", "--capture", s(&cap), "--k", "3", "--out", s(&dir.join("k.rsm"))]);
+    assert!(e.contains("--k: not available for multi-view captures"), "{e}");
     // A new camera straight above, under a low light from +x: the crater's walls cast shadows.
     let new = dir.join("above.exr");
     let r = ok(&[

@@ -95,6 +95,7 @@ pub fn fit(
     let samples = extract(mv, images, settings)?;
     let mut report = FitReport { samples: samples.report, ..FitReport::default() };
     let model = crate::registry::fit_samples(&samples, settings, &mut report, progress)?;
+    report.notes.push("cast shadows: found by shadow rays at the mesh".into());
     report.seconds = start.elapsed().as_secs_f64();
     Ok((model, report))
 }

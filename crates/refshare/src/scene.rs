@@ -3,7 +3,9 @@
 //! multi-view capture is its views of one mesh, whose cast shadows come from the mesh's shadow
 //! rays (docs/multiview.md). Images are `(view, image)` pairs, the views in capture order.
 
+use crate::auto::AutoReport;
 use crate::eval::{self, EvalReport};
+use crate::fitting::{FitProgress, FitReport, FitSettings, SavedModel};
 use crate::policy::{self, ImageChoice};
 use crate::render::Progress;
 use crate::shadows::{HeightField, Occluder};
@@ -68,6 +70,78 @@ impl Scene {
         self.views().iter().flat_map(|(_, c)| c.notes.iter().map(String::as_str)).collect()
     }
 
+    /// The input images of a fit, by the library's rule ([`policy::choose_inputs`]): `names`,
+    /// else `k` spread-out lights (a single view only), else the marked inputs.
+    pub fn choose_inputs(
+        &self,
+        names: Option<&[String]>,
+        k: Option<usize>,
+        seed: u64,
+    ) -> Result<Vec<ImageAt>> {
+        match self {
+            Scene::OneView(c) => {
+                Ok(policy::choose_inputs(c, names, k, seed)?.into_iter().map(|i| (0, i)).collect())
+            }
+            Scene::Views(_) if k.is_some() => Err(Error::invalid(
+                "k",
+                "not available for multi-view captures; mark inputs in the manifest or name them as the inputs",
+            )),
+            Scene::Views(mv) => policy::choose_view_inputs(mv, names),
+        }
+    }
+
+    /// The settings a fit on this scene uses and records: as given on a single view, a mesh's
+    /// changes on views ([`crate::multiview::mesh_settings`]).
+    pub fn fit_settings(&self, settings: &FitSettings) -> FitSettings {
+        match self {
+            Scene::OneView(_) => settings.clone(),
+            Scene::Views(_) => crate::multiview::mesh_settings(settings),
+        }
+    }
+
+    /// Fit `settings.kind` to the input images ([`crate::registry::fit`] on a single view,
+    /// [`crate::multiview::fit`] on views).
+    pub fn fit(
+        &self,
+        inputs: &[ImageAt],
+        settings: &FitSettings,
+        progress: &mut dyn FnMut(&FitProgress),
+    ) -> Result<(Box<dyn SavedModel>, FitReport)> {
+        match self {
+            Scene::OneView(c) => crate::registry::fit(c, &indices(inputs), settings, progress),
+            Scene::Views(mv) => crate::multiview::fit(mv, inputs, settings, progress),
+        }
+    }
+
+    /// `auto`: the model chosen by cross-validation over the input images among the scene's
+    /// candidates ([`crate::auto::default_candidates`], or on views
+    /// [`crate::multiview::auto_candidates`]).
+    pub fn fit_auto(
+        &self,
+        inputs: &[ImageAt],
+        seed: u64,
+        progress: &mut dyn FnMut(&FitProgress),
+    ) -> Result<(Box<dyn SavedModel>, FitReport, AutoReport)> {
+        match self {
+            Scene::OneView(c) => {
+                crate::auto::fit(c, &indices(inputs), &crate::auto::default_candidates(seed), progress)
+            }
+            Scene::Views(mv) => {
+                let on = crate::multiview::ViewInputs::new(mv, inputs)?;
+                crate::auto::fit_on(&on, &crate::multiview::auto_candidates(seed), progress)
+            }
+        }
+    }
+
+    /// The pixel grid a single view's per-point models are fitted on (recorded in a model's
+    /// provenance); `None` on views, whose per-point models live on the surface's texel grid.
+    pub fn capture_size(&self) -> Option<(usize, usize)> {
+        match self {
+            Scene::OneView(c) => Some((c.width(), c.height())),
+            Scene::Views(_) => None,
+        }
+    }
+
     /// The images `choice` names, by the library's rule ([`policy::choose_images`]): the test
     /// images are the marked ones, else every image that was not one of `model_inputs`.
     pub fn choose_images(&self, choice: &ImageChoice, model_inputs: &[String]) -> Result<Vec<ImageAt>> {
@@ -109,16 +183,23 @@ impl Scene {
         }
     }
 
+    /// The name of image `at`.
+    pub fn image_name(&self, at: ImageAt) -> &str {
+        &self.capture(at).images[at.1].name
+    }
+
     /// The listed images scored against their predictions (same order), pooled into one report.
     pub fn score(&self, images: &[ImageAt], predicted: &[Vec<[f32; 3]>]) -> Result<EvalReport> {
         match self {
-            Scene::OneView(c) => {
-                let indices: Vec<usize> = images.iter().map(|&(_, i)| i).collect();
-                eval::score(c, &indices, predicted)
-            }
+            Scene::OneView(c) => eval::score(c, &indices(images), predicted),
             Scene::Views(mv) => crate::multiview::score(mv, images, predicted),
         }
     }
+}
+
+/// The image indices of a single view's `(0, i)` pairs.
+fn indices(images: &[ImageAt]) -> Vec<usize> {
+    images.iter().map(|&(_, i)| i).collect()
 }
 
 /// Which view of a scene to work at.

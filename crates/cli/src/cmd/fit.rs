@@ -7,6 +7,7 @@ use refshare::capture::Capture;
 use refshare::model_file::Provenance;
 use refshare::registry::{self, FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
 use serde_json::{Map, Value};
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -306,23 +307,23 @@ fn write_labels(model: &dyn SavedModel, path: &std::path::Path) -> Result<()> {
     Ok(())
 }
 
-/// Run `refshare fit`.
+/// Run `refshare fit`: one path for a capture of one view or many ([`refshare::scene::Scene`]).
 pub fn run(args: Args) -> Result<()> {
-    if super::multiview::is_views(&args.capture) {
-        return run_multiview(&args);
-    }
-    let settings = settings_from(&args)?;
+    let given = settings_from(&args)?;
     util::check_output_file(&args.out, args.force, "--out")?;
-    let capture = util::load_capture(&args.capture)?;
-    let inputs = refshare::policy::choose_inputs(&capture, args.inputs.as_deref(), args.k, args.seed)?;
-    let names: Vec<String> = inputs.iter().map(|&i| capture.images[i].name.clone()).collect();
+    let scene = super::multiview::load_scene(&args.capture)?;
+    let settings = scene.fit_settings(&given);
+    let inputs = scene.choose_inputs(args.inputs.as_deref(), args.k, args.seed)?;
+    let names: Vec<String> = inputs.iter().map(|&at| scene.image_name(at).to_string()).collect();
     let what = if args.model == ModelArg::Auto {
         "auto (cross-validation)".to_string()
     } else {
         settings.kind.to_string()
     };
+    let views: BTreeSet<usize> = inputs.iter().map(|&(v, _)| v).collect();
+    let from = if scene.views().len() > 1 { format!(" from {} view(s)", views.len()) } else { String::new() };
     println!(
-        "fitting {what} to {} input image(s) of {}: {}",
+        "fitting {what} to {} input image(s){from} of {}: {}",
         inputs.len(),
         args.capture.display(),
         names.join(", ")
@@ -331,8 +332,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut auto_record = None;
     let (model, report, settings) = if args.model == ModelArg::Auto {
         let bar = util::Progress::new(0, "auto");
-        let candidates = refshare::auto::default_candidates(args.seed);
-        let result = refshare::auto::fit(&capture, &inputs, &candidates, &mut on_fit_progress(&bar));
+        let result = scene.fit_auto(&inputs, args.seed, &mut on_fit_progress(&bar));
         bar.finish();
         let (model, report, auto) = result?;
         for line in auto.lines() {
@@ -341,20 +341,25 @@ pub fn run(args: Args) -> Result<()> {
         auto_record = Some(auto.record());
         (model, report, auto.settings)
     } else {
-        let (model, report) = fit_with_progress(&capture, &inputs, &settings)?;
+        let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
+        let bar = util::Progress::new(budget as u64, settings.kind.name());
+        let result = scene.fit(&inputs, &settings, &mut on_fit_progress(&bar));
+        bar.finish();
+        let (model, report) = result?;
         (model, report, settings)
     };
-    let provenance = Provenance::now(
+    let mut provenance = Provenance::now(
         args.capture.display().to_string(),
         names,
         registry::recorded_settings(&settings, model.as_ref())?,
         settings.seed,
-    )
-    .of_size(capture.width(), capture.height());
-    let provenance = match auto_record {
-        Some(record) => provenance.with_auto(record),
-        None => provenance,
-    };
+    );
+    if let Some((w, h)) = scene.capture_size() {
+        provenance = provenance.of_size(w, h);
+    }
+    if let Some(record) = auto_record {
+        provenance = provenance.with_auto(record);
+    }
     registry::save_model(model.as_ref(), &provenance, &args.out)?;
     if let Some(path) = &args.labels_out {
         write_labels(model.as_ref(), path)?;
@@ -372,83 +377,4 @@ pub fn run(args: Args) -> Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
-}
-
-/// `refshare fit` on a multi-view capture.
-fn run_multiview(args: &Args) -> Result<()> {
-    if args.k.is_some() {
-        bail!("--k: not available for multi-view captures; mark inputs in the manifest or name them with --inputs");
-    }
-    let auto = args.model == ModelArg::Auto;
-    let settings = if auto {
-        // Placeholder for the report line; auto's choice replaces it.
-        FitSettings::new(ModelKind::DiffuseBase).seeded(args.seed)
-    } else {
-        refshare::multiview::mesh_settings(&settings_from(args)?)
-    };
-    util::check_output_file(&args.out, args.force, "--out")?;
-    let mv = super::multiview::load(&args.capture)?;
-    let inputs = refshare::policy::choose_view_inputs(&mv, args.inputs.as_deref())?;
-    let names: Vec<String> =
-        inputs.iter().map(|&(v, i)| mv.views[v].capture.images[i].name.clone()).collect();
-    let views: std::collections::BTreeSet<&str> =
-        inputs.iter().map(|&(v, _)| mv.views[v].name.as_str()).collect();
-    println!(
-        "fitting {} to {} input image(s) from {} view(s) of {}",
-        if auto { "auto" } else { settings.kind.name() },
-        inputs.len(),
-        views.len(),
-        args.capture.display()
-    );
-    let budget: usize = settings.param("centres").unwrap_or(refshare::sharing::DEFAULT_CENTRES);
-    let bar = util::Progress::new(budget as u64, if auto { "auto" } else { settings.kind.name() });
-    let result = if auto {
-        fit_auto(&mv, &inputs, args.seed, &mut on_fit_progress(&bar))
-    } else {
-        refshare::multiview::fit(&mv, &inputs, &settings, &mut on_fit_progress(&bar))
-            .map(|(m, r)| (m, r, settings, None))
-    };
-    bar.finish();
-    let (model, report, settings, auto_report) = result?;
-    if let Some(a) = &auto_report {
-        a.lines().iter().for_each(|l| println!("{l}"));
-    }
-    let mut provenance = Provenance::now(
-        args.capture.display().to_string(),
-        names,
-        registry::recorded_settings(&settings, model.as_ref())?,
-        settings.seed,
-    );
-    if let Some(a) = &auto_report {
-        provenance = provenance.with_auto(a.record());
-    }
-    registry::save_model(model.as_ref(), &provenance, &args.out)?;
-    println!("samples: {} (cast shadows found by shadow rays at the mesh)", report.samples);
-    print!(
-        "{}",
-        report_text(&report, &settings).lines().skip(1).map(|l| format!("{l}\n")).collect::<String>()
-    );
-    println!("wrote {} ({})", args.out.display(), model.name());
-    Ok(())
-}
-
-/// `--model auto` on a multi-view capture: cross-validation over the input images of every view
-/// among [`refshare::multiview::auto_candidates`], screened.
-type AutoFit = (
-    Box<dyn refshare::registry::SavedModel>,
-    refshare::registry::FitReport,
-    FitSettings,
-    Option<refshare::auto::AutoReport>,
-);
-
-fn fit_auto(
-    mv: &refshare::capture::MultiView,
-    inputs: &[(usize, usize)],
-    seed: u64,
-    progress: &mut dyn FnMut(&refshare::registry::FitProgress),
-) -> refshare_core::Result<AutoFit> {
-    let on = refshare::multiview::ViewInputs::new(mv, inputs)?;
-    let (model, report, auto) =
-        refshare::auto::fit_on(&on, &refshare::multiview::auto_candidates(seed), progress)?;
-    Ok((model, report, auto.settings.clone(), Some(auto)))
 }

@@ -1,22 +1,15 @@
 //! What the commands share on captures of one view or many (a multi-view capture: manifest
 //! version 2 or a DiLiGenT-MV folder, docs/multiview.md): reading either kind and saying what was
-//! read, and choosing a view (`--camera`, `--view-of`). `eval`, `view`, `transfer` and `render`
-//! have one path for both kinds; `fit` still keeps its multi-view path in its own file.
+//! read, and choosing a view (`--camera`, `--view-of`). Every command has one path for both
+//! kinds; the differences live in `refshare::scene::Scene`.
 
 use crate::util;
 use anyhow::{bail, Context, Result};
-use refshare::capture::multiview::{self, MultiView};
-use refshare::capture::{CaptureKind, Pinhole};
+use refshare::capture::multiview::MultiView;
+use refshare::capture::Pinhole;
 use refshare::scene::{Scene, SceneView, ViewChoice};
 use refshare_core::Vec3;
 use std::path::Path;
-
-/// True when `--capture` names a multi-view capture: a version-2 manifest or a DiLiGenT-MV object
-/// folder: what `fit` forks on, and what `render` reads a capture by (a single view without its
-/// pixels, which a render does not need).
-pub fn is_views(dir: &Path) -> bool {
-    refshare::capture::capture_kind(dir) == CaptureKind::Views
-}
 
 /// Read a capture of either kind and say what was read (a multi-view capture's line; either's
 /// reader notes as warnings).
@@ -28,17 +21,6 @@ pub(crate) fn load_scene(path: &Path) -> Result<Scene> {
         say_read(mv, start.elapsed().as_secs_f64());
     }
     Ok(scene)
-}
-
-/// Read a multi-view capture (a folder or its manifest) and say what was read.
-pub(crate) fn load(dir: &Path) -> Result<MultiView> {
-    let dir = if dir.is_file() { dir.parent().unwrap_or(Path::new(".")) } else { dir };
-    let start = std::time::Instant::now();
-    let mv = refshare::capture::load_multiview(dir)
-        .with_context(|| format!("reading the multi-view capture {}", dir.display()))?;
-    mv.views.iter().flat_map(|v| &v.capture.notes).for_each(|note| util::warn(note));
-    say_read(&mv, start.elapsed().as_secs_f64());
-    Ok(mv)
 }
 
 fn say_read(mv: &MultiView, seconds: f64) {
@@ -85,33 +67,6 @@ pub fn parse_camera(text: &str, size: (usize, usize)) -> Result<Pinhole> {
     };
     camera.validate("--camera")?;
     Ok(camera)
-}
-
-/// The view `--camera` (a new pinhole of `--size`) or `--view-of` names, else the first view; and
-/// how to say which.
-pub fn choose_view(
-    mv: &MultiView,
-    camera: Option<&str>,
-    view_of: Option<&str>,
-    size: Option<(usize, usize)>,
-) -> Result<(multiview::View, String)> {
-    Ok(match (camera, view_of) {
-        (Some(text), _) => {
-            let size = size.unwrap_or((mv.views[0].capture.width(), mv.views[0].capture.height()));
-            let camera = parse_camera(text, size)?;
-            let view =
-                multiview::cast_view(&mv.mesh, &mv.bvh, "--camera", &camera, size, mv.domain, &mv.source)?;
-            (view, format!("a new pinhole camera at {:?}", camera.centre().to_array()))
-        }
-        (None, Some(name)) => {
-            let view = mv.view(name).cloned().with_context(|| {
-                let names: Vec<&str> = mv.views.iter().map(|v| v.name.as_str()).collect();
-                format!("--view-of {name}: no such view (the capture has {})", names.join(", "))
-            })?;
-            (view, format!("the camera of view {name}"))
-        }
-        (None, None) => (mv.views[0].clone(), format!("the camera of view {}", mv.views[0].name)),
-    })
 }
 
 /// The view `--camera` (a new pinhole of `--size`, by default the first view's) or `--view-of`

@@ -13,6 +13,7 @@ use refshare::render_env::EnvStats;
 use refshare::shadows::{HeightField, Occluder};
 use refshare::synth::{ball_view, Scene, Solid, SynthSpec};
 use refshare::transfer::TransferSettings;
+
 use refshare::Reflectance;
 use refshare_core::Vec3;
 use std::path::{Path, PathBuf};
@@ -181,7 +182,8 @@ impl Target {
     /// The capture at the view `--camera`/`--view-of` (multi-view) or `--view` (single view)
     /// names. A single view is read without its pixels: a render needs none.
     fn load(args: &Args, file: &ModelFile) -> Result<Target> {
-        if !super::multiview::is_views(&args.capture) {
+        // Read as `Scene::load` does, but a single view without its pixels.
+        if refshare::capture::capture_kind(&args.capture) == refshare::capture::CaptureKind::OneView {
             if args.camera.is_some() || args.view_of.is_some() {
                 bail!("--camera and --view-of need a multi-view capture (manifest version 2, docs/multiview.md)");
             }
@@ -195,8 +197,12 @@ impl Target {
         if args.view.is_some() {
             bail!("--view: not available on a multi-view capture: use --camera or --view-of");
         }
-        let mv = super::multiview::load(&args.capture)?;
-        let (view, view_from) = chosen_view(args, &mv)?;
+        let scene = super::multiview::load_scene(&args.capture)?;
+        let (view, view_from) =
+            super::multiview::scene_view(&scene, args.camera.as_deref(), args.view_of.as_deref(), args.size)?;
+        let (camera, geometry) = (view.capture.camera, view.capture.geometry.clone());
+        drop(view);
+        let refshare::scene::Scene::Views(mv) = scene else { unreachable!("read as a multi-view capture") };
         let info = |im: &refshare::capture::CaptureImage| ImageInfo {
             name: im.name.clone(),
             role: im.role,
@@ -204,8 +210,8 @@ impl Target {
         };
         let scene = CaptureGeometry {
             source: mv.source.clone(),
-            camera: view.capture.camera,
-            geometry: view.capture.geometry,
+            camera,
+            geometry,
             images: mv.views.iter().flat_map(|v| v.capture.images.iter().map(info)).collect(),
             preview_exposure: Some(mv.views[0].capture.preview_exposure()),
             notes: Vec::new(),
@@ -532,13 +538,4 @@ pub fn write_env_render(
     }
     println!("wrote {} and {} (preview exposure {exposure:.4})", exr.display(), png.display());
     Ok(())
-}
-
-/// The view `render` renders on a multi-view capture: `--camera` (cast from the mesh at `--size`),
-/// `--view-of`, or the first view; with how it was chosen, for the output line.
-fn chosen_view(
-    args: &Args,
-    mv: &refshare::capture::MultiView,
-) -> Result<(refshare::capture::multiview::View, String)> {
-    super::multiview::choose_view(mv, args.camera.as_deref(), args.view_of.as_deref(), args.size)
 }
