@@ -12,5 +12,6 @@ pub mod multiview;
 pub mod normals;
 pub mod relight;
 pub mod render;
+mod render_target;
 pub mod synth;
 pub mod view;
