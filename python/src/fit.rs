@@ -172,9 +172,7 @@ pub fn fit_views(
     let chosen = refshare::policy::choose_view_inputs(&mv, inputs.as_deref()).map_err(to_py)?;
     let fitted = with_progress(py, progress, |on_progress| {
         if auto {
-            let on = refshare::multiview::ViewInputs::new(&mv, &chosen)?;
-            let candidates = refshare::multiview::auto_candidates(seed);
-            let (model, report, table) = refshare::auto::fit_on(&on, &candidates, on_progress)?;
+            let (model, report, table) = refshare::multiview::fit_auto(&mv, &chosen, seed, on_progress)?;
             let (lines, record) = (table.lines(), table.record());
             Ok((model, report_json(&report, Some(lines)), table.settings, Some(record)))
         } else {

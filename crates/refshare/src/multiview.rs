@@ -174,6 +174,18 @@ pub fn auto_candidates(seed: u64) -> Vec<Candidate> {
     candidates
 }
 
+/// `auto` on a multi-view capture: cross-validation over its input images, every view's, among
+/// [`auto_candidates`].
+pub fn fit_auto(
+    mv: &MultiView,
+    inputs: &[(usize, usize)],
+    seed: u64,
+    progress: &mut dyn FnMut(&FitProgress),
+) -> Result<(Box<dyn SavedModel>, FitReport, crate::auto::AutoReport)> {
+    let on = ViewInputs::new(mv, inputs)?;
+    crate::auto::fit_on(&on, &auto_candidates(seed), progress)
+}
+
 /// The settings a fit on a mesh uses: `settings` without the light-independent term `e(x)` of
 /// the diffuse-base kinds (diffuse-base, and the hybrid's rest) unless it was set explicitly,
 /// and without the height field's cast shadows (the mesh's shadow rays replace them).

@@ -126,10 +126,7 @@ impl Scene {
             Scene::OneView(c) => {
                 crate::auto::fit(c, &indices(inputs), &crate::auto::default_candidates(seed), progress)
             }
-            Scene::Views(mv) => {
-                let on = crate::multiview::ViewInputs::new(mv, inputs)?;
-                crate::auto::fit_on(&on, &crate::multiview::auto_candidates(seed), progress)
-            }
+            Scene::Views(mv) => crate::multiview::fit_auto(mv, inputs, seed, progress),
         }
     }
 

@@ -218,7 +218,6 @@ function makeView(D, canvas, gl, state, changed) {
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, probe);
   }
 
-
   // The view's own URL keys, read before the page's: the size, then the camera at that size.
   function hashIn(args, attempt) {
     if (args.has("size")) attempt(() => {
