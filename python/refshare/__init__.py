@@ -41,6 +41,7 @@ __all__ = [
     "fit",
     "geometry",
     "kinds",
+    "load",
     "load_capture",
     "load_model",
     "load_transfer",
@@ -62,6 +63,35 @@ def __dir__() -> list:
     # The API only: not the helpers (json, np, os, typing) this module imports.
     return sorted(__all__)
 PathLike = Union[str, os.PathLike]
+
+
+def load(directory: PathLike) -> Union[Capture, Views]:
+    """Read a capture folder of either kind, as the command line does: one view
+    (:func:`load_capture`) or many (:func:`load_views`), told apart by its files.
+
+    Parameters
+    ----------
+    directory : str or os.PathLike
+        The capture folder (or its ``capture.json``).
+
+    Returns
+    -------
+    Capture or Views
+        What :func:`fit`, :func:`evaluate`, :func:`render` and :func:`transfer` take (they also
+        take the path itself).
+
+    Raises
+    ------
+    RefshareError
+        The folder is not a capture, or a file in it is damaged (the message names it).
+    """
+    if _refshare.capture_kind(os.fspath(directory)) == "views":
+        return load_views(directory)
+    return load_capture(directory)
+
+
+def _loaded(capture: Union[Capture, Views, PathLike]) -> Union[Capture, Views]:
+    return capture if isinstance(capture, (Capture, Views)) else load(capture)
 
 
 def load_capture(directory: PathLike) -> Capture:
@@ -253,7 +283,7 @@ def _as_capture(capture: Union[Capture, PathLike]) -> Capture:
 
 
 def fit(
-    capture: Union[Capture, PathLike],
+    capture: Union[Capture, Views, PathLike],
     model: str = "auto",
     inputs: Optional[Sequence[str]] = None,
     *,
@@ -304,6 +334,7 @@ def fit(
     """
     names = None if inputs is None else [str(n) for n in inputs]
     callback = None if progress is None else (lambda text: progress(json.loads(text)))
+    capture = _loaded(capture)
     if isinstance(capture, Views):
         if k is not None:
             raise RefshareError("k: not for a multi-view capture; mark the inputs in its manifest or name them")
@@ -403,6 +434,7 @@ def render(
     numpy.ndarray
         (h, w, 3) float32 linear radiance, 0 outside the mask.
     """
+    capture = _loaded(capture)
     if isinstance(capture, Views):
         if camera is not None or view is not None:
             raise RefshareError("camera: a multi-view capture renders its own views; name one with view_of=")
@@ -457,6 +489,7 @@ def transfer(
         ``Transfer.relight(envmap, rotate)`` renders any map or rotation by a dot product per
         pixel; ``Transfer.save(path)`` writes the file ``refshare relight`` reads.
     """
+    capture = _loaded(capture)
     if isinstance(capture, Views):
         return _refshare.transfer_view(model, capture, int(order), int(directions), bool(shadows), view_of)
     if view_of is not None:
@@ -495,6 +528,7 @@ def evaluate(model: Model, capture: Union[Capture, Views, PathLike], images="tes
     -------
     EvalReport
     """
+    capture = _loaded(capture)
     if isinstance(capture, Views):
         if isinstance(images, str) and images in ("all", "test"):
             choice, names = images, []

@@ -57,6 +57,7 @@ fn _refshare(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(transfer::transfer, m)?)?;
     m.add_function(wrap_pyfunction!(transfer::load_transfer, m)?)?;
     m.add_function(wrap_pyfunction!(views::load_views, m)?)?;
+    m.add_function(wrap_pyfunction!(views::capture_kind, m)?)?;
     m.add_function(wrap_pyfunction!(views::render_view, m)?)?;
     m.add_function(wrap_pyfunction!(views::transfer_view, m)?)?;
     m.add_function(wrap_pyfunction!(views::evaluate_views, m)?)?;

@@ -76,6 +76,16 @@ impl PyViews {
     }
 }
 
+/// Whether `path` (a folder or its `capture.json`) holds many views (`"views"`) or one
+/// (`"one-view"`), by its files alone (`refshare_capture::capture_kind`).
+#[pyfunction]
+pub fn capture_kind(path: PathBuf) -> &'static str {
+    match refshare::capture::capture_kind(&path) {
+        refshare::capture::CaptureKind::OneView => "one-view",
+        refshare::capture::CaptureKind::Views => "views",
+    }
+}
+
 /// Read a multi-view capture: a version-2 `capture.json` or a DiLiGenT-MV object folder.
 #[pyfunction]
 pub fn load_views(py: Python<'_>, dir: PathBuf) -> PyResult<PyViews> {

@@ -114,3 +114,17 @@ def test_views_fit_and_score_as_the_command_line_does(s3, cli):
         refshare.fit(views, "lambertian", inputs=["v00/nope.exr"])
     with pytest.raises(refshare.RefshareError, match="images: .*named"):
         refshare.evaluate(ours, views, images=[0])
+
+
+def test_load_and_every_path_taking_function_tell_the_two_kinds_apart(s3):
+    cap, views, model, _ = s3
+    assert isinstance(refshare.load(cap), refshare.Views)
+    assert isinstance(refshare.load(BALL), refshare.Capture)
+    with pytest.raises(refshare.RefshareError, match="nope"):
+        refshare.load(cap / "nope")
+    # A path to a multi-view folder is read as one, as the command line reads it.
+    by_path = refshare.evaluate(model, cap)
+    assert by_path["relative_rms"] == refshare.evaluate(model, views)["relative_rms"]
+    fitted = refshare.fit(cap, "lambertian")
+    assert fitted.kind == "lambertian"
+    assert np.array_equal(refshare.render(model, cap, view_of="v01"), refshare.render(model, views, view_of="v01"))
