@@ -92,10 +92,10 @@ pub fn scene_page(file: &ModelFile, model: &dyn Reflectance, scene: &Scene) -> R
         Scene::OneView(capture) => capture_page(file, model, capture),
         Scene::Views(mv) => {
             let tests = scene.choose_images(&ImageChoice::Test, &file.provenance.inputs)?;
-            let light = tests
-                .first()
-                .map_or(mv.views[0].capture.images[0].light, |&at| scene.capture(at).images[at.1].light);
-            multiview_page(file, model, mv, &light)
+            let Some(&at) = tests.first().or(mv.all_images().first()) else {
+                return Err(Error::invalid("capture", "has no image to take the light from"));
+            };
+            multiview_page(file, model, mv, &scene.capture(at).images[at.1].light)
         }
     }
 }
