@@ -209,26 +209,45 @@ pub fn image_sums(capture: &Capture, index: usize, predicted: &[[f32; 3]]) -> Im
 }
 
 /// Score predicted images against the capture's images `images` (same order as `predicted`).
-pub fn score(capture: &Capture, images: &[usize], predicted: &[Vec<[f32; 3]>]) -> Result<EvalReport> {
+pub fn score<P: AsRef<[[f32; 3]]>>(
+    capture: &Capture,
+    images: &[usize],
+    predicted: &[P],
+) -> Result<EvalReport> {
     check_images(capture, images)?;
-    if predicted.len() != images.len() {
-        return Err(Error::invalid(
-            "evaluation",
-            format!("{} predicted images for {} test images", predicted.len(), images.len()),
-        ));
-    }
-    let n = capture.geometry.len();
+    check_prediction_count(predicted.len(), images.len())?;
     let mut sums = Vec::with_capacity(images.len());
     for (&i, pred) in images.iter().zip(predicted) {
-        if pred.len() != n {
-            return Err(Error::invalid(
-                "evaluation",
-                format!("prediction for {} has {} pixels, expected {n}", capture.images[i].name, pred.len()),
-            ));
-        }
-        sums.push((i, capture.images[i].name.clone(), image_sums(capture, i, pred)));
+        sums.push((i, capture.images[i].name.clone(), checked_sums(capture, i, pred.as_ref())?));
     }
     Ok(score_sums(sums))
+}
+
+/// One prediction per image to score (an error naming the evaluation otherwise).
+pub fn check_prediction_count(predictions: usize, images: usize) -> Result<()> {
+    if predictions != images {
+        return Err(Error::invalid(
+            "evaluation",
+            format!("{predictions} predicted images for {images} test images"),
+        ));
+    }
+    Ok(())
+}
+
+/// [`image_sums`] of a prediction checked to have the capture's pixel count.
+pub fn checked_sums(capture: &Capture, index: usize, predicted: &[[f32; 3]]) -> Result<ImageSums> {
+    let n = capture.geometry.len();
+    if predicted.len() != n {
+        return Err(Error::invalid(
+            "evaluation",
+            format!(
+                "prediction for {} has {} pixels, expected {n}",
+                capture.images[index].name,
+                predicted.len()
+            ),
+        ));
+    }
+    Ok(image_sums(capture, index, predicted))
 }
 
 /// The report of images already summed: `(index, name, sums)` per image, in table order (the
@@ -468,7 +487,7 @@ mod tests {
     #[test]
     fn bad_image_lists_are_errors() {
         let cap = capture_with_saturation();
-        assert!(score(&cap, &[], &[]).is_err());
+        assert!(score::<Vec<[f32; 3]>>(&cap, &[], &[]).is_err());
         assert!(score(&cap, &[5], &[vec![]]).unwrap_err().to_string().contains("out of range"));
         assert!(score(&cap, &[0], &[vec![[0.0; 3]; 2]]).unwrap_err().to_string().contains("pixels"));
     }

@@ -126,28 +126,23 @@ pub fn predict(model: &dyn Reflectance, mv: &MultiView, (v, i): (usize, usize)) 
 
 /// The listed `(view, image)` pairs scored against their predictions (same order), pooled into
 /// one report (rows named by image).
-pub fn score(mv: &MultiView, images: &[(usize, usize)], predicted: &[Vec<[f32; 3]>]) -> Result<EvalReport> {
-    if images.is_empty() || predicted.len() != images.len() {
-        return Err(Error::invalid(
-            "images",
-            format!("{} predictions for {} images to evaluate on", predicted.len(), images.len()),
-        ));
+pub fn score<P: AsRef<[[f32; 3]]>>(
+    mv: &MultiView,
+    images: &[(usize, usize)],
+    predicted: &[P],
+) -> Result<EvalReport> {
+    if images.is_empty() {
+        return Err(Error::invalid("images", "no images to evaluate on"));
     }
+    crate::eval::check_prediction_count(predicted.len(), images.len())?;
     let mut rows = Vec::with_capacity(images.len());
     for (&(v, i), p) in images.iter().zip(predicted) {
         let c = &mv.views[v].capture;
-        if p.len() != c.geometry.len() {
-            return Err(Error::invalid(
-                "evaluation",
-                format!(
-                    "prediction for {} has {} pixels, expected {}",
-                    c.images[i].name,
-                    p.len(),
-                    c.geometry.len()
-                ),
-            ));
-        }
-        rows.push((global_index(mv, v, i), c.images[i].name.clone(), image_sums(c, i, p)));
+        rows.push((
+            global_index(mv, v, i),
+            c.images[i].name.clone(),
+            crate::eval::checked_sums(c, i, p.as_ref())?,
+        ));
     }
     Ok(score_sums(rows))
 }

@@ -186,7 +186,7 @@ impl Scene {
     }
 
     /// The listed images scored against their predictions (same order), pooled into one report.
-    pub fn score(&self, images: &[ImageAt], predicted: &[Vec<[f32; 3]>]) -> Result<EvalReport> {
+    pub fn score<P: AsRef<[[f32; 3]]>>(&self, images: &[ImageAt], predicted: &[P]) -> Result<EvalReport> {
         match self {
             Scene::OneView(c) => eval::score(c, &indices(images), predicted),
             Scene::Views(mv) => crate::multiview::score(mv, images, predicted),

@@ -78,11 +78,11 @@ const ERROR_CAPTION: &str = "|error|: RMS over R, G, B of predicted - true, in t
 
 /// Write error maps (one shared scale, each with its colour bar) and a picture grid of up to 4
 /// images into `dir`.
-pub fn write_error_maps(
+pub fn write_error_maps<P: AsRef<[[f32; 3]]>>(
     dir: &Path,
     capture: &Capture,
     images: &[usize],
-    predicted: &[Vec<[f32; 3]>],
+    predicted: &[P],
     exposure: f32,
 ) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("--error-maps: cannot create {}", dir.display()))?;
@@ -92,7 +92,7 @@ pub fn write_error_maps(
         .iter()
         .zip(predicted)
         .zip(&valids)
-        .map(|((&i, p), v)| colormap::error_magnitude(p, &capture.images[i].pixels, v))
+        .map(|((&i, p), v)| colormap::error_magnitude(p.as_ref(), &capture.images[i].pixels, v))
         .collect();
     let scale = colormap::error_scale(errors.iter().zip(&valids).map(|(e, v)| (e.as_slice(), v.as_slice())));
     let mut written = Vec::new();
@@ -110,7 +110,7 @@ pub fn write_error_maps(
             ..figures::Comparison::new(
                 capture.images[images[r]].name.clone(),
                 &capture.images[images[r]].pixels,
-                &predicted[r],
+                predicted[r].as_ref(),
             )
         })
         .collect();
@@ -145,7 +145,9 @@ pub fn run(args: Args) -> Result<()> {
     let predicted = scene.predict(model.as_ref(), &images, &mut || bar.inc())?;
     bar.finish();
     let report = scene.score(&images, &predicted)?;
-    let per_view = per_view_scores(&scene, &images, &predicted, &file.provenance.inputs)?;
+    let shares = by_view(&scene, &images, &predicted);
+    let several = scene.views().len() > 1;
+    let per_view = per_view_scores(&scene, &shares, &file.provenance.inputs)?;
     if args.json {
         let mut doc = serde_json::json!({
             "model": args.model.display().to_string(),
@@ -154,7 +156,7 @@ pub fn run(args: Args) -> Result<()> {
             "inputs": file.provenance.inputs,
             "report": report,
         });
-        if scene.views().len() > 1 {
+        if several {
             let views: Vec<serde_json::Value> = per_view
                 .iter()
                 .map(|v| serde_json::json!({"view": v.name, "kind": v.seen, "images": v.images, "relative_rms": v.error}))
@@ -163,11 +165,10 @@ pub fn run(args: Args) -> Result<()> {
         }
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
-        let views =
-            if scene.views().len() > 1 { format!(", {} views", per_view.len()) } else { String::new() };
+        let views = if several { format!(", {} views", per_view.len()) } else { String::new() };
         println!("{} on {} ({} images{views})", model.name(), args.capture.display(), images.len());
         print!("{}", report_text(&report));
-        if scene.views().len() > 1 {
+        if several {
             for v in &per_view {
                 let error = util::fraction_and_percent(v.error);
                 println!("view {} ({}, {} images): relative RMS {error}", v.name, v.seen, v.images);
@@ -175,7 +176,7 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     if let Some(dir) = &args.error_maps {
-        let written = write_scene_error_maps(dir, &scene, &images, &predicted, args.exposure)?;
+        let written = write_scene_error_maps(dir, several, &shares, args.exposure)?;
         eprintln!("wrote {written} error map(s) and their picture grids into {}", dir.display());
     }
     Ok(())
@@ -199,7 +200,30 @@ fn warn_if_inputs_among(scene: &Scene, images: &[ImageAt], inputs: &[String]) {
     }
 }
 
-/// One view's share of an evaluation.
+/// The scored images of one view, with their predictions (borrowed from the whole evaluation).
+struct ViewShare<'a> {
+    name: &'a str,
+    capture: &'a Capture,
+    images: Vec<ImageAt>,
+    predicted: Vec<&'a [[f32; 3]]>,
+}
+
+/// The scored images grouped by view, in view order; views without one are left out.
+fn by_view<'a>(scene: &'a Scene, images: &[ImageAt], predicted: &'a [Vec<[f32; 3]>]) -> Vec<ViewShare<'a>> {
+    let mut shares: Vec<ViewShare<'a>> = scene
+        .views()
+        .into_iter()
+        .map(|(name, capture)| ViewShare { name, capture, images: Vec::new(), predicted: Vec::new() })
+        .collect();
+    for (&at, p) in images.iter().zip(predicted) {
+        shares[at.0].images.push(at);
+        shares[at.0].predicted.push(p);
+    }
+    shares.retain(|s| !s.images.is_empty());
+    shares
+}
+
+/// One view's share of an evaluation, as printed.
 struct ViewScore {
     name: String,
     /// "input view" (some of the model's inputs are its images) or "held-out view".
@@ -208,55 +232,36 @@ struct ViewScore {
     error: f64,
 }
 
-/// The scores of each view that has scored images, from the predictions already made.
-fn per_view_scores(
-    scene: &Scene,
-    images: &[ImageAt],
-    predicted: &[Vec<[f32; 3]>],
-    inputs: &[String],
-) -> Result<Vec<ViewScore>> {
-    let mut out = Vec::new();
-    for (v, (name, capture)) in scene.views().into_iter().enumerate() {
-        let (mine, theirs): (Vec<ImageAt>, Vec<Vec<[f32; 3]>>) =
-            images.iter().zip(predicted).filter(|(at, _)| at.0 == v).map(|(&at, p)| (at, p.clone())).unzip();
-        if mine.is_empty() {
-            continue;
-        }
-        let input_view = inputs.iter().any(|n| capture.find_image(n).is_some());
-        out.push(ViewScore {
-            name: name.to_string(),
-            seen: if input_view { "input view" } else { "held-out view" },
-            images: mine.len(),
-            error: scene.score(&mine, &theirs)?.relative_rms,
-        });
-    }
-    Ok(out)
+/// The score of each view that has scored images, from the predictions already made.
+fn per_view_scores(scene: &Scene, shares: &[ViewShare<'_>], inputs: &[String]) -> Result<Vec<ViewScore>> {
+    shares
+        .iter()
+        .map(|share| {
+            let input_view = inputs.iter().any(|n| share.capture.find_image(n).is_some());
+            Ok(ViewScore {
+                name: share.name.to_string(),
+                seen: if input_view { "input view" } else { "held-out view" },
+                images: share.images.len(),
+                error: scene.score(&share.images, &share.predicted)?.relative_rms,
+            })
+        })
+        .collect()
 }
 
 /// [`write_error_maps`] for each view with scored images: into `dir` for a single view, into
 /// `dir/VIEW/` for each of several. Returns the number of error maps written.
 fn write_scene_error_maps(
     dir: &Path,
-    scene: &Scene,
-    images: &[ImageAt],
-    predicted: &[Vec<[f32; 3]>],
+    several: bool,
+    shares: &[ViewShare<'_>],
     exposure: Option<f32>,
 ) -> Result<usize> {
-    let views = scene.views();
     let mut written = 0;
-    for (v, (name, capture)) in views.iter().enumerate() {
-        let (mine, theirs): (Vec<usize>, Vec<Vec<[f32; 3]>>) = images
-            .iter()
-            .zip(predicted)
-            .filter(|(at, _)| at.0 == v)
-            .map(|(&at, p)| (at.1, p.clone()))
-            .unzip();
-        if mine.is_empty() {
-            continue;
-        }
-        let out = if views.len() == 1 { dir.to_path_buf() } else { dir.join(name) };
-        let exposure = exposure.unwrap_or_else(|| capture.preview_exposure());
-        written += write_error_maps(&out, capture, &mine, &theirs, exposure)?.len() - 1;
+    for share in shares {
+        let out = if several { dir.join(share.name) } else { dir.to_path_buf() };
+        let exposure = exposure.unwrap_or_else(|| share.capture.preview_exposure());
+        let indices: Vec<usize> = share.images.iter().map(|&(_, i)| i).collect();
+        written += write_error_maps(&out, share.capture, &indices, &share.predicted, exposure)?.len() - 1;
     }
     Ok(written)
 }
