@@ -164,6 +164,28 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
             .unwrap();
     fitted.to_file().save(&pair).unwrap();
     matches_render(browser.as_deref(), &dir, &cap, &object, "dichromatic", Model::File(&pair), LIGHT, "2");
+    // The diffuse base with its residual's scale set by hand far from 1 (0 to 3 across the
+    // surface): the pages read it from the maps' alpha, and S2's own fit keeps it near 1.
+    let scaled = dir.join("diffuse-base-scaled.rsm");
+    let settings = refshare::registry::FitSettings::new(refshare::registry::ModelKind::DiffuseBase);
+    let (fitted, _) = refshare::registry::fit(&capture, &inputs, &settings, &mut |_| {}).unwrap();
+    let mut model = refshare::sharing::diffuse_base::DiffuseBaseModel::from_file(&fitted.to_file()).unwrap();
+    let scale = model.residual_scale.as_mut().expect("fitted with the scale");
+    let width = scale.grid.width;
+    for (t, s) in scale.texels.iter_mut().enumerate() {
+        *s = 3.0 * (t % width) as f32 / width as f32;
+    }
+    refshare::registry::SavedModel::to_file(&model).save(&scaled).unwrap();
+    matches_render(
+        browser.as_deref(),
+        &dir,
+        &cap,
+        &object,
+        "diffuse-base-scaled",
+        Model::File(&scaled),
+        LIGHT,
+        "2",
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

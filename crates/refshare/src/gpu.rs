@@ -60,13 +60,13 @@ programs! {
     Rbf => "PROGRAM_RBF",
     /// `max(P · rbf, 0)`.
     TimesRbf => "PROGRAM_TIMES_RBF",
-    /// `max(P + rbf, 0)`.
+    /// `max(P + S · rbf, 0)` (`S`: [`Terms::rbf_scale`]).
     PlusRbf => "PROGRAM_PLUS_RBF",
     /// `P`.
     PerPixel => "PROGRAM_PER_PIXEL",
     /// `max(lobe, 0)`.
     Lobe => "PROGRAM_LOBE",
-    /// `max(max(lobe, 0) + (P + rbf), 0)`.
+    /// `max(max(lobe, 0) + (P + S · rbf), 0)` (`S`: [`Terms::rbf_scale`]).
     LobePlusRbf => "PROGRAM_LOBE_PLUS_RBF",
     /// `max(max(P · rbf, 0) + max(specular, 0), 0)`.
     Dichromatic => "PROGRAM_DICHROMATIC",
@@ -187,12 +187,24 @@ pub struct Terms {
     pub factor: Option<Factor>,
     /// The parametric lobe.
     pub lobe: Option<LobePart>,
+    /// The per-point scale `S` of the RBF term in `P + S · rbf`: `file`'s f32 tensor `tensor`
+    /// `[H, W, 1]`, looked up like a [`Factor::Map`] (`None`: 1).
+    pub rbf_scale: Option<ScaleMapPart>,
+}
+
+/// A one-channel per-point map of a model file ([`Terms::rbf_scale`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScaleMapPart {
+    /// The file that holds the map.
+    pub file: ModelFile,
+    /// The tensor's name.
+    pub tensor: String,
 }
 
 impl Terms {
     /// `program` with none of its terms yet.
     pub fn new(program: Program) -> Terms {
-        Terms { program, rbf: None, specular: None, factor: None, lobe: None }
+        Terms { program, rbf: None, specular: None, factor: None, lobe: None, rbf_scale: None }
     }
 }
 

@@ -80,6 +80,48 @@ fn diffuse_base_is_no_worse_than_lambertian_on_a_lambertian_object() {
     assert!(base_err < 0.02, "{base_err}");
 }
 
+/// The textured albedo under one lobe whose strength differs between the sphere's halves:
+/// `ks` 0.8 on the left (`n.x < 0`), 0.2 on the right (a glazed part and a satin one).
+struct TwoGlossStrengths;
+
+impl Reflectance for TwoGlossStrengths {
+    fn name(&self) -> String {
+        "two-gloss-strengths".into()
+    }
+    fn eval_batch(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
+        for (q, o) in queries.iter().zip(out) {
+            let ks = if q.n.x < 0.0 { 0.8 } else { 0.2 };
+            TexturedGloss { ks }.eval_batch(std::slice::from_ref(q), std::slice::from_mut(o));
+        }
+    }
+}
+
+#[test]
+fn the_residual_scale_follows_a_highlight_whose_strength_varies_over_the_surface() {
+    use refshare::sharing::diffuse_base::DiffuseBaseModel;
+    let cap = support::capture(&TwoGlossStrengths, 40, 8, 12);
+    let scaled = fitted(&cap, &FitSettings::new(ModelKind::DiffuseBase).seeded(1));
+    let shared =
+        fitted(&cap, &FitSettings::new(ModelKind::DiffuseBase).with("residual_scale", false).seeded(1));
+    let (scaled_err, shared_err) = (test_error(scaled.as_ref(), &cap), test_error(shared.as_ref(), &cap));
+    eprintln!("two gloss strengths, K=8: scaled {scaled_err:.4}, one shared residual {shared_err:.4}");
+    assert!(scaled_err < 0.7 * shared_err, "{scaled_err} vs {shared_err}");
+    // The scale of the glazed half against the satin half's, at texels with samples: the truth is 4.
+    let model = DiffuseBaseModel::from_file(&scaled.to_file()).unwrap();
+    let scale = model.residual_scale.as_ref().expect("fitted with the scale");
+    let g = &cap.geometry;
+    let mut halves = [Vec::new(), Vec::new()];
+    for i in (0..g.len()).filter(|&i| g.mask[i] && g.normal[i][0].abs() > 0.2 && g.normal[i][2] > 0.3) {
+        let xy = g.surface[i];
+        halves[usize::from(g.normal[i][0] > 0.0)].push(scale.lookup([xy[0] as f64, xy[1] as f64]));
+    }
+    let [left, right] = halves.map(|mut h| refshare::stats::median(&mut h));
+    eprintln!("median scale: glazed half {left:.3}, satin half {right:.3}");
+    assert!(left / right > 2.5 && left / right < 6.0, "{left} / {right}");
+    support::assert_round_trip(scaled.as_ref(), "diffuse-base");
+    assert!(DiffuseBaseModel::from_file(&shared.to_file()).unwrap().residual_scale.is_none());
+}
+
 /// A homogeneous glossy sphere whose inputs are clipped at 40 % of their dimmest highlight: no
 /// input sample shows how bright the peak is. Test images are not clipped.
 fn clipped_highlight_capture() -> Capture {

@@ -111,6 +111,8 @@ pub struct GpuModel {
     pub rbf: Option<GpuRbf>,
     /// Per pixel `P` (zeros outside the mask), for the programs that have one.
     pub per_pixel: Option<Vec<[f32; 3]>>,
+    /// Per pixel the scale `S` of the RBF term ([`refshare::gpu::Terms::rbf_scale`]; `None`: 1).
+    pub rbf_scale: Option<Vec<f32>>,
     /// Per pixel ambient `max(a, 0)` (radiance per unit light), when the model has one.
     pub ambient: Option<Vec<[f32; 3]>>,
     /// The parametric lobe, for the programs that have one.
@@ -235,10 +237,18 @@ fn terms_form(terms: &Terms, model: &dyn Reflectance, geometry: &Geometry) -> Re
         Some(Factor::NearestPoint { .. }) => Some(per_pixel_brdf(model, geometry)),
     };
     let lobe = terms.lobe.as_ref().map(|part| lobe(part, geometry)).transpose()?;
+    let rbf_scale = terms
+        .rbf_scale
+        .as_ref()
+        .map(|m| {
+            Ok::<_, Error>(texel_map_of(&m.file, &m.tensor, 1, geometry)?.into_iter().map(|v| v[0]).collect())
+        })
+        .transpose()?;
     Ok(GpuModel {
         program: terms.program,
         rbf,
         per_pixel,
+        rbf_scale,
         ambient: None,
         lobe,
         shadows: None,
@@ -287,6 +297,14 @@ fn regions_form(file: &ModelFile, geometry: &Geometry) -> Result<GpuModel> {
     let per_pixel = first.per_pixel.as_ref().map(|_| {
         index.iter().enumerate().map(|(i, &r)| forms[r as usize].per_pixel.as_ref().unwrap()[i]).collect()
     });
+    // A region without a scale map has scale 1.
+    let rbf_scale = forms.iter().any(|f| f.rbf_scale.is_some()).then(|| {
+        index
+            .iter()
+            .enumerate()
+            .map(|(i, &r)| forms[r as usize].rbf_scale.as_ref().map_or(1.0, |s| s[i]))
+            .collect()
+    });
     let lobe = first.lobe.as_ref().map(|l| GpuLobe {
         family: l.family,
         params: index
@@ -301,6 +319,7 @@ fn regions_form(file: &ModelFile, geometry: &Geometry) -> Result<GpuModel> {
         program: first.program,
         rbf: None,
         per_pixel,
+        rbf_scale,
         ambient: None,
         lobe,
         shadows: None,
@@ -426,11 +445,17 @@ fn pixel_params<'a>(
 
 /// A per-point f32 `[H, W, 3]` tensor looked up at every pixel's surface coordinates.
 fn texel_map(file: &ModelFile, name: &str, geometry: &Geometry) -> Result<Vec<[f32; 3]>> {
-    let (shape, texels) = file.get_f32(name, &[None, None, Some(3)])?;
+    texel_map_of(file, name, 3, geometry)
+}
+
+/// A per-point f32 `[H, W, channels]` tensor (`channels` ≤ 3, the rest 0) looked up at every
+/// pixel's surface coordinates.
+fn texel_map_of(file: &ModelFile, name: &str, channels: usize, geometry: &Geometry) -> Result<Vec<[f32; 3]>> {
+    let (shape, texels) = file.get_f32(name, &[None, None, Some(channels)])?;
     let grid = Grid::new(shape[1], shape[0], name)?;
     Ok(per_pixel(geometry, |xy| {
         let t = grid.texel_of(xy);
-        [texels[3 * t], texels[3 * t + 1], texels[3 * t + 2]]
+        std::array::from_fn(|k| if k < channels { texels[channels * t + k] } else { 0.0 })
     }))
 }
 
@@ -508,15 +533,16 @@ mod tests {
                     .lobe
                     .as_ref()
                     .map_or([0.0; 3], |b| lobe_f32(b.family, b.at(i), n32, l32, [0.0, 0.0, 1.0]));
+                let sc = form.rbf_scale.as_ref().map_or(1.0, |s| s[i]);
                 std::array::from_fn(|k| {
                     let p = form.per_pixel.as_ref().map_or(0.0, |p| p[i][k]);
                     let f = match form.program {
                         Program::Rbf => value(k).max(0.0),
                         Program::TimesRbf => (p * value(k)).max(0.0),
-                        Program::PlusRbf => (p + value(k)).max(0.0),
+                        Program::PlusRbf => (p + sc * value(k)).max(0.0),
                         Program::PerPixel => p,
                         Program::Lobe => lobe[k].max(0.0),
-                        Program::LobePlusRbf => (lobe[k].max(0.0) + (p + value(k))).max(0.0),
+                        Program::LobePlusRbf => (lobe[k].max(0.0) + (p + sc * value(k))).max(0.0),
                         Program::Dichromatic => {
                             let g = form.specular.as_ref().map_or(0.0, |r| rbf_value(r, &q, 0));
                             ((p * value(k)).max(0.0) + g.max(0.0)).max(0.0)

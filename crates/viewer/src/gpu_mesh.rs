@@ -46,6 +46,9 @@ pub struct MeshGpuModel {
     pub specular: Option<GpuRbf>,
     /// `P` per texel: the albedo or diffuse map, or a Lambertian's `ρ/π` at the texel's point.
     pub texels: Option<TexelMap<[f32; 3]>>,
+    /// The scale `S` of the RBF term per texel of `texels`' grid
+    /// ([`refshare::gpu::Terms::rbf_scale`]; `None`: 1).
+    pub rbf_scale: Option<TexelMap<f32>>,
     /// Ambient radiance per unit light per texel, as the renderer adds it (`max(a, 0)`, 0 if not
     /// finite), on the grid of `texels`.
     pub ambient: Option<TexelMap<[f32; 3]>>,
@@ -129,12 +132,23 @@ fn terms_form(terms: &Terms, model: &dyn Reflectance, grid: Grid) -> Result<Mesh
     if points.is_some() && lobe_points.is_some() {
         return Err(unsupported(file_of(terms), " with two per-point parts"));
     }
+    let rbf_scale =
+        terms.rbf_scale.as_ref().map(|m| TexelMap::<f32>::from_file(&m.file, &m.tensor)).transpose()?;
+    if let Some(scale) = &rbf_scale {
+        if texels.as_ref().map(|t| t.grid) != Some(scale.grid) {
+            return Err(Error::format(
+                &file_of(terms).path,
+                "its scale map and its diffuse map differ in size",
+            ));
+        }
+    }
     Ok(MeshGpuModel {
         program: terms.program,
         rbf,
         specular,
         grid: lobe_grid.or(texels.as_ref().map(|t| t.grid)),
         texels,
+        rbf_scale,
         ambient: None,
         lobe,
         points: points.or(lobe_points),
@@ -173,12 +187,22 @@ fn regions(file: &ModelFile, grid: Grid) -> Result<MeshGpuModel> {
             .map(|(t, &r)| forms[r as usize].texels.as_ref().expect("one kind, one shape").texels[t])
             .collect(),
     });
+    // A region without a scale map has scale 1.
+    let rbf_scale = forms.iter().any(|f| f.rbf_scale.is_some()).then(|| TexelMap {
+        grid: labels,
+        texels: index
+            .iter()
+            .enumerate()
+            .map(|(t, &r)| forms[r as usize].rbf_scale.as_ref().map_or(1.0, |s| s.texels[t]))
+            .collect(),
+    });
     let rbfs = forms.iter().filter_map(|f| f.rbf.clone()).collect();
     Ok(MeshGpuModel {
         program: first.program,
         rbf: None,
         specular: None,
         texels,
+        rbf_scale,
         ambient: None,
         lobe: None,
         grid: Some(labels),

@@ -159,6 +159,12 @@ fn rgba(pixels: &[[f32; 3]], w: f32) -> String {
     b64(pixels.iter().flat_map(|p| [p[0], p[1], p[2], w]))
 }
 
+/// RGBA f32 texels of `P` with the RBF term's scale `S` in alpha (1 without one): what the
+/// shaders' `P + S · rbf` reads.
+fn rgba_scaled(pixels: &[[f32; 3]], scale: Option<&[f32]>) -> String {
+    b64(pixels.iter().enumerate().flat_map(|(i, p)| [p[0], p[1], p[2], scale.map_or(1.0, |s| s[i])]))
+}
+
 /// The page with its data.
 fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
     let g = &capture.geometry;
@@ -185,7 +191,7 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "program": form.program.id(),
         "geometry": geometry,
         "surface": surface,
-        "perPixel": form.per_pixel.as_ref().map(|p| rgba(p, 0.0)),
+        "perPixel": form.per_pixel.as_ref().map(|p| rgba_scaled(p, form.rbf_scale.as_deref())),
         "ambient": form.ambient.as_ref().map(|p| rgba(p, 0.0)),
         "rbf": centre_textures(&form.rbfs()),
         "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),
@@ -310,7 +316,7 @@ fn mesh_page(mv: &MultiView, form: &MeshGpuModel, title: &str, light: &Light) ->
             "spherical": mv.domain == refshare::capture::SurfaceDomain::Spherical,
         },
         "grid": grid,
-        "texels": form.texels.as_ref().map(|t| rgba(&t.texels, 0.0)),
+        "texels": form.texels.as_ref().map(|t| rgba_scaled(&t.texels, form.rbf_scale.as_ref().map(|s| &s.texels[..]))),
         "ambient": form.ambient.as_ref().map(|t| rgba(&t.texels, 0.0)),
         "points": points,
         "rbf": centre_textures(&form.rbfs()),

@@ -1,16 +1,17 @@
 //! The diffuse-base model for real, spatially varying objects:
 //!
 //! ```text
-//! f_k(x, q) = max(a_k(x) + r_k(q), 0),       radiance_k = E_k · (cos θi · f_k + e_k(x))
+//! f_k(x, q) = max(a_k(x) + s(x) · r_k(q), 0),       radiance_k = E_k · (cos θi · f_k + e_k(x))
 //! ```
 //!
 //! a robust per-point diffuse albedo `a(x)` (BRDF units, `ρ/π`) carries the texture, one RBF
 //! `r(q)` over the homogeneous angular domain `q = (u, v, w)` — shared by the whole surface —
 //! carries everything the albedo does not (highlights, retro-reflection, the departure from
-//! Lambert), and an optional per-point light-independent term `e(x)` (radiance per unit light)
-//! absorbs what the surface receives indirectly: interreflections in concavities. At worst the
-//! model is a per-pixel Lambertian fit; the shared residual is what a few images cannot give a
-//! point on its own.
+//! Lambert), a per-point scale `s(x)` of it (1 without `residual_scale`) lets the highlight's
+//! strength vary over the surface ([`super::residual_scale`]), and an optional per-point
+//! light-independent term `e(x)` (radiance per unit light) absorbs what the surface receives
+//! indirectly: interreflections in concavities. At worst the model is a per-pixel Lambertian
+//! fit; the shared residual is what a few images cannot give a point on its own.
 //!
 //! | setting | meaning | default |
 //! |---|---|---|
@@ -24,6 +25,8 @@
 //! | `keep_highlights_deg` | samples with `θh` below this always in the subset (the others importance-weighted) | 0 |
 //! | `rounds` | backfitting rounds | 4 |
 //! | `anchor_radius` | zero anchors ([`super::anchors`]) in the part of `(u, v, w)` farther than this from every sample, so the residual tapers to the base there (0: none) | 0.15 |
+//! | `residual_scale` | fit the per-point scale `s(x)` of the residual after the rounds (`per-pixel` only) | on (`global`: off) |
+//! | `scale_ridge` | ridge `λ` of `s` towards 1, relative to the point's predicted radiance ([`super::residual_scale`]) | 0.01 |
 //!
 //! **Fit.** `a` starts as a trimmed per-point least-squares Lambertian fit (with ≥ 4 samples the
 //! brightest and the darkest go: a highlight and a shadow), `e = 0`. Each round: (1) `r` is the
@@ -32,15 +35,18 @@
 //! (2) per point and channel, `(a, e)` solve the 2×2 weighted least squares of the radiance
 //! residual `R − cos θi · r(q)` (with `e < 0` clamped to 0 and `a` refitted); `global` takes one
 //! `a` over all points and no `e`. Pixels without samples take the median albedo of the others.
+//! Then, with `residual_scale`, per point `(a, s)` solve the least squares of the radiance with
+//! `r` and `e` fixed ([`super::residual_scale`]).
 //!
 //! The settings were chosen on the DiLiGenT cat, reading and ball photographs by validation on
 //! the input images (docs/protocol.md); `--model auto` picks `per-pixel` or `global` per capture.
 
 use super::albedo::AlbedoMap;
 use super::anchors::zero_anchors;
+use super::residual_scale::{ScaleMap, TexelSums, SCALE_RIDGE};
 use super::shared::{clamp_brdf, Domain, RbfPart};
 use crate::fitting::{FitContext, FitProgress, Kind, ModelKind, SavedModel, SubLoader};
-use crate::gpu::{Factor, GpuRecipe, GpuRecipeFn, Program, StoredRbf, SubRecipe, Terms};
+use crate::gpu::{Factor, GpuRecipe, GpuRecipeFn, Program, ScaleMapPart, StoredRbf, SubRecipe, Terms};
 use crate::model_file::ModelFile;
 use crate::samples::SampleSet;
 use crate::texture::Grid;
@@ -100,6 +106,10 @@ pub struct DiffuseBaseParams {
     pub rounds: Option<usize>,
     /// Zero anchors farther than this from every sample (0: none).
     pub anchor_radius: Option<f64>,
+    /// Fit the per-point scale of the residual.
+    pub residual_scale: Option<bool>,
+    /// Ridge of the scale towards 1.
+    pub scale_ridge: Option<f64>,
 }
 
 impl DiffuseBaseParams {
@@ -121,6 +131,8 @@ impl DiffuseBaseParams {
             keep_highlights_deg: self.keep_highlights_deg.unwrap_or(preset.keep_highlights_deg),
             rounds: self.rounds.unwrap_or(preset.rounds),
             anchor_radius: self.anchor_radius.unwrap_or(preset.anchor_radius),
+            residual_scale: self.residual_scale.unwrap_or(preset.residual_scale),
+            scale_ridge: self.scale_ridge.unwrap_or(preset.scale_ridge),
         }
     }
 
@@ -157,6 +169,11 @@ pub struct Recipe {
     /// Zero anchors ([`super::anchors`]) farther than this metric distance from every sample;
     /// 0: none.
     pub anchor_radius: f64,
+    /// Fit the per-point scale of the residual (absent from files written before it: off).
+    #[serde(default)]
+    pub residual_scale: bool,
+    /// Ridge of the scale towards 1, relative to the point's predicted radiance.
+    pub scale_ridge: f64,
 }
 
 impl Default for Recipe {
@@ -180,6 +197,8 @@ impl Recipe {
             keep_highlights_deg: 0.0,
             rounds: 4,
             anchor_radius: ANCHOR_RADIUS,
+            residual_scale: true,
+            scale_ridge: SCALE_RIDGE,
         }
     }
 
@@ -192,6 +211,7 @@ impl Recipe {
             ridge: 1e-12,
             fit_samples: 30_000,
             keep_highlights_deg: 15.0,
+            residual_scale: false,
             ..Recipe::per_pixel()
         }
     }
@@ -211,8 +231,13 @@ impl Recipe {
                 format!("{} must be finite and ≥ 0", self.anchor_radius),
             ));
         }
+        if self.residual_scale && self.albedo == AlbedoMode::Global {
+            return Err(Error::invalid("residual_scale", "a per-point scale needs `albedo` per-pixel"));
+        }
         if !(self.ridge.is_finite()
             && self.ridge >= 0.0
+            && self.scale_ridge.is_finite()
+            && self.scale_ridge >= 0.0
             && self.ambient_ridge.is_finite()
             && self.ambient_ridge >= 0.0)
         {
@@ -237,6 +262,8 @@ pub struct DiffuseBaseModel {
     pub diffuse: AlbedoMap,
     /// Light-independent radiance per unit light `e(x)`, per texel (`None`: none).
     pub ambient: Option<AlbedoMap>,
+    /// The residual's scale `s(x)`, per texel (`None`: 1 everywhere).
+    pub residual_scale: Option<ScaleMap>,
     /// The shared residual `r(u, v, w)`, 3 channels.
     pub residual: RbfPart,
     /// Fitted without cast-shadowed samples: render with the capture's cast shadows.
@@ -295,6 +322,7 @@ impl DiffuseBaseModel {
         let mut base = Base::initial(&data, grid, settings.albedo);
         let mut centres: Vec<f64> = Vec::new();
         let mut residual = None;
+        let mut at_samples = Vec::new();
         let mut sub_points: Vec<f64> =
             subset.iter().flat_map(|&i| data.points[3 * i..3 * i + 3].to_vec()).collect();
         let anchors = zero_anchors(&sub_points, &metric, settings.anchor_radius, seed);
@@ -309,15 +337,18 @@ impl DiffuseBaseModel {
             }
             let r = fit_least_squares(&sub_points, 3, &target, 3, &weight, &metric, &centres, settings.ridge)
                 .map_err(|e| Error::numerical("diffuse-base residual fit", e.to_string()))?;
-            let at_samples = eval_all(&r, &data.points);
+            at_samples = eval_all(&r, &data.points);
             base.refit(&data, &at_samples, settings);
             residual = Some(r);
             on_round(round);
         }
         let residual = residual.expect("at least one round");
+        let residual_scale =
+            settings.residual_scale.then(|| base.fit_scale(&data, &at_samples, settings.scale_ridge));
         Ok(DiffuseBaseModel {
             diffuse: base.albedo_map(),
             ambient: settings.ambient.then(|| base.ambient_map()),
+            residual_scale,
             residual: RbfPart::new(Domain::Homogeneous, residual),
             cast_shadows: samples.without_cast_shadows,
             settings: settings.clone(),
@@ -538,6 +569,27 @@ impl Base {
         }
     }
 
+    /// The per-texel scale of the residual `r` (at the samples: `r`), refitting the albedo with
+    /// it ([`super::residual_scale`]); texels without samples keep `s = 1`.
+    fn fit_scale(&mut self, data: &Data, r: &[[f64; 3]], lambda: f64) -> ScaleMap {
+        let mut sums = vec![TexelSums::default(); self.grid.len()];
+        for (i, &t) in data.texel.iter().enumerate() {
+            let (a, e) = (self.albedo[t], self.ambient[t]);
+            let c = data.cos[i];
+            let target = std::array::from_fn(|k| data.radiance[i][k] - e[k]);
+            let predicted = std::array::from_fn(|k| c * (a[k] + r[i][k]) + e[k]);
+            sums[t].add(c, target, r[i], predicted);
+        }
+        let mut scale = ScaleMap::filled(self.grid, 1.0);
+        for (t, s) in sums.iter().enumerate() {
+            if let Some((s, a)) = s.solve(lambda) {
+                scale.texels[t] = s as f32;
+                self.albedo[t] = a;
+            }
+        }
+        scale
+    }
+
     /// The albedo map; texels without samples take the median of the others per channel.
     fn albedo_map(&self) -> AlbedoMap {
         self.map(&self.albedo, true)
@@ -590,10 +642,19 @@ impl DiffuseBaseModel {
         if ambient.as_ref().is_some_and(|a| a.grid != diffuse.grid) {
             return Err(Error::format(&file.path, "tensors `diffuse` and `ambient` differ in size"));
         }
+        let residual_scale = if file.has("residual_scale") {
+            Some(ScaleMap::from_file(file, "residual_scale")?)
+        } else {
+            None
+        };
+        if residual_scale.as_ref().is_some_and(|s| s.grid != diffuse.grid) {
+            return Err(Error::format(&file.path, "tensors `diffuse` and `residual_scale` differ in size"));
+        }
         let residual = RbfPart::from_file(file, "residual.", Domain::Homogeneous, 3)?;
         Ok(DiffuseBaseModel {
             diffuse,
             ambient,
+            residual_scale,
             residual,
             cast_shadows: meta.cast_shadows,
             settings: meta.settings.unwrap_or_default(),
@@ -601,15 +662,16 @@ impl DiffuseBaseModel {
         })
     }
 
-    /// `a(x) + r(q)` without the clamp at 0 (0 below either horizon): what a composite adds to
-    /// its other parts before clamping the sum.
+    /// `a(x) + s(x)·r(q)` without the clamp at 0 (0 below either horizon): what a composite
+    /// adds to its other parts before clamping the sum.
     pub fn eval_unclamped(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
         self.residual.eval_points(queries, out.as_flattened_mut());
         for (q, o) in queries.iter().zip(out.iter_mut()) {
             let a = self.diffuse.lookup(q.xy);
+            let s = self.residual_scale.as_ref().map_or(1.0, |m| m.lookup(q.xy));
             let above = q.n.dot(q.l) > 0.0 && q.n.dot(q.v) > 0.0;
             for (o, a) in o.iter_mut().zip(&a) {
-                *o = if above { *o + a } else { 0.0 };
+                *o = if above { s * *o + a } else { 0.0 };
             }
         }
     }
@@ -622,8 +684,9 @@ impl Reflectance for DiffuseBaseModel {
             AlbedoMode::Global => "global",
         };
         format!(
-            "diffuse-base({mode} albedo + {} centres{})",
+            "diffuse-base({mode} albedo + {} centres{}{})",
             self.centres(),
+            if self.residual_scale.is_some() { " scaled per point" } else { "" },
             if self.ambient.is_some() { ", ambient" } else { "" }
         )
     }
@@ -665,11 +728,11 @@ impl SavedModel for DiffuseBaseModel {
         ModelKind::DiffuseBase
     }
 
-    /// Tensors `diffuse [H, W, 3]` (`a`, 1/sr), `ambient [H, W, 3]` (when fitted; radiance per
+    /// Tensors `diffuse [H, W, 3]` (`a`, 1/sr), `residual_scale [H, W, 1]` (when fitted), `ambient [H, W, 3]` (when fitted; radiance per
     /// unit light) and `residual.*` (homogeneous, 3 channels).
     fn to_file(&self) -> ModelFile {
         let meta = DiffuseBaseMeta {
-            value: "BRDF_k = max(diffuse_k(x) + residual_k(u, v, w), 0); radiance_k = E_k * (cos_i * BRDF_k + ambient_k(x)), \
+            value: "BRDF_k = max(diffuse_k(x) + residual_scale(x) * residual_k(u, v, w), 0) (residual_scale 1 when absent); radiance_k = E_k * (cos_i * BRDF_k + ambient_k(x)), \
                     cast shadows from the capture's height field when cast_shadows"
                 .into(),
             settings: Some(self.settings.clone()),
@@ -691,17 +754,28 @@ impl SavedModel for DiffuseBaseModel {
                 "light-independent radiance per unit light e_k(x), row 0 at y = 1",
             );
         }
+        if let Some(scale) = &self.residual_scale {
+            scale.to_file(
+                &mut f,
+                "residual_scale",
+                "scale s(x) of the residual, in [0, 4], row 0 at y = 1, nearest texel",
+            );
+        }
         self.residual.to_file(&mut f, "residual.");
         f
     }
 }
 
-/// `max(a + rbf(u, v, w), 0)`: the diffuse map `diffuse` plus the residual RBF under `residual.`
-/// (the ambient term and cast shadows come from the model itself).
+/// `max(a + s · rbf(u, v, w), 0)`: the diffuse map `diffuse` plus the residual RBF under
+/// `residual.`, scaled by `residual_scale` where the file has it (the ambient term and cast
+/// shadows come from the model itself).
 fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
     Ok(Terms {
         rbf: Some(StoredRbf::new(file, "residual.", 3)),
         factor: Some(Factor::map(file, "diffuse", 1.0)),
+        rbf_scale: file
+            .has("residual_scale")
+            .then(|| ScaleMapPart { file: file.clone(), tensor: "residual_scale".into() }),
         ..Terms::new(Program::PlusRbf)
     }
     .into())

@@ -10,6 +10,7 @@ pub mod diffuse_base;
 pub mod hybrid;
 pub mod plain;
 pub mod regions;
+pub mod residual_scale;
 mod shared;
 pub mod single_image;
 

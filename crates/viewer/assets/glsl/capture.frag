@@ -41,7 +41,9 @@ void main() {
   }
   float ci = dot(n, l);
   if (ci > 0.0 && dot(n, uView) > 0.0 && (uShadows == 0 || !occluded(px, l))) {
-    vec3 p = texelFetch(uPix, px, 0).rgb, f;
+    // P in rgb; the scale S of the RBF term in P + S·rbf in alpha.
+    vec4 pix = texelFetch(uPix, px, 0);
+    vec3 p = pix.rgb, f;
     if (uProgram == PROGRAM_PER_PIXEL) {
       f = p;
     } else if (uProgram == PROGRAM_LOBE) {
@@ -54,7 +56,7 @@ void main() {
       float q[5];
       rbfQuery(xy, a, q);
       vec3 r = rbf(q);
-      f = uProgram == PROGRAM_RBF ? r : (uProgram == PROGRAM_TIMES_RBF || uProgram == PROGRAM_DICHROMATIC) ? p * r : p + r;
+      f = uProgram == PROGRAM_RBF ? r : (uProgram == PROGRAM_TIMES_RBF || uProgram == PROGRAM_DICHROMATIC) ? p * r : p + pix.a * r;
       // The hybrid: its lobe clamped, then the diffuse-base part added before the one clamp.
       if (uProgram == PROGRAM_LOBE_PLUS_RBF) f = max(lobe(px, n, l, uView), 0.0) + f;
       // The dichromatic model: albedo times diffuse RBF clamped, plus the specular RBF clamped.

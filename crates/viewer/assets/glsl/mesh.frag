@@ -127,9 +127,11 @@ void main() {
       gRegion = int(texelFetch(uRegion, tx, 0).r + 0.5);
       float q[5];
       rbfQuery(xy, a, q);
-      vec3 r = rbf(q), P = texelFetch(uTex, tx, 0).rgb;
-      f = uProgram == PROGRAM_RBF ? r : uProgram == PROGRAM_TIMES_RBF ? P * r : uProgram == PROGRAM_PLUS_RBF ? P + r
-        : uProgram == PROGRAM_LOBE_PLUS_RBF ? lb + (P + r)
+      // P in rgb; the scale S of the RBF term in P + S·rbf in alpha.
+      vec4 tex = texelFetch(uTex, tx, 0);
+      vec3 r = rbf(q), P = tex.rgb;
+      f = uProgram == PROGRAM_RBF ? r : uProgram == PROGRAM_TIMES_RBF ? P * r : uProgram == PROGRAM_PLUS_RBF ? P + tex.a * r
+        : uProgram == PROGRAM_LOBE_PLUS_RBF ? lb + (P + tex.a * r)
         : uProgram == PROGRAM_DICHROMATIC ? max(P * r, 0.0) + max(specular(q), 0.0) : P + max(r.x, 0.0);
       f = max(f, 0.0);
     }
