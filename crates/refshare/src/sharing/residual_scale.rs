@@ -137,6 +137,27 @@ mod tests {
     }
 
     #[test]
+    fn scale_maps_round_trip_and_bad_ones_are_refused_by_name() {
+        let grid = Grid::new(3, 2, "test").unwrap();
+        let map = ScaleMap { grid, texels: vec![0.0, 0.5, 1.0, 2.0, 3.5, 4.0] };
+        let mut file = ModelFile::new("diffuse-base", serde_json::Value::Null);
+        map.to_file(&mut file, "residual_scale", "test");
+        let back = ScaleMap::from_file(&file, "residual_scale").unwrap();
+        assert_eq!((back.grid, back.texels), (map.grid, map.texels));
+        let bad = |data: Vec<f32>, shape: &[usize]| {
+            let mut f = ModelFile::new("diffuse-base", serde_json::Value::Null);
+            f.put_f32("residual_scale", shape, data, "test");
+            ScaleMap::from_file(&f, "residual_scale").unwrap_err().to_string()
+        };
+        let e = bad(vec![1.0, 5.0], &[1, 2, 1]);
+        assert!(e.contains("residual_scale") && e.contains("outside [0, 4]"), "{e}");
+        assert!(bad(vec![1.0, f32::NAN], &[1, 2, 1]).contains("outside"));
+        assert!(bad(vec![-0.5, 1.0], &[1, 2, 1]).contains("outside"));
+        assert!(bad(vec![1.0; 6], &[1, 2, 3]).contains("residual_scale"));
+        assert!(bad(vec![], &[0, 2, 1]).contains("empty"));
+    }
+
+    #[test]
     fn the_ridge_pulls_towards_one_and_the_scale_stays_in_bounds() {
         let sums = sums_of([0.3, 0.2, 0.1], 1.7, [0.0; 3], 1.0);
         let (weak, _) = sums.solve(1e-3).unwrap();
