@@ -74,6 +74,19 @@ fn every_recipe_names_tensors_its_model_file_has() {
             }
             None => {}
         }
+        // The per-pixel diffuse base scales its residual by default (so does a hybrid over one,
+        // as here: its `base` settings replace the one-albedo preset); nothing else has a scale.
+        let has_base = matches!(kind, ModelKind::DiffuseBase | ModelKind::Hybrid);
+        assert!(t.rbf_scale.is_some() == has_base, "{what}: scale {:?}", t.rbf_scale.is_some());
+        // The RBF term's scale: one channel on the factor map's grid.
+        if let Some(scale) = &t.rbf_scale {
+            let (shape, _) = scale.file.get_f32(&scale.tensor, &[None, None, Some(1)]).unwrap();
+            let Some(Factor::Map { file, tensor, .. }) = &t.factor else {
+                panic!("{what}: a scale without a map")
+            };
+            let (map, _) = file.get_f32(tensor, &[None, None, Some(3)]).unwrap();
+            assert_eq!(shape[..2], map[..2], "{what}: the scale's grid is the map's");
+        }
         if let Some(lobe) = &t.lobe {
             let stride = lobe.family.params();
             if lobe.per_point {
