@@ -34,7 +34,7 @@ use refshare::model_file::ModelFile;
 use refshare::registry;
 use refshare::shadows::HeightField;
 use refshare::sharing::regions::RegionsModel;
-use refshare::texture::Grid;
+use refshare::texture::{Grid, TexelMap};
 use refshare::{Reflectance, ShadingPoint};
 use refshare_capture::{Camera, Geometry};
 use refshare_core::{Error, Result, Vec3};
@@ -228,6 +228,15 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, geometry: &Geometry) -> 
 /// A formula's terms baked at the pixels of `geometry`.
 fn terms_form(terms: &Terms, model: &dyn Reflectance, geometry: &Geometry) -> Result<GpuModel> {
     let (rbf, specular) = rbfs(terms)?;
+    // Here, before the local `per_pixel` below shadows the function.
+    let rbf_scale = terms
+        .rbf_scale
+        .as_ref()
+        .map(|m| {
+            let map = TexelMap::<f32>::from_file(&m.file, &m.tensor)?;
+            Ok::<_, Error>(per_pixel(geometry, |xy| [map.lookup(xy); 3]).into_iter().map(|v| v[0]).collect())
+        })
+        .transpose()?;
     let per_pixel = match &terms.factor {
         None => None,
         Some(Factor::Map { file, tensor, scale }) => {
@@ -237,13 +246,6 @@ fn terms_form(terms: &Terms, model: &dyn Reflectance, geometry: &Geometry) -> Re
         Some(Factor::NearestPoint { .. }) => Some(per_pixel_brdf(model, geometry)),
     };
     let lobe = terms.lobe.as_ref().map(|part| lobe(part, geometry)).transpose()?;
-    let rbf_scale = terms
-        .rbf_scale
-        .as_ref()
-        .map(|m| {
-            Ok::<_, Error>(texel_map_of(&m.file, &m.tensor, 1, geometry)?.into_iter().map(|v| v[0]).collect())
-        })
-        .transpose()?;
     Ok(GpuModel {
         program: terms.program,
         rbf,
@@ -445,17 +447,11 @@ fn pixel_params<'a>(
 
 /// A per-point f32 `[H, W, 3]` tensor looked up at every pixel's surface coordinates.
 fn texel_map(file: &ModelFile, name: &str, geometry: &Geometry) -> Result<Vec<[f32; 3]>> {
-    texel_map_of(file, name, 3, geometry)
-}
-
-/// A per-point f32 `[H, W, channels]` tensor (`channels` ≤ 3, the rest 0) looked up at every
-/// pixel's surface coordinates.
-fn texel_map_of(file: &ModelFile, name: &str, channels: usize, geometry: &Geometry) -> Result<Vec<[f32; 3]>> {
-    let (shape, texels) = file.get_f32(name, &[None, None, Some(channels)])?;
+    let (shape, texels) = file.get_f32(name, &[None, None, Some(3)])?;
     let grid = Grid::new(shape[1], shape[0], name)?;
     Ok(per_pixel(geometry, |xy| {
         let t = grid.texel_of(xy);
-        std::array::from_fn(|k| if k < channels { texels[channels * t + k] } else { 0.0 })
+        [texels[3 * t], texels[3 * t + 1], texels[3 * t + 2]]
     }))
 }
 

@@ -154,15 +154,9 @@ fn b64(values: impl IntoIterator<Item = f32>) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
-/// RGBA f32 texels from RGB-ish per-pixel values.
-fn rgba(pixels: &[[f32; 3]], w: f32) -> String {
-    b64(pixels.iter().flat_map(|p| [p[0], p[1], p[2], w]))
-}
-
-/// RGBA f32 texels of `P` with the RBF term's scale `S` in alpha (1 without one): what the
-/// shaders' `P + S · rbf` reads.
-fn rgba_scaled(pixels: &[[f32; 3]], scale: Option<&[f32]>) -> String {
-    b64(pixels.iter().enumerate().flat_map(|(i, p)| [p[0], p[1], p[2], scale.map_or(1.0, |s| s[i])]))
+/// RGBA f32 texels from RGB-ish per-pixel values, `alpha(i)` in the fourth channel.
+fn rgba(pixels: &[[f32; 3]], alpha: impl Fn(usize) -> f32) -> String {
+    b64(pixels.iter().enumerate().flat_map(|(i, p)| [p[0], p[1], p[2], alpha(i)]))
 }
 
 /// The page with its data.
@@ -191,8 +185,9 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "program": form.program.id(),
         "geometry": geometry,
         "surface": surface,
-        "perPixel": form.per_pixel.as_ref().map(|p| rgba_scaled(p, form.rbf_scale.as_deref())),
-        "ambient": form.ambient.as_ref().map(|p| rgba(p, 0.0)),
+        // The RBF term's scale S of `P + S · rbf` in alpha (1 without one).
+        "perPixel": form.per_pixel.as_ref().map(|p| rgba(p, |i| form.rbf_scale.as_ref().map_or(1.0, |s| s[i]))),
+        "ambient": form.ambient.as_ref().map(|p| rgba(p, |_| 0.0)),
         "rbf": centre_textures(&form.rbfs()),
         "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),
         "regions": form.regions.as_ref().map(region_texture),
@@ -316,8 +311,8 @@ fn mesh_page(mv: &MultiView, form: &MeshGpuModel, title: &str, light: &Light) ->
             "spherical": mv.domain == refshare::capture::SurfaceDomain::Spherical,
         },
         "grid": grid,
-        "texels": form.texels.as_ref().map(|t| rgba_scaled(&t.texels, form.rbf_scale.as_ref().map(|s| &s.texels[..]))),
-        "ambient": form.ambient.as_ref().map(|t| rgba(&t.texels, 0.0)),
+        "texels": form.texels.as_ref().map(|t| rgba(&t.texels, |i| form.rbf_scale.as_ref().map_or(1.0, |s| s.texels[i]))),
+        "ambient": form.ambient.as_ref().map(|t| rgba(&t.texels, |_| 0.0)),
         "points": points,
         "rbf": centre_textures(&form.rbfs()),
         "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),

@@ -667,8 +667,10 @@ impl DiffuseBaseModel {
     pub fn eval_unclamped(&self, queries: &[ShadingPoint], out: &mut [[f32; 3]]) {
         self.residual.eval_points(queries, out.as_flattened_mut());
         for (q, o) in queries.iter().zip(out.iter_mut()) {
-            let a = self.diffuse.lookup(q.xy);
-            let s = self.residual_scale.as_ref().map_or(1.0, |m| m.lookup(q.xy));
+            // One texel for both maps: the loader checks that they share the grid.
+            let t = self.diffuse.grid.texel_of(q.xy);
+            let a = self.diffuse.texels[t];
+            let s = self.residual_scale.as_ref().map_or(1.0, |m| m.texels[t]);
             let above = q.n.dot(q.l) > 0.0 && q.n.dot(q.v) > 0.0;
             for (o, a) in o.iter_mut().zip(&a) {
                 *o = if above { s * *o + a } else { 0.0 };
