@@ -208,7 +208,10 @@ impl Recipe {
             albedo: AlbedoMode::Global,
             ambient: false,
             centre_choice: CentreChoice::Greedy,
-            ridge: 1e-12,
+            // Chosen by leave-one-object-out over the eight DiLiGenT objects at K = 3, 5, 10
+            // (docs/RESULTS.md, "The one-albedo ridge"); 1e-12 left the residual an
+            // interpolant of its samples' noise.
+            ridge: 1e-4,
             fit_samples: 30_000,
             keep_highlights_deg: 15.0,
             residual_scale: false,
