@@ -6,8 +6,9 @@
 //! split into `min(K, 5)` folds by position (input `j` in fold `j mod folds`); each candidate is
 //! fitted to every fold's complement and predicts the fold's images, with the cast shadows its
 //! kind asks for. A candidate's score is the relative RMS error pooled over every held-back
-//! image (pixels saturated in the held-back image left out), and each held-back image's own
-//! error is kept. A candidate that fails on some fold scores `∞` and the note says why. A
+//! image, its saturated channels scored as censored ([`crate::eval`]: a clipped highlight still
+//! says the prediction should reach the clip level, and hybrids differ most there), and each
+//! held-back image's own error is kept. A candidate that fails on some fold scores `∞` and the note says why. A
 //! candidate that refines another ([`Candidate::refines`]) is validated only when that one leads.
 //!
 //! **The rule** (a noise margin): the candidates are listed safest first, and the first one
@@ -241,7 +242,7 @@ impl Inputs for CaptureInputs<'_> {
         let shadows = model.casts_shadows().then_some(&self.heights);
         let i = self.inputs[j];
         let predicted = eval::predict_with(model, self.capture, &[i], shadows)?;
-        Ok(eval::image_sums(self.capture, i, &predicted[0]).counted)
+        Ok(eval::image_sums(self.capture, i, &predicted[0]).censored)
     }
 }
 

@@ -250,6 +250,7 @@ impl crate::auto::Inputs for ViewInputs<'_> {
         let (v, i) = self.inputs[j];
         let view = &self.mv.views[v];
         let predicted = render_view(model, self.mv, view, &view.capture.images[i].light);
-        Ok(image_sums(&view.capture, i, &predicted).counted)
+        // Censored, as on a single view (crate::auto's module docs).
+        Ok(image_sums(&view.capture, i, &predicted).censored)
     }
 }

@@ -153,6 +153,26 @@ fn the_hybrid_extrapolates_a_highlight_clipped_in_every_input() {
     support::assert_round_trip(hybrid.as_ref(), "hybrid");
 }
 
+/// `auto`'s folds score a held-back image's clipped channels as censored: every masked pixel
+/// counts, and a prediction short of the clip level there errs by the shortfall (with the
+/// clipped pixels left out, as before, the folds could not see a hybrid's brighter peak).
+#[test]
+fn auto_folds_score_clipped_pixels_as_censored() {
+    use refshare::auto::Inputs;
+    let cap = clipped_highlight_capture();
+    let ins = inputs(&cap);
+    let on = auto::CaptureInputs::new(&cap, &ins, &mut |_| {}).unwrap();
+    let lambertian = fitted(&cap, &FitSettings::new(ModelKind::Lambertian));
+    let fold = on.held_out_sums(lambertian.as_ref(), 0).unwrap();
+    let predicted = refshare::eval::predict_with(lambertian.as_ref(), &cap, &[ins[0]], None).unwrap();
+    let sums = refshare::eval::image_sums(&cap, ins[0], &predicted[0]);
+    assert!(sums.saturated > 0, "the held-back input has clipped pixels");
+    assert_eq!(fold.values, sums.censored.values, "every masked pixel is scored");
+    assert!(fold.values > sums.counted.values);
+    // The Lambertian fit cannot reach the clipped highlight: the shortfall is an error.
+    assert!(fold.sq_error > sums.counted.sq_error, "{} vs {}", fold.sq_error, sums.counted.sq_error);
+}
+
 #[test]
 fn auto_chooses_by_the_inputs_alone() {
     let cap = support::capture(&TexturedGloss { ks: 0.5 }, 32, 5, 4);
