@@ -8,8 +8,9 @@
 //! kind asks for. A candidate's score is the relative RMS error pooled over every held-back
 //! image, its saturated channels scored as censored ([`crate::eval`]: a clipped highlight still
 //! says the prediction should reach the clip level, and hybrids differ most there), and each
-//! held-back image's own error is kept. A candidate that fails on some fold scores `∞` and the note says why. A
-//! candidate that refines another ([`Candidate::refines`]) is validated only when that one leads.
+//! held-back image's own error is kept. A candidate that fails on some fold scores `∞` and the
+//! note says why. A candidate that refines another ([`Candidate::refines`]) is validated only
+//! when that one leads.
 //!
 //! **The rule** (a noise margin): the candidates are listed safest first, and the first one
 //! in line is the reference. The lowest-scoring candidate replaces it only when it beats it by
