@@ -6,14 +6,11 @@
 #
 #     scripts/global_ridge_grid.sh [REFSHARE] > grid.csv
 set -euo pipefail
-bin=${1:-target/release/refshare}
-data=../shared/data
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+source "$(dirname "$0")/grid_common.sh"
 echo "object,k,candidate,ridge,relative_rms"
 for k in 3 5 10; do
-  for dir in diligent-ball diligent-cat diligent-reading diligent8-buddha diligent8-cow diligent8-goblet diligent8-pot1 diligent8-pot2; do
-    for ridge in ${RIDGES:-1e-12 1e-10 1e-8 1e-6}; do
+  for dir in $objects; do
+    for ridge in ${RIDGES:-1e-12 1e-10 1e-8 1e-6 1e-5 1e-4 1e-3}; do
       base="{\"albedo\":\"global\",\"ridge\":$ridge}"
       for cand in one ward lafortune; do
         case $cand in
@@ -21,9 +18,7 @@ for k in 3 5 10; do
           ward) args=(--model hybrid --set "base=$base") ;;
           lafortune) args=(--model hybrid --set lobe=lafortune --set "base=$base") ;;
         esac
-        "$bin" fit --capture "$data/$dir" --k "$k" --seed 1 "${args[@]}" --out "$out/m.rsm" --force >/dev/null 2>&1
-        e=$("$bin" eval --model "$out/m.rsm" --capture "$data/$dir" 2>&1 | sed -n 's/^relative RMS error over .*: \([0-9.]*\) .*/\1/p')
-        echo "${dir#*-},$k,$cand,$ridge,$e"
+        echo "${dir#*-},$k,$cand,$ridge,$(test_error "$dir" "${args[@]}")"
       done
     done
   done

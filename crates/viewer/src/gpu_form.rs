@@ -228,16 +228,7 @@ fn kind_form(file: &ModelFile, model: &dyn Reflectance, geometry: &Geometry) -> 
 /// A formula's terms baked at the pixels of `geometry`.
 fn terms_form(terms: &Terms, model: &dyn Reflectance, geometry: &Geometry) -> Result<GpuModel> {
     let (rbf, specular) = rbfs(terms)?;
-    // Here, before the local `per_pixel` below shadows the function.
-    let rbf_scale = terms
-        .rbf_scale
-        .as_ref()
-        .map(|m| {
-            let map = TexelMap::<f32>::from_file(&m.file, &m.tensor)?;
-            Ok::<_, Error>(per_pixel(geometry, |xy| [map.lookup(xy); 3]).into_iter().map(|v| v[0]).collect())
-        })
-        .transpose()?;
-    let per_pixel = match &terms.factor {
+    let factor = match &terms.factor {
         None => None,
         Some(Factor::Map { file, tensor, scale }) => {
             Some(texel_map(file, tensor, geometry)?.into_iter().map(|p| p.map(|p| p * scale)).collect())
@@ -245,11 +236,18 @@ fn terms_form(terms: &Terms, model: &dyn Reflectance, geometry: &Geometry) -> Re
         // Direction-free: its value with light and view along the normal is its value everywhere.
         Some(Factor::NearestPoint { .. }) => Some(per_pixel_brdf(model, geometry)),
     };
+    let rbf_scale = match &terms.rbf_scale {
+        None => None,
+        Some(m) => {
+            let map = TexelMap::<f32>::from_file(&m.file, &m.tensor)?;
+            Some(per_pixel(geometry, |xy| map.lookup(xy)))
+        }
+    };
     let lobe = terms.lobe.as_ref().map(|part| lobe(part, geometry)).transpose()?;
     Ok(GpuModel {
         program: terms.program,
         rbf,
-        per_pixel,
+        per_pixel: factor,
         rbf_scale,
         ambient: None,
         lobe,
@@ -456,14 +454,14 @@ fn texel_map(file: &ModelFile, name: &str, geometry: &Geometry) -> Result<Vec<[f
 }
 
 /// `value(xy)` at every pixel inside the mask, zeros outside; `xy` as the renderer widens it.
-fn per_pixel(geometry: &Geometry, value: impl Fn([f64; 2]) -> [f32; 3]) -> Vec<[f32; 3]> {
+fn per_pixel<T: Default>(geometry: &Geometry, value: impl Fn([f64; 2]) -> T) -> Vec<T> {
     (0..geometry.len())
         .map(|i| {
             let xy = geometry.surface[i];
             if geometry.mask[i] {
                 value([xy[0] as f64, xy[1] as f64])
             } else {
-                [0.0; 3]
+                T::default()
             }
         })
         .collect()

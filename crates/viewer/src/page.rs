@@ -159,6 +159,11 @@ fn rgba(pixels: &[[f32; 3]], alpha: impl Fn(usize) -> f32) -> String {
     b64(pixels.iter().enumerate().flat_map(|(i, p)| [p[0], p[1], p[2], alpha(i)]))
 }
 
+/// The factor map's alpha: the RBF term's scale `S` of the shaders' `P + S · rbf` (1 without one).
+fn scale_alpha(scale: Option<&[f32]>) -> impl Fn(usize) -> f32 + '_ {
+    move |i| scale.map_or(1.0, |s| s[i])
+}
+
 /// The page with its data.
 fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
     let g = &capture.geometry;
@@ -185,8 +190,7 @@ fn page(capture: &Capture, form: &GpuModel, title: &str) -> Result<String> {
         "program": form.program.id(),
         "geometry": geometry,
         "surface": surface,
-        // The RBF term's scale S of `P + S · rbf` in alpha (1 without one).
-        "perPixel": form.per_pixel.as_ref().map(|p| rgba(p, |i| form.rbf_scale.as_ref().map_or(1.0, |s| s[i]))),
+        "perPixel": form.per_pixel.as_ref().map(|p| rgba(p, scale_alpha(form.rbf_scale.as_deref()))),
         "ambient": form.ambient.as_ref().map(|p| rgba(p, |_| 0.0)),
         "rbf": centre_textures(&form.rbfs()),
         "specular": form.specular.as_ref().and_then(|r| centre_textures(&[r])),
@@ -311,7 +315,7 @@ fn mesh_page(mv: &MultiView, form: &MeshGpuModel, title: &str, light: &Light) ->
             "spherical": mv.domain == refshare::capture::SurfaceDomain::Spherical,
         },
         "grid": grid,
-        "texels": form.texels.as_ref().map(|t| rgba(&t.texels, |i| form.rbf_scale.as_ref().map_or(1.0, |s| s.texels[i]))),
+        "texels": form.texels.as_ref().map(|t| rgba(&t.texels, scale_alpha(form.rbf_scale.as_ref().map(|s| &s.texels[..])))),
         "ambient": form.ambient.as_ref().map(|t| rgba(&t.texels, |_| 0.0)),
         "points": points,
         "rbf": centre_textures(&form.rbfs()),
