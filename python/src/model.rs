@@ -233,5 +233,5 @@ pub fn load_model(py: Python<'_>, path: PathBuf) -> PyResult<PyModel> {
 /// Every model kind's name, as `fit(model=...)` takes them (besides "auto").
 #[pyfunction]
 pub fn kinds() -> Vec<&'static str> {
-    ModelKind::ALL.iter().map(|k| k.name()).collect()
+    ModelKind::all().iter().map(|k| k.name()).collect()
 }

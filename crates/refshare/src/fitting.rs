@@ -2,8 +2,8 @@
 //! is asked for ([`FitSettings`]), what it reports ([`FitReport`], [`FitProgress`]) and what it
 //! returns ([`SavedModel`]). A leaf: it knows samples and model files, and no model.
 //!
-//! A kind is one file that implements [`Kind`] for a marker type, plus one line in
-//! [`kinds`](crate::kinds). Its settings are a serde struct: [`FitSettings::params`] holds only
+//! A kind is one file that implements [`Kind`] for a marker type and registers it
+//! (`register_kind!`), plus the `mod` line that compiles that file. Its settings are a serde struct: [`FitSettings::params`] holds only
 //! the fields a caller set, by name, and the registry rejects a name the kind does not have (so
 //! `--lobes` given to `spatial` is an error, not silently ignored) before filling in defaults.
 
@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 /// What a kind is, for listings and for the checks that only concern RBF fits.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Family {
     /// A reflectance-sharing estimator (one or more RBF fits).
     Sharing,
@@ -25,51 +25,157 @@ pub enum Family {
     Baseline,
 }
 
-macro_rules! define_model_kind {
-    ($($(#[$doc:meta])* $variant:ident $name:literal $family:ident $imp:path;)*) => {
-        /// Every model kind refshare can fit, save and load (the list is in
-        /// [`kinds`](crate::kinds)).
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-        #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-        pub enum ModelKind {
-            $(
-                $(#[$doc])*
-                #[serde(rename = $name)]
-                #[cfg_attr(feature = "clap", value(name = $name))]
-                $variant,
-            )*
-        }
+/// A model kind: every kind refshare can fit, save and load, by its name (`"single-image"`...).
+///
+/// Each kind registers itself in its own file with `register_kind!`, which also names it here
+/// as an associated constant (`ModelKind::Spatial`). So this vocabulary module knows no kind,
+/// and a kind is its file plus its `mod` line: nothing else lists it.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ModelKind(&'static str);
 
-        impl ModelKind {
-            /// Every kind, in the order the CLI lists them.
-            pub const ALL: &'static [ModelKind] = &[$(ModelKind::$variant),*];
-
-            /// The name used on the command line and in model files (`"single-image"`...).
-            pub fn name(self) -> &'static str {
-                match self {
-                    $(ModelKind::$variant => $name,)*
-                }
-            }
-
-            /// Sharing estimator, combinator or baseline.
-            pub fn family(self) -> Family {
-                match self {
-                    $(ModelKind::$variant => Family::$family,)*
-                }
-            }
-        }
-    };
+/// What the registry knows of one kind: its name, family and summary, and its [`Kind`] impl's
+/// functions with the settings type erased. Made by `register_kind!` only.
+pub struct KindEntry {
+    /// The kind.
+    pub kind: ModelKind,
+    /// Sharing estimator, combinator or baseline.
+    pub family: Family,
+    /// What it is, for listings (the CLI's `--model` values); the doc comment of its constant.
+    pub summary: &'static str,
+    /// Its [`Kind`] impl, behind fixed signatures.
+    pub ops: KindOps,
 }
 
-crate::kinds::with_every_kind!(define_model_kind);
+/// A [`Kind`] impl's functions with its settings type erased (settings as JSON `params`), so
+/// that the registry can hold every kind in one table. Built by [`KindOps::of`].
+pub struct KindOps {
+    /// [`Kind::KIND`].
+    pub kind: ModelKind,
+    /// [`Kind::dense_centres`] of the resolved params.
+    pub dense_centres: fn(&Params) -> Result<usize>,
+    /// [`Kind::fit`] with the params resolved.
+    pub fit: fn(&SampleSet, &Params, &mut FitContext<'_>) -> Result<Box<dyn SavedModel>>,
+    /// [`Kind::fit_capture`].
+    pub fit_capture: FitCaptureFn,
+    /// [`Kind::load`].
+    pub load: fn(&ModelFile, SubLoader<'_>) -> Result<Box<dyn SavedModel>>,
+    /// [`Kind::GPU_FORM`].
+    pub gpu_form: Option<crate::gpu::GpuRecipeFn>,
+    /// [`setting_names`].
+    pub setting_names: fn() -> Vec<String>,
+    /// [`Kind::predicts_cast_shadows`] of the resolved params.
+    pub predicts_cast_shadows: fn(&Params, AskCastShadows<'_>) -> Result<bool>,
+    /// The params resolved ([`resolve`]), as JSON.
+    pub resolved_settings: fn(&Params) -> Result<Value>,
+}
+
+/// A kind's settings as given, by name ([`FitSettings::params`]).
+pub type Params = Map<String, Value>;
+
+/// Whether any settings fit a model that casts shadows (the registry's answer, handed to
+/// [`Kind::predicts_cast_shadows`]).
+pub type AskCastShadows<'a> = &'a dyn Fn(&FitSettings) -> Result<bool>;
+
+/// [`Kind::fit_capture`]'s signature.
+pub type FitCaptureFn = fn(
+    &refshare_capture::Capture,
+    &[usize],
+    &FitSettings,
+    &mut dyn FnMut(&FitProgress),
+) -> Option<Result<(Box<dyn SavedModel>, FitReport)>>;
+
+impl KindOps {
+    /// The functions of kind `K`.
+    pub const fn of<K: Kind>() -> KindOps {
+        KindOps {
+            kind: K::KIND,
+            dense_centres: |params| Ok(K::dense_centres(&resolve::<K>(params)?)),
+            fit: |samples, params, ctx| K::fit(samples, &resolve::<K>(params)?, ctx),
+            fit_capture: K::fit_capture,
+            load: K::load,
+            gpu_form: K::GPU_FORM,
+            setting_names: setting_names::<K>,
+            predicts_cast_shadows: |params, ask| K::predicts_cast_shadows(&resolve::<K>(params)?, ask),
+            resolved_settings: |params| {
+                serde_json::to_value(resolve::<K>(params)?)
+                    .map_err(|e| Error::invalid("settings", e.to_string()))
+            },
+        }
+    }
+}
+
+/// Every registered kind, in the linker's order (see [`ModelKind::all`] for a stable one).
+#[linkme::distributed_slice]
+pub static KINDS: [KindEntry];
+
+/// Registers a model kind, in the kind's own file: names it `ModelKind::$variant`, and adds its
+/// [`Kind`] impl `$imp` to the registry's table.
+///
+/// ```text
+/// register_kind! {
+///     /// What it is, in a line or two (the CLI lists it).
+///     Spatial "spatial" Sharing SpatialKind
+/// }
+/// ```
+macro_rules! register_kind {
+    ($(#[doc = $doc:literal])+ $variant:ident $name:literal $family:ident $imp:ty) => {
+        impl $crate::fitting::ModelKind {
+            $(#[doc = $doc])+
+            #[allow(non_upper_case_globals)]
+            pub const $variant: $crate::fitting::ModelKind = $crate::fitting::ModelKind::named($name);
+        }
+        const _: () = {
+            #[linkme::distributed_slice($crate::fitting::KINDS)]
+            static ENTRY: $crate::fitting::KindEntry = $crate::fitting::KindEntry {
+                kind: $crate::fitting::ModelKind::$variant,
+                family: $crate::fitting::Family::$family,
+                summary: concat!($($doc),+),
+                ops: $crate::fitting::KindOps::of::<$imp>(),
+            };
+        };
+    };
+}
+pub(crate) use register_kind;
 
 impl ModelKind {
+    /// The kind called `name` (for `register_kind!`; elsewhere use the constants or
+    /// [`ModelKind::from_name`], which checks the name).
+    pub(crate) const fn named(name: &'static str) -> ModelKind {
+        ModelKind(name)
+    }
+
+    /// Every kind: sharing estimators, then combinators, then baselines, each by name.
+    pub fn all() -> &'static [ModelKind] {
+        static ALL: std::sync::LazyLock<Vec<ModelKind>> = std::sync::LazyLock::new(|| {
+            let mut entries: Vec<&KindEntry> = KINDS.iter().collect();
+            entries.sort_by_key(|e| (e.family, e.kind.0));
+            entries.iter().map(|e| e.kind).collect()
+        });
+        &ALL
+    }
+
+    /// The kind's registry entry. Every `ModelKind` comes from a registration (its constant) or
+    /// from [`ModelKind::from_name`], so the entry exists.
+    pub fn entry(self) -> &'static KindEntry {
+        KINDS.iter().find(|e| e.kind == self).expect("every ModelKind is registered")
+    }
+
+    /// The name used on the command line and in model files (`"single-image"`...).
+    pub fn name(self) -> &'static str {
+        self.0
+    }
+
+    /// Sharing estimator, combinator or baseline.
+    pub fn family(self) -> Family {
+        self.entry().family
+    }
+
     /// Parse [`ModelKind::name`] (any case); an unknown name is an error listing the known ones
     /// and the nearest.
     pub fn from_name(name: &str) -> Result<ModelKind> {
         let wanted = name.trim().to_ascii_lowercase();
-        ModelKind::ALL.iter().copied().find(|k| k.name() == wanted).ok_or_else(|| {
-            let names: Vec<&str> = ModelKind::ALL.iter().map(|k| k.name()).collect();
+        ModelKind::all().iter().copied().find(|k| k.name() == wanted).ok_or_else(|| {
+            let names: Vec<&str> = ModelKind::all().iter().map(|k| k.name()).collect();
             Error::invalid(
                 "model",
                 format!("unknown model `{name}`{}; known: {}", did_you_mean(name, &names), names.join(", ")),
@@ -80,6 +186,38 @@ impl ModelKind {
     /// True for the reflectance-sharing (RBF) estimators.
     pub fn is_sharing(self) -> bool {
         self.family() == Family::Sharing
+    }
+}
+
+impl std::fmt::Debug for ModelKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ModelKind({})", self.0)
+    }
+}
+
+impl Serialize for ModelKind {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.0)
+    }
+}
+
+impl<'de> Deserialize<'de> for ModelKind {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        ModelKind::from_name(&name).map_err(serde::de::Error::custom)
+    }
+}
+
+#[cfg(feature = "clap")]
+impl clap::ValueEnum for ModelKind {
+    fn value_variants<'a>() -> &'a [Self] {
+        ModelKind::all()
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(
+            clap::builder::PossibleValue::new(self.0).help(self.entry().summary.trim().trim_end_matches('.')),
+        )
     }
 }
 
@@ -265,7 +403,7 @@ pub struct FitContext<'a> {
 }
 
 /// One model kind: its settings, its fit and its reader. Implemented by a marker type in the
-/// kind's own file and listed once in [`kinds`](crate::kinds).
+/// kind's own file, which registers it with `register_kind!`.
 pub trait Kind {
     /// The kind this implements.
     const KIND: ModelKind;
@@ -361,7 +499,7 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_unknown_names_suggest() {
-        for &k in ModelKind::ALL {
+        for &k in ModelKind::all() {
             assert_eq!(ModelKind::from_name(k.name()).unwrap(), k);
         }
         assert_eq!(ModelKind::from_name("Spatial").unwrap(), ModelKind::Spatial);
@@ -369,6 +507,23 @@ mod tests {
         assert!(e.contains("did you mean `spatial`"), "{e}");
         let e = ModelKind::from_name("cook_torrance").unwrap_err();
         assert!(e.to_string().contains("cook-torrance"), "{e}");
+    }
+
+    #[test]
+    fn every_kind_is_registered_once_under_the_name_its_impl_gives() {
+        let names: Vec<&str> = ModelKind::all().iter().map(|k| k.name()).collect();
+        let unique: std::collections::HashSet<&&str> = names.iter().collect();
+        assert_eq!(unique.len(), KINDS.len(), "{names:?}");
+        for entry in KINDS.iter() {
+            assert_eq!(
+                entry.ops.kind, entry.kind,
+                "registered as {}, its Kind impl says {}",
+                entry.kind, entry.ops.kind
+            );
+            assert!(!entry.summary.trim().is_empty(), "{}", entry.kind);
+        }
+        let families: Vec<Family> = ModelKind::all().iter().map(|k| k.family()).collect();
+        assert!(families.is_sorted(), "{names:?}");
     }
 
     #[test]

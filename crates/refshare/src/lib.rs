@@ -30,7 +30,6 @@ pub mod baselines;
 pub mod eval;
 pub mod fitting;
 pub mod gpu;
-mod kinds;
 pub mod limits;
 pub mod multiview;
 pub mod normals;

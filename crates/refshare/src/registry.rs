@@ -1,11 +1,11 @@
 //! The registry: the one place that dispatches on a model kind — `fit`, `load_model`,
-//! `save_model` and the settings of every kind. The dispatch is generated from the list in
-//! [`kinds`](crate::kinds), so it is exhaustive by construction; each kind's behaviour lives in
-//! its own file (its [`Kind`] impl).
+//! `save_model` and the settings of every kind. It reads the table each kind's file adds its
+//! entry to ([`KINDS`](crate::fitting::KINDS), by `register_kind!`), so it names no kind; each
+//! kind's behaviour lives in its own file (its [`Kind`] impl).
 
 pub use crate::fitting::{FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
 
-use crate::fitting::{self, resolve, FitContext, Kind};
+use crate::fitting::FitContext;
 use crate::gpu::{GpuRecipe, GpuRecipeFn};
 use crate::model_file::{ModelFile, Provenance};
 use crate::samples::{self, SampleSet};
@@ -14,70 +14,26 @@ use refshare_core::{Error, Result};
 use serde_json::{Map, Value};
 use std::path::Path;
 
-macro_rules! define_dispatch {
-    ($($(#[$doc:meta])* $variant:ident $name:literal $family:ident $imp:path;)*) => {
-        fn fit_kind(
-            samples: &SampleSet,
-            settings: &FitSettings,
-            report: &mut FitReport,
-            progress: &mut dyn FnMut(&FitProgress),
-        ) -> Result<Box<dyn SavedModel>> {
-            match settings.kind {
-                $(ModelKind::$variant => fit_with::<$imp>(samples, settings, report, progress),)*
-            }
-        }
-
-        fn fit_capture_kind(
-            capture: &Capture,
-            inputs: &[usize],
-            settings: &FitSettings,
-            progress: &mut dyn FnMut(&FitProgress),
-        ) -> Option<Result<(Box<dyn SavedModel>, FitReport)>> {
-            match settings.kind {
-                $(ModelKind::$variant => <$imp as Kind>::fit_capture(capture, inputs, settings, progress),)*
-            }
-        }
-
-        fn load_kind(kind: ModelKind, file: &ModelFile) -> Result<Box<dyn SavedModel>> {
-            match kind {
-                $(ModelKind::$variant => <$imp as Kind>::load(file, &model_from_file),)*
-            }
-        }
-
-        fn gpu_form_of(kind: ModelKind) -> Option<GpuRecipeFn> {
-            match kind {
-                $(ModelKind::$variant => <$imp as Kind>::GPU_FORM,)*
-            }
-        }
-
-        /// The setting names of `kind` (its flags without `--`, `_` for `-`).
-        pub fn setting_names(kind: ModelKind) -> Vec<String> {
-            match kind {
-                $(ModelKind::$variant => fitting::setting_names::<$imp>(),)*
-            }
-        }
-
-        /// Whether `settings` fit a model that renders cast shadows ([`Kind::predicts_cast_shadows`]):
-        /// the default of [`SampleOptions::cast_shadows`](crate::samples::SampleOptions) for them.
-        pub fn predicts_cast_shadows(settings: &FitSettings) -> Result<bool> {
-            match settings.kind {
-                $(ModelKind::$variant => {
-                    <$imp as Kind>::predicts_cast_shadows(&resolve::<$imp>(&settings.params)?, &predicts_cast_shadows)
-                })*
-            }
-        }
-
-        /// Every setting of `settings.kind`, defaults filled in; an error names a setting the
-        /// kind does not have or a value of the wrong type.
-        pub fn resolved_settings(settings: &FitSettings) -> Result<Value> {
-            match settings.kind {
-                $(ModelKind::$variant => to_json(&resolve::<$imp>(&settings.params)?),)*
-            }
-        }
-    };
+/// The setting names of `kind` (its flags without `--`, `_` for `-`).
+pub fn setting_names(kind: ModelKind) -> Vec<String> {
+    (kind.entry().ops.setting_names)()
 }
 
-crate::kinds::with_every_kind!(define_dispatch);
+/// Whether `settings` fit a model that renders cast shadows ([`Kind::predicts_cast_shadows`](crate::fitting::Kind::predicts_cast_shadows)):
+/// the default of [`SampleOptions::cast_shadows`](crate::samples::SampleOptions) for them.
+pub fn predicts_cast_shadows(settings: &FitSettings) -> Result<bool> {
+    (settings.kind.entry().ops.predicts_cast_shadows)(&settings.params, &predicts_cast_shadows)
+}
+
+/// Every setting of `settings.kind`, defaults filled in; an error names a setting the
+/// kind does not have or a value of the wrong type.
+pub fn resolved_settings(settings: &FitSettings) -> Result<Value> {
+    (settings.kind.entry().ops.resolved_settings)(&settings.params)
+}
+
+fn gpu_form_of(kind: ModelKind) -> Option<GpuRecipeFn> {
+    kind.entry().ops.gpu_form
+}
 
 /// Whether models of `kind` have a GPU form ([`Kind::GPU_FORM`]).
 pub fn has_gpu_form(kind: ModelKind) -> bool {
@@ -86,7 +42,7 @@ pub fn has_gpu_form(kind: ModelKind) -> bool {
 
 /// The names of the kinds with a GPU form, comma-separated (for error messages).
 pub fn gpu_kind_names() -> String {
-    let names: Vec<&str> = ModelKind::ALL.iter().filter(|&&k| has_gpu_form(k)).map(|k| k.name()).collect();
+    let names: Vec<&str> = ModelKind::all().iter().filter(|&&k| has_gpu_form(k)).map(|k| k.name()).collect();
     names.join(", ")
 }
 
@@ -108,19 +64,6 @@ pub fn gpu_recipe(file: &ModelFile) -> Result<Option<GpuRecipe>> {
 
 fn to_json(settings: &impl serde::Serialize) -> Result<Value> {
     serde_json::to_value(settings).map_err(|e| Error::invalid("settings", e.to_string()))
-}
-
-fn fit_with<K: Kind>(
-    samples: &SampleSet,
-    settings: &FitSettings,
-    report: &mut FitReport,
-    progress: &mut dyn FnMut(&FitProgress),
-) -> Result<Box<dyn SavedModel>> {
-    let typed = resolve::<K>(&settings.params)?;
-    // Refuse, naming --centres, a dense solve that cannot fit in the free memory.
-    crate::limits::check_fit_memory_now(K::dense_centres(&typed), samples.len())?;
-    let mut ctx = FitContext { seed: settings.seed, report, progress, sub_fit: &fit_samples };
-    K::fit(samples, &typed, &mut ctx)
 }
 
 /// The settings a model file records of a fit (`provenance.settings`): `settings` with every
@@ -181,7 +124,7 @@ pub fn fit(
     for &i in inputs.iter().filter(|&&i| i < capture.images.len()) {
         refshare_capture::checks::check_input_usable(capture, i)?;
     }
-    if let Some(fitted) = fit_capture_kind(capture, inputs, settings, progress) {
+    if let Some(fitted) = (settings.kind.entry().ops.fit_capture)(capture, inputs, settings, progress) {
         return fitted;
     }
     progress(&FitProgress::Stage("extracting samples".into()));
@@ -199,14 +142,18 @@ pub fn fit_samples(
     report: &mut FitReport,
     progress: &mut dyn FnMut(&FitProgress),
 ) -> Result<Box<dyn SavedModel>> {
-    fit_kind(samples, settings, report, progress)
+    let ops = &settings.kind.entry().ops;
+    // Refuse, naming --centres, a dense solve that cannot fit in the free memory.
+    crate::limits::check_fit_memory_now((ops.dense_centres)(&settings.params)?, samples.len())?;
+    let mut ctx = FitContext { seed: settings.seed, report, progress, sub_fit: &fit_samples };
+    (ops.fit)(samples, &settings.params, &mut ctx)
 }
 
 /// Rebuild a model from a model file, dispatching on its kind.
 pub fn model_from_file(file: &ModelFile) -> Result<Box<dyn SavedModel>> {
     let kind = ModelKind::from_name(&file.kind)
         .map_err(|_| Error::format(&file.path, format!("unknown model kind `{}`", file.kind)))?;
-    load_kind(kind, file)
+    (kind.entry().ops.load)(file, &model_from_file)
 }
 
 /// Read a model file and rebuild its model.
@@ -243,7 +190,7 @@ mod tests {
 
     #[test]
     fn every_kind_has_settings_that_resolve_to_their_defaults() {
-        for &kind in ModelKind::ALL {
+        for &kind in ModelKind::all() {
             let all = resolved_settings(&FitSettings::new(kind)).unwrap();
             let names: Vec<String> = all.as_object().unwrap().keys().cloned().collect();
             assert_eq!(names, setting_names(kind), "{kind}");

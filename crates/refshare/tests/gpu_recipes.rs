@@ -76,7 +76,7 @@ fn every_recipe_names_tensors_its_model_file_has() {
         }
         // The per-pixel diffuse base scales its residual by default (so does a hybrid over one,
         // as here: its `base` settings replace the one-albedo preset); nothing else has a scale.
-        let has_base = matches!(kind, ModelKind::DiffuseBase | ModelKind::Hybrid);
+        let has_base = matches!(*kind, ModelKind::DiffuseBase | ModelKind::Hybrid);
         assert!(t.rbf_scale.is_some() == has_base, "{what}: scale {:?}", t.rbf_scale.is_some());
         // The RBF term's scale: one channel on the factor map's grid.
         if let Some(scale) = &t.rbf_scale {
@@ -113,7 +113,7 @@ fn a_hybrid_takes_its_lobe_from_its_lobe_part_and_the_rest_from_its_diffuse_base
 
 #[test]
 fn the_kinds_without_a_form_are_the_ones_the_registry_lists_without() {
-    for &kind in ModelKind::ALL {
+    for &kind in ModelKind::all() {
         let listed = registry::gpu_kind_names().split(", ").any(|n| n == kind.name());
         assert_eq!(registry::has_gpu_form(kind), listed, "{}", kind.name());
     }

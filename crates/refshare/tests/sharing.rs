@@ -248,7 +248,7 @@ fn albedo_model_is_nearly_exact_on_a_textured_lambertian() {
 
 #[test]
 fn kinds_parse_and_settings_are_checked() {
-    for &k in ModelKind::ALL {
+    for &k in ModelKind::all() {
         assert_eq!(ModelKind::from_name(k.name()).unwrap(), k);
     }
     let e = ModelKind::from_name("phong").unwrap_err().to_string();

@@ -92,7 +92,9 @@ pub enum ModelArg {
 impl clap::ValueEnum for ModelArg {
     fn value_variants<'a>() -> &'a [Self] {
         static ALL: std::sync::LazyLock<Vec<ModelArg>> = std::sync::LazyLock::new(|| {
-            std::iter::once(ModelArg::Auto).chain(ModelKind::ALL.iter().map(|&k| ModelArg::Kind(k))).collect()
+            std::iter::once(ModelArg::Auto)
+                .chain(ModelKind::all().iter().map(|&k| ModelArg::Kind(k)))
+                .collect()
         });
         &ALL
     }

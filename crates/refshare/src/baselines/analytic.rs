@@ -188,6 +188,11 @@ impl Family for CookTorranceFamily {
 /// The kind `ward`.
 pub struct WardKind;
 
+crate::fitting::register_kind! {
+    /// Baseline: isotropic Ward.
+    Ward "ward" Baseline WardKind
+}
+
 impl Kind for WardKind {
     const KIND: ModelKind = ModelKind::Ward;
     type Settings = ParametricParams;
@@ -208,6 +213,11 @@ impl Kind for WardKind {
 
 /// The kind `cook-torrance` (Schlick `f0` fixed at 0.04).
 pub struct CookTorranceKind;
+
+crate::fitting::register_kind! {
+    /// Baseline: Cook–Torrance (Beckmann, Schlick).
+    CookTorrance "cook-torrance" Baseline CookTorranceKind
+}
 
 impl Kind for CookTorranceKind {
     const KIND: ModelKind = ModelKind::CookTorrance;

@@ -240,6 +240,11 @@ fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
 /// The kind `lafortune` (homogeneous only).
 pub struct LafortuneKind;
 
+crate::fitting::register_kind! {
+    /// Baseline: isotropic Lafortune with N lobes.
+    Lafortune "lafortune" Baseline LafortuneKind
+}
+
 impl Kind for LafortuneKind {
     const KIND: ModelKind = ModelKind::Lafortune;
     type Settings = LafortuneParams;

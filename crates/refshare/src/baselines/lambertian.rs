@@ -156,6 +156,11 @@ fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
 /// The kind `lambertian`.
 pub struct LambertianKind;
 
+crate::fitting::register_kind! {
+    /// Baseline: per-point Lambertian albedo.
+    Lambertian "lambertian" Baseline LambertianKind
+}
+
 impl Kind for LambertianKind {
     const KIND: ModelKind = ModelKind::Lambertian;
     type Settings = LambertianParams;

@@ -291,6 +291,11 @@ impl Default for NoSharingParams {
 /// The kind `no-sharing`.
 pub struct NoSharingKind;
 
+crate::fitting::register_kind! {
+    /// Baseline: per-point angular interpolation of the point's own samples.
+    NoSharing "no-sharing" Baseline NoSharingKind
+}
+
 impl Kind for NoSharingKind {
     const KIND: ModelKind = ModelKind::NoSharing;
     type Settings = NoSharingParams;

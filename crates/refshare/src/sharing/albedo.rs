@@ -201,6 +201,11 @@ impl SavedModel for AlbedoModel {
 /// The kind `albedo`.
 pub struct AlbedoKind;
 
+crate::fitting::register_kind! {
+    /// An albedo map times a smooth spatial RBF.
+    Albedo "albedo" Sharing AlbedoKind
+}
+
 impl Kind for AlbedoKind {
     const KIND: ModelKind = ModelKind::Albedo;
     type Settings = SpatialParams;

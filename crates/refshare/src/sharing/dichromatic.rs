@@ -279,6 +279,11 @@ fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
 /// ([`fit_pair`]), by colour otherwise.
 pub struct DichromaticKind;
 
+crate::fitting::register_kind! {
+    /// Dichromatic: diffuse albedo × per-channel RBF + a scalar specular RBF.
+    Dichromatic "dichromatic" Sharing DichromaticKind
+}
+
 impl Kind for DichromaticKind {
     const KIND: ModelKind = ModelKind::Dichromatic;
     type Settings = SpatialParams;

@@ -789,6 +789,12 @@ fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
 /// The kind `diffuse-base`.
 pub struct DiffuseBaseKind;
 
+crate::fitting::register_kind! {
+    /// Photographs of real objects: a per-point diffuse albedo, a shared RBF over `(u, v, w)` for
+    /// the rest, a light-independent term, cast shadows.
+    DiffuseBase "diffuse-base" Sharing DiffuseBaseKind
+}
+
 impl Kind for DiffuseBaseKind {
     const KIND: ModelKind = ModelKind::DiffuseBase;
     type Settings = DiffuseBaseParams;

@@ -175,6 +175,11 @@ fn gpu_recipe(file: &ModelFile, sub: SubRecipe<'_>) -> Result<GpuRecipe> {
 /// The kind `hybrid`.
 pub struct HybridKind;
 
+crate::fitting::register_kind! {
+    /// A parametric lobe fitted first, diffuse-base on what it leaves.
+    Hybrid "hybrid" Combinator HybridKind
+}
+
 impl Kind for HybridKind {
     const KIND: ModelKind = ModelKind::Hybrid;
     type Settings = HybridParams;

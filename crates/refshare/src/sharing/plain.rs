@@ -104,6 +104,11 @@ fn fit_kind(
 /// The kind `homogeneous`: one RGB RBF over `(u, v, w)`.
 pub struct HomogeneousKind;
 
+crate::fitting::register_kind! {
+    /// Reflectance sharing, one BRDF: an RBF over `(u, v, w)`.
+    Homogeneous "homogeneous" Sharing HomogeneousKind
+}
+
 impl Kind for HomogeneousKind {
     const KIND: ModelKind = ModelKind::Homogeneous;
     type Settings = HomogeneousParams;
@@ -126,6 +131,11 @@ impl Kind for HomogeneousKind {
 
 /// The kind `spatial`: one RGB RBF over `(x, y, u, v, w)`.
 pub struct SpatialKind;
+
+crate::fitting::register_kind! {
+    /// Reflectance sharing, spatially varying: an RBF over `(x, y, u, v, w)`.
+    Spatial "spatial" Sharing SpatialKind
+}
 
 impl Kind for SpatialKind {
     const KIND: ModelKind = ModelKind::Spatial;

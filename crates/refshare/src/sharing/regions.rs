@@ -248,6 +248,11 @@ fn read_label_map(path: &std::path::Path, grid: Grid) -> Result<LabelMap> {
 /// The kind `regions`: a combinator over the kind `region_model`.
 pub struct RegionsKind;
 
+crate::fitting::register_kind! {
+    /// A label map with one model per region.
+    Regions "regions" Combinator RegionsKind
+}
+
 impl Kind for RegionsKind {
     const KIND: ModelKind = ModelKind::Regions;
     type Settings = RegionsParams;

@@ -158,6 +158,11 @@ fn gpu_recipe(file: &ModelFile, _: SubRecipe<'_>) -> Result<GpuRecipe> {
 /// The kind `single-image`.
 pub struct SingleImageKind;
 
+crate::fitting::register_kind! {
+    /// One input image: Lambertian albedo + a 4-D specular RBF over `(x, y, u, v)`.
+    SingleImage "single-image" Sharing SingleImageKind
+}
+
 impl Kind for SingleImageKind {
     const KIND: ModelKind = ModelKind::SingleImage;
     type Settings = SingleImageParams;
