@@ -135,7 +135,6 @@ fn the_viewer_matches_render_in_a_real_browser_for_every_gpu_kind() {
         ("homogeneous", &["--centres", "200"]),
         ("albedo", &["--centres", "300"]),
         ("lambertian", &[]),
-        ("grey", &[]),
         ("diffuse-base", &["--cast-shadows", "off"]),
         ("ward", &[]),
         ("cook-torrance", &["--per-point"]),

@@ -31,7 +31,6 @@ pub mod lm;
 pub mod no_sharing;
 pub mod parametric;
 pub mod point_map;
-pub mod toy_grey;
 
 use crate::fitting::{FitContext, FitProgress, SavedModel};
 use crate::samples::SampleSet;
