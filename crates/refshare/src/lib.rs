@@ -2,9 +2,10 @@
 //!
 //! This crate models: samples from captures, the estimators, baselines, `auto`, model files.
 //! Rendering (any [`Reflectance`] at a capture's geometry: point lights, environment maps, SH
-//! transfer, cast shadows, mesh views, the synthetic scenes) is the `refshare-render` crate below
-//! it, re-exported here under its module names ([`render`], [`render_env`], [`transfer`],
-//! [`shadows`], [`synth`], …) so that one `refshare` dependency reaches both.
+//! transfer, cast shadows, mesh views, the synthetic scenes, and the predictions' error metrics)
+//! is the `refshare-render` crate below it, re-exported here under its module names
+//! ([`render`], [`render_env`], [`transfer`], [`shadows`], [`synth`], [`eval`], …) so that one
+//! `refshare` dependency reaches both.
 //!
 //! Layers (each knows only those below it; see ARCHITECTURE.md):
 //! - [`samples`]: reflectance samples `(x, y, u, v, w) → f` from a capture.
@@ -20,14 +21,12 @@
 //! - [`multiview`]: fitting and scoring multi-view (mesh + pinhole) captures.
 //! - [`scene`]: a capture of one view or many behind one interface (images, predictions,
 //!   scores).
-//! - [`eval`]: predictions and error metrics (relative RMS radiance error, PSNR).
 //! - [`policy`]: the choices the CLI and Python share: a fit's inputs, the test images.
 //!
 //! Experiments, benchmarks and figures live in the `refshare-lab` crate, not here.
 
 pub mod auto;
 pub mod baselines;
-pub mod eval;
 pub mod fitting;
 pub mod gpu;
 pub mod limits;
@@ -50,5 +49,5 @@ pub use refshare_core as core;
 pub use refshare_core::model_file;
 pub use refshare_core::{Error, Reflectance, Result, ShadingPoint};
 pub use refshare_render::{
-    env_method, env_product, env_sampler, render, render_env, shadows, synth, transfer,
+    env_method, env_product, env_sampler, eval, render, render_env, shadows, synth, transfer,
 };

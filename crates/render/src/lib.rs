@@ -11,11 +11,14 @@
 //! - [`env_method`]: which of the two renders a view under a map (`auto`'s pilot).
 //! - [`mesh_views`]: views of a multi-view capture, shadowed by the mesh's rays.
 //! - [`synth`]: the synthetic scenes of docs/protocol.md (S1–S4) and their sky.
+//! - [`eval`]: a model's predictions of a capture's images and their errors (relative RMS
+//!   radiance error, PSNR).
 
 pub mod env_lobe;
 pub mod env_method;
 pub mod env_product;
 pub mod env_sampler;
+pub mod eval;
 pub mod mesh_views;
 pub mod render;
 pub mod render_env;
