@@ -3,9 +3,10 @@
 //! returns ([`SavedModel`]). A leaf: it knows samples and model files, and no model.
 //!
 //! A kind is one file that implements [`Kind`] for a marker type and registers it
-//! (`register_kind!`), plus the `mod` line that compiles that file. Its settings are a serde struct: [`FitSettings::params`] holds only
-//! the fields a caller set, by name, and the registry rejects a name the kind does not have (so
-//! `--lobes` given to `spatial` is an error, not silently ignored) before filling in defaults.
+//! (`register_kind!`), plus the `mod` line that compiles that file. Its settings are a serde
+//! struct: [`FitSettings::params`] holds only the fields a caller set, by name, and the registry
+//! rejects a name the kind does not have (so `--lobes` given to `spatial` is an error, not
+//! silently ignored) before filling in defaults.
 
 use crate::model_file::ModelFile;
 use crate::samples::{SampleOptions, SampleReport, SampleSet};
@@ -106,7 +107,7 @@ impl KindOps {
 
 /// Every registered kind, in the linker's order (see [`ModelKind::all`] for a stable one).
 #[linkme::distributed_slice]
-pub static KINDS: [KindEntry];
+pub(crate) static KINDS: [KindEntry];
 
 /// Registers a model kind, in the kind's own file: names it `ModelKind::$variant`, and adds its
 /// [`Kind`] impl `$imp` to the registry's table.

@@ -14,7 +14,8 @@
 //! - [`auto`]: the model chosen by cross-validation over the input images.
 //! - [`segment`]: materials by clustering, for the regions model.
 //! - [`baselines`]: Lambertian, parametric (Ward, Cook–Torrance, Lafortune) and no-sharing fits.
-//! - [`kinds`]-generated [`registry`]: every model kind by name, `fit`, `load_model`, `save_model`.
+//! - [`registry`]: every model kind by name (each kind's file registers it), `fit`,
+//!   `load_model`, `save_model`.
 //! - [`gpu`]: each kind's GPU form (the viewer's shader programs and the tensors they take).
 //! - [`model_file`] (from `refshare-core`): the versioned, Python-readable model file.
 //! - [`limits`]: memory estimate of a fit, and the refusal of one that cannot fit in memory.

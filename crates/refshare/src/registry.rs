@@ -1,7 +1,7 @@
 //! The registry: the one place that dispatches on a model kind — `fit`, `load_model`,
 //! `save_model` and the settings of every kind. It reads the table each kind's file adds its
-//! entry to ([`KINDS`](crate::fitting::KINDS), by `register_kind!`), so it names no kind; each
-//! kind's behaviour lives in its own file (its [`Kind`] impl).
+//! entry to (`fitting::KINDS`, by `register_kind!`), so it names no kind; each
+//! kind's behaviour lives in its own file (its [`Kind`](crate::fitting::Kind) impl).
 
 pub use crate::fitting::{FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
 
@@ -35,7 +35,7 @@ fn gpu_form_of(kind: ModelKind) -> Option<GpuRecipeFn> {
     kind.entry().ops.gpu_form
 }
 
-/// Whether models of `kind` have a GPU form ([`Kind::GPU_FORM`]).
+/// Whether models of `kind` have a GPU form ([`Kind::GPU_FORM`](crate::fitting::Kind::GPU_FORM)).
 pub fn has_gpu_form(kind: ModelKind) -> bool {
     gpu_form_of(kind).is_some()
 }
