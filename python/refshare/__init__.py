@@ -334,16 +334,10 @@ def fit(
     """
     names = None if inputs is None else [str(n) for n in inputs]
     callback = None if progress is None else (lambda text: progress(json.loads(text)))
-    capture = _loaded(capture)
-    if isinstance(capture, Views):
-        if k is not None:
-            raise RefshareError("k: not for a multi-view capture; mark the inputs in its manifest or name them")
-        if cast_shadows is not None:
-            raise RefshareError("cast_shadows: a multi-view capture's samples always leave out the mesh's shadows")
-        return _refshare.fit_views(capture, str(model), names, int(seed), json.dumps(settings), callback)
-    cap = _as_capture(capture)
+    # One view or many: the library's Scene makes every choice (inputs, k, cast shadows, a mesh's
+    # settings), as for `refshare fit`.
     return _refshare.fit(
-        cap, str(model), names, k, int(seed), cast_shadows, json.dumps(settings), callback
+        _loaded(capture), str(model), names, k, int(seed), cast_shadows, json.dumps(settings), callback
     )
 
 

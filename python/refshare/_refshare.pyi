@@ -107,14 +107,6 @@ def capture_kind(path: _Path) -> str: ...
 def render_view(
     model: Model, views: Views, lighting: Any, view_of: Optional[str] = None
 ) -> npt.NDArray[np.float32]: ...
-def fit_views(
-    views: Views,
-    model: str,
-    inputs: Optional[list[str]],
-    seed: int,
-    settings_json: str,
-    progress: Optional[Callable[..., Any]],
-) -> Model: ...
 def evaluate_views(model: Model, views: Views, choice: str, names: list[str]) -> str: ...
 def transfer_view(
     model: Model, views: Views, order: int, directions: int, shadows: bool, view_of: Optional[str] = None
@@ -131,7 +123,7 @@ def geometry_capture(
     view: Sequence[float] = ...,
 ) -> Capture: ...
 def fit(
-    capture: Capture,
+    capture: Union[Capture, Views],
     model: str,
     inputs: Optional[list[str]],
     k: Optional[int],

@@ -8,35 +8,24 @@ use crate::{invalid, to_py};
 use pyo3::prelude::*;
 use refshare::model_file::Provenance;
 use refshare::registry::{self, FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
+use refshare::scene::Scene;
 use serde_json::{json, Map, Value};
 use std::sync::Arc;
 
-/// Fit settings of `kind` from the keyword settings; `regions` hands the keys that are not its
-/// own to each region's kind (`region_model`, default diffuse-base), as `refshare fit` does.
-fn settings_of(
-    kind: ModelKind,
-    mut given: Map<String, Value>,
-    seed: u64,
-    cast_shadows: Option<bool>,
-) -> PyResult<FitSettings> {
-    let mut settings = FitSettings::new(kind).seeded(seed);
-    if kind == ModelKind::Regions {
-        let region_model = match given.remove("region_model") {
-            Some(Value::String(name)) => ModelKind::from_name(&name).map_err(to_py)?,
-            Some(other) => return Err(invalid("region_model", format!("{other} is not a kind name"))),
-            None => ModelKind::DiffuseBase,
-        };
-        let labels = given.remove("labels").unwrap_or(Value::Null);
-        settings.params = registry::regions_params(given, region_model, labels).map_err(to_py)?;
-    } else {
-        settings.params = given;
-    }
-    registry::resolved_settings(&settings).map_err(to_py)?;
-    settings.samples.cast_shadows = match cast_shadows {
-        Some(on) => on,
-        None => registry::predicts_cast_shadows(&settings).map_err(to_py)?,
+/// Fit settings of `kind` from the keyword settings, by the library's rule
+/// ([`refshare::policy::fit_settings`]; `region_model` and `labels` are `regions`' own keywords).
+fn settings_of(kind: ModelKind, mut given: Map<String, Value>, seed: u64) -> PyResult<FitSettings> {
+    let region_model = match given.remove("region_model") {
+        Some(Value::String(name)) => Some(ModelKind::from_name(&name).map_err(to_py)?),
+        Some(other) => return Err(invalid("region_model", format!("{other} is not a kind name"))),
+        None => None,
     };
-    Ok(settings)
+    let labels = match given.remove("labels") {
+        Some(Value::String(path)) => Some(path),
+        Some(Value::Null) | None => None,
+        Some(other) => return Err(invalid("labels", format!("{other} is not a path"))),
+    };
+    refshare::policy::fit_settings(kind, given, region_model, labels, seed).map_err(to_py)
 }
 
 /// A progress event as the dict handed to Python's callback.
@@ -73,7 +62,7 @@ fn requested(
         return Err(invalid("settings", format!("{keys:?}: model=\"auto\" chooses its own settings; name a kind (model=\"diffuse-base\", ...) to set them")));
     }
     let kind = if auto { ModelKind::DiffuseBase } else { ModelKind::from_name(model).map_err(to_py)? };
-    Ok((auto, settings_of(kind, given, seed, cast_shadows)?))
+    Ok((auto, settings_of(kind, given, seed)?))
 }
 
 /// What a fit gives back: the model, its report (JSON), the settings it used, `auto`'s record.
@@ -119,15 +108,16 @@ fn model_of(
     Ok(PyModel { inner: Arc::from(fitted), provenance, report: Some(report.to_string()) })
 }
 
-/// Fit; `settings_json` is a JSON object of the kind's settings; `progress(json_text)` is called
-/// with the GIL held, between stretches of work that run without it. An exception raised by it
-/// is raised once the fit returns.
+/// Fit to a `Capture` or a `Views`, as `refshare fit` does (the library's [`Scene`]: its input
+/// choice, its settings on a mesh, its candidates for `auto`); `settings_json` is a JSON object
+/// of the kind's settings; `progress(json_text)` is called with the GIL held, between stretches
+/// of work that run without it. An exception raised by it is raised once the fit returns.
 #[pyfunction]
 #[pyo3(signature = (capture, model, inputs, k, seed, cast_shadows, settings_json, progress))]
 #[allow(clippy::too_many_arguments)] // the Python signature, one argument per keyword
 pub fn fit(
     py: Python<'_>,
-    capture: &PyCapture,
+    capture: &Bound<'_, PyAny>,
     model: &str,
     inputs: Option<Vec<String>>,
     k: Option<usize>,
@@ -136,51 +126,32 @@ pub fn fit(
     settings_json: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PyModel> {
-    let (auto, settings) = requested(model, settings_json, seed, cast_shadows)?;
-    let capture = Arc::clone(&capture.inner);
-    let chosen = refshare::policy::choose_inputs(&capture, inputs.as_deref(), k, seed).map_err(to_py)?;
+    let scene = scene_of(capture)?;
+    let (auto, given) = requested(model, settings_json, seed, cast_shadows)?;
+    let chosen = scene.choose_inputs(inputs.as_deref(), k, seed).map_err(to_py)?;
+    let settings = scene.fit_settings(&given, cast_shadows).map_err(to_py)?;
     let fitted = with_progress(py, progress, |on_progress| {
         if auto {
-            let candidates = refshare::auto::default_candidates(seed);
-            let (model, report, table) = refshare::auto::fit(&capture, &chosen, &candidates, on_progress)?;
+            let (model, report, table) = scene.fit_auto(&chosen, seed, on_progress)?;
             let (lines, record) = (table.lines(), table.record());
             Ok((model, report_json(&report, Some(lines)), table.settings, Some(record)))
         } else {
-            registry::fit(&capture, &chosen, &settings, on_progress)
+            scene
+                .fit(&chosen, &settings, on_progress)
                 .map(|(m, r)| (m, report_json(&r, None), settings, None))
         }
     })?;
-    let names = chosen.iter().map(|&i| capture.images[i].name.clone()).collect();
-    model_of(fitted, &capture.source, names, Some((capture.width(), capture.height())))
+    let names = chosen.iter().map(|&at| scene.image_name(at).to_string()).collect();
+    model_of(fitted, scene.source(), names, scene.capture_size())
 }
 
-/// Fit to a multi-view capture's input images (`inputs` by name, else those marked input), with
-/// the mesh's settings and candidates, as `refshare fit` does on one.
-#[pyfunction]
-#[pyo3(signature = (views, model, inputs, seed, settings_json, progress))]
-pub fn fit_views(
-    py: Python<'_>,
-    views: &PyViews,
-    model: &str,
-    inputs: Option<Vec<String>>,
-    seed: u64,
-    settings_json: &str,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<PyModel> {
-    let (auto, settings) = requested(model, settings_json, seed, None)?;
-    let mv = Arc::clone(&views.inner);
-    let chosen = refshare::policy::choose_view_inputs(&mv, inputs.as_deref()).map_err(to_py)?;
-    let fitted = with_progress(py, progress, |on_progress| {
-        if auto {
-            let (model, report, table) = refshare::multiview::fit_auto(&mv, &chosen, seed, on_progress)?;
-            let (lines, record) = (table.lines(), table.record());
-            Ok((model, report_json(&report, Some(lines)), table.settings, Some(record)))
-        } else {
-            let settings = refshare::multiview::mesh_settings(&settings);
-            refshare::multiview::fit(&mv, &chosen, &settings, on_progress)
-                .map(|(m, r)| (m, report_json(&r, None), settings, None))
-        }
-    })?;
-    let names = chosen.iter().map(|&(v, i)| mv.views[v].capture.images[i].name.clone()).collect();
-    model_of(fitted, &mv.source, names, None)
+/// The library's scene of a `Capture` or a `Views` (sharing its data, no copy).
+fn scene_of(capture: &Bound<'_, PyAny>) -> PyResult<Scene> {
+    if let Ok(one) = capture.extract::<PyRef<'_, PyCapture>>() {
+        return Ok(Scene::OneView(Arc::clone(&one.inner)));
+    }
+    if let Ok(views) = capture.extract::<PyRef<'_, PyViews>>() {
+        return Ok(Scene::Views(Arc::clone(&views.inner)));
+    }
+    Err(invalid("capture", "expected a Capture or a Views"))
 }

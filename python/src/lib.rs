@@ -61,7 +61,6 @@ fn _refshare(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(views::render_view, m)?)?;
     m.add_function(wrap_pyfunction!(views::transfer_view, m)?)?;
     m.add_function(wrap_pyfunction!(views::evaluate_views, m)?)?;
-    m.add_function(wrap_pyfunction!(fit::fit_views, m)?)?;
     m.add_function(wrap_pyfunction!(policy::choose_images, m)?)?;
     m.add_function(wrap_pyfunction!(policy::test_images, m)?)?;
     m.add_function(wrap_pyfunction!(policy::images_by_name, m)?)?;

@@ -108,8 +108,10 @@ def test_views_fit_and_score_as_the_command_line_does(s3, cli):
     assert picked.provenance["inputs"] == model.provenance["inputs"][:2]
     auto = refshare.fit(views)  # the mesh's candidates, validated over the input images
     assert auto.report is not None and len(auto.report["auto"] or []) > 1 and auto.kind in refshare.kinds()
-    with pytest.raises(refshare.RefshareError, match="k: not for a multi-view"):
+    with pytest.raises(refshare.RefshareError, match="k: not available for multi-view"):
         refshare.fit(views, "lambertian", k=2)
+    with pytest.raises(refshare.RefshareError, match="cast_shadows: not for a multi-view"):
+        refshare.fit(views, "lambertian", cast_shadows=True)
     with pytest.raises(refshare.RefshareError, match="inputs: no image called v00/nope.exr.*paths like"):
         refshare.fit(views, "lambertian", inputs=["v00/nope.exr"])
     with pytest.raises(refshare.RefshareError, match="images: .*named"):

@@ -176,4 +176,20 @@ fn auto_on_a_version_2_capture_validates_over_its_views_and_info_shows_the_table
     assert!(fit.contains("screen") && fit.contains("rule:"), "{fit}");
     let info = ok(&["info", s(&model)]);
     assert!(info.contains("rule:") && info.contains("held-out rel. RMS"), "{info}");
+    // A mesh's samples always leave out its shadows: asking for them is refused, not ignored.
+    let other = dir.join("l.rsm");
+    let e = fails(&[
+        "fit",
+        "--capture",
+        s(&cap),
+        "--model",
+        "lambertian",
+        "--cast-shadows",
+        "on",
+        "--out",
+        s(&other),
+    ]);
+    assert!(e.contains("--cast-shadows: not for a multi-view capture"), "{e}");
+    let e = fails(&["fit", "--capture", s(&cap), "--cast-shadows", "off", "--out", s(&other)]);
+    assert!(e.contains("--cast-shadows: --model auto chooses its own settings"), "{e}");
 }

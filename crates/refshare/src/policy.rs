@@ -1,13 +1,15 @@
 //! Choices every front end makes the same way — the CLI and Python call these, so a capture gets
-//! the same inputs and test images from either: which images a fit takes, and which it is scored
-//! on.
+//! the same inputs, settings and test images from either: which images a fit takes, how the
+//! settings given by name become a fit's settings, and which images it is scored on.
 //!
 //! Errors name the setting as the library knows it (`inputs`, `k`, `images`); a front end says it
 //! in its own words (`--inputs`, `inputs=`).
 
-use crate::fitting::did_you_mean;
+use crate::fitting::{did_you_mean, FitSettings, ModelKind, Params};
+use crate::registry;
 use refshare_capture::{select::spread_lights, Capture, ImageRole, MultiView};
 use refshare_core::{Error, Result};
+use serde_json::Value;
 use std::path::Path;
 
 /// The images of `capture` called `names` (trimmed; blank names skipped), in that order. An
@@ -56,6 +58,34 @@ fn some_names(capture: &Capture) -> String {
         String::new()
     };
     format!("{}{more}", names.join(", "))
+}
+
+/// The settings of a fit of `kind` from the settings given by name (`given`: the kind's fields,
+/// `centres`, `m_w`...), every one checked against the kind that takes it. A `regions` fit
+/// keeps its own keys and hands the rest to each region's kind (`region_model`, default
+/// diffuse-base), with `labels` the label map's path (none: materials found by clustering);
+/// the two are refused for any other kind. Cast shadows are the capture's to decide
+/// ([`crate::scene::Scene::fit_settings`]).
+pub fn fit_settings(
+    kind: ModelKind,
+    given: Params,
+    region_model: Option<ModelKind>,
+    labels: Option<String>,
+    seed: u64,
+) -> Result<FitSettings> {
+    let mut settings = FitSettings::new(kind).seeded(seed);
+    if kind == ModelKind::Regions {
+        let region_model = region_model.unwrap_or(ModelKind::DiffuseBase);
+        settings.params =
+            registry::regions_params(given, region_model, labels.map_or(Value::Null, Value::from))?;
+    } else if region_model.is_some() || labels.is_some() {
+        let which = if region_model.is_some() { "region_model" } else { "labels" };
+        return Err(Error::invalid(which, format!("applies to model `regions` only, not `{kind}`")));
+    } else {
+        settings.params = given;
+    }
+    registry::resolved_settings(&settings)?;
+    Ok(settings)
 }
 
 /// A fit's input images: the images called `names` when given; else `k` images with spread-out

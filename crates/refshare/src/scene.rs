@@ -16,13 +16,15 @@ use refshare_capture::{Capture, CaptureKind, MeshBvh, Pinhole};
 use refshare_core::{Error, Result};
 use std::borrow::Cow;
 use std::path::Path;
+use std::sync::Arc;
 
-/// A capture folder of either kind, as read.
+/// A capture folder of either kind, as read. Shared (`Arc`), so that a front end holding the
+/// capture (Python's objects) hands it over without a copy.
 pub enum Scene {
     /// One view: its own geometry, cast shadows by its height field.
-    OneView(Capture),
+    OneView(Arc<Capture>),
     /// Views of one mesh, cast shadows by the mesh's shadow rays.
-    Views(MultiView),
+    Views(Arc<MultiView>),
 }
 
 /// An image of a scene: `(view, image within the view)`.
@@ -33,8 +35,8 @@ impl Scene {
     /// ([`refshare_capture::capture_kind`]).
     pub fn load(path: &Path) -> Result<Scene> {
         Ok(match refshare_capture::capture_kind(path) {
-            CaptureKind::OneView => Scene::OneView(refshare_capture::load_capture(path)?),
-            CaptureKind::Views => Scene::Views(refshare_capture::load_multiview(path)?),
+            CaptureKind::OneView => Scene::OneView(Arc::new(refshare_capture::load_capture(path)?)),
+            CaptureKind::Views => Scene::Views(Arc::new(refshare_capture::load_multiview(path)?)),
         })
     }
 
@@ -90,12 +92,26 @@ impl Scene {
         }
     }
 
-    /// The settings a fit on this scene uses and records: as given on a single view, a mesh's
-    /// changes on views ([`crate::multiview::mesh_settings`]).
-    pub fn fit_settings(&self, settings: &FitSettings) -> FitSettings {
+    /// The settings a fit on this scene uses and records. On a single view: as given, with the
+    /// samples in cast shadow left out when `cast_shadows` says so, else when the kind renders
+    /// cast shadows ([`crate::registry::predicts_cast_shadows`]). On views: a mesh's changes
+    /// ([`crate::multiview::mesh_settings`]), whose samples always leave out the mesh's shadows,
+    /// so a `cast_shadows` given is refused rather than ignored.
+    pub fn fit_settings(&self, settings: &FitSettings, cast_shadows: Option<bool>) -> Result<FitSettings> {
         match self {
-            Scene::OneView(_) => settings.clone(),
-            Scene::Views(_) => crate::multiview::mesh_settings(settings),
+            Scene::OneView(_) => {
+                let mut settings = settings.clone();
+                settings.samples.cast_shadows = match cast_shadows {
+                    Some(on) => on,
+                    None => crate::registry::predicts_cast_shadows(&settings)?,
+                };
+                Ok(settings)
+            }
+            Scene::Views(_) if cast_shadows.is_some() => Err(Error::invalid(
+                "cast_shadows",
+                "not for a multi-view capture: its samples always leave out the mesh's shadows",
+            )),
+            Scene::Views(_) => Ok(crate::multiview::mesh_settings(settings)),
         }
     }
 

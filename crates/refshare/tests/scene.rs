@@ -17,7 +17,7 @@ fn one_view_scores_as_the_single_view_evaluation() {
         registry::fit(&capture, &inputs, &FitSettings::new(ModelKind::Lambertian), &mut |_| {}).unwrap();
     let tests = capture.with_role(ImageRole::Test);
     let want = refshare::eval::evaluate(model.as_ref(), &capture, &tests).unwrap();
-    let scene = Scene::OneView(capture);
+    let scene = Scene::OneView(std::sync::Arc::new(capture));
     let images = scene.choose_images(&ImageChoice::Test, &[]).unwrap();
     assert_eq!(images, tests.iter().map(|&i| (0, i)).collect::<Vec<_>>());
     let mut done = 0;
@@ -51,7 +51,7 @@ fn views_score_as_the_multi_view_evaluation_pooled_and_per_view() {
     let (model, _) = refshare::multiview::fit(&mv, &inputs, &settings, &mut |_| {}).unwrap();
     let tests = refshare::policy::choose_view_images(&mv, &ImageChoice::Test, &[]).unwrap();
     let (want, want_images) = refshare::multiview::evaluate_keeping(model.as_ref(), &mv, &tests).unwrap();
-    let scene = Scene::Views(mv);
+    let scene = Scene::Views(std::sync::Arc::new(mv));
     let images = scene.choose_images(&ImageChoice::Test, &[]).unwrap();
     assert_eq!(images, tests);
     let predicted = scene.predict(model.as_ref(), &images, &mut || {}).unwrap();
@@ -78,7 +78,7 @@ fn a_views_transfer_is_the_mesh_views_and_a_single_views_its_own() {
         registry::fit(&capture, &inputs, &FitSettings::new(ModelKind::Lambertian), &mut |_| {}).unwrap();
     let want =
         Transfer::compute(model.as_ref(), &capture.camera, &capture.geometry, &settings, None, None).unwrap();
-    let scene = Scene::OneView(capture);
+    let scene = Scene::OneView(std::sync::Arc::new(capture));
     let (view, from) = scene.view(ViewChoice::First).unwrap();
     assert_eq!(from, "");
     let got = view.transfer(model.as_ref(), &settings, Shadows::Auto, None).unwrap();
@@ -100,7 +100,7 @@ fn a_views_transfer_is_the_mesh_views_and_a_single_views_its_own() {
     let name = mv.views[1].name.clone();
     let want =
         refshare::multiview::transfer_view(model.as_ref(), &mv, &mv.views[1], &settings, true, None).unwrap();
-    let scene = Scene::Views(mv);
+    let scene = Scene::Views(std::sync::Arc::new(mv));
     let (view, from) = scene.view(ViewChoice::Named(&name)).unwrap();
     assert!(from.contains(&name), "{from}");
     let got = view.transfer(model.as_ref(), &settings, Shadows::Auto, None).unwrap();
@@ -108,4 +108,33 @@ fn a_views_transfer_is_the_mesh_views_and_a_single_views_its_own() {
     assert!(got.shadows);
     let e = scene.view(ViewChoice::Named("nope")).err().unwrap().to_string();
     assert!(e.contains("no such view"), "{e}");
+}
+
+#[test]
+fn cast_shadows_follow_the_kind_on_one_view_and_are_refused_on_views() {
+    let spec = SynthSpec { scene: Synthetic::S2, size: 12, input_lights: 3, test_lights: 1, seed: 0 };
+    let one = Scene::OneView(std::sync::Arc::new(synthesize(&spec).unwrap().0));
+    let s3 = S3Spec {
+        size: 12,
+        cells: 12,
+        input_views: 1,
+        heldout_views: 1,
+        input_lights: 2,
+        test_lights: 1,
+        seed: 0,
+        shape: Default::default(),
+    };
+    let views = Scene::Views(std::sync::Arc::new(synthesize_s3(&s3).unwrap().0));
+    for kind in [ModelKind::DiffuseBase, ModelKind::Lambertian] {
+        let given = FitSettings::new(kind);
+        let by_kind = one.fit_settings(&given, None).unwrap().samples.cast_shadows;
+        assert_eq!(by_kind, registry::predicts_cast_shadows(&given).unwrap(), "{kind}");
+        assert!(!one.fit_settings(&given, Some(false)).unwrap().samples.cast_shadows);
+        assert!(one.fit_settings(&given, Some(true)).unwrap().samples.cast_shadows);
+        let mesh = views.fit_settings(&given, None).unwrap();
+        assert_eq!(mesh, refshare::multiview::mesh_settings(&given), "{kind}");
+        let e = views.fit_settings(&given, Some(true)).unwrap_err().to_string();
+        assert!(e.starts_with("cast_shadows: "), "{e}");
+    }
+    assert!(registry::predicts_cast_shadows(&FitSettings::new(ModelKind::DiffuseBase)).unwrap());
 }

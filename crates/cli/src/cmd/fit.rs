@@ -5,6 +5,7 @@ use crate::util;
 use anyhow::{bail, Result};
 use refshare::capture::Capture;
 use refshare::model_file::Provenance;
+use refshare::policy;
 use refshare::registry::{self, FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
 use serde_json::{Map, Value};
 use std::collections::BTreeSet;
@@ -183,37 +184,30 @@ fn check_kind_takes(kind: ModelKind, given: &Map<String, Value>, set: &[String])
     bail!("{}: does not apply to model `{kind}` (its settings: {})", util::flag_of(bad), list(flags));
 }
 
-/// The fit settings from the flags (the kind's defaults where a flag is absent). A flag the kind
+/// The fit settings from the flags (the kind's defaults where a flag is absent), before the
+/// capture has its say (`Scene::fit_settings`: cast shadows, a mesh's changes). A flag the kind
 /// does not take is an error naming it.
 pub fn settings_from(args: &Args) -> Result<FitSettings> {
     let given = given_params(args)?;
     let kind = args.model.kind();
-    if args.model == ModelArg::Auto && !given.is_empty() {
-        let flags: Vec<String> = given.keys().map(|k| util::flag_of(k)).collect();
+    if args.model == ModelArg::Auto && (!given.is_empty() || args.cast_shadows.is_some()) {
+        let mut flags: Vec<String> = given.keys().map(|k| util::flag_of(k)).collect();
+        flags.extend(args.cast_shadows.map(|_| "--cast-shadows".to_string()));
         bail!(
             "{}: --model auto chooses its own settings; name a kind (--model diffuse-base ...) to set them",
             flags.join(", ")
         );
     }
-    let mut settings = FitSettings::new(kind).seeded(args.seed);
-    let region_model = args.region_model.unwrap_or(ModelKind::DiffuseBase);
     if kind == ModelKind::Regions {
         // `--set` keys of the regions kind itself stay with it; the rest go to each region's model.
-        let labels = args.regions.as_ref().map(|p| Value::from(p.display().to_string()));
-        settings.params = registry::regions_params(given, region_model, labels.unwrap_or(Value::Null))?;
-    } else {
-        if args.regions.is_some() || args.region_model.is_some() || args.labels_out.is_some() {
-            bail!("--regions, --region-model and --labels-out apply to --model regions only");
-        }
-        check_kind_takes(kind, &given, &set_keys(args))?;
-        settings.params = given;
+        let labels = args.regions.as_ref().map(|p| p.display().to_string());
+        return Ok(policy::fit_settings(kind, given, args.region_model, labels, args.seed)?);
     }
-    registry::resolved_settings(&settings)?;
-    settings.samples.cast_shadows = match args.cast_shadows {
-        Some(s) => s == Switch::On,
-        None => registry::predicts_cast_shadows(&settings)?,
-    };
-    Ok(settings)
+    if args.regions.is_some() || args.region_model.is_some() || args.labels_out.is_some() {
+        bail!("--regions, --region-model and --labels-out apply to --model regions only");
+    }
+    check_kind_takes(kind, &given, &set_keys(args))?;
+    Ok(policy::fit_settings(kind, given, None, None, args.seed)?)
 }
 
 /// Fit with a progress bar (hidden when stderr is not a terminal) and return the model and report.
@@ -314,7 +308,7 @@ pub fn run(args: Args) -> Result<()> {
     let given = settings_from(&args)?;
     util::check_output_file(&args.out, args.force, "--out")?;
     let scene = super::multiview::load_scene(&args.capture)?;
-    let settings = scene.fit_settings(&given);
+    let settings = scene.fit_settings(&given, args.cast_shadows.map(|s| s == Switch::On))?;
     let inputs = scene.choose_inputs(args.inputs.as_deref(), args.k, args.seed)?;
     let names: Vec<String> = inputs.iter().map(|&at| scene.image_name(at).to_string()).collect();
     let what = if args.model == ModelArg::Auto {

@@ -65,7 +65,7 @@ pub(super) struct Target {
     pub scene: CaptureGeometry,
     /// A multi-view capture: its mesh's shadow rays cast the shadows. `None`: the height field of
     /// a single view's own camera, for a model that asks for it.
-    pub mesh: Option<MultiView>,
+    pub mesh: Option<std::sync::Arc<MultiView>>,
     /// The capture's own camera (a single view's height field exists only there).
     own_view: bool,
     /// How the view was chosen, for the output line.
