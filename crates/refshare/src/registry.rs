@@ -1,7 +1,7 @@
 //! The registry: the one place that dispatches on a model kind — `fit`, `load_model`,
 //! `save_model` and the settings of every kind. It reads the table each kind's file adds its
-//! entry to (`fitting::KINDS`, by `register_kind!`), so it names no kind; each
-//! kind's behaviour lives in its own file (its [`Kind`](crate::fitting::Kind) impl).
+//! entry to (`fitting::KINDS`, by `register_kind!`), so it names no kind; each kind's behaviour
+//! lives in its own file (its [`Kind`](crate::fitting::Kind) impl).
 
 pub use crate::fitting::{FitProgress, FitReport, FitSettings, ModelKind, SavedModel};
 
@@ -19,8 +19,9 @@ pub fn setting_names(kind: ModelKind) -> Vec<String> {
     (kind.entry().ops.setting_names)()
 }
 
-/// Whether `settings` fit a model that renders cast shadows ([`Kind::predicts_cast_shadows`](crate::fitting::Kind::predicts_cast_shadows)):
-/// the default of [`SampleOptions::cast_shadows`](crate::samples::SampleOptions) for them.
+/// Whether `settings` fit a model that renders cast shadows
+/// ([`Kind::predicts_cast_shadows`](crate::fitting::Kind::predicts_cast_shadows)): the default of
+/// [`SampleOptions::cast_shadows`](crate::samples::SampleOptions) for them.
 pub fn predicts_cast_shadows(settings: &FitSettings) -> Result<bool> {
     (settings.kind.entry().ops.predicts_cast_shadows)(&settings.params, &predicts_cast_shadows)
 }
