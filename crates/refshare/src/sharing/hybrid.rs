@@ -46,9 +46,8 @@ pub struct HybridParams {
 impl Default for HybridParams {
     fn default() -> Self {
         HybridParams {
-            // Measured on the DiLiGenT ball (held-out odd photos, seed 1), K = 3 / 5 / 10: Ward
-            // 0.0839 / 0.0775 / 0.0775, Lafortune-3 (before its lobe ratio was bounded) blew up
-            // to 4.99 at K = 3 and 2.11 in a K = 5 fold.
+            // Ward: chosen for every object held out of the eight DiLiGenT objects by the other
+            // seven (docs/RESULTS.md, "The hybrid's default lobe"; scripts/hybrid_lobe_loo.py).
             lobe: ModelKind::Ward,
             lobe_settings: Map::new(),
             base: DiffuseBaseParams::global(),
