@@ -198,16 +198,16 @@ pub fn settings_from(args: &Args) -> Result<FitSettings> {
             flags.join(", ")
         );
     }
-    if kind == ModelKind::Regions {
-        // `--set` keys of the regions kind itself stay with it; the rest go to each region's model.
-        let labels = args.regions.as_ref().map(|p| p.display().to_string());
-        return Ok(policy::fit_settings(kind, given, args.region_model, labels, args.seed)?);
+    if kind != ModelKind::Regions {
+        if args.regions.is_some() || args.region_model.is_some() || args.labels_out.is_some() {
+            bail!("--regions, --region-model and --labels-out apply to --model regions only");
+        }
+        check_kind_takes(kind, &given, &set_keys(args))?;
     }
-    if args.regions.is_some() || args.region_model.is_some() || args.labels_out.is_some() {
-        bail!("--regions, --region-model and --labels-out apply to --model regions only");
-    }
-    check_kind_takes(kind, &given, &set_keys(args))?;
-    Ok(policy::fit_settings(kind, given, None, None, args.seed)?)
+    // For regions, `--set` keys of the regions kind itself stay with it; the rest go to each
+    // region's model.
+    let labels = args.regions.as_ref().map(|p| p.display().to_string());
+    Ok(policy::fit_settings(kind, given, args.region_model, labels, args.seed)?)
 }
 
 /// Fit with a progress bar (hidden when stderr is not a terminal) and return the model and report.
