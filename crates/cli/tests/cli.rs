@@ -242,6 +242,15 @@ fn synth_writes_cross_polarized_pairs_where_the_material_has_a_known_diffuse_par
     assert!(out.join("input-00.cross.exr").is_file() && out.join("test-01.cross.exr").is_file());
     let capture = refshare::capture::load_capture(&out).unwrap();
     assert!(capture.images.iter().all(|im| im.cross_polarized.is_some()));
+    // The sphere scene: S1's sphere and material under S2's spread lights.
+    let sphere = dir.join("sphere");
+    #[rustfmt::skip]
+    ok(&["synth", "--scene", "sphere", "--material", "red-plastic", "--size", "16", "--lights", "3",
+        "--test-lights", "2", "--cross-polarized", "--out", s(&sphere)]);
+    let capture = refshare::capture::load_capture(&sphere).unwrap();
+    assert!(capture.images.iter().all(|im| im.cross_polarized.is_some()));
+    let spread = capture.images.iter().any(|im| im.light.towards(refshare::core::Vec3::Z).0.y.abs() > 0.1);
+    assert!(spread, "the sphere scene's lights should leave S1's x-z plane");
     #[rustfmt::skip]
     let e = fails(&["synth", "--scene", "s1", "--material", "blue-metallic-paint", "--size", "16",
         "--cross-polarized", "--out", s(&dir.join("merl"))]);

@@ -87,3 +87,29 @@ fn the_cross_polarized_exposure_is_the_diffuse_part_and_pairs_must_be_complete()
     };
     assert!(none.polarization_pair().expect("no pairs").is_none());
 }
+
+/// `red-plastic` on the sphere scene (S1's sphere under S2's lights, spread over the upper
+/// hemisphere) at 48², every image with its cross-polarized exposure.
+fn red_plastic_under_spread_lights() -> Capture {
+    let spec = SynthSpec { size: 48, ..SynthSpec::sphere("red-plastic") };
+    let (mut capture, _) = synthesize(&spec).expect("synthesize");
+    add_cross_polarized(&spec, &mut capture).expect("cross-polarized");
+    capture
+}
+
+#[test]
+fn the_pair_fit_beats_colour_separation_on_a_coloured_glossy_sphere_under_spread_lights() {
+    // Under S1's lights (one plane) both fits are dominated by the extrapolation to new lights
+    // and tie (the test above); under lights over the hemisphere that error is small and the
+    // separation shows (measured: 0.0011 by the pairs against 0.0019 by colour). Not because
+    // highlights hide the diffuse level: at 98 % of the points the least specular input is less
+    // than 1 % specular.
+    let (paired, unpaired) = with_and_without_pairs(red_plastic_under_spread_lights());
+    let (by_pairs, notes) = fit_and_score(&paired);
+    let (by_colour, _) = fit_and_score(&unpaired);
+    eprintln!(
+        "red plastic, spread lights, test rel. RMS: by the pairs {by_pairs:.4}, by colour {by_colour:.4}"
+    );
+    assert!(notes.iter().any(|n| n.contains("cross-polarized pairs")), "{notes:?}");
+    assert!(by_pairs < 0.8 * by_colour, "pairs {by_pairs}, colour {by_colour}");
+}

@@ -20,7 +20,7 @@ fn synthetic_solid(dir: &Path) -> Option<(Solid, usize)> {
     let prov = refshare::capture::manifest::read_provenance(dir).ok()?;
     let spec: SynthSpec = serde_json::from_value(prov.get("spec")?.clone()).ok()?;
     let solid = match spec.scene {
-        Synthetic::S1 { .. } => Solid::Sphere,
+        Synthetic::S1 { .. } | Synthetic::Sphere { .. } => Solid::Sphere,
         Synthetic::S2 => Solid::Hemisphere,
         Synthetic::Bump => return None,
     };

@@ -15,6 +15,9 @@ pub enum SceneArg {
     /// Spatially varying hemisphere (Cook–Torrance, roughness 0.40 → 0.08 in x), 128×128,
     /// 10 input and 40 test lights of elevation ≥ 20°.
     S2,
+    /// S1's sphere and material (`--material`) under S2's lights, spread over the upper
+    /// hemisphere instead of one plane: 100×100, 10 input and 40 test lights.
+    Sphere,
     /// S2's material on a plate with a Gaussian bump that casts shadows on it (height 0.35,
     /// σ 0.18 on [-1, 1]²), rendered with refshare's height-field cast shadows; S2's lights.
     Bump,
@@ -32,7 +35,7 @@ pub struct Args {
     /// The scene.
     #[arg(long, value_enum)]
     pub scene: SceneArg,
-    /// S1's material: any name `material_by_name` knows (lambertian, oren-nayar, cook-torrance,
+    /// S1's and sphere's material: any name `material_by_name` knows (lambertian, oren-nayar, cook-torrance,
     /// ward, lafortune, blue-metallic-paint and the other MERL fits). Default blue-metallic-paint.
     #[arg(long)]
     pub material: Option<String>,
@@ -42,7 +45,7 @@ pub struct Args {
     /// Number of input images (default 10).
     #[arg(long)]
     pub lights: Option<usize>,
-    /// Number of test images (default: 21 for s1, 40 for s2 and bump).
+    /// Number of test images (default: 21 for s1, 40 for sphere, s2 and bump).
     #[arg(long)]
     pub test_lights: Option<usize>,
     /// Seed for the scene's random choices (S2: the rotation of the light spirals).
@@ -54,7 +57,7 @@ pub struct Args {
     /// S3: held-out views (test images only) [default: 2].
     #[arg(long = "heldout-views")]
     pub heldout_views: Option<usize>,
-    /// S1, S2, bump: give every image its cross-polarized exposure (the material's diffuse part
+    /// S1, sphere, S2, bump: give every image its cross-polarized exposure (the material's diffuse part
     /// under the same light; docs/capture-format.md, "Polarization pairs").
     #[arg(long)]
     pub cross_polarized: bool,
@@ -90,6 +93,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             return synth_s3(&args);
         }
         SceneArg::S1 => SynthSpec::s1(args.material.as_deref().unwrap_or(S1_DEFAULT_MATERIAL)),
+        SceneArg::Sphere => SynthSpec::sphere(args.material.as_deref().unwrap_or(S1_DEFAULT_MATERIAL)),
         SceneArg::S2 | SceneArg::Bump => {
             if let Some(material) = &args.material {
                 bail!(
@@ -126,7 +130,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let material = match &spec.scene {
-        Scene::S1 { material } => format!(" ({material})"),
+        Scene::S1 { material } | Scene::Sphere { material } => format!(" ({material})"),
         Scene::S2 | Scene::Bump => String::new(),
     };
     println!(

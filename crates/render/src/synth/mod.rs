@@ -7,6 +7,8 @@
 //! - **S2**: the unit hemisphere (default 128×128) with Cook–Torrance (Beckmann, Schlick F0 = 0.04,
 //!   `ks = 0.5`) over a Lambertian base of albedo 0.4, roughness linear in `x` from 0.40 at the left
 //!   edge to 0.08 at the right ([`s2_roughness`]); 10 input and 40 test lights of elevation ≥ 20°.
+//! - **sphere**: S1's sphere and material under S2's lights, spread over the hemisphere (a
+//!   coloured glossy material's polarization pairs are tested on it).
 //! - [`s2_novel_views`]: S2 from cameras rotated about `y` (E7), ray-cast so that each pixel keeps
 //!   the surface coordinates of the point it sees.
 //!

@@ -27,17 +27,24 @@ pub enum Scene {
     },
     /// The spatially varying hemisphere.
     S2,
+    /// S1's sphere and material under S2's lights, spread over the upper hemisphere instead of
+    /// S1's one plane (new lights then ask interpolation, not extrapolation, of the fit).
+    Sphere {
+        /// Material name, as for S1.
+        material: String,
+    },
     /// S2's material on a plate with a bump that casts shadows on it
     /// ([`geometry::bump_geometry`]); rendered with the capture's height-field cast shadows.
     Bump,
 }
 
 impl Scene {
-    /// `s1` or `s2`.
+    /// The scene's name: `s1`, `s2`, `sphere` or `bump`.
     pub fn id(&self) -> &'static str {
         match self {
             Scene::S1 { .. } => "s1",
             Scene::S2 => "s2",
+            Scene::Sphere { .. } => "sphere",
             Scene::Bump => "bump",
         }
     }
@@ -75,6 +82,12 @@ impl SynthSpec {
         SynthSpec { scene: Scene::S2, size: 128, input_lights: 10, test_lights: 40, seed: 0 }
     }
 
+    /// The sphere scene: S1's geometry and `material` under S2's default lights, 100×100, 10
+    /// inputs, 40 tests, seed 0.
+    pub fn sphere(material: &str) -> SynthSpec {
+        SynthSpec { scene: Scene::Sphere { material: material.to_string() }, size: 100, ..SynthSpec::s2() }
+    }
+
     /// Check sizes and counts; errors name the setting as the CLI spells it.
     pub fn validate(&self) -> Result<()> {
         if self.size == 0 || self.size > geometry::MAX_SIZE {
@@ -104,6 +117,11 @@ pub fn synthesize(spec: &SynthSpec) -> Result<(Capture, Box<dyn Reflectance>)> {
             sphere_geometry(spec.size)?,
             material_by_name(material)?,
             lights::s1_lights(spec.input_lights, spec.test_lights),
+        ),
+        Scene::Sphere { material } => (
+            sphere_geometry(spec.size)?,
+            material_by_name(material)?,
+            lights::s2_lights(spec.input_lights, spec.test_lights, spec.seed),
         ),
         Scene::S2 => (
             hemisphere_geometry(spec.size)?,
@@ -162,7 +180,7 @@ pub fn synthesize(spec: &SynthSpec) -> Result<(Capture, Box<dyn Reflectance>)> {
 /// with the same cast shadows. A measured material has no known diffuse part: an error.
 pub fn add_cross_polarized(spec: &SynthSpec, capture: &mut Capture) -> Result<()> {
     let diffuse = match &spec.scene {
-        Scene::S1 { material } => diffuse_part_by_name(material)?,
+        Scene::S1 { material } | Scene::Sphere { material } => diffuse_part_by_name(material)?,
         Scene::S2 | Scene::Bump => diffuse_part_by_name("s2-cook-torrance")?,
     };
     let heights = match spec.scene {
@@ -196,7 +214,7 @@ pub fn provenance(spec: &SynthSpec, model: &dyn Reflectance) -> serde_json::Valu
             "rule": "inputs theta_d = (pi/2) i/n, tests theta_d = (pi/2)(j + o)/T, l = (sin 2theta_d, 0, cos 2theta_d)",
             "test_offset_o": lights::s1_test_offset(spec.input_lights),
         }),
-        Scene::S2 | Scene::Bump => serde_json::json!({
+        Scene::S2 | Scene::Bump | Scene::Sphere { .. } => serde_json::json!({
             "rule": "Fibonacci spirals on the cap of elevation >= 20 deg; tests rotated by pi from inputs",
             "min_elevation_deg": lights::S2_MIN_ELEVATION_DEG,
         }),
