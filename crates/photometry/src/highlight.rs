@@ -105,8 +105,8 @@ pub fn find_highlight(
 /// The whole reflection of the lamp, its dim edge included, each pixel weighted by its
 /// brightness above the room around the blob: the blob's pixels and every pixel connected to
 /// them that is [`EDGE_SHARE`] of the way from that room to the peak (within [`MAX_REACH`]
-/// pixels of the blob), then one pixel more. The room is the median of the pixels 3 and 4 pixels
-/// from the blob. Weighting by the excess over the half-peak threshold instead leaves the edge
+/// pixels of the blob), then one pixel more. The room is a plane fitted to the pixels 3 and 4
+/// pixels from the blob ([`RoomPlane`]). Weighting by the excess over the half-peak threshold instead leaves the edge
 /// out, and for a highlight of a few pixels that pulls the centroid towards its brightest pixel
 /// (a Mitsuba-rendered mirror ball under a lamp of 1° radius: 0.29° off at most that way, 0.09°
 /// this way); the room around the blob, not the whole ball's, keeps a room brighter on one side
