@@ -566,6 +566,24 @@ mod tests {
     }
 
     #[test]
+    fn tga_rows_follow_the_header_origin() {
+        // Uncompressed 24-bit TGA, 1 × 2, pixels stored blue-green-red. With the origin bit
+        // clear (bottom left, what most writers use, the UW photometric-stereo set among them)
+        // the first stored row is the bottom one; with bit 5 set it is the top one.
+        let dir = scratch("tga-origin");
+        for (descriptor, top_first) in [(0u8, false), (0x20, true)] {
+            let mut bytes = vec![0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 2, 0, 24, descriptor];
+            bytes.extend([0, 0, 255, 255, 0, 0]); // stored rows: red, then blue
+            let path = dir.join(format!("o{descriptor}.tga"));
+            std::fs::write(&path, &bytes).unwrap();
+            let img = read_image(&path, Encoding::Linear).unwrap();
+            let (red, blue) = ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]);
+            let want = if top_first { vec![red, blue] } else { vec![blue, red] };
+            assert_eq!(img.pixels, want, "descriptor {descriptor:#x}");
+        }
+    }
+
+    #[test]
     fn mask_reads_nonzero_as_inside() {
         let dir = scratch("mask");
         let path = dir.join("m.png");
