@@ -11,7 +11,7 @@
 //! - [`manifest`]: `capture.json` of a capture directory whose other files are a fixed, valid
 //!   4×4 capture; the whole `manifest::read` (parsing, geometry, images, validation, checks).
 //! - [`normal_mat`]: `diligent::read_normal_mat` on a MATLAB file.
-//! - [`image`]: `image_io::read_image` / `read_normal_map` on an EXR, PNG, TGA or `.npy` file
+//! - [`image`]: `image_io::read_image` / `read_normal_map` on an EXR, PNG, JPEG, TIFF, TGA or `.npy` file
 //!   (the first byte picks the format, the rest is the file).
 //! - [`mesh_obj`], [`mesh_ply`]: the mesh parsers and `Mesh::validate`, then a BVH and one ray.
 //! - [`lights_table`]: the lights-table parser and the pairing of its rows with photos.
@@ -101,6 +101,7 @@ fn manifest_fixture() -> &'static Path {
             light: Light::directional(d.normalize(), [1.0, 0.9, 0.8]),
             pixels: (0..w * h).map(|i| [0.1 + 0.02 * i as f32, 0.2, 0.3]).collect(),
             saturation: None,
+            cross_polarized: None,
         };
         let capture = Capture {
             source: dir.clone(),
@@ -174,7 +175,12 @@ pub fn mesh_ply(data: &[u8]) {
 /// Image files: the first byte picks the reader and extension, the rest is the file.
 pub fn image(data: &[u8]) {
     let Some((&selector, body)) = data.split_first() else { return };
-    let ext = ["exr", "png", "tga", "npy"][selector as usize % 4];
+    // Bit 0x40 picks the camera formats, so the older seeds keep their extensions.
+    let ext = if selector & 0x40 != 0 {
+        ["jpg", "tiff"][selector as usize % 2]
+    } else {
+        ["exr", "png", "tga", "npy"][selector as usize % 4]
+    };
     let path = scratch_dir().join(format!("image.{ext}"));
     std::fs::write(&path, body).expect("write the fuzzed image");
     if ext == "npy" || selector & 0x80 != 0 {

@@ -1,8 +1,10 @@
 //! Reading and writing the images of a capture.
 //!
 //! Readers turn any supported file into linear `f32` RGB, row-major, row 0 at the top:
-//! - PNG 8/16-bit and TGA: code value / 255 or / 65535, then sRGB-decoded if asked
-//!   ([`Encoding::Srgb`]); 16-bit PNG is linear by default (docs/method.md §4);
+//! - PNG 8/16-bit, TGA, JPEG and TIFF 8/16-bit: code value / 255 or / 65535, then sRGB-decoded
+//!   if asked ([`Encoding::Srgb`]); 16-bit PNG is linear by default (docs/method.md §4); a JPEG's
+//!   or TIFF's EXIF orientation is applied (the image as viewers show it);
+//! - float TIFF: values as stored;
 //! - OpenEXR half or f32: values as stored (EXR is linear by definition, so [`Encoding`] is
 //!   ignored);
 //! - grey images are replicated to RGB; an alpha channel is dropped.
@@ -30,7 +32,7 @@ pub enum Encoding {
 /// The sample type the file stored, kept so readers can derive a saturation level.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BitDepth {
-    /// 8-bit integer (PNG, TGA).
+    /// 8-bit integer (PNG, JPEG, TIFF, TGA).
     U8,
     /// 16-bit integer (PNG).
     U16,
@@ -139,10 +141,21 @@ fn decode(path: &Path) -> Result<DynamicImage> {
         return Err(Error::format(path, "the image file is empty (0 bytes)"));
     }
     let reader = reader.with_guessed_format().map_err(|e| Error::io(path, e))?;
-    reader.decode().map_err(|e| match e {
+    let failed = |e: image::ImageError| match e {
         image::ImageError::IoError(io) => Error::io(path, io),
         other => Error::format(path, format!("cannot decode image: {other}")),
-    })
+    };
+    let mut decoder = reader.into_decoder().map_err(failed)?;
+    // What `ImageReader::decode` checks and `from_decoder` does not: a header that claims a
+    // huge image must not allocate it (the default limit is 512 MiB).
+    let total = image::ImageDecoder::total_bytes(&decoder);
+    image::Limits::default().reserve(total).map_err(failed)?;
+    // A camera's JPEG or TIFF may be stored sideways with an EXIF orientation tag: turn it the
+    // way every viewer (and the editor a mask was drawn in) shows it.
+    let orientation = image::ImageDecoder::orientation(&mut decoder).map_err(failed)?;
+    let mut img = DynamicImage::from_decoder(decoder).map_err(failed)?;
+    img.apply_orientation(orientation);
+    Ok(img)
 }
 
 /// The sample type of an EXR's channels (the `image` crate converts half to f32 silently).
@@ -226,8 +239,23 @@ pub fn read_image(path: &Path, encoding: Encoding) -> Result<RgbImage> {
     Ok(RgbImage { width, height, pixels, bit_depth })
 }
 
-/// Read a mask: any channel nonzero means "inside". Returns `(width, height, mask)`.
+/// Refuse a JPEG as a mask: its compression rings around every edge, so background pixels near
+/// the object come back nonzero ("inside") and a ball's disc comes back ragged.
+pub fn check_lossless_mask(path: &Path) -> Result<()> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext == "jpg" || ext == "jpeg" {
+        return Err(Error::format(
+            path,
+            "a mask must be lossless (PNG, TGA, TIFF or EXR): JPEG's compression smears its edges",
+        ));
+    }
+    Ok(())
+}
+
+/// Read a mask: any channel nonzero means "inside". Returns `(width, height, mask)`. A JPEG is
+/// refused ([`check_lossless_mask`]).
 pub fn read_mask(path: &Path) -> Result<(usize, usize, Vec<bool>)> {
+    check_lossless_mask(path)?;
     let img = read_image(path, Encoding::Linear)?;
     let mask = img.pixels.iter().map(|p| p.iter().any(|&c| c > 0.0)).collect();
     Ok((img.width, img.height, mask))
@@ -305,6 +333,16 @@ fn read_npy_normals(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>)> {
     }
     let fortran = npy.order() == npyz::Order::Fortran;
     let (height, width) = (shape[0] as usize, shape[1] as usize);
+    // The header's shape is the file's word: bound it by the bytes that follow it before
+    // anything is allocated (npyz's own product of the dimensions wraps, Cargo.toml).
+    let bytes = std::fs::metadata(path).map_err(|e| Error::io(path, e))?.len();
+    let values_claimed = height.checked_mul(width).and_then(|n| n.checked_mul(3));
+    if width == 0 || height == 0 || values_claimed.is_none_or(|n| n as u64 > bytes / 4) {
+        return Err(Error::format(
+            path,
+            format!("normal map has shape {shape:?}, which a file of {bytes} bytes cannot hold"),
+        ));
+    }
     let type_size = match npy.dtype() {
         npyz::DType::Plain(ts) if ts.type_char() == npyz::TypeChar::Float => ts.size_field(),
         _ => 0, // not a float type: rejected below
@@ -584,6 +622,61 @@ mod tests {
     }
 
     #[test]
+    fn jpeg_and_16_bit_tiff_photos_read_like_png() {
+        let dir = scratch("jpeg-tiff");
+        let path = dir.join("p.tiff");
+        let values: Vec<u16> = vec![65535, 0, 13107, 0, 0, 65535];
+        image::ImageBuffer::<image::Rgb<u16>, _>::from_raw(1, 2, values).unwrap().save(&path).unwrap();
+        let img = read_image(&path, Encoding::Linear).unwrap();
+        assert_eq!(
+            (img.bit_depth, img.pixels.clone()),
+            (BitDepth::U16, vec![[1.0, 0.0, 0.2], [0.0, 0.0, 1.0]])
+        );
+        let path = dir.join("p.jpg");
+        image::RgbImage::from_pixel(8, 8, Rgb([200, 100, 50])).save(&path).unwrap();
+        let img = read_image(&path, Encoding::Linear).unwrap();
+        assert_eq!((img.width, img.height, img.bit_depth), (8, 8, BitDepth::U8));
+        for (got, want) in img.pixels[27].iter().zip([200.0, 100.0, 50.0]) {
+            assert!((got * 255.0 - want).abs() < 4.0, "{:?}", img.pixels[27]);
+        }
+    }
+
+    #[test]
+    fn a_jpeg_mask_is_refused_naming_the_file() {
+        let dir = scratch("jpeg-mask");
+        let path = dir.join("object.mask.jpg");
+        image::RgbImage::from_pixel(8, 8, Rgb([255, 255, 255])).save(&path).unwrap();
+        let msg = read_mask(&path).unwrap_err().to_string();
+        assert!(msg.contains("object.mask.jpg") && msg.contains("lossless"), "{msg}");
+    }
+
+    #[test]
+    fn a_jpeg_stored_sideways_is_turned_by_its_exif_orientation() {
+        // Stored 16 × 8, left half red, right half blue, tagged orientation 6 (shown turned 90°
+        // clockwise): seen 8 × 16, red on top.
+        let stored =
+            image::RgbImage::from_fn(16, 8, |x, _| if x < 8 { Rgb([255, 0, 0]) } else { Rgb([0, 0, 255]) });
+        let mut jpeg = Vec::new();
+        stored.write_to(&mut std::io::Cursor::new(&mut jpeg), ImageFormat::Jpeg).unwrap();
+        // An APP1 EXIF segment after the SOI marker: a little-endian TIFF header and one IFD
+        // entry, Orientation (0x0112), SHORT, 1 value: 6.
+        let mut tiff = b"II*\0\x08\0\0\0\x01\0\x12\x01\x03\0\x01\0\0\0\x06\0\0\0\0\0\0\0".to_vec();
+        let mut app1 = b"Exif\0\0".to_vec();
+        app1.append(&mut tiff);
+        let len = (app1.len() + 2) as u16;
+        let mut file = vec![0xFF, 0xD8, 0xFF, 0xE1, (len >> 8) as u8, len as u8];
+        file.extend(app1);
+        file.extend(&jpeg[2..]);
+        let dir = scratch("exif");
+        let path = dir.join("sideways.jpg");
+        std::fs::write(&path, file).unwrap();
+        let img = read_image(&path, Encoding::Linear).unwrap();
+        assert_eq!((img.width, img.height), (8, 16));
+        let (top, bottom) = (img.pixels[4 * 8 + 4], img.pixels[12 * 8 + 4]);
+        assert!(top[0] > 0.8 && top[2] < 0.2 && bottom[2] > 0.8 && bottom[0] < 0.2, "{top:?} {bottom:?}");
+    }
+
+    #[test]
     fn mask_reads_nonzero_as_inside() {
         let dir = scratch("mask");
         let path = dir.join("m.png");
@@ -648,6 +741,23 @@ mod tests {
         write_npy_f64(&path, &[2, 2], (0..4).map(|i| i as f64));
         let msg = read_normal_map(&path).unwrap_err().to_string();
         assert!(msg.contains("bad.npy") && msg.contains("shape"), "{msg}");
+    }
+
+    #[test]
+    fn npy_whose_shape_its_data_cannot_fill_is_refused_before_reading() {
+        // A header claiming 2 × 2⁶² × 3 values over 48 bytes of data (fuzz/ image found a shape
+        // whose product overflowed).
+        let dir = scratch("npy-huge");
+        let path = dir.join("huge.npy");
+        let header = "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 4611686018427387904, 3), }";
+        let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+        let padded = format!("{header:<117}\n");
+        bytes.extend((padded.len() as u16).to_le_bytes());
+        bytes.extend(padded.as_bytes());
+        bytes.extend([0u8; 48]);
+        std::fs::write(&path, bytes).unwrap();
+        let msg = read_normal_map(&path).unwrap_err().to_string();
+        assert!(msg.contains("huge.npy") && msg.contains("cannot hold"), "{msg}");
     }
 
     #[test]

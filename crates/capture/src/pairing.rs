@@ -4,7 +4,8 @@
 //! Photos pair by the number in their file names (the last run of digits: `chrome.3.tga` ↔
 //! `horse.3.tga`, `img_007.png` ↔ `ball-7.exr`) when every name has one and the numbers agree
 //! one to one; otherwise by sorted order when the counts agree; otherwise it is an error. A
-//! photo folder's photos are its PNG, TGA and EXR files whose names do not contain `mask`.
+//! photo folder's photos are its PNG, JPEG, TIFF, TGA and EXR files whose names do not contain
+//! `mask`.
 
 use refshare_core::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -20,6 +21,9 @@ pub enum PairedBy {
     Order,
 }
 
+/// The file name endings of photos (compared in lower case).
+pub const PHOTO_EXTENSIONS: [&str; 7] = [".png", ".jpg", ".jpeg", ".tif", ".tiff", ".tga", ".exr"];
+
 /// The photos of `dir` (sorted by number, then name), leaving out masks and `extra_mask`.
 pub fn list_photos(dir: &Path, extra_mask: Option<&Path>) -> Result<Vec<PathBuf>> {
     let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
@@ -27,14 +31,17 @@ pub fn list_photos(dir: &Path, extra_mask: Option<&Path>) -> Result<Vec<PathBuf>
     for entry in entries {
         let path = entry.map_err(|e| Error::io(dir, e))?.path();
         let name = file_name(&path).to_ascii_lowercase();
-        let is_image = [".png", ".tga", ".exr"].iter().any(|ext| name.ends_with(ext));
+        let is_image = PHOTO_EXTENSIONS.iter().any(|ext| name.ends_with(ext));
         let is_extra = extra_mask.is_some_and(|m| same_file(m, &path));
         if path.is_file() && is_image && !name.contains("mask") && !is_extra {
             photos.push(path);
         }
     }
     if photos.is_empty() {
-        return Err(Error::format(dir, "holds no photos (PNG, TGA or EXR files not named *mask*)"));
+        return Err(Error::format(
+            dir,
+            "holds no photos (PNG, JPEG, TIFF, TGA or EXR files not named *mask*)",
+        ));
     }
     photos.sort_by(|a, b| {
         (number_in(&file_name(a)), file_name(a)).cmp(&(number_in(&file_name(b)), file_name(b)))

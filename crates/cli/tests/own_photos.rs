@@ -316,3 +316,40 @@ fn cross_polarized_photos_pair_with_the_photos_and_fit_the_dichromatic_kind() {
     let e = fails(&strs(&from_balls(&dir, &dir.join("cap2"), &["--cross-polarized", s(&nowhere)])));
     assert!(e.contains("nowhere"), "{e}");
 }
+
+#[test]
+fn camera_jpegs_read_as_srgb_calibrate_and_give_normals_like_linear_pngs() {
+    // The same scene as 8-bit sRGB JPEGs (what a camera writes), masks kept as PNG.
+    let dir = scratch("own-photos-jpeg");
+    photograph(&dir);
+    for folder in ["chrome", "gray", "obj"] {
+        for k in 0..lights().len() {
+            let png = dir.join(folder).join(format!("{folder}.{k}.png"));
+            let img = refshare::capture::image_io::read_image(&png, Default::default()).unwrap();
+            let bytes: Vec<u8> = img
+                .pixels
+                .iter()
+                .flat_map(|p| {
+                    p.map(|v| (refshare::capture::image_io::linear_to_srgb(v.min(1.0)) * 255.0).round() as u8)
+                })
+                .collect();
+            let jpeg = image::RgbImage::from_raw(W as u32, H as u32, bytes).unwrap();
+            jpeg.save(dir.join(folder).join(format!("{folder}.{k}.jpg"))).unwrap();
+            std::fs::remove_file(&png).unwrap();
+        }
+    }
+    let out = dir.join("cap");
+    ok(&strs(&from_balls(&dir, &out, &["--encoding", "srgb"])));
+    let c = load_capture(&out).unwrap();
+    assert_eq!(c.images.len(), lights().len());
+    use refshare_photometry::stereo::angular_error;
+    let (mean, _) = angular_error(&c.geometry.normal, &object_normals(), &c.geometry.mask).unwrap();
+    let worst = c
+        .images
+        .iter()
+        .zip(lights())
+        .map(|(im, (l, _))| im.light.towards(Vec3::Z).0.dot(l).clamp(-1.0, 1.0).acos().to_degrees())
+        .fold(0.0f64, f64::max);
+    eprintln!("from JPEGs: lights within {worst:.3}°, normals {mean:.2}° off");
+    assert!(worst < 0.5 && mean < 5.0, "lights {worst:.3}°, normals {mean:.2}°");
+}

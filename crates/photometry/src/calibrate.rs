@@ -50,6 +50,7 @@ impl SphereFrames {
                 ),
             )
         })?;
+        refshare_capture::image_io::check_lossless_mask(&mask)?;
         let m = read_image(&mask, Encoding::Linear)?;
         if m.pixels.iter().flatten().any(|v| !v.is_finite()) {
             return Err(Error::format(&mask, "the mask has non-finite values"));

@@ -39,7 +39,7 @@ pub struct CameraArgs {
 /// Arguments of `refshare calibrate lights`.
 #[derive(clap::Args, Debug)]
 pub struct LightsArgs {
-    /// The folder of mirror-ball photos (PNG, TGA, EXR; files named *mask* are not photos).
+    /// The folder of mirror-ball photos (PNG, JPEG, TIFF, TGA, EXR; files named *mask* are not photos).
     #[arg(long)]
     pub mirror_ball: PathBuf,
     /// The ball's mask (default: the folder's file named *mask*).
