@@ -34,7 +34,7 @@ pub enum Encoding {
 pub enum BitDepth {
     /// 8-bit integer (PNG, JPEG, TIFF, TGA).
     U8,
-    /// 16-bit integer (PNG).
+    /// 16-bit integer (PNG, TIFF).
     U16,
     /// 16-bit float (OpenEXR half).
     F16,

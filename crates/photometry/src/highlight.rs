@@ -6,8 +6,8 @@
 //! reflected room) and its peak; the connected blob of above-threshold pixels with the most
 //! excess brightness is the highlight. Its position is the centroid of the blob grown down to
 //! [`EDGE_SHARE`] of its peak, each pixel weighted by its brightness above the room around it:
-//! the lamp's whole reflection, dim edge included. A clipped highlight is a plateau at the peak: its
-//! centroid is the plateau's centre, which is where a round light's reflection is centred. A
+//! the lamp's whole reflection, dim edge included. A clipped highlight is a plateau at the peak:
+//! its centroid is the plateau's centre, which is where a round light's reflection is centred. A
 //! second blob nearly as bright and as large is refused as "two highlights" (two lamps, or a
 //! window), a peak not clearly above the room as "no highlight".
 
@@ -106,11 +106,11 @@ pub fn find_highlight(
 /// brightness above the room around the blob: the blob's pixels and every pixel connected to
 /// them that is [`EDGE_SHARE`] of the way from that room to the peak (within [`MAX_REACH`]
 /// pixels of the blob), then one pixel more. The room is a plane fitted to the pixels 3 and 4
-/// pixels from the blob ([`RoomPlane`]). Weighting by the excess over the half-peak threshold instead leaves the edge
-/// out, and for a highlight of a few pixels that pulls the centroid towards its brightest pixel
-/// (a Mitsuba-rendered mirror ball under a lamp of 1° radius: 0.29° off at most that way, 0.09°
-/// this way); the room around the blob, not the whole ball's, keeps a room brighter on one side
-/// from pulling it there.
+/// pixels from the blob ([`RoomPlane`]). Weighting by the excess over the half-peak threshold
+/// instead leaves the edge out, and for a highlight of a few pixels that pulls the centroid
+/// towards its brightest pixel (a Mitsuba-rendered mirror ball under a lamp of 1° radius: 0.29°
+/// off at most that way, 0.09° this way); the room around the blob, not the whole ball's, keeps
+/// a room brighter on one side from pulling it there.
 fn grown(blob: &Blob, lum: &[f32], width: usize, height: usize, allowed: &[bool]) -> Vec<(f64, f64, f64)> {
     let pixels: Vec<usize> = blob.members.iter().map(|&(x, y, _)| y as usize * width + x as usize).collect();
     let near = dilated(&pixels, width, height, 2);
