@@ -35,11 +35,12 @@ pub struct Args {
     /// The scene.
     #[arg(long, value_enum)]
     pub scene: SceneArg,
-    /// S1's and sphere's material: any name `material_by_name` knows (lambertian, oren-nayar, cook-torrance,
-    /// ward, lafortune, blue-metallic-paint and the other MERL fits). Default blue-metallic-paint.
+    /// S1's and sphere's material: any name `material_by_name` knows (lambertian, oren-nayar,
+    /// cook-torrance, ward, lafortune, red-plastic, blue-metallic-paint and the other MERL fits).
+    /// Default blue-metallic-paint.
     #[arg(long)]
     pub material: Option<String>,
-    /// Image side in pixels (default: 100 for s1, 128 for s2 and bump).
+    /// Image side in pixels (default: 100 for s1 and sphere, 128 for s2 and bump).
     #[arg(long)]
     pub size: Option<usize>,
     /// Number of input images (default 10).
@@ -48,7 +49,7 @@ pub struct Args {
     /// Number of test images (default: 21 for s1, 40 for sphere, s2 and bump).
     #[arg(long)]
     pub test_lights: Option<usize>,
-    /// Seed for the scene's random choices (S2: the rotation of the light spirals).
+    /// Seed for the scene's random choices (S2, sphere, bump: the rotation of the light spirals).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// S3: input views [default: 4].
@@ -57,8 +58,8 @@ pub struct Args {
     /// S3: held-out views (test images only) [default: 2].
     #[arg(long = "heldout-views")]
     pub heldout_views: Option<usize>,
-    /// S1, sphere, S2, bump: give every image its cross-polarized exposure (the material's diffuse part
-    /// under the same light; docs/capture-format.md, "Polarization pairs").
+    /// S1, sphere, S2, bump: give every image its cross-polarized exposure (the material's
+    /// diffuse part under the same light; docs/capture-format.md, "Polarization pairs").
     #[arg(long)]
     pub cross_polarized: bool,
     /// Output capture directory (created if missing).
