@@ -12,7 +12,7 @@ use refshare::auto::{self, Candidate, CaptureInputs};
 use refshare::eval;
 use refshare::registry::{FitSettings, ModelKind};
 use refshare::screen::ScreenSettings;
-use refshare_capture::{load_capture, spread_lights};
+use refshare_capture::load_capture;
 use std::path::Path;
 
 fn main() {
@@ -37,9 +37,7 @@ fn main() {
             });
         }
     }
-    let all: Vec<usize> = (0..capture.images.len()).collect();
-    let inputs = spread_lights(&capture, &all, k, 1);
-    let tests: Vec<usize> = all.iter().copied().filter(|i| !inputs.contains(i)).collect();
+    let (inputs, tests) = refshare_lab::real_bench::split(&capture, k, 1);
     let on = CaptureInputs::new(&capture, &inputs, &mut |_| {}).expect("samples");
     let trial = auto::trial(&on, &candidates, &ScreenSettings::default(), &mut |_| {}).expect("trial");
     let name = Path::new(&args[0]).file_name().unwrap().to_string_lossy().to_string();

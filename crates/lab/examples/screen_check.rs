@@ -12,7 +12,7 @@ use refshare::auto::{CaptureInputs, Inputs};
 use refshare::eval;
 use refshare::registry::{self, FitReport, FitSettings, ModelKind};
 use refshare::screen::{screen, ScreenSettings};
-use refshare_capture::{load_capture, spread_lights};
+use refshare_capture::load_capture;
 use std::path::Path;
 
 fn main() {
@@ -29,9 +29,7 @@ fn main() {
         let (key, value) = pair.split_once('=').expect("KEY=JSON");
         settings = settings.with(key, serde_json::from_str::<serde_json::Value>(value).expect("JSON value"));
     }
-    let all: Vec<usize> = (0..capture.images.len()).collect();
-    let inputs = spread_lights(&capture, &all, k, 1);
-    let tests: Vec<usize> = all.iter().copied().filter(|i| !inputs.contains(i)).collect();
+    let (inputs, tests) = refshare_lab::real_bench::split(&capture, k, 1);
     let on = CaptureInputs::new(&capture, &inputs, &mut |_| {}).expect("samples");
     let settings = FitSettings { samples: on.sample_options(), ..settings };
     let mut report = FitReport::default();

@@ -163,6 +163,15 @@ fn object_name(dir: &Path) -> String {
     name.strip_prefix("diligent8-").unwrap_or(name).to_string()
 }
 
+/// ER's inputs of `capture` at `k` (farthest-point sampling on the light directions, `seed`), in
+/// the order they were picked, and its tests: every other image, in image order.
+pub fn split(capture: &Capture, k: usize, seed: u64) -> (Vec<usize>, Vec<usize>) {
+    let all: Vec<usize> = (0..capture.images.len()).collect();
+    let inputs = spread_lights(capture, &all, k, seed);
+    let tests = all.into_iter().filter(|i| !inputs.contains(i)).collect();
+    (inputs, tests)
+}
+
 /// Run ER, writing `out/ER/` (module docs). `on` hears one line per step.
 pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErOutput> {
     let start = Instant::now();
@@ -189,8 +198,7 @@ pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErO
             if k < 2 || k >= all.len() {
                 return Err(Error::invalid("ER", format!("k = {k}: needs 2 ≤ k < {}", all.len())));
             }
-            let inputs = spread_lights(capture, &all, k, opts.seed);
-            let tests: Vec<usize> = all.iter().copied().filter(|i| !inputs.contains(i)).collect();
+            let (inputs, tests) = split(capture, k, opts.seed);
             result.inputs.push((
                 object.clone(),
                 k,
