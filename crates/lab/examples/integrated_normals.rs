@@ -6,7 +6,7 @@
 //! cargo run --release -p refshare-lab --example integrated_normals -- K DIR...
 //! ```
 
-use refshare::shadows::HeightField;
+use refshare::shadows::{self, HeightField};
 use refshare_capture::{load_capture, spread_lights, Geometry};
 use refshare_photometry::stereo::{angular_error, photometric_stereo, StereoMethod, StereoSettings};
 use std::path::Path;
@@ -15,11 +15,7 @@ use std::path::Path;
 /// by more than `jump` pixels (a depth discontinuity) is not used.
 fn differentiated(g: &Geometry, hf: &HeightField, jump: f64) -> Vec<[f32; 3]> {
     let (w, h) = (g.width, g.height);
-    let slope = |i: usize| {
-        let n = g.normal[i];
-        let nz = n[2].max(0.1);
-        ((-n[0] / nz).clamp(-10.0, 10.0) as f64, (n[1] / nz).clamp(-10.0, 10.0) as f64)
-    };
+    let slope = |i: usize| shadows::slopes(g.normal[i]);
     let mut out = g.normal.clone();
     for (i, slot) in out.iter_mut().enumerate() {
         if !g.mask[i] || g.normal[i] == [0.0; 3] {

@@ -47,6 +47,14 @@ pub const MARGIN: f64 = 1.0;
 /// Lights whose horizontal part is shorter than this shadow nothing (they come from the view axis).
 pub const MIN_HORIZONTAL: f64 = 1e-6;
 
+/// The height field's slopes `(∂z/∂col, ∂z/∂row)` under normal `n`, in pixels per pixel (module
+/// docs: `nz` floored at [`MIN_NZ`], both clamped to ±[`MAX_SLOPE`]).
+pub fn slopes(n: [f32; 3]) -> (f64, f64) {
+    let nz = n[2].max(MIN_NZ);
+    let clamp = |s: f32| s.clamp(-MAX_SLOPE, MAX_SLOPE) as f64;
+    (clamp(-n[0] / nz), clamp(n[1] / nz))
+}
+
 /// Something that can tell whether the light is blocked on the way from a pixel's surface point
 /// (the renderer's cast-shadow test).
 pub trait Occluder: Sync {
@@ -175,12 +183,7 @@ impl Edges {
         for (k, &px) in pixel.iter().enumerate() {
             unknown[px] = k as u32;
         }
-        let slope = |i: usize| {
-            let n = g.normal[i];
-            let nz = n[2].max(MIN_NZ);
-            let clamp = |s: f32| s.clamp(-MAX_SLOPE, MAX_SLOPE) as f64;
-            (clamp(-n[0] / nz), clamp(n[1] / nz))
-        };
+        let slope = |i: usize| slopes(g.normal[i]);
         let mut list = Vec::new();
         for &a in &pixel {
             let (r, c) = (a / w, a % w);
