@@ -8,10 +8,8 @@
 //! The inputs are ER's (farthest-point light picks, seed 1); every other photograph is a test
 //! image. Prints one CSV row per (lobe, ridge): fold score, test rel. RMS, test censored.
 
-use refshare::auto::{self, Candidate, CaptureInputs};
-use refshare::eval;
+use refshare::auto::Candidate;
 use refshare::registry::{FitSettings, ModelKind};
-use refshare::screen::ScreenSettings;
 use refshare_capture::load_capture;
 use std::path::Path;
 
@@ -30,23 +28,12 @@ fn main() {
         for lobe in [ModelKind::Ward, ModelKind::Lafortune] {
             let settings =
                 FitSettings::new(ModelKind::Hybrid).with("lobe", lobe).with("base", base.clone()).seeded(1);
-            candidates.push(Candidate {
-                label: format!("{},{ridge:e}", lobe.name()),
-                settings,
-                refines: None,
-            });
+            candidates.push(Candidate::new(&format!("{},{ridge:e}", lobe.name()), settings));
         }
     }
-    let (inputs, tests) = refshare_lab::real_bench::split(&capture, k, 1);
-    let on = CaptureInputs::new(&capture, &inputs, &mut |_| {}).expect("samples");
-    let trial = auto::trial(&on, &candidates, &ScreenSettings::default(), &mut |_| {}).expect("trial");
+    let probes = refshare_lab::real_bench::fold_probe(&capture, k, &candidates).expect("the probe");
     let name = Path::new(&args[0]).file_name().unwrap().to_string_lossy().to_string();
-    for (row, fit) in trial.rows.iter().zip(&trial.fits) {
-        let Some((model, _)) = fit else { continue };
-        let test = eval::evaluate(model.as_ref(), &capture, &tests).expect("evaluate");
-        println!(
-            "{name},{k},{},{:.6},{:.6},{:.6}",
-            row.label, row.held_out_rms, test.relative_rms, test.relative_rms_with_saturated
-        );
+    for p in probes {
+        println!("{name},{k},{},{:.6},{:.6},{:.6}", p.label, p.fold, p.test.0, p.test.1);
     }
 }

@@ -172,6 +172,36 @@ pub fn split(capture: &Capture, k: usize, seed: u64) -> (Vec<usize>, Vec<usize>)
     (inputs, tests)
 }
 
+/// One candidate's fold score on ER's inputs and its error on ER's tests ([`fold_probe`]).
+pub struct Probe {
+    /// The candidate's label.
+    pub label: String,
+    /// Its held-out rel. RMS over `auto`'s folds.
+    pub fold: f64,
+    /// Its test rel. RMS, without and with the saturated pixels.
+    pub test: (f64, f64),
+}
+
+/// The lab's question about an `auto` setting: would the folds see what it does on new lights?
+/// Each candidate is validated on ER's inputs of `capture` at `k` (seed 1), as `auto` would, and
+/// its fit to all of them evaluated on ER's tests. Candidates that fail are left out.
+pub fn fold_probe(capture: &Capture, k: usize, candidates: &[auto::Candidate]) -> Result<Vec<Probe>> {
+    let (inputs, tests) = split(capture, k, 1);
+    let on = auto::CaptureInputs::new(capture, &inputs, &mut |_| {})?;
+    let trial = auto::trial(&on, candidates, &refshare::screen::ScreenSettings::default(), &mut |_| {})?;
+    let mut probes = Vec::new();
+    for (row, fit) in trial.rows.iter().zip(&trial.fits) {
+        let Some((model, _)) = fit else { continue };
+        let test = eval::evaluate(model.as_ref(), capture, &tests)?;
+        probes.push(Probe {
+            label: row.label.clone(),
+            fold: row.held_out_rms,
+            test: (test.relative_rms, test.relative_rms_with_saturated),
+        });
+    }
+    Ok(probes)
+}
+
 /// Run ER, writing `out/ER/` (module docs). `on` hears one line per step.
 pub fn run(opts: &ErOptions, out: &Path, on: &mut dyn FnMut(&str)) -> Result<ErOutput> {
     let start = Instant::now();

@@ -64,6 +64,13 @@ pub struct Candidate {
     pub refines: Option<usize>,
 }
 
+impl Candidate {
+    /// A candidate validated always, refining no other.
+    pub fn new(label: &str, settings: FitSettings) -> Self {
+        Candidate { label: label.into(), settings, refines: None }
+    }
+}
+
 /// `auto`'s candidates: diffuse-base with a per-pixel albedo (textured, multi-material objects),
 /// diffuse-base with one albedo (a single glossy material), per-pixel Lambertian; when the
 /// one-albedo candidate leads, the hybrids (a Ward or a 3-lobe Lafortune lobe under the
@@ -76,7 +83,7 @@ pub struct Candidate {
 /// 2 % difference between the folds' scores is noise.
 pub fn default_candidates(seed: u64) -> Vec<Candidate> {
     let one_material = FitSettings::of::<DiffuseBaseKind>(&DiffuseBaseParams::global()).seeded(seed);
-    let candidate = |label: &str, settings| Candidate { label: label.into(), settings, refines: None };
+    let candidate = Candidate::new;
     vec![
         candidate("diffuse-base, per-pixel albedo", FitSettings::new(ModelKind::DiffuseBase).seeded(seed)),
         candidate("diffuse-base, one albedo", one_material),

@@ -160,11 +160,10 @@ pub fn auto_candidates(seed: u64) -> Vec<Candidate> {
     }
     candidates.insert(
         3,
-        Candidate {
-            label: "albedo (per texel) + shared RBF".into(),
-            settings: FitSettings::new(crate::fitting::ModelKind::Albedo).seeded(seed),
-            refines: None,
-        },
+        Candidate::new(
+            "albedo (per texel) + shared RBF",
+            FitSettings::new(crate::fitting::ModelKind::Albedo).seeded(seed),
+        ),
     );
     candidates
 }

@@ -289,6 +289,30 @@ fn auto_is_not_fooled_into_one_material_on_a_two_material_object() {
     assert!(!one_albedo(label), "auto chose {label}");
 }
 
+/// Why the albedo prior is not among `auto`'s candidates (docs/RESULTS.md, "The albedo prior"):
+/// here the folds prefer it by half, and it predicts new lights worse than the plain per-pixel
+/// albedo: its target, the surface's one albedo, is right for neither material, and the folds,
+/// whose held-back images are lit from the inputs' side, cannot see it. If this fails, the prior
+/// is no longer fooled here: it may be worth offering again.
+#[test]
+fn the_albedo_prior_fools_the_folds_on_a_second_material_the_inputs_hardly_light() {
+    let cap = leave_one_out_fooling_capture();
+    let plain = FitSettings::new(ModelKind::DiffuseBase).seeded(1);
+    let candidates = [
+        auto::Candidate::new("plain", plain.clone()),
+        auto::Candidate::new("prior", plain.with("albedo_prior", 1.0)),
+    ];
+    let (_, _, report) = auto::fit(&cap, &inputs(&cap), &candidates, &mut |_| {}).unwrap();
+    let tests: Vec<f64> =
+        candidates.iter().map(|c| test_error(fitted(&cap, &c.settings).as_ref(), &cap)).collect();
+    let folds: Vec<f64> = report.rows.iter().map(|r| r.held_out_rms).collect();
+    eprintln!(
+        "folds plain {:.4}, prior {:.4}; tests plain {:.4}, prior {:.4}",
+        folds[0], folds[1], tests[0], tests[1]
+    );
+    assert!(folds[1] < 0.75 * folds[0] && tests[1] > 1.25 * tests[0], "{folds:?} {tests:?}");
+}
+
 #[test]
 fn the_diffuse_base_on_too_few_samples_for_its_default_centres_takes_fewer_and_says_so() {
     // A 12² sphere under 3 inputs: fewer samples than the default 300 centres (a small region of

@@ -27,16 +27,20 @@
 //! | `anchor_radius` | zero anchors ([`super::anchors`]) in the part of `(u, v, w)` farther than this from every sample, so the residual tapers to the base there (0: none) | 0.15 |
 //! | `residual_scale` | fit the per-point scale `s(x)` of the residual after the rounds (`per-pixel` only) | on (`global`: off) |
 //! | `scale_ridge` | ridge `λ` of `s` towards 1, relative to the point's predicted radiance ([`super::residual_scale`]) | 0.01 |
+//! | `albedo_prior` | prior of the per-point `a` towards the surface's one least-squares albedo, in samples of average `cos² θi` (`per-pixel` only; not for `auto`: docs/RESULTS.md, "The albedo prior") | 0 |
 //!
 //! **Fit.** `a` starts as a trimmed per-point least-squares Lambertian fit (with ≥ 4 samples the
 //! brightest and the darkest go: a highlight and a shadow), `e = 0`. Each round: (1) `r` is the
 //! least-squares RBF regression ([`refshare_rbf::fit_least_squares`]) of `f − a − e/cos θi` with
 //! weights `cos² θi` (a radiance residual) on fixed centres, chosen in the first round;
 //! (2) per point and channel, `(a, e)` solve the 2×2 weighted least squares of the radiance
-//! residual `R − cos θi · r(q)` (with `e < 0` clamped to 0 and `a` refitted); `global` takes one
+//! residual `R − cos θi · r(q)` (with `e < 0` clamped to 0 and `a` refitted), plus, with
+//! `albedo_prior` `τ`, the penalty `τ · mean(cos² θi) · (a − g)²` towards the surface's one
+//! least-squares albedo `g` of that residual, so a point lit in few photographs leans on the
+//! surface and one lit in many on itself; `global` takes one
 //! `a` over all points and no `e`. Pixels without samples take the median albedo of the others.
 //! Then, with `residual_scale`, per point `(a, s)` solve the least squares of the radiance with
-//! `r` and `e` fixed ([`super::residual_scale`]).
+//! `r` and `e` fixed and the same prior ([`super::residual_scale`]).
 //!
 //! The settings were chosen on the DiLiGenT cat, reading and ball photographs by validation on
 //! the input images (docs/protocol.md); `--model auto` picks `per-pixel` or `global` per capture.
@@ -110,6 +114,8 @@ pub struct DiffuseBaseParams {
     pub residual_scale: Option<bool>,
     /// Ridge of the scale towards 1.
     pub scale_ridge: Option<f64>,
+    /// Prior of the per-point albedo towards the surface's one albedo, in samples.
+    pub albedo_prior: Option<f64>,
 }
 
 impl DiffuseBaseParams {
@@ -133,6 +139,7 @@ impl DiffuseBaseParams {
             anchor_radius: self.anchor_radius.unwrap_or(preset.anchor_radius),
             residual_scale: self.residual_scale.unwrap_or(preset.residual_scale),
             scale_ridge: self.scale_ridge.unwrap_or(preset.scale_ridge),
+            albedo_prior: self.albedo_prior.unwrap_or(preset.albedo_prior),
         }
     }
 
@@ -174,6 +181,10 @@ pub struct Recipe {
     pub residual_scale: bool,
     /// Ridge of the scale towards 1, relative to the point's predicted radiance.
     pub scale_ridge: f64,
+    /// Prior of the per-point albedo towards the surface's one albedo: the weight of that many
+    /// samples of average `cos² θi` (0: none; absent from files written before it).
+    #[serde(default)]
+    pub albedo_prior: f64,
 }
 
 impl Default for Recipe {
@@ -199,6 +210,7 @@ impl Recipe {
             anchor_radius: ANCHOR_RADIUS,
             residual_scale: true,
             scale_ridge: SCALE_RIDGE,
+            albedo_prior: 0.0,
         }
     }
 
@@ -242,7 +254,9 @@ impl Recipe {
             && self.scale_ridge.is_finite()
             && self.scale_ridge >= 0.0
             && self.ambient_ridge.is_finite()
-            && self.ambient_ridge >= 0.0)
+            && self.ambient_ridge >= 0.0
+            && self.albedo_prior.is_finite()
+            && self.albedo_prior >= 0.0)
         {
             return Err(Error::invalid("ridge", "must be finite and ≥ 0"));
         }
@@ -493,6 +507,8 @@ struct Base {
     ambient: Vec<[f64; 3]>,
     /// Texels that have samples.
     seen: Vec<bool>,
+    /// The albedo's prior of the last refit.
+    prior: Prior,
 }
 
 impl Base {
@@ -528,7 +544,7 @@ impl Base {
                 })
                 .collect(),
         };
-        Base { grid, mode, albedo, ambient: vec![[0.0; 3]; grid.len()], seen }
+        Base { grid, mode, albedo, ambient: vec![[0.0; 3]; grid.len()], seen, prior: Prior::default() }
     }
 
     fn at(&self, t: usize) -> ([f64; 3], [f64; 3]) {
@@ -559,12 +575,15 @@ impl Base {
             self.albedo.iter_mut().for_each(|t| *t = a);
             return;
         }
+        self.prior = Prior::of(&sums, data, settings.albedo_prior);
+        let prior = self.prior;
         for (t, s) in sums.iter().enumerate().filter(|(t, _)| self.seen[*t]) {
             for (k, &[scc, sc, s1, sct, st]) in s.iter().enumerate() {
+                let (pw, pa) = (prior.weight, prior.weight * prior.albedo[k]);
                 let (a, e) = if settings.ambient {
-                    solve_albedo_ambient(scc, sc, s1, sct, st, settings.ambient_ridge)
+                    solve_albedo_ambient(scc, sc, s1, sct, st, settings.ambient_ridge, pw, pa)
                 } else {
-                    (sct / scc.max(1e-300), 0.0)
+                    ((sct + pa) / (scc + pw).max(1e-300), 0.0)
                 };
                 self.albedo[t][k] = a;
                 self.ambient[t][k] = e;
@@ -582,6 +601,9 @@ impl Base {
             let target = std::array::from_fn(|k| data.radiance[i][k] - e[k]);
             let predicted = std::array::from_fn(|k| c * (a[k] + r[i][k]) + e[k]);
             sums[t].add(c, target, r[i], predicted);
+        }
+        for s in &mut sums {
+            s.add_prior(self.prior.weight, self.prior.albedo);
         }
         let mut scale = ScaleMap::filled(self.grid, 1.0);
         for (t, s) in sums.iter().enumerate() {
@@ -622,9 +644,21 @@ impl Base {
     }
 }
 
-/// Minimize `Σ (t − c·a − e)² + λ·S_cc·e²` with `e ≥ 0`.
-fn solve_albedo_ambient(scc: f64, sc: f64, s1: f64, sct: f64, st: f64, lambda: f64) -> (f64, f64) {
-    let (a11, a12, a22) = (scc, sc, s1 + lambda * scc);
+/// Minimize `Σ (t − c·a − e)² + λ·S_cc·e² + P·(a − g)²` with `e ≥ 0` (`pw` = P, `pa` = P·g: the
+/// albedo prior, [`Prior`]).
+#[allow(clippy::too_many_arguments)]
+fn solve_albedo_ambient(
+    scc: f64,
+    sc: f64,
+    s1: f64,
+    sct: f64,
+    st: f64,
+    lambda: f64,
+    pw: f64,
+    pa: f64,
+) -> (f64, f64) {
+    let (a11, a12, a22) = (scc + pw, sc, s1 + lambda * scc);
+    let sct = sct + pa;
     let det = a11 * a22 - a12 * a12;
     if det > 1e-12 * a11 * a22 {
         let a = (a22 * sct - a12 * st) / det;
@@ -633,7 +667,32 @@ fn solve_albedo_ambient(scc: f64, sc: f64, s1: f64, sct: f64, st: f64, lambda: f
             return (a, e);
         }
     }
-    (sct / scc.max(1e-300), 0.0)
+    (sct / a11.max(1e-300), 0.0)
+}
+
+/// The per-point albedo's prior towards the surface's one least-squares albedo `g`: a penalty
+/// `P·(a − g)²` with `P` the weight of [`Recipe::albedo_prior`] samples of average `cos² θi`, so
+/// that a point seen in few photographs leans on the whole surface and a point seen in many on
+/// itself.
+#[derive(Clone, Copy, Debug, Default)]
+struct Prior {
+    weight: f64,
+    albedo: [f64; 3],
+}
+
+impl Prior {
+    /// From the per-texel sums of `refit` (`[S_cc, S_c, S_1, S_ct, S_t]` per channel).
+    fn of(sums: &[[[f64; 5]; 3]], data: &Data, samples: f64) -> Prior {
+        if samples <= 0.0 || data.cos.is_empty() {
+            return Prior::default();
+        }
+        let mean_cc = data.cos.iter().map(|c| c * c).sum::<f64>() / data.cos.len() as f64;
+        let albedo = std::array::from_fn(|k| {
+            let (scc, sct) = sums.iter().fold((0.0, 0.0), |acc, s| (acc.0 + s[k][0], acc.1 + s[k][3]));
+            sct / scc.max(1e-300)
+        });
+        Prior { weight: samples * mean_cc, albedo }
+    }
 }
 
 impl DiffuseBaseModel {
@@ -865,13 +924,52 @@ mod tests {
             sct += c * t;
             st += t;
         }
-        let (a, e) = solve_albedo_ambient(scc, sc, cs.len() as f64, sct, st, 1e-12);
+        let (a, e) = solve_albedo_ambient(scc, sc, cs.len() as f64, sct, st, 1e-12, 0.0, 0.0);
         assert!((a - 0.4).abs() < 1e-6 && (e - 0.05).abs() < 1e-6, "{a} {e}");
         // A negative offset is clamped: e = 0 and a the plain least-squares albedo.
-        let (a, e) =
-            solve_albedo_ambient(scc, sc, cs.len() as f64, sct - 0.2 * sc, st - 0.2 * cs.len() as f64, 1e-12);
+        let (a, e) = solve_albedo_ambient(
+            scc,
+            sc,
+            cs.len() as f64,
+            sct - 0.2 * sc,
+            st - 0.2 * cs.len() as f64,
+            1e-12,
+            0.0,
+            0.0,
+        );
         assert_eq!(e, 0.0);
         assert!((a - (sct - 0.2 * sc) / scc).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_albedo_prior_is_one_more_sample_at_the_surface_albedo() {
+        // P·(a − g)² is the squared residual of a sample with cos = √P, target √P·g and no
+        // ambient term (s1 unchanged): solve both ways.
+        let (cs, ts) = ([0.3, 0.6, 0.8], [0.2, 0.31, 0.45]);
+        let sums = |extra: Option<(f64, f64)>| {
+            let (mut scc, mut sc, mut sct, mut st) = (0.0, 0.0, 0.0, 0.0);
+            for (&c, &t) in cs.iter().zip(&ts) {
+                scc += c * c;
+                sc += c;
+                sct += c * t;
+                st += t;
+            }
+            if let Some((c, t)) = extra {
+                scc += c * c;
+                sct += c * t;
+            }
+            (scc, sc, sct, st)
+        };
+        let (p, g) = (0.7, 0.25);
+        let (scc, sc, sct, st) = sums(None);
+        let with_prior = solve_albedo_ambient(scc, sc, 3.0, sct, st, 0.3, p, p * g);
+        let (scc2, sc2, sct2, st2) = sums(Some((p.sqrt(), p.sqrt() * g)));
+        // The ambient ridge is relative to the data's Σ cos², not the prior's.
+        let as_sample = solve_albedo_ambient(scc2, sc2, 3.0, sct2, st2, 0.3 * scc / scc2, 0.0, 0.0);
+        assert!((with_prior.0 - as_sample.0).abs() < 1e-12 && (with_prior.1 - as_sample.1).abs() < 1e-12);
+        // A strong prior holds the albedo at g; none leaves the plain solve.
+        let (a, _) = solve_albedo_ambient(scc, sc, 3.0, sct, st, 0.3, 1e9, 1e9 * g);
+        assert!((a - g).abs() < 1e-6, "{a}");
     }
 
     #[test]

@@ -89,6 +89,17 @@ impl TexelSums {
         self.count += 1;
     }
 
+    /// Add the albedo's prior `weight·(a − albedo)²` (the diffuse base's `Prior`): as a sample
+    /// of `cos² = weight` whose residual term is 0 and whose target is `cos·albedo`.
+    pub fn add_prior(&mut self, weight: f64, albedo: [f64; 3]) {
+        if weight > 0.0 {
+            self.cc += weight;
+            for (ct, a) in self.ct.iter_mut().zip(albedo) {
+                *ct += weight * a;
+            }
+        }
+    }
+
     /// The scale and the albedo that minimise the module's objective with ridge `lambda`
     /// (`None` without samples: the texel keeps its albedo and `s = 1`).
     pub fn solve(&self, lambda: f64) -> Option<(f64, [f64; 3])> {
@@ -134,6 +145,23 @@ mod tests {
         for (got, want) in a.iter().zip([0.3, 0.2, 0.1]) {
             assert!((got - want).abs() < 1e-9, "{a:?}");
         }
+    }
+
+    #[test]
+    fn the_albedo_prior_is_a_sample_with_no_residual_term() {
+        let (p, g) = (0.4, [0.25, 0.15, 0.05]);
+        let mut with_prior = sums_of([0.3, 0.2, 0.1], 1.7, [0.01, 0.0, 0.02], 1.0);
+        let mut as_sample = with_prior;
+        with_prior.add_prior(p, g);
+        as_sample.add(p.sqrt(), g.map(|a| p.sqrt() * a), [0.0; 3], [0.0; 3]);
+        let ((s1, a1), (s2, a2)) = (with_prior.solve(0.0).unwrap(), as_sample.solve(0.0).unwrap());
+        assert!((s1 - s2).abs() < 1e-12, "{s1} {s2}");
+        for k in 0..3 {
+            assert!((a1[k] - a2[k]).abs() < 1e-12, "{a1:?} {a2:?}");
+        }
+        // The prior moved the albedo towards g.
+        let (_, plain) = sums_of([0.3, 0.2, 0.1], 1.7, [0.01, 0.0, 0.02], 1.0).solve(0.0).unwrap();
+        assert!((0..3).all(|k| (a1[k] - g[k]).abs() < (plain[k] - g[k]).abs()), "{a1:?} {plain:?}");
     }
 
     #[test]
