@@ -12,7 +12,8 @@ open) and the screen's verdict; table.csv holds each candidate's error on the te
 replayed on every (object, k) for each multiple `m`, margin and radiance share on a grid (a candidate is
 open when its share of evaluations over the radiance bound is at most the share): the lowest-scoring open candidate
 replaces the reference only when it beats it by more than `m` x its noise and by more than the
-margin x the reference's score. A case's loss is the
+margin x the reference's score; where the reference is kept, its variant (auto.csv's
+`stands_in_for`) stands in for it when its fold score is lower. A case's loss is the
 log of the chosen candidate's test error over the best candidate's. Each object in turn is held
 out; the setting with the lowest summed loss over the *other* objects (ties: the larger multiple,
 the stricter share) is applied to it. Printed: per held-out object the multiple chosen without it and what it
@@ -38,6 +39,7 @@ METHOD = {
     "lambertian (per pixel)": "lambertian (per point)",
     "hybrid: ward + one albedo": "hybrid (ward + one albedo)",
     "hybrid: lafortune + one albedo": "hybrid (lafortune + one albedo)",
+    "diffuse-base, albedo prior": "diffuse-base (albedo prior)",
 }
 
 
@@ -62,6 +64,7 @@ def load(folder):
                     "rejected": row["screen_rejected"],
                     "test": test[key + (METHOD[row["candidate"]],)],
                     "chosen": row["chosen"] == "true",
+                    "stands_in_for": row.get("stands_in_for", ""),
                 }
             )
     return cases, test
@@ -77,11 +80,13 @@ def choose(cands, setting):
     if not open_rows:
         return cands[0]
     ref = open_rows[0]
-    best = min(open_rows, key=lambda c: c["fold"])
-    if best is ref or not math.isfinite(best["noise"]):
-        return ref
-    gain = ref["fold"] - best["fold"]
-    return best if gain > max(multiple * best["noise"], margin * ref["fold"]) else ref
+    best = min((c for c in open_rows if not c["stands_in_for"]), key=lambda c: c["fold"])
+    if best is not ref and math.isfinite(best["noise"]):
+        if ref["fold"] - best["fold"] > max(multiple * best["noise"], margin * ref["fold"]):
+            return best
+    # A variant of the kept row that scores lower stands in for it.
+    variants = [c for c in open_rows if c["stands_in_for"] == ref["label"] and c["fold"] < ref["fold"]]
+    return min(variants, key=lambda c: c["fold"]) if variants else ref
 
 
 def loss(cases, keys, setting):

@@ -1,32 +1,32 @@
 #!/usr/bin/env python3
-"""Would `auto` gain from the per-pixel diffuse base with an albedo prior (`albedo_prior`) as a
-variant of its first candidate? Replayed by leave-one-object-out over the eight DiLiGenT objects
-(docs/RESULTS.md, "The albedo prior": it would, and it is still not a candidate, for a synthetic
-capture fools its folds).
+"""Choose the albedo prior of auto's variant of its first candidate (ALBEDO_PRIOR and
+ALBEDO_PRIOR_RADIUS in crates/refshare/src/auto.rs) by leave-one-object-out over the eight
+DiLiGenT objects (docs/RESULTS.md, "The albedo prior").
 
     cargo build --release -p refshare-lab --examples
     for k in 3 5 10; do for d in DIR...; do
-        target/release/examples/prior_folds $d $k 1 2 4 >> grid.csv
+        target/release/examples/prior_folds $d $k 1 2 4 1@0.03 1@0.1 1@0.3 >> grid.csv
     done; done
     python3 scripts/prior_loo.py grid.csv docs/RESULTS.md
 
-(the grid of RESULTS is docs/data/albedo-prior-grid.csv, with a header line).
+(the grid of RESULTS is docs/data/albedo-prior-grid.csv, with a header line; a setting is
+PRIOR@RADIUS, the window's half-width as a fraction of the grid's larger side, no radius: the
+whole surface).
 
-grid.csv (prior_folds' lines: object folder, k, prior, fold score, test error, test error with
-saturated pixels) holds the per-pixel diffuse base's fold score and test error at each prior. The
-other candidates' fold scores, the fold noise of the best of them and every candidate's test error
-come from ER's section of RESULTS.md (the `auto` lines and the per-object tables of the same
-seed-1 run). The rule is replayed per (object, k) for each prior: the variant with the prior
-stands in for the plain per-pixel candidate when its fold score is lower; the lowest-scoring other
-candidate replaces the reference only when it beats it by more than max(3 x its fold noise, 0.25 x
-the reference's score). The fold noise is the one RESULTS gives, paired against the plain
-per-pixel candidate: an approximation where the variant stands in (there the relative term is the
-larger one in every case of the run this was written for). A case's loss is the log of the chosen
-candidate's test error ("chosen" in the table); each object in turn is held out and the prior with the lowest summed loss
-over the others is applied to it. The variant is validated only where the one-albedo candidate's
-fold score is at most a gate times the per-pixel candidate's (few materials: the surface's albedo
-is a good guess); prior and gate are chosen together (ties: the smaller gate, then the smaller
-prior).
+grid.csv (prior_folds' lines: object folder, k, setting, fold score, test error, test error with
+saturated pixels) holds the per-pixel diffuse base's fold score and test error at each setting.
+The other candidates' fold scores, the fold noise of the best of them and every candidate's test
+error come from ER's section of RESULTS.md (the `auto` lines and the per-object tables of the same
+seed-1 run, which had no variant). The rule is replayed per (object, k): the lowest-scoring
+other candidate replaces the plain per-pixel one only when it beats it by more than max(3 x its
+fold noise, 0.25 x the per-pixel score); where the per-pixel candidate is kept, the variant
+stands in for it when its fold score is lower. A case's loss is the log of the chosen
+candidate's test error ("chosen" in the table); each object in turn is held out and the setting
+with the lowest summed loss over the others is applied to it. A gate was tried too: the variant
+validated only where the one-albedo candidate's fold score is at most a gate times the per-pixel
+one's (ties: the larger gate, fewer conditions, then the order of the grid). auto takes the
+second block's choice: a local window (the whole surface fools the folds, tests/real_kinds.rs)
+and no gate (it gains nothing left out).
 """
 import csv
 import math
@@ -76,7 +76,8 @@ def grid_of(path):
         if row[0] == "capture":  # a header line
             continue
         obj = row[0].split("-", 1)[1]
-        grid[(obj, int(row[1]))][float(row[2])] = (float(row[3]), float(row[4]))
+        setting = row[2] if "@" in row[2] else f"{float(row[2]):g}"
+        grid[(obj, int(row[1]))][setting] = (float(row[3]), float(row[4]))
     return grid
 
 
@@ -84,14 +85,13 @@ def choose(case, variant):
     """The test error of the candidate the rule picks, with `variant` = (fold, test) or None."""
     plain = "diffuse-base, per-pixel albedo"
     ref_fold, ref_test = case["folds"][plain], case["tests"][plain]
-    if variant and variant[0] < ref_fold:
-        ref_fold, ref_test = variant
     others = [(f, case["tests"][lbl]) for lbl, f in case["folds"].items() if lbl != plain and math.isfinite(f)]
-    if not others:
-        return ref_test
-    best_fold, best_test = min(others)
-    noise = case["noise"] if math.isfinite(case["noise"]) else 0.0
-    return best_test if ref_fold - best_fold > max(3 * noise, 0.25 * ref_fold) else ref_test
+    if others:
+        best_fold, best_test = min(others)
+        noise = case["noise"] if math.isfinite(case["noise"]) else 0.0
+        if ref_fold - best_fold > max(3 * noise, 0.25 * ref_fold):
+            return best_test
+    return variant[1] if variant and variant[0] < ref_fold else ref_test
 
 
 def ratio(case):
@@ -102,39 +102,41 @@ def ratio(case):
 def main():
     grid, cases = grid_of(sys.argv[1]), results_cases(sys.argv[2])
     keys = sorted(k for k in grid if k in cases)
-    priors = sorted({p for k in keys for p in grid[k] if p > 0} & set.intersection(*(set(grid[k]) for k in keys)))
-    options = [NONE] + [(p, g) for p in priors for g in GATES]
+    settings = [p for p in grid[keys[0]] if all(p in grid[k] for k in keys)]
+    options = [NONE] + [(p, g) for p in settings for g in GATES]
     variant = lambda key, o: None if o == NONE or ratio(cases[key]) > o[1] else grid[key][o[0]]
     pick_test = lambda key, o: choose(cases[key], variant(key, o))
     loss = lambda ks, o: sum(math.log(pick_test(k, o)) for k in ks)
     plain = "diffuse-base, per-pixel albedo"
-    head = " | ".join(f"prior {p}: fold / test / chosen" for p in priors)
+    head = " | ".join(f"{p}: fold / test / chosen" for p in settings)
     print(f"| object | k | one albedo / per-pixel (folds) | no prior: fold / test / chosen | {head} |")
-    print("|---|---|---|---|" + "---|" * len(priors))
+    print("|---|---|---|---|" + "---|" * len(settings))
     for key in keys:
         c = cases[key]
         cells = [f"{ratio(c):.2f}", f"{c['folds'][plain]:.4f} / {c['tests'][plain]:.4f} / {pick_test(key, NONE):.4f}"]
-        cells += [f"{grid[key][p][0]:.4f} / {grid[key][p][1]:.4f} / {pick_test(key, (p, math.inf)):.4f}" for p in priors]
+        cells += [f"{grid[key][p][0]:.4f} / {grid[key][p][1]:.4f} / {pick_test(key, (p, math.inf)):.4f}" for p in settings]
         print(f"| {key[0]} | {key[1]} | " + " | ".join(cells) + " |")
-    # Ties: the smaller gate (fewer validations), then the smaller prior.
-    order = lambda o: (0, 0) if o == NONE else (o[1], o[0])
-    print("held out: (prior, gate) chosen on the others -> its cases' test error (no variant's)")
-    objects = sorted({o for o, _ in keys})
-    total_loo, total_none = 0.0, 0.0
-    for held in objects:
-        train = [k for k in keys if k[0] != held]
-        best = min(options, key=lambda o: (round(loss(train, o), 9), order(o)))
-        mine = [k for k in keys if k[0] == held]
-        total_loo += loss(mine, best)
-        total_none += loss(mine, NONE)
-        picks = "; ".join(f"k={k[1]}: {pick_test(k, best):.4f} ({pick_test(k, NONE):.4f})" for k in mine)
-        print(f"  {held:<8} {best!s:<12} {picks}")
-    print(f"summed log-error, leave-one-object-out {total_loo:.4f} vs no variant {total_none:.4f}")
-    best = min(options, key=lambda o: (round(loss(keys, o), 9), order(o)))
-    print(f"on all objects: {best}; summed log-error by gate (rows) and prior (columns {priors}):")
+    # Ties: no variant, then the larger gate (fewer conditions), then the grid's order.
+    order = lambda o: (0, 0, 0) if o == NONE else (1, -o[1], settings.index(o[0]))
+    best_of = lambda ks, opts: min(opts, key=lambda o: (round(loss(ks, o), 9), order(o)))
+    local = [NONE] + [(p, math.inf) for p in settings if "@" in p]
+    for label, opts in [("every setting and gate", options), ("local windows, no gate (auto's choice)", local)]:
+        print(f"{label}: held out -> (setting, gate) chosen on the others; its cases' test error (no variant's)")
+        total_loo, total_none = 0.0, 0.0
+        for held in sorted({o for o, _ in keys}):
+            train = [k for k in keys if k[0] != held]
+            best = best_of(train, opts)
+            mine = [k for k in keys if k[0] == held]
+            total_loo += loss(mine, best)
+            total_none += loss(mine, NONE)
+            picks = "; ".join(f"k={k[1]}: {pick_test(k, best):.4f} ({pick_test(k, NONE):.4f})" for k in mine)
+            print(f"  {held:<8} {best!s:<18} {picks}")
+        print(f"  summed log-error, leave-one-object-out {total_loo:.4f} vs no variant {total_none:.4f}")
+    print(f"on all objects: {best_of(keys, options)}, without a gate among local windows {best_of(keys, local)};")
+    print(f"summed log-error by gate (rows) and setting (columns {settings}):")
     print(f"  no variant {loss(keys, NONE):.4f}")
     for g in GATES:
-        print(f"  gate {g:<5} " + " ".join(f"{loss(keys, (p, g)):.4f}" for p in priors))
+        print(f"  gate {g:<5} " + " ".join(f"{loss(keys, (p, g)):.4f}" for p in settings))
 
 
 if __name__ == "__main__":

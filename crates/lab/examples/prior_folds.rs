@@ -2,7 +2,7 @@
 //! towards the surface's one albedo): would `auto`'s folds see what the prior does on new lights?
 //!
 //! ```text
-//! cargo run --release -p refshare-lab --example prior_folds -- DIR K PRIOR...
+//! cargo run --release -p refshare-lab --example prior_folds -- DIR K PRIOR[@RADIUS]...
 //! ```
 
 use refshare::auto::Candidate;
@@ -13,16 +13,21 @@ use std::path::Path;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.len() < 3 {
-        eprintln!("usage: prior_folds DIR K PRIOR...");
+        eprintln!("usage: prior_folds DIR K PRIOR[@RADIUS]...");
         std::process::exit(2);
     }
     let capture = load_capture(Path::new(&args[0])).expect("a capture");
     let k: usize = args[1].parse().expect("K is a number");
     let mut candidates = Vec::new();
-    for prior in &args[2..] {
-        let prior: f64 = prior.parse().expect("a prior");
-        let settings = FitSettings::new(ModelKind::DiffuseBase).with("albedo_prior", prior).seeded(1);
-        candidates.push(Candidate::new(&format!("{prior}"), settings));
+    for setting in &args[2..] {
+        // PRIOR or PRIOR@RADIUS (the window's half-width; none: the whole surface).
+        let (prior, radius) = setting.split_once('@').unwrap_or((setting, "1"));
+        let number = |v: &str| v.parse::<f64>().unwrap_or_else(|_| panic!("{setting}: not PRIOR[@RADIUS]"));
+        let settings = FitSettings::new(ModelKind::DiffuseBase)
+            .with("albedo_prior", number(prior))
+            .with("albedo_prior_radius", number(radius))
+            .seeded(1);
+        candidates.push(Candidate::new(setting, settings));
     }
     let probes = refshare_lab::real_bench::fold_probe(&capture, k, &candidates).expect("the probe");
     let name = Path::new(&args[0]).file_name().unwrap().to_string_lossy().to_string();

@@ -89,6 +89,7 @@ pub fn methods(seed: u64) -> Vec<Method> {
         Method { label: "auto", fit: Fit::Auto },
         kind("diffuse-base (per-pixel albedo)", candidate("diffuse-base, per-pixel")),
         kind("diffuse-base (one albedo)", candidate("diffuse-base, one albedo")),
+        kind("diffuse-base (albedo prior)", candidate("diffuse-base, albedo prior")),
         kind("hybrid (ward + one albedo)", candidate("hybrid: ward")),
         kind("hybrid (lafortune + one albedo)", candidate("hybrid: lafortune")),
         kind("regions (2 materials, diffuse-base)", s(ModelKind::Regions)),
@@ -393,6 +394,7 @@ fn write_csv(r: &ErOutput, dir: &Path) -> Result<()> {
         "screen_rejected",
         "chosen",
         "folds",
+        "stands_in_for",
     ];
     let rows = r.auto.iter().flat_map(|(object, k, a)| {
         a.rows.iter().enumerate().map(move |(i, row)| {
@@ -408,6 +410,7 @@ fn write_csv(r: &ErOutput, dir: &Path) -> Result<()> {
                 row.screen.as_ref().map_or("not screened".into(), |s| s.rejected.clone().unwrap_or_default()),
                 (i == a.chosen).to_string(),
                 a.folds.to_string(),
+                row.stands_in_for.map_or(String::new(), |j| a.rows[j].label.clone()),
             ]
         })
     });

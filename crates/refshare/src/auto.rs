@@ -15,7 +15,10 @@
 //! **The rule** (a noise margin): the candidates are listed safest first, and the first one
 //! in line is the reference. The lowest-scoring candidate replaces it only when it beats it by
 //! more than [`NOISE_MULTIPLE`] standard errors of their paired per-image differences (the fold
-//! noise) and by more than [`RELATIVE_MARGIN`] of the reference's score. Five folds cannot tell
+//! noise) and by more than [`RELATIVE_MARGIN`] of the reference's score. A variant of the row
+//! kept ([`Candidate::stands_in_for`]: the per-pixel albedo with a prior towards the albedo of
+//! its surroundings, [`ALBEDO_PRIOR`]) takes its place when it scores lower: it is the same
+//! model, regularized, and needs no margin; it takes no part in the rule. Five folds cannot tell
 //! a 2 % difference from luck, folds of K − 1 inputs are harder on per-pixel fits than the fit to
 //! all K, and a shared residual that wins by luck can be wrong everywhere away from the inputs.
 //!
@@ -52,6 +55,19 @@ pub const NOISE_MULTIPLE: f64 = 3.0;
 /// (DiLiGenT buddha at K = 3: 12 % better on the folds, 23 % worse on new lights).
 pub const RELATIVE_MARGIN: f64 = 0.25;
 
+/// The albedo prior of the per-pixel candidate's variant, in samples
+/// ([`crate::sharing::diffuse_base`]'s `albedo_prior`): with few photographs a point's own
+/// albedo trades off against its scale and ambient term, and the albedo of its surroundings is a
+/// good guess; the folds decide per capture whether the variant stands in for the plain
+/// per-pixel albedo. Chosen with [`ALBEDO_PRIOR_RADIUS`] by leave-one-object-out over the eight
+/// DiLiGenT objects (docs/RESULTS.md, "The albedo prior").
+pub const ALBEDO_PRIOR: f64 = 1.0;
+
+/// The surroundings of [`ALBEDO_PRIOR`]: texels within this half-width, a fraction of the
+/// grid's larger side. The whole surface's one albedo fooled the folds where a second material
+/// is hardly lit by any input (`tests/real_kinds.rs`).
+pub const ALBEDO_PRIOR_RADIUS: f64 = 0.03;
+
 /// One candidate of `auto`.
 #[derive(Clone, Debug)]
 pub struct Candidate {
@@ -62,12 +78,16 @@ pub struct Candidate {
     /// Validate it only when the candidate with this index leads the ones before it (a refinement
     /// of that candidate, not worth its cost otherwise).
     pub refines: Option<usize>,
+    /// A variant of the candidate with this index (its settings with one more regularizer): when
+    /// the rule keeps that candidate and this one scores lower on the folds, this one is chosen
+    /// instead, with no margin (module docs, the rule).
+    pub stands_in_for: Option<usize>,
 }
 
 impl Candidate {
-    /// A candidate validated always, refining no other.
+    /// A candidate validated always, refining and standing in for no other.
     pub fn new(label: &str, settings: FitSettings) -> Self {
-        Candidate { label: label.into(), settings, refines: None }
+        Candidate { label: label.into(), settings, refines: None, stands_in_for: None }
     }
 }
 
@@ -75,7 +95,9 @@ impl Candidate {
 /// diffuse-base with one albedo (a single glossy material), per-pixel Lambertian; when the
 /// one-albedo candidate leads, the hybrids (a Ward or a 3-lobe Lafortune lobe under the
 /// one-albedo rest), whose lobe extrapolates highlights clipped in every input. Lafortune's lobes
-/// are bounded ([`crate::baselines::lafortune`]); the folds choose between the two lobes.
+/// are bounded ([`crate::baselines::lafortune`]); the folds choose between the two lobes. Last,
+/// the per-pixel albedo with a prior towards the albedo of its surroundings ([`ALBEDO_PRIOR`]),
+/// which stands in for the plain per-pixel candidate where it scores lower.
 ///
 /// Regions over clustered materials ([`crate::segment`]) were a candidate refining the per-pixel
 /// albedo and were taken out: on the DiLiGenT cat at K = 5 the folds preferred them (0.1520
@@ -97,6 +119,16 @@ pub fn default_candidates(seed: u64) -> Vec<Candidate> {
             ..candidate(
                 "hybrid: lafortune + one albedo",
                 FitSettings::new(ModelKind::Hybrid).with("lobe", ModelKind::Lafortune).seeded(seed),
+            )
+        },
+        Candidate {
+            stands_in_for: Some(0),
+            ..candidate(
+                "diffuse-base, albedo prior",
+                FitSettings::new(ModelKind::DiffuseBase)
+                    .with("albedo_prior", ALBEDO_PRIOR)
+                    .with("albedo_prior_radius", ALBEDO_PRIOR_RADIUS)
+                    .seeded(seed),
             )
         },
     ]
@@ -122,6 +154,9 @@ pub struct Scored {
     pub noise: f64,
     /// The screen of its fit to every input (`None`: not screened, it was never in line to be chosen).
     pub screen: Option<ScreenResult>,
+    /// The row it may stand in for as the reference ([`Candidate::stands_in_for`]).
+    #[serde(default)]
+    pub stands_in_for: Option<usize>,
 }
 
 /// What `auto` tried and chose.
@@ -381,6 +416,7 @@ fn validate_all(
             per_image: vec![],
             noise: f64::NAN,
             screen: None,
+            stands_in_for: c.stands_in_for,
         };
         if folds < 2 {
             // Nothing to hold back: only the first candidate is in line.
@@ -424,12 +460,32 @@ pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
         r.noise = if i == reference { f64::NAN } else { paired_standard_error(&r.per_image, &base) };
     }
     let best = (0..rows.len())
-        .filter(|&i| open(&rows[i]))
+        .filter(|&i| open(&rows[i]) && rows[i].stands_in_for.is_none())
         .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms).then(a.cmp(&b)))
         .expect("the reference is open");
-    let (r, b) = (&rows[reference], &rows[best]);
+    let (chosen, reason) = rule(&rows[reference], &rows[best], best, reference);
+    // A variant of the kept row that scores lower stands in for it (no margin: it is the same
+    // candidate, regularized). It does not take part in the rule: the margins were chosen with
+    // the plain candidate as the reference.
+    let variant = (0..rows.len())
+        .filter(|&i| open(&rows[i]) && rows[i].stands_in_for == Some(chosen))
+        .filter(|&i| rows[i].held_out_rms < rows[chosen].held_out_rms)
+        .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms));
+    match variant {
+        None => (Some(chosen), format!("rule: {reason}")),
+        Some(v) => {
+            let (r, c) = (&rows[v], &rows[chosen]);
+            let why = format!("{} stands in for it ({:.4} < {:.4})", r.label, r.held_out_rms, c.held_out_rms);
+            (Some(v), format!("rule: {reason}; {why}"))
+        }
+    }
+}
+
+/// The noise-margin rule between the reference `r` (row `reference`) and the best row `b` (row
+/// `best`): the row chosen and why.
+fn rule(r: &Scored, b: &Scored, best: usize, reference: usize) -> (usize, String) {
     if best == reference {
-        return (Some(reference), format!("rule: {} has the lowest held-out error", r.label));
+        return (reference, format!("{} has the lowest held-out error", r.label));
     }
     let gain = r.held_out_rms - b.held_out_rms;
     // Too few held-back images for a noise estimate: nothing can show the gain is real.
@@ -443,9 +499,9 @@ pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
         b.noise, r.held_out_rms
     );
     if gain > margin {
-        (Some(best), format!("rule: {} beats {} by {gain:.4} > {terms}", b.label, r.label))
+        (best, format!("{} beats {} by {gain:.4} > {terms}", b.label, r.label))
     } else {
-        (Some(reference), format!("rule: {} kept: the best, {}, gains {gain:.4} ≤ {terms}", r.label, b.label))
+        (reference, format!("{} kept: the best, {}, gains {gain:.4} ≤ {terms}", r.label, b.label))
     }
 }
 
@@ -503,7 +559,35 @@ mod tests {
             per_image: per_image.to_vec(),
             noise: f64::NAN,
             screen: Some(screen),
+            stands_in_for: None,
         }
+    }
+
+    #[test]
+    fn a_variant_of_the_kept_row_that_scores_lower_stands_in_for_it_without_a_margin() {
+        let variant =
+            |per_image: &[f64]| Scored { stands_in_for: Some(0), ..row("variant", per_image, false) };
+        // `other` is 10 % better than the reference: too little for the margin, the reference is
+        // kept, and its variant, 5 % better, stands in for it.
+        let mut rows = vec![
+            row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
+            row("other", &[0.9, 0.99, 0.81, 0.9, 0.9], false),
+            variant(&[0.95, 1.04, 0.86, 0.95, 0.95]),
+        ];
+        let (chosen, reason) = choose(&mut rows);
+        assert_eq!(chosen, Some(2), "{reason}");
+        assert!(reason.contains("ref kept") && reason.contains("variant stands in for it"), "{reason}");
+        // Scoring higher, it does not stand in.
+        rows[2] = variant(&[1.1, 1.2, 1.0, 1.1, 1.1]);
+        assert_eq!(choose(&mut rows).0, Some(0));
+        // Rejected by the screen, it does not either.
+        rows[2] = Scored { stands_in_for: Some(0), ..row("variant", &[0.95, 1.04, 0.86, 0.95, 0.95], true) };
+        assert_eq!(choose(&mut rows).0, Some(0));
+        // It takes no part in the rule: lower than `other`, yet `other` beating the reference by
+        // 30 % is chosen.
+        rows[1] = row("other", &[0.7, 0.75, 0.65, 0.7, 0.7], false);
+        rows[2] = variant(&[0.6, 0.66, 0.54, 0.6, 0.6]);
+        assert_eq!(choose(&mut rows).0, Some(1));
     }
 
     #[test]

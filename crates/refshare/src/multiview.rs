@@ -148,12 +148,15 @@ pub fn score<P: AsRef<[[f32; 3]]>>(
 }
 
 /// `auto`'s candidates on a multi-view capture (a mesh seen from calibrated views): as
-/// [`default_candidates`] with the mesh's settings ([`mesh_settings`]: no
-/// light-independent term), then the per-texel albedo under one shared RBF (`albedo`, the kind
+/// [`default_candidates`] but the albedo prior's variant, with the mesh's settings
+/// ([`mesh_settings`]: no light-independent term), then the per-texel albedo under one shared RBF (`albedo`, the kind
 /// that shares best on S3); the hybrid is validated whatever leads, since on a mesh the views
 /// sample the lobe from many more directions than one camera does.
 pub fn auto_candidates(seed: u64) -> Vec<Candidate> {
-    let mut candidates = default_candidates(seed);
+    // The albedo prior's variant was measured on images only (its window is in texel space,
+    // which an atlas cuts into charts).
+    let mut candidates: Vec<Candidate> =
+        default_candidates(seed).into_iter().filter(|c| c.stands_in_for.is_none()).collect();
     for c in &mut candidates {
         c.settings = mesh_settings(&c.settings);
         c.refines = None;

@@ -180,9 +180,11 @@ fn auto_chooses_by_the_inputs_alone() {
     let (model, _, report) = auto::fit(&cap, &inputs(&cap), &candidates, &mut |_| {}).unwrap();
     eprintln!("{}", report.lines().join("\n"));
     assert_eq!(report.folds, 5);
-    assert_eq!(
-        report.rows[report.chosen].label, candidates[0].label,
-        "a textured object wants the per-pixel albedo"
+    let chosen = report.chosen;
+    assert!(
+        chosen == 0 || candidates[chosen].stands_in_for == Some(0),
+        "a textured object wants the per-pixel albedo (plain or with its prior), not {}",
+        candidates[chosen].label
     );
     assert_eq!(model.kind(), ModelKind::DiffuseBase);
     // The test images play no part: replace them by noise and the choice and scores are the same.
@@ -267,10 +269,11 @@ fn auto_is_not_fooled_into_one_material_on_a_two_material_object() {
     let candidates = auto::default_candidates(1);
     let (model, _, report) = auto::fit(&cap, &inputs(&cap), &candidates, &mut |_| {}).unwrap();
     eprintln!("{}", report.lines().join("\n"));
-    // The capture does fool leave-one-out: the lowest held-out error, the rule before the screen
-    // and the noise-margin rule, is a one-albedo kind's ...
+    // The capture does fool leave-one-out: among the kinds (the per-pixel albedo's regularized
+    // variant aside), the lowest held-out error, the rule before the screen and the noise-margin
+    // rule, is a one-albedo kind's ...
     let lowest = (0..report.rows.len())
-        .filter(|&i| report.rows[i].held_out_rms.is_finite())
+        .filter(|&i| report.rows[i].held_out_rms.is_finite() && report.rows[i].stands_in_for.is_none())
         .min_by(|&a, &b| report.rows[a].held_out_rms.total_cmp(&report.rows[b].held_out_rms))
         .unwrap();
     let lowest_label = &report.rows[lowest].label;
@@ -289,28 +292,28 @@ fn auto_is_not_fooled_into_one_material_on_a_two_material_object() {
     assert!(!one_albedo(label), "auto chose {label}");
 }
 
-/// Why the albedo prior is not among `auto`'s candidates (docs/RESULTS.md, "The albedo prior"):
-/// here the folds prefer it by half, and it predicts new lights worse than the plain per-pixel
-/// albedo: its target, the surface's one albedo, is right for neither material, and the folds,
-/// whose held-back images are lit from the inputs' side, cannot see it. If this fails, the prior
-/// is no longer fooled here: it may be worth offering again.
+/// The albedo prior's target (docs/RESULTS.md, "The albedo prior"): towards the whole surface's
+/// one albedo, the folds prefer it by half and it predicts new lights worse than the plain
+/// per-pixel albedo, for that albedo is right for neither material and the held-back images, lit
+/// from the inputs' side, cannot show it; towards the albedo of its surroundings, `auto`'s
+/// variant, the folds prefer it and so do the new lights.
 #[test]
-fn the_albedo_prior_fools_the_folds_on_a_second_material_the_inputs_hardly_light() {
+fn the_albedo_prior_towards_the_whole_surface_fools_the_folds_and_towards_the_surroundings_not() {
     let cap = leave_one_out_fooling_capture();
     let plain = FitSettings::new(ModelKind::DiffuseBase).seeded(1);
+    let prior = |radius: f64| plain.clone().with("albedo_prior", 1.0).with("albedo_prior_radius", radius);
     let candidates = [
         auto::Candidate::new("plain", plain.clone()),
-        auto::Candidate::new("prior", plain.with("albedo_prior", 1.0)),
+        auto::Candidate::new("whole surface", prior(1.0)),
+        auto::Candidate::new("surroundings", prior(auto::ALBEDO_PRIOR_RADIUS)),
     ];
     let (_, _, report) = auto::fit(&cap, &inputs(&cap), &candidates, &mut |_| {}).unwrap();
     let tests: Vec<f64> =
         candidates.iter().map(|c| test_error(fitted(&cap, &c.settings).as_ref(), &cap)).collect();
     let folds: Vec<f64> = report.rows.iter().map(|r| r.held_out_rms).collect();
-    eprintln!(
-        "folds plain {:.4}, prior {:.4}; tests plain {:.4}, prior {:.4}",
-        folds[0], folds[1], tests[0], tests[1]
-    );
+    eprintln!("folds (plain, whole surface, surroundings) {folds:.4?}; tests {tests:.4?}");
     assert!(folds[1] < 0.75 * folds[0] && tests[1] > 1.25 * tests[0], "{folds:?} {tests:?}");
+    assert!(folds[2] < folds[0] && tests[2] < 0.9 * tests[0], "{folds:?} {tests:?}");
 }
 
 #[test]

@@ -27,7 +27,8 @@
 //! | `anchor_radius` | zero anchors ([`super::anchors`]) in the part of `(u, v, w)` farther than this from every sample, so the residual tapers to the base there (0: none) | 0.15 |
 //! | `residual_scale` | fit the per-point scale `s(x)` of the residual after the rounds (`per-pixel` only) | on (`global`: off) |
 //! | `scale_ridge` | ridge `λ` of `s` towards 1, relative to the point's predicted radiance ([`super::residual_scale`]) | 0.01 |
-//! | `albedo_prior` | prior of the per-point `a` towards the surface's one least-squares albedo, in samples of average `cos² θi` (`per-pixel` only; not for `auto`: docs/RESULTS.md, "The albedo prior") | 0 |
+//! | `albedo_prior` | prior of the per-point `a` towards a least-squares albedo of its surroundings, in samples of average `cos² θi` (`per-pixel` only; not for `auto`: docs/RESULTS.md, "The albedo prior") | 0 |
+//! | `albedo_prior_radius` | the surroundings: texels within this half-width, a fraction of the grid's larger side (1: the whole surface) | 1 |
 //!
 //! **Fit.** `a` starts as a trimmed per-point least-squares Lambertian fit (with ≥ 4 samples the
 //! brightest and the darkest go: a highlight and a shadow), `e = 0`. Each round: (1) `r` is the
@@ -116,6 +117,8 @@ pub struct DiffuseBaseParams {
     pub scale_ridge: Option<f64>,
     /// Prior of the per-point albedo towards the surface's one albedo, in samples.
     pub albedo_prior: Option<f64>,
+    /// Half-width of the prior's window, a fraction of the grid's larger side (1: the surface).
+    pub albedo_prior_radius: Option<f64>,
 }
 
 impl DiffuseBaseParams {
@@ -140,6 +143,7 @@ impl DiffuseBaseParams {
             residual_scale: self.residual_scale.unwrap_or(preset.residual_scale),
             scale_ridge: self.scale_ridge.unwrap_or(preset.scale_ridge),
             albedo_prior: self.albedo_prior.unwrap_or(preset.albedo_prior),
+            albedo_prior_radius: self.albedo_prior_radius.unwrap_or(preset.albedo_prior_radius),
         }
     }
 
@@ -185,6 +189,14 @@ pub struct Recipe {
     /// samples of average `cos² θi` (0: none; absent from files written before it).
     #[serde(default)]
     pub albedo_prior: f64,
+    /// The prior's target is the least-squares albedo of the texels within this half-width of
+    /// the point, a fraction of the grid's larger side (1: the whole surface).
+    #[serde(default = "whole_surface")]
+    pub albedo_prior_radius: f64,
+}
+
+fn whole_surface() -> f64 {
+    1.0
 }
 
 impl Default for Recipe {
@@ -211,6 +223,7 @@ impl Recipe {
             residual_scale: true,
             scale_ridge: SCALE_RIDGE,
             albedo_prior: 0.0,
+            albedo_prior_radius: 1.0,
         }
     }
 
@@ -259,6 +272,12 @@ impl Recipe {
             && self.albedo_prior >= 0.0)
         {
             return Err(Error::invalid("ridge", "must be finite and ≥ 0"));
+        }
+        if !(self.albedo_prior_radius > 0.0 && self.albedo_prior_radius <= 1.0) {
+            return Err(Error::invalid(
+                "albedo_prior_radius",
+                format!("{} must be in (0, 1]", self.albedo_prior_radius),
+            ));
         }
         if self.centres < 8 || self.fit_samples < self.centres || self.rounds == 0 {
             return Err(Error::invalid(
@@ -575,11 +594,11 @@ impl Base {
             self.albedo.iter_mut().for_each(|t| *t = a);
             return;
         }
-        self.prior = Prior::of(&sums, data, settings.albedo_prior);
-        let prior = self.prior;
+        self.prior = Prior::of(&sums, data, self.grid, settings);
+        let prior = &self.prior;
         for (t, s) in sums.iter().enumerate().filter(|(t, _)| self.seen[*t]) {
             for (k, &[scc, sc, s1, sct, st]) in s.iter().enumerate() {
-                let (pw, pa) = (prior.weight, prior.weight * prior.albedo[k]);
+                let (pw, pa) = (prior.weight, prior.weight * prior.target(t)[k]);
                 let (a, e) = if settings.ambient {
                     solve_albedo_ambient(scc, sc, s1, sct, st, settings.ambient_ridge, pw, pa)
                 } else {
@@ -602,8 +621,8 @@ impl Base {
             let predicted = std::array::from_fn(|k| c * (a[k] + r[i][k]) + e[k]);
             sums[t].add(c, target, r[i], predicted);
         }
-        for s in &mut sums {
-            s.add_prior(self.prior.weight, self.prior.albedo);
+        for (t, s) in sums.iter_mut().enumerate() {
+            s.add_prior(self.prior.weight, self.prior.target(t));
         }
         let mut scale = ScaleMap::filled(self.grid, 1.0);
         for (t, s) in sums.iter().enumerate() {
@@ -670,29 +689,87 @@ fn solve_albedo_ambient(
     (sct / a11.max(1e-300), 0.0)
 }
 
-/// The per-point albedo's prior towards the surface's one least-squares albedo `g`: a penalty
-/// `P·(a − g)²` with `P` the weight of [`Recipe::albedo_prior`] samples of average `cos² θi`, so
-/// that a point seen in few photographs leans on the whole surface and a point seen in many on
-/// itself.
-#[derive(Clone, Copy, Debug, Default)]
+/// The per-point albedo's prior: a penalty `P·(a − g)²` with `P` the weight of
+/// [`Recipe::albedo_prior`] samples of average `cos² θi`, so that a point seen in few photographs
+/// leans on its surroundings and a point seen in many on itself. `g` is the least-squares albedo
+/// of the texels within [`Recipe::albedo_prior_radius`] of the point (the whole surface: one `g`).
+#[derive(Clone, Debug, Default)]
 struct Prior {
     weight: f64,
-    albedo: [f64; 3],
+    /// One target, or one per texel.
+    albedo: Vec<[f64; 3]>,
 }
 
 impl Prior {
     /// From the per-texel sums of `refit` (`[S_cc, S_c, S_1, S_ct, S_t]` per channel).
-    fn of(sums: &[[[f64; 5]; 3]], data: &Data, samples: f64) -> Prior {
-        if samples <= 0.0 || data.cos.is_empty() {
+    fn of(sums: &[[[f64; 5]; 3]], data: &Data, grid: Grid, recipe: &Recipe) -> Prior {
+        if recipe.albedo_prior <= 0.0 || data.cos.is_empty() {
             return Prior::default();
         }
         let mean_cc = data.cos.iter().map(|c| c * c).sum::<f64>() / data.cos.len() as f64;
-        let albedo = std::array::from_fn(|k| {
-            let (scc, sct) = sums.iter().fold((0.0, 0.0), |acc, s| (acc.0 + s[k][0], acc.1 + s[k][3]));
-            sct / scc.max(1e-300)
-        });
-        Prior { weight: samples * mean_cc, albedo }
+        let weight = recipe.albedo_prior * mean_cc;
+        let half = (recipe.albedo_prior_radius * grid.width.max(grid.height) as f64).round() as usize;
+        if half >= grid.width.max(grid.height) {
+            let albedo = std::array::from_fn(|k| {
+                let (scc, sct) = sums.iter().fold((0.0, 0.0), |acc, s| (acc.0 + s[k][0], acc.1 + s[k][3]));
+                sct / scc.max(1e-300)
+            });
+            return Prior { weight, albedo: vec![albedo] };
+        }
+        Prior { weight, albedo: window_albedo(sums, grid, half.max(1)) }
     }
+
+    /// The target at texel `t`.
+    fn target(&self, t: usize) -> [f64; 3] {
+        match self.albedo.len() {
+            0 => [0.0; 3],
+            1 => self.albedo[0],
+            _ => self.albedo[t],
+        }
+    }
+}
+
+/// Per texel, `Σ S_ct / Σ S_cc` over the `(2·half + 1)²` window around it (clipped to the grid),
+/// by summed-area tables. A window without samples takes 0 (its texels have none either).
+fn window_albedo(sums: &[[[f64; 5]; 3]], grid: Grid, half: usize) -> Vec<[f64; 3]> {
+    let (w, h) = (grid.width, grid.height);
+    // table[(r)(w + 1) + c]: the sums over rows < r and columns < c, per channel (S_cc, S_ct).
+    let mut table = vec![[[0.0f64; 2]; 3]; (w + 1) * (h + 1)];
+    for r in 0..h {
+        for c in 0..w {
+            let s = &sums[r * w + c];
+            for k in 0..3 {
+                for (m, field) in [0, 3].into_iter().enumerate() {
+                    table[(r + 1) * (w + 1) + c + 1][k][m] =
+                        s[k][field] + table[r * (w + 1) + c + 1][k][m] + table[(r + 1) * (w + 1) + c][k][m]
+                            - table[r * (w + 1) + c][k][m];
+                }
+            }
+        }
+    }
+    let area = |r0: usize, c0: usize, r1: usize, c1: usize, k: usize, m: usize| {
+        table[r1 * (w + 1) + c1][k][m] - table[r0 * (w + 1) + c1][k][m] - table[r1 * (w + 1) + c0][k][m]
+            + table[r0 * (w + 1) + c0][k][m]
+    };
+    (0..grid.len())
+        .map(|t| {
+            let (r, c) = grid.row_col(t);
+            let (r0, c0, r1, c1) = (
+                r.saturating_sub(half),
+                c.saturating_sub(half),
+                (r + half + 1).min(h),
+                (c + half + 1).min(w),
+            );
+            std::array::from_fn(|k| {
+                let scc = area(r0, c0, r1, c1, k, 0);
+                if scc > 0.0 {
+                    area(r0, c0, r1, c1, k, 1) / scc
+                } else {
+                    0.0
+                }
+            })
+        })
+        .collect()
 }
 
 impl DiffuseBaseModel {
