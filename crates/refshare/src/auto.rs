@@ -154,7 +154,8 @@ pub struct Scored {
     pub noise: f64,
     /// The screen of its fit to every input (`None`: not screened, it was never in line to be chosen).
     pub screen: Option<ScreenResult>,
-    /// The row it may stand in for as the reference ([`Candidate::stands_in_for`]).
+    /// The row it stands in for where the rule keeps that row and it scores lower
+    /// ([`Candidate::stands_in_for`]).
     #[serde(default)]
     pub stands_in_for: Option<usize>,
 }
@@ -452,7 +453,10 @@ fn validate_all(
 /// differences and by more than [`RELATIVE_MARGIN`] of the reference's score. Sets each row's `noise`; `None` when no row is left.
 pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
     let open = |r: &Scored| r.held_out_rms.is_finite() && r.screen.as_ref().is_none_or(|s| s.passed());
-    let Some(reference) = rows.iter().position(open) else {
+    // The reference is the first open row that is no other's variant (a variant only where
+    // nothing else is open).
+    let plain = |r: &Scored| open(r) && r.stands_in_for.is_none();
+    let Some(reference) = rows.iter().position(plain).or_else(|| rows.iter().position(open)) else {
         return (None, "no candidate left: every one failed validation or the screen".into());
     };
     let base = rows[reference].per_image.clone();
@@ -460,9 +464,9 @@ pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
         r.noise = if i == reference { f64::NAN } else { paired_standard_error(&r.per_image, &base) };
     }
     let best = (0..rows.len())
-        .filter(|&i| open(&rows[i]) && rows[i].stands_in_for.is_none())
+        .filter(|&i| plain(&rows[i]))
         .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms).then(a.cmp(&b)))
-        .expect("the reference is open");
+        .unwrap_or(reference);
     let (chosen, reason) = rule(&rows[reference], &rows[best], best, reference);
     // A variant of the kept row that scores lower stands in for it (no margin: it is the same
     // candidate, regularized). It does not take part in the rule: the margins were chosen with
@@ -583,6 +587,9 @@ mod tests {
         // Rejected by the screen, it does not either.
         rows[2] = Scored { stands_in_for: Some(0), ..row("variant", &[0.95, 1.04, 0.86, 0.95, 0.95], true) };
         assert_eq!(choose(&mut rows).0, Some(0));
+        // Alone open, it is chosen.
+        let mut alone = vec![row("ref", &[1.0; 5], true), variant(&[0.9; 5])];
+        assert_eq!(choose(&mut alone).0, Some(1));
         // It takes no part in the rule: lower than `other`, yet `other` beating the reference by
         // 30 % is chosen.
         rows[1] = row("other", &[0.7, 0.75, 0.65, 0.7, 0.7], false);

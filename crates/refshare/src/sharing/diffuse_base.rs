@@ -27,8 +27,8 @@
 //! | `anchor_radius` | zero anchors ([`super::anchors`]) in the part of `(u, v, w)` farther than this from every sample, so the residual tapers to the base there (0: none) | 0.15 |
 //! | `residual_scale` | fit the per-point scale `s(x)` of the residual after the rounds (`per-pixel` only) | on (`global`: off) |
 //! | `scale_ridge` | ridge `λ` of `s` towards 1, relative to the point's predicted radiance ([`super::residual_scale`]) | 0.01 |
-//! | `albedo_prior` | prior of the per-point `a` towards a least-squares albedo of its surroundings, in samples of average `cos² θi` (`per-pixel` only; not for `auto`: docs/RESULTS.md, "The albedo prior") | 0 |
-//! | `albedo_prior_radius` | the surroundings: texels within this half-width, a fraction of the grid's larger side (1: the whole surface) | 1 |
+//! | `albedo_prior` | prior of the per-point `a` towards the least-squares albedo of its surroundings, in samples of average `cos² θi` (`per-pixel` only; `auto`'s variant: 1) | 0 |
+//! | `albedo_prior_radius` | the surroundings: texels within this half-width, a fraction of the grid's larger side (1: the whole surface; `auto`'s variant: 0.03) | 1 |
 //!
 //! **Fit.** `a` starts as a trimmed per-point least-squares Lambertian fit (with ≥ 4 samples the
 //! brightest and the darkest go: a highlight and a shadow), `e = 0`. Each round: (1) `r` is the
@@ -36,9 +36,11 @@
 //! weights `cos² θi` (a radiance residual) on fixed centres, chosen in the first round;
 //! (2) per point and channel, `(a, e)` solve the 2×2 weighted least squares of the radiance
 //! residual `R − cos θi · r(q)` (with `e < 0` clamped to 0 and `a` refitted), plus, with
-//! `albedo_prior` `τ`, the penalty `τ · mean(cos² θi) · (a − g)²` towards the surface's one
-//! least-squares albedo `g` of that residual, so a point lit in few photographs leans on the
-//! surface and one lit in many on itself; `global` takes one
+//! `albedo_prior` `τ`, the penalty `τ · mean(cos² θi) · (a − g)²` towards `g`, the
+//! least-squares albedo of that residual over the texels within `albedo_prior_radius`, so a point
+//! lit in few photographs leans on its surroundings and one lit in many on itself (the whole
+//! surface as `g` fooled the folds where a second material is hardly lit, docs/RESULTS.md, "The
+//! albedo prior"); `global` takes one
 //! `a` over all points and no `e`. Pixels without samples take the median albedo of the others.
 //! Then, with `residual_scale`, per point `(a, s)` solve the least squares of the radiance with
 //! `r` and `e` fixed and the same prior ([`super::residual_scale`]).
@@ -115,7 +117,7 @@ pub struct DiffuseBaseParams {
     pub residual_scale: Option<bool>,
     /// Ridge of the scale towards 1.
     pub scale_ridge: Option<f64>,
-    /// Prior of the per-point albedo towards the surface's one albedo, in samples.
+    /// Prior of the per-point albedo towards its surroundings' albedo, in samples.
     pub albedo_prior: Option<f64>,
     /// Half-width of the prior's window, a fraction of the grid's larger side (1: the surface).
     pub albedo_prior_radius: Option<f64>,
@@ -185,7 +187,7 @@ pub struct Recipe {
     pub residual_scale: bool,
     /// Ridge of the scale towards 1, relative to the point's predicted radiance.
     pub scale_ridge: f64,
-    /// Prior of the per-point albedo towards the surface's one albedo: the weight of that many
+    /// Prior of the per-point albedo towards its surroundings' albedo: the weight of that many
     /// samples of average `cos² θi` (0: none; absent from files written before it).
     #[serde(default)]
     pub albedo_prior: f64,
@@ -267,11 +269,15 @@ impl Recipe {
             && self.scale_ridge.is_finite()
             && self.scale_ridge >= 0.0
             && self.ambient_ridge.is_finite()
-            && self.ambient_ridge >= 0.0
-            && self.albedo_prior.is_finite()
-            && self.albedo_prior >= 0.0)
+            && self.ambient_ridge >= 0.0)
         {
             return Err(Error::invalid("ridge", "must be finite and ≥ 0"));
+        }
+        if !(self.albedo_prior.is_finite() && self.albedo_prior >= 0.0) {
+            return Err(Error::invalid(
+                "albedo_prior",
+                format!("{} must be finite and ≥ 0", self.albedo_prior),
+            ));
         }
         if !(self.albedo_prior_radius > 0.0 && self.albedo_prior_radius <= 1.0) {
             return Err(Error::invalid(
@@ -1047,6 +1053,47 @@ mod tests {
         // A strong prior holds the albedo at g; none leaves the plain solve.
         let (a, _) = solve_albedo_ambient(scc, sc, 3.0, sct, st, 0.3, 1e9, 1e9 * g);
         assert!((a - g).abs() < 1e-6, "{a}");
+    }
+
+    #[test]
+    fn the_window_albedo_is_the_plain_sum_over_each_window() {
+        let grid = Grid::new(5, 4, "test").unwrap();
+        // Texel 7 has no samples; the others a made-up S_cc and S_ct per channel.
+        let sums: Vec<[[f64; 5]; 3]> = (0..grid.len())
+            .map(|t| {
+                let scc = if t == 7 { 0.0 } else { 0.5 + (t % 3) as f64 };
+                std::array::from_fn(|k| [scc, 0.0, 0.0, scc * (0.1 + 0.05 * k as f64 + 0.01 * t as f64), 0.0])
+            })
+            .collect();
+        for half in [1, 2] {
+            let fast = window_albedo(&sums, grid, half);
+            for (t, got) in fast.iter().enumerate() {
+                let (r, c) = grid.row_col(t);
+                let near = |u: usize| {
+                    let (ru, cu) = grid.row_col(u);
+                    ru.abs_diff(r) <= half && cu.abs_diff(c) <= half
+                };
+                for k in 0..3 {
+                    let (scc, sct) = (0..grid.len())
+                        .filter(|&u| near(u))
+                        .fold((0.0, 0.0), |acc, u| (acc.0 + sums[u][k][0], acc.1 + sums[u][k][3]));
+                    assert!((got[k] - sct / scc).abs() < 1e-12, "texel {t}, half {half}: {got:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_albedo_priors_are_errors_naming_the_setting() {
+        for (recipe, name) in [
+            (Recipe { albedo_prior: -1.0, ..Recipe::per_pixel() }, "albedo_prior"),
+            (Recipe { albedo_prior: f64::NAN, ..Recipe::per_pixel() }, "albedo_prior"),
+            (Recipe { albedo_prior_radius: 0.0, ..Recipe::per_pixel() }, "albedo_prior_radius"),
+            (Recipe { albedo_prior_radius: 1.5, ..Recipe::per_pixel() }, "albedo_prior_radius"),
+        ] {
+            let err = recipe.validate().unwrap_err().to_string();
+            assert!(err.contains(name), "{err}");
+        }
     }
 
     #[test]
