@@ -9,8 +9,6 @@
 use refshare::auto;
 use refshare::eval::{self, ErrorSums};
 use refshare::registry::{self, FitReport};
-use refshare::samples;
-use refshare::shadows::HeightField;
 use refshare_capture::load_capture;
 use std::path::Path;
 
@@ -29,8 +27,7 @@ fn main() {
     let k: usize = args[1].parse().expect("K is a number");
     let candidates = auto::default_candidates(1);
     let (inputs, tests) = refshare_lab::real_bench::split(&capture, k, 1);
-    let heights = HeightField::from_geometry(&capture.geometry, &capture.camera).unwrap();
-    let all = samples::extract_with(&capture, &inputs, &auto::sample_options(), Some(&heights)).unwrap();
+    let on = auto::CaptureInputs::new(&capture, &inputs, &mut |_| {}).unwrap();
     let folds = inputs.len().min(auto::MAX_FOLDS);
     let name = Path::new(&args[0]).file_name().unwrap().to_string_lossy().to_string();
     // Per candidate: held-out predictions of every input (input order), test predictions.
@@ -38,27 +35,21 @@ fn main() {
     for c in &candidates {
         let settings = registry::FitSettings { samples: auto::sample_options(), ..c.settings.clone() };
         let mut held_pred = vec![Vec::new(); inputs.len()];
-        let mut ok = true;
-        for fold in 0..folds {
-            let held: Vec<usize> = (0..inputs.len()).filter(|j| j % folds == fold).collect();
-            let ids: Vec<u32> = held.iter().map(|&j| inputs[j] as u32).collect();
-            let train = all.select(|s| !ids.contains(&all.image[s]));
-            let Ok(model) = registry::fit_samples(&train, &settings, &mut FitReport::default(), &mut |_| {})
-            else {
-                ok = false;
-                break;
-            };
-            let shadows = model.casts_shadows().then_some(&heights);
-            for j in held {
-                held_pred[j] =
-                    eval::predict_with(model.as_ref(), &capture, &[inputs[j]], shadows).unwrap().remove(0);
-            }
-        }
-        if !ok {
+        let folded = auto::for_each_fold(&on, &settings, folds, &mut |model, j| {
+            held_pred[j] = on.predict(model, j)?;
+            Ok(())
+        });
+        if folded.is_err() {
             println!("{name},{k},{},fold failed", c.label);
             continue;
         }
-        let model = registry::fit_samples(&all, &settings, &mut FitReport::default(), &mut |_| {}).unwrap();
+        let model = registry::fit_samples(
+            auto::Inputs::samples(&on),
+            &settings,
+            &mut FitReport::default(),
+            &mut |_| {},
+        )
+        .unwrap();
         let test_pred = eval::predict(model.as_ref(), &capture, &tests).unwrap();
         kept.push((c.label.clone(), held_pred, test_pred));
     }

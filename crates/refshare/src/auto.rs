@@ -283,10 +283,16 @@ impl Inputs for CaptureInputs<'_> {
         sample_options()
     }
     fn held_out_sums(&self, model: &dyn SavedModel, j: usize) -> Result<ErrorSums> {
+        let predicted = self.predict(model, j)?;
+        Ok(eval::image_sums(self.capture, self.inputs[j], &predicted).censored)
+    }
+}
+
+impl CaptureInputs<'_> {
+    /// Input `j` as `model` predicts it, with the cast shadows the model asks for.
+    pub fn predict(&self, model: &dyn SavedModel, j: usize) -> Result<Vec<[f32; 3]>> {
         let shadows = model.casts_shadows().then_some(&self.heights);
-        let i = self.inputs[j];
-        let predicted = eval::predict_with(model, self.capture, &[i], shadows)?;
-        Ok(eval::image_sums(self.capture, i, &predicted[0]).censored)
+        Ok(eval::predict_with(model, self.capture, &[self.inputs[j]], shadows)?.remove(0))
     }
 }
 
@@ -532,22 +538,36 @@ fn leads(i: usize, rows: &[Scored], candidates: &[Candidate]) -> bool {
 
 /// The pooled held-back relative RMS error of `settings` over `folds` folds of the inputs.
 fn cross_validate(inputs: &dyn Inputs, settings: &FitSettings, folds: usize) -> Validation {
-    let all = inputs.samples();
     let mut total = ErrorSums::default();
     let mut per_image = vec![f64::NAN; inputs.count()];
+    for_each_fold(inputs, settings, folds, &mut |model, j| {
+        let sums = inputs.held_out_sums(model, j)?;
+        total.merge(&sums);
+        per_image[j] = sums.relative_rms();
+        Ok(())
+    })?;
+    Ok((total.relative_rms(), per_image))
+}
+
+/// `auto`'s folds (input `j` in fold `j mod folds`): fit `settings` to each fold's complement
+/// and hand `held` every input of the fold with the model fitted without it.
+pub fn for_each_fold(
+    inputs: &dyn Inputs,
+    settings: &FitSettings,
+    folds: usize,
+    held: &mut dyn FnMut(&dyn SavedModel, usize) -> Result<()>,
+) -> Result<()> {
+    let all = inputs.samples();
     for fold in 0..folds {
-        let held: Vec<usize> = (0..inputs.count()).filter(|j| j % folds == fold).collect();
-        let held_ids: Vec<u32> = held.iter().map(|&j| inputs.sample_image(j)).collect();
+        let held_out: Vec<usize> = (0..inputs.count()).filter(|j| j % folds == fold).collect();
+        let held_ids: Vec<u32> = held_out.iter().map(|&j| inputs.sample_image(j)).collect();
         let train = all.select(|s| !held_ids.contains(&all.image[s]));
-        let mut report = FitReport::default();
-        let model = registry::fit_samples(&train, settings, &mut report, &mut |_| {})?;
-        for j in held {
-            let sums = inputs.held_out_sums(model.as_ref(), j)?;
-            total.merge(&sums);
-            per_image[j] = sums.relative_rms();
+        let model = registry::fit_samples(&train, settings, &mut FitReport::default(), &mut |_| {})?;
+        for j in held_out {
+            held(model.as_ref(), j)?;
         }
     }
-    Ok((total.relative_rms(), per_image))
+    Ok(())
 }
 
 #[cfg(test)]
