@@ -702,8 +702,19 @@ fn solve_albedo_ambient(
 #[derive(Clone, Debug, Default)]
 struct Prior {
     weight: f64,
-    /// One target, or one per texel.
-    albedo: Vec<[f64; 3]>,
+    target: Target,
+}
+
+/// The prior's `g`.
+#[derive(Clone, Debug, Default)]
+enum Target {
+    /// No prior (weight 0).
+    #[default]
+    None,
+    /// The whole surface's one albedo.
+    Surface([f64; 3]),
+    /// One per texel: its window's.
+    Texels(Vec<[f64; 3]>),
 }
 
 impl Prior {
@@ -720,17 +731,17 @@ impl Prior {
                 let (scc, sct) = sums.iter().fold((0.0, 0.0), |acc, s| (acc.0 + s[k][0], acc.1 + s[k][3]));
                 sct / scc.max(1e-300)
             });
-            return Prior { weight, albedo: vec![albedo] };
+            return Prior { weight, target: Target::Surface(albedo) };
         }
-        Prior { weight, albedo: window_albedo(sums, grid, half.max(1)) }
+        Prior { weight, target: Target::Texels(window_albedo(sums, grid, half.max(1))) }
     }
 
     /// The target at texel `t`.
     fn target(&self, t: usize) -> [f64; 3] {
-        match self.albedo.len() {
-            0 => [0.0; 3],
-            1 => self.albedo[0],
-            _ => self.albedo[t],
+        match &self.target {
+            Target::None => [0.0; 3],
+            Target::Surface(g) => *g,
+            Target::Texels(g) => g[t],
         }
     }
 }
