@@ -195,7 +195,9 @@ impl AutoReport {
         )];
         for (i, r) in self.rows.iter().enumerate() {
             let mark = if i == self.chosen { "  <- chosen" } else { "" };
-            if r.held_out_rms.is_nan() {
+            if self.folds == 0 {
+                out.push(format!("  {:<36} not validated (one input: nothing to hold back){mark}", r.label));
+            } else if r.held_out_rms.is_nan() {
                 out.push(format!(
                     "  {:<36} not validated (refines a candidate that did not lead){mark}",
                     r.label
@@ -343,7 +345,11 @@ pub fn fit_on(
     let screen_settings = ScreenSettings::default();
     let Trial { mut rows, mut fits, folds, mut notes } =
         trial(inputs, candidates, &screen_settings, progress)?;
-    let (chosen, reason) = choose(&mut rows);
+    let (chosen, mut reason) = choose(&mut rows);
+    if folds < 2 && chosen == Some(0) {
+        reason =
+            format!("one input: nothing to hold back, so the first candidate ({}) is fitted", rows[0].label);
+    }
     let all = inputs.samples();
     let (model, mut report) = match chosen.and_then(|i| fits[i].take()) {
         Some(fit) => fit,

@@ -198,6 +198,19 @@ fn auto_chooses_by_the_inputs_alone() {
     assert_eq!(again.lines(), report.lines(), "scores (NaN for a candidate not validated) differ");
 }
 
+#[test]
+fn auto_on_one_input_fits_the_first_candidate_and_says_it_validated_nothing() {
+    let cap = support::capture(&TexturedGloss { ks: 0.5 }, 16, 5, 4);
+    let candidates = auto::default_candidates(1);
+    let one = vec![inputs(&cap)[0]];
+    let (model, _, report) = auto::fit(&cap, &one, &candidates, &mut |_| {}).unwrap();
+    let lines = report.lines();
+    assert_eq!((report.folds, report.chosen, model.kind()), (0, 0, ModelKind::DiffuseBase));
+    // No row may claim a held-out score: nothing was held out.
+    assert!(lines.iter().all(|l| !l.contains("held-out rel. RMS")), "{lines:#?}");
+    assert!(report.reason.starts_with("one input: nothing to hold back"), "{}", report.reason);
+}
+
 /// Two materials split down the middle of the sphere: a bright, mildly glossy one on the left
 /// (`n.x < 0`) and a dark one with a broad lobe on the right.
 struct TwoMaterials;
