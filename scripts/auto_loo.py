@@ -3,7 +3,7 @@
 radiance share by leave-one-object-out, from ER's CSVs.
 
     refshare experiment ER --data DIR ... --k 3,5,10 --seed 1 --no-anchors --out OUT
-    python3 scripts/auto_loo.py OUT/ER
+    python3 scripts/auto_loo.py OUT/ER [OUT2/ER ...]
 
 ER's auto.csv holds, per (object, k) and candidate, the fold score, the fold noise (one standard
 error of the paired per-image difference to the reference, the first candidate the screen left
@@ -18,7 +18,8 @@ log of the chosen candidate's test error over the best candidate's. Each object 
 out; the setting with the lowest summed loss over the *other* objects (ties: the larger multiple,
 the stricter share) is applied to it. Printed: per held-out object the multiple chosen without it and what it
 picks; the multiple chosen on all objects; and, for the screen, every candidate it rejected with
-that candidate's test error against the chosen one's.
+that candidate's test error against the chosen one's. Several ER folders (runs with other
+seeds, so other input photos) pool their cases, and an object is held out of all of them at once.
 """
 import csv
 import math
@@ -98,8 +99,13 @@ def loss(cases, keys, setting):
 
 
 def main():
-    cases, _ = load(Path(sys.argv[1]))
-    objects = sorted({o for o, _ in cases})
+    # Several ER folders (other seeds: other input photos) pool their cases; an object held out
+    # is held out in every run.
+    cases = {}
+    for run, folder in enumerate(sys.argv[1:]):
+        for (obj, k), cands in load(Path(folder))[0].items():
+            cases[(obj, k, run)] = cands
+    objects = sorted({key[0] for key in cases})
     grid = [(m, r, sh) for m in MULTIPLES for r in MARGINS for sh in SHARES]
     # Ties: the larger multiple and margin, the stricter screen (the safer setting).
     pick = lambda keys: min(grid, key=lambda g: (round(loss(cases, keys, g), 9), -g[0], -g[1], g[2]))
@@ -110,7 +116,8 @@ def main():
         for key in sorted(k for k in cases if k[0] == held):
             c = choose(cases[key], g)
             best = min(c2["test"] for c2 in cases[key])
-            picks.append(f"{key[1]}: {c['label']} -> {c['test']:.4f} ({best:.4f})")
+            run = f" (run {key[2] + 1})" if len(sys.argv) > 2 else ""
+            picks.append(f"{key[1]}{run}: {c['label']} -> {c['test']:.4f} ({best:.4f})")
         print(f"{held:<10} {str(g):<18} " + "; ".join(picks))
     g = pick(list(cases))
     print(f"all objects: (m, margin, share) = {g}, summed log-loss {loss(cases, list(cases), g):.4f}")
@@ -122,7 +129,7 @@ def main():
         chosen = next((c for c in cases[key] if c["chosen"]), cases[key][0])
         for c in cases[key]:
             if not math.isnan(c["over"]) and (c["over"] > 0.10 or c["albedo_or_nan"]):
-                print(f"  {key[0]} k={key[1]}: {c['label']} over {100 * c['over']:.1f} %, test {c['test']:.4f} vs chosen {chosen['test']:.4f}")
+                print(f"  {key[0]} k={key[1]} run {key[2] + 1}: {c['label']} over {100 * c['over']:.1f} %, test {c['test']:.4f} vs chosen {chosen['test']:.4f}")
 
 
 if __name__ == "__main__":

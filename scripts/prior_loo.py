@@ -19,7 +19,7 @@ The other candidates' fold scores, the fold noise of the best of them and every 
 error come from ER's section of RESULTS.md (the `auto` lines and the per-object tables of the same
 seed-1 run, which had no variant). The rule is replayed per (object, k): the lowest-scoring
 other candidate replaces the plain per-pixel one only when it beats it by more than max(3 x its
-fold noise, 0.25 x the per-pixel score); where the per-pixel candidate is kept, the variant
+fold noise, 0.25 x the per-pixel score: the rule of the time); where the per-pixel candidate is kept, the variant
 stands in for it when its fold score is lower. A case's loss is the log of the chosen
 candidate's test error ("chosen" in the table); each object in turn is held out and the setting
 with the lowest summed loss over the others is applied to it. A gate was tried too: the variant

@@ -52,8 +52,10 @@ pub const NOISE_MULTIPLE: f64 = 3.0;
 /// The share of the reference's fold error a candidate must also beat it by. Folds fit K − 1
 /// inputs: at K = 3 a per-pixel albedo fitted from two photographs leaves pixels lit by one, so
 /// the folds favour a shared albedo by more than their noise where the full fit does not need it
-/// (DiLiGenT buddha at K = 3: 12 % better on the folds, 23 % worse on new lights).
-pub const RELATIVE_MARGIN: f64 = 0.25;
+/// (DiLiGenT buddha at K = 3: 12 % better on the folds, 23 % worse on new lights). Chosen on ER's
+/// seeds 1 and 2 pooled (two sets of input photos; one seed's plateau drifts) and checked on
+/// seed 3 (docs/RESULTS.md, "auto's rule": the gap it falls into is 0.28–0.31).
+pub const RELATIVE_MARGIN: f64 = 0.3;
 
 /// The albedo prior of the per-pixel candidate's variant, in samples
 /// ([`crate::sharing::diffuse_base`]'s `albedo_prior`): with few photographs a point's own
@@ -617,15 +619,15 @@ mod tests {
         let mut alone = vec![row("ref", &[1.0; 5], true), variant(&[0.9; 5])];
         assert_eq!(choose(&mut alone).0, Some(1));
         // It takes no part in the rule: lower than `other`, yet `other` beating the reference by
-        // 30 % is chosen.
-        rows[1] = row("other", &[0.7, 0.75, 0.65, 0.7, 0.7], false);
+        // 35 % is chosen.
+        rows[1] = row("other", &[0.65, 0.7, 0.6, 0.65, 0.65], false);
         rows[2] = variant(&[0.6, 0.66, 0.54, 0.6, 0.6]);
         assert_eq!(choose(&mut rows).0, Some(1));
     }
 
     #[test]
     fn a_steady_gain_below_the_relative_margin_keeps_the_reference() {
-        // 20 % better on every image (noise tiny), but the margin asks for 25 %.
+        // 20 % better on every image (noise tiny), but the margin asks for 30 %.
         let mut rows = vec![
             row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
             row("b", &[0.8, 0.88, 0.72, 0.8, 0.8], false),
