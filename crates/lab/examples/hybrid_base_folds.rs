@@ -7,7 +7,7 @@
 //! cargo run --release -p refshare-lab --example hybrid_base_folds -- DIR K
 //! ```
 
-use refshare::auto::{Candidate, ALBEDO_PRIOR, ALBEDO_PRIOR_RADIUS};
+use refshare::auto::{self, Candidate, ALBEDO_PRIOR, ALBEDO_PRIOR_RADIUS};
 use refshare::registry::{FitSettings, ModelKind};
 use refshare::sharing::diffuse_base::DiffuseBaseParams;
 use refshare_capture::load_capture;
@@ -29,15 +29,16 @@ fn main() {
     let hybrid = |lobe: ModelKind, base: &DiffuseBaseParams| {
         FitSettings::new(ModelKind::Hybrid).with("lobe", lobe).with("base", base).seeded(1)
     };
+    // auto's own per-pixel candidate and its variant, then the hybrids over the one-albedo and
+    // over the prior's base (every one validated: none refines another here).
+    let ours = auto::default_candidates(1);
+    let by = |pick: &dyn Fn(&Candidate) -> bool, label: &str| {
+        let c = ours.iter().find(|c| pick(c)).expect("auto has it");
+        Candidate::new(label, c.settings.clone())
+    };
     let candidates = vec![
-        Candidate::new("per-pixel", FitSettings::new(ModelKind::DiffuseBase).seeded(1)),
-        Candidate::new(
-            "prior",
-            FitSettings::new(ModelKind::DiffuseBase)
-                .with("albedo_prior", ALBEDO_PRIOR)
-                .with("albedo_prior_radius", ALBEDO_PRIOR_RADIUS)
-                .seeded(1),
-        ),
+        by(&|c| c.refines.is_none() && c.stands_in_for.is_none(), "per-pixel"),
+        by(&|c| c.stands_in_for.is_some(), "prior"),
         Candidate::new("ward+one", hybrid(ModelKind::Ward, &DiffuseBaseParams::global())),
         Candidate::new("lafortune+one", hybrid(ModelKind::Lafortune, &DiffuseBaseParams::global())),
         Candidate::new("ward+prior", hybrid(ModelKind::Ward, &prior_base)),
