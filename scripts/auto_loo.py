@@ -124,6 +124,12 @@ def main():
     print("summed log-loss at share 0.10, m (rows) by margin (columns " + " ".join(map(str, MARGINS)) + "):")
     for m in MULTIPLES:
         print(f"  m = {m:<4} " + " ".join(f"{loss(cases, list(cases), (m, r, 0.10)):.3f}" for r in MARGINS))
+    # The plateau's edges between the grid's margins, per run, at m = 3 (docs/RESULTS.md, "auto's rule").
+    fine = [0.25, 0.28, 0.29, 0.30, 0.31, 0.32, 0.33, 0.35]
+    print("summed log-loss per run at m = 3, share 0.10, margin " + " ".join(map(str, fine)) + ":")
+    for run, folder in enumerate(sys.argv[1:]):
+        keys = [k for k in cases if k[2] == run]
+        print(f"  {folder:<16} " + " ".join(f"{loss(cases, keys, (3.0, r, 0.10)):.3f}" for r in fine))
     print("screen rejections (candidate's test error vs the chosen one's):")
     for key in sorted(cases):
         chosen = next((c for c in cases[key] if c["chosen"]), cases[key][0])
