@@ -10,7 +10,7 @@
 //! | `log(max / median)` of `r + g + b` over the texel's samples | glossy from matte |
 //!
 //! Features are averaged over the 3×3 neighbourhood (a texel sees only K samples, one per input),
-//! scaled to unit spread (median absolute deviation), and clustered by k-means (k-means++ start,
+//! scaled to unit spread (median absolute deviation) and clipped at ±3, and clustered by k-means (k-means++ start,
 //! seeded). Labels are then cleaned by two passes of a 3×3 majority filter, which also labels
 //! texels without samples from their neighbours; texels far from any sample get the largest
 //! cluster. Labels are `0..k`, ordered by cluster size (0 largest).
@@ -26,6 +26,12 @@ const ITERATIONS: usize = 30;
 /// gloss feature DiLiGenT reading (K = 5, 2 segments, diffuse-base per region) scored 0.3050,
 /// without it 0.3070.
 const WEIGHTS: [f64; FEATURES] = [1.0, 1.0, 1.0, 1.0];
+/// Standardized features are clipped to ±this many robust standard deviations: a few hundred
+/// texels far out (grazing, shadowed) otherwise draw a k-means centre of their own and the
+/// materials end up in one cluster (two DiLiGenT objects side by side, K = 5: 595 texels against
+/// the rest, the objects split within 1 % with the clip; docs/RESULTS.md, "Two objects side by
+/// side"). 3 is the usual outlier bound, not tuned.
+const CLIP: f64 = 3.0;
 
 /// Cluster the samples' texels into at most `segments` materials (module docs).
 pub fn segment(samples: &SampleSet, segments: usize, seed: u64) -> TexelMap<u8> {
@@ -99,14 +105,14 @@ fn neighbours(grid: Grid, t: usize) -> impl Iterator<Item = usize> {
 }
 
 /// Centre each feature on its median and scale it by its median absolute deviation, so no
-/// feature's units dominate the distances; then weight it ([`WEIGHTS`]).
+/// feature's units dominate the distances, clipped at ±[`CLIP`]; then weight it ([`WEIGHTS`]).
 fn standardize(points: &mut [[f64; FEATURES]]) {
     for i in 0..FEATURES {
         let mut col: Vec<f32> = points.iter().map(|p| p[i] as f32).collect();
         let centre = median(&mut col) as f64;
         let mut dev: Vec<f32> = points.iter().map(|p| (p[i] - centre).abs() as f32).collect();
         let spread = (1.4826 * median(&mut dev) as f64).max(1e-6);
-        points.iter_mut().for_each(|p| p[i] = WEIGHTS[i] * (p[i] - centre) / spread);
+        points.iter_mut().for_each(|p| p[i] = WEIGHTS[i] * ((p[i] - centre) / spread).clamp(-CLIP, CLIP));
     }
 }
 
@@ -243,6 +249,24 @@ mod tests {
         assert_eq!(segment(&two_materials(w, h), 2, 3), labels, "seeded");
         // One material asked for one segment; more segments than materials leave spare labels unused.
         assert!(segment(&two_materials(w, h), 1, 3).texels.iter().all(|&l| l == 0));
+    }
+
+    #[test]
+    fn a_few_extreme_texels_do_not_take_a_cluster_from_the_materials() {
+        // One texel in 23 a thousand times too bright (as grazing or badly shadowed texels can
+        // be): without the clip they drew the second centre and both materials shared the first.
+        let (w, h) = (40, 20);
+        let mut set = two_materials(w, h);
+        for (s, v) in set.value.iter_mut().enumerate() {
+            if (s / 4) % 23 == 0 {
+                *v = v.map(|x| x * 1000.0);
+            }
+        }
+        let labels = segment(&set, 2, 3);
+        let left = labels.texels[w + 1];
+        let wrong =
+            (0..w * h).filter(|&t| labels.texels[t] != if t % w < w / 2 { left } else { 1 - left }).count();
+        assert!(wrong <= w * h / 50, "{wrong} of {} texels on the wrong side", w * h);
     }
 
     #[test]
