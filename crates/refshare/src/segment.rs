@@ -28,9 +28,9 @@ const ITERATIONS: usize = 30;
 const WEIGHTS: [f64; FEATURES] = [1.0, 1.0, 1.0, 1.0];
 /// Standardized features are clipped to ±this many robust standard deviations: a few hundred
 /// texels far out (grazing, shadowed) otherwise draw a k-means centre of their own and the
-/// materials end up in one cluster (two DiLiGenT objects side by side, K = 5: 595 texels against
-/// the rest, the objects split within 1 % with the clip; docs/RESULTS.md, "Two objects side by
-/// side"). 3 is the usual outlier bound, not tuned.
+/// materials end up in one cluster (DiLiGenT ball and cat side by side, K = 5: 595 texels against
+/// the rest; with the clip the two objects split with 45 pixels on the wrong side; docs/RESULTS.md,
+/// "Two objects side by side"). 3 is the usual outlier bound, not tuned.
 const CLIP: f64 = 3.0;
 
 /// Cluster the samples' texels into at most `segments` materials (module docs).
