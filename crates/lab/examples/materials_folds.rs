@@ -1,5 +1,5 @@
 //! Would `auto` run per material be worth choosing, and would its folds say so? On ER's inputs
-//! (seed 1): the whole object's `auto` choice and, per material found by
+//! (seed 1, or SEED): the whole object's `auto` choice and, per material found by
 //! [`refshare::segment`] (2 segments), `auto` on that material's pixels alone, the two put
 //! together. For both: the fold score (each input held back, pooled, censored, as `auto`
 //! scores a candidate: the materials' held-back predictions put together before scoring), each
@@ -8,7 +8,7 @@
 //! (`noise`: one standard error of the paired per-image differences, as `auto`'s rule takes it).
 //!
 //! ```text
-//! cargo run --release -p refshare-lab --example materials_folds -- DIR K
+//! cargo run --release -p refshare-lab --example materials_folds -- DIR K [SEED]
 //! ```
 
 use refshare::auto::{self, Candidate, CaptureInputs, Inputs};
@@ -74,12 +74,13 @@ fn main() {
     let k: usize = args[1].parse().expect("K is a number");
     let name = Path::new(&args[0]).file_name().unwrap().to_string_lossy();
     let name = name.trim_start_matches("diligent8-").trim_start_matches("diligent-");
-    let (inputs, tests) = refshare_lab::real_bench::split(&capture, k, 1);
-    let candidates = auto::default_candidates(1);
+    let seed: u64 = args.get(2).map_or(1, |s| s.parse().expect("SEED is a number"));
+    let (inputs, tests) = refshare_lab::real_bench::split(&capture, k, seed);
+    let candidates = auto::default_candidates(seed);
     let n = capture.geometry.len();
     let whole = run(&capture, &vec![true; n], &inputs, &tests, &candidates);
     let on = CaptureInputs::new(&capture, &inputs, &mut |_| {}).unwrap();
-    let map = refshare::segment::segment(on.samples(), 2, 1);
+    let map = refshare::segment::segment(on.samples(), 2, seed);
     let s = &capture.geometry.surface;
     let labels: Vec<u8> = (0..n).map(|p| map.lookup([s[p][0] as f64, s[p][1] as f64])).collect();
     let (mut held, mut test) = (whole.held.clone(), whole.test.clone());
