@@ -10,10 +10,10 @@
 //! | `log(max / median)` of `r + g + b` over the texel's samples | glossy from matte |
 //!
 //! Features are averaged over the 3×3 neighbourhood (a texel sees only K samples, one per input),
-//! scaled to unit spread (median absolute deviation) and clipped at ±3, and clustered by k-means (k-means++ start,
-//! seeded). Labels are then cleaned by two passes of a 3×3 majority filter, which also labels
-//! texels without samples from their neighbours; texels far from any sample get the largest
-//! cluster. Labels are `0..k`, ordered by cluster size (0 largest).
+//! scaled to unit spread (median absolute deviation), clipped at ±3 and clustered by k-means
+//! (k-means++ start, seeded). Labels are then cleaned by two passes of a 3×3 majority filter,
+//! which also labels texels without samples from their neighbours; texels far from any sample
+//! get the largest cluster. Labels are `0..k`, ordered by cluster size (0 largest).
 
 use crate::samples::SampleSet;
 use crate::stats::median;
