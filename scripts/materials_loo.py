@@ -44,10 +44,10 @@ def label(m):
 
 def main():
     rows = load(sys.argv[1])
-    print("| object | k | whole: fold, test | per material: fold, test | noise | smaller share | taken at r = 0, 0.1, 0.2, 0.3 |")
+    print("| object | k | whole: fold, test | per material: fold, test | noise | smaller share | taken at r = 0, 0.1, 0.15, 0.2, 0.3 |")
     print("|---|---|---|---|---|---|---|")
     for r in sorted(rows, key=lambda r: (r["obj"], r["k"])):
-        taken = ", ".join("yes" if takes_materials(r, m) else "no" for m in [0.0, 0.1, 0.2, 0.3])
+        taken = ", ".join("yes" if takes_materials(r, m) else "no" for m in [0.0, 0.1, 0.15, 0.2, 0.3])
         print(f"| {r['obj']} | {r['k']} | {r['wf']:.4f}, {r['wt']:.4f} | {r['mf']:.4f}, {r['mt']:.4f} "
               f"({r['mt'] / r['wt']:.3f}x) | {r['noise']:.4f} | {r['share']:.3f} | {taken} |")
     print()
