@@ -15,6 +15,7 @@ use refshare::auto::{self, Candidate, CaptureInputs, Inputs};
 use refshare::eval::{self, ErrorSums};
 use refshare::fitting::FitSettings;
 use refshare_capture::{load_capture, Capture};
+use refshare_lab::materials;
 use std::path::Path;
 
 type Images = Vec<Vec<[f32; 3]>>;
@@ -27,22 +28,19 @@ struct Run {
     choice: String,
 }
 
-/// `auto` on `capture`'s `keep` pixels: the chosen candidate's held-back and test predictions.
-fn run(capture: &Capture, keep: &[bool], inputs: &[usize], tests: &[usize], candidates: &[Candidate]) -> Run {
-    let mut part = capture.clone();
-    for (m, &k) in part.geometry.mask.iter_mut().zip(keep) {
-        *m &= k;
-    }
-    let (model, _, report) = auto::fit(&part, inputs, candidates, &mut |_| {}).unwrap();
-    let on = CaptureInputs::new(&part, inputs, &mut |_| {}).unwrap();
+/// `auto` on `part` (a capture cut to one material, or the whole): the chosen candidate's
+/// held-back and test predictions. `on` is built once and serves `auto`, the chosen candidate's
+/// folds and (for the whole) the segmentation.
+fn run(part: &Capture, on: &CaptureInputs, tests: &[usize], candidates: &[Candidate]) -> Run {
+    let (model, _, report) = auto::fit_on(on, candidates, &mut |_| {}).unwrap();
     let settings = FitSettings { samples: on.sample_options(), ..report.settings.clone() };
-    let mut held = vec![Vec::new(); inputs.len()];
-    auto::for_each_fold(&on, &settings, inputs.len().min(auto::MAX_FOLDS), &mut |m, j| {
+    let mut held = vec![Vec::new(); on.count()];
+    auto::for_each_fold(on, &settings, on.count().min(auto::MAX_FOLDS), &mut |m, j| {
         held[j] = on.predict(m, j)?;
         Ok(())
     })
     .unwrap();
-    let test = eval::predict(model.as_ref(), &part, tests).unwrap();
+    let test = eval::predict(model.as_ref(), part, tests).unwrap();
     Run { held, test, choice: report.rows[report.chosen].label.clone() }
 }
 
@@ -61,13 +59,6 @@ fn fold_scores(capture: &Capture, inputs: &[usize], held: &Images) -> (f64, Vec<
     (total.relative_rms(), per_image)
 }
 
-fn paired_standard_error(a: &[f64], b: &[f64]) -> f64 {
-    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
-    let n = d.len() as f64;
-    let mean = d.iter().sum::<f64>() / n;
-    (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
-}
-
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let capture = load_capture(Path::new(&args[0])).expect("a capture");
@@ -78,11 +69,9 @@ fn main() {
     let (inputs, tests) = refshare_lab::real_bench::split(&capture, k, seed);
     let candidates = auto::default_candidates(seed);
     let n = capture.geometry.len();
-    let whole = run(&capture, &vec![true; n], &inputs, &tests, &candidates);
     let on = CaptureInputs::new(&capture, &inputs, &mut |_| {}).unwrap();
-    let map = refshare::segment::segment(on.samples(), 2, seed);
-    let s = &capture.geometry.surface;
-    let labels: Vec<u8> = (0..n).map(|p| map.lookup([s[p][0] as f64, s[p][1] as f64])).collect();
+    let whole = run(&capture, &on, &tests, &candidates);
+    let labels = materials::material_labels(&capture, &on, seed);
     let (mut held, mut test) = (whole.held.clone(), whole.test.clone());
     let mut choices = Vec::new();
     let mut sizes = Vec::new();
@@ -93,7 +82,8 @@ fn main() {
         if size == 0 {
             continue;
         }
-        let part = run(&capture, &keep, &inputs, &tests, &candidates);
+        let cut = materials::cut_to(&capture, &keep);
+        let part = run(&cut, &CaptureInputs::new(&cut, &inputs, &mut |_| {}).unwrap(), &tests, &candidates);
         for (out, from) in held.iter_mut().zip(&part.held).chain(test.iter_mut().zip(&part.test)) {
             for p in (0..n).filter(|&p| keep[p]) {
                 out[p] = from[p];
@@ -107,7 +97,7 @@ fn main() {
     let share = *sizes.iter().min().unwrap() as f64 / sizes.iter().sum::<usize>().max(1) as f64;
     println!(
         "{name},{k},{wf:.4},{mf:.4},{:.4},{:.4},{:.4},{share:.3},{} | {}",
-        paired_standard_error(&mi, &wi),
+        auto::paired_standard_error(&mi, &wi),
         score(&whole.test),
         score(&test),
         whole.choice,

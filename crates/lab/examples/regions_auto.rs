@@ -12,16 +12,14 @@
 use refshare::auto;
 use refshare::eval;
 use refshare_capture::{load_capture, Capture};
+use refshare_lab::materials;
 use std::path::Path;
 
 type Images = Vec<Vec<[f32; 3]>>;
 
 /// `auto` on `capture` with its mask cut to `keep`: the test predictions and the choice.
 fn auto_on(capture: &Capture, keep: &[bool], inputs: &[usize], tests: &[usize]) -> (Images, String) {
-    let mut part = capture.clone();
-    for (m, &k) in part.geometry.mask.iter_mut().zip(keep) {
-        *m &= k;
-    }
+    let part = materials::cut_to(capture, keep);
     let (model, _, report) = auto::fit(&part, inputs, &auto::default_candidates(1), &mut |_| {}).unwrap();
     (eval::predict(model.as_ref(), &part, tests).unwrap(), report.lines().last().cloned().unwrap_or_default())
 }
@@ -45,12 +43,11 @@ fn main() {
             let split: usize = split.parse().expect("SPLIT is a column");
             (0..n).map(|p| u8::from(p % w >= split)).collect()
         }
-        None => {
-            let on = auto::CaptureInputs::new(&capture, &inputs, &mut |_| {}).unwrap();
-            let map = refshare::segment::segment(auto::Inputs::samples(&on), 2, 1);
-            let s = &capture.geometry.surface;
-            (0..n).map(|p| map.lookup([s[p][0] as f64, s[p][1] as f64])).collect()
-        }
+        None => materials::material_labels(
+            &capture,
+            &auto::CaptureInputs::new(&capture, &inputs, &mut |_| {}).unwrap(),
+            1,
+        ),
     };
     let mut merged = whole.clone();
     for label in 0..=1u8 {
@@ -72,12 +69,15 @@ fn main() {
 
 /// `SEGMENT_ONLY`: the found segments' mask pixels, split by the side of `split` they lie on.
 fn print_segments(capture: &Capture, inputs: &[usize], split: Option<usize>) {
-    let on = auto::CaptureInputs::new(capture, inputs, &mut |_| {}).unwrap();
-    let map = refshare::segment::segment(auto::Inputs::samples(&on), 2, 1);
+    let labels = materials::material_labels(
+        capture,
+        &auto::CaptureInputs::new(capture, inputs, &mut |_| {}).unwrap(),
+        1,
+    );
     let (g, w) = (&capture.geometry, capture.width());
     let mut counts = [[0usize; 2]; 2];
     for p in (0..g.len()).filter(|&p| g.mask[p]) {
-        let label = map.lookup([g.surface[p][0] as f64, g.surface[p][1] as f64]).min(1) as usize;
+        let label = labels[p].min(1) as usize;
         counts[label][usize::from(split.is_some_and(|s| p % w >= s))] += 1;
     }
     println!(

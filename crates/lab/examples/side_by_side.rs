@@ -14,43 +14,33 @@
 use refshare_capture::{load_capture, manifest, Capture, Geometry};
 use std::path::Path;
 
+/// `a` (`wa` wide) and `b` (`wb` wide) side by side in rows of `wa + wb`, `h` rows; rows past
+/// either's height are `T::default()`.
+fn juxtapose<T: Copy + Default>(a: &[T], wa: usize, b: &[T], wb: usize, h: usize) -> Vec<T> {
+    let mut out = vec![T::default(); (wa + wb) * h];
+    for (left, width, values) in [(0, wa, a), (wa, wb, b)] {
+        for (r, row) in values.chunks(width).enumerate() {
+            out[r * (wa + wb) + left..][..width].copy_from_slice(row);
+        }
+    }
+    out
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let a = load_capture(Path::new(&args[0])).expect("capture A");
     let b = load_capture(Path::new(&args[1])).expect("capture B");
     assert_eq!(a.images.len(), b.images.len(), "the same number of photos");
-    let (wa, wb) = (a.width(), b.width());
-    let (w, h) = (wa + wb, a.height().max(b.height()));
-    let place = |c: &Capture,
-                 left: usize,
-                 pick: &dyn Fn(usize) -> [f32; 3],
-                 empty: [f32; 3],
-                 out: &mut Vec<[f32; 3]>| {
-        for r in 0..h {
-            for x in 0..c.width() {
-                out[r * w + left + x] = if r < c.height() { pick(r * c.width() + x) } else { empty };
-            }
-        }
-    };
-    let mut normal = vec![[0.0; 3]; w * h];
-    place(&a, 0, &|p| a.geometry.normal[p], [0.0; 3], &mut normal);
-    place(&b, wa, &|p| b.geometry.normal[p], [0.0; 3], &mut normal);
-    let mut mask = vec![false; w * h];
-    for (c, left) in [(&a, 0), (&b, wa)] {
-        for r in 0..c.height() {
-            for x in 0..c.width() {
-                mask[r * w + left + x] = c.geometry.mask[r * c.width() + x];
-            }
-        }
-    }
+    let (wa, wb, h) = (a.width(), b.width(), a.height().max(b.height()));
+    let (ga, gb) = (&a.geometry, &b.geometry);
+    let normal = juxtapose(&ga.normal, wa, &gb.normal, wb, h);
+    let mask = juxtapose(&ga.mask, wa, &gb.mask, wb, h);
     let mut images = Vec::with_capacity(a.images.len());
     for (ia, ib) in a.images.iter().zip(&b.images) {
         let (la, _) = ia.light.towards(refshare_core::Vec3::from_array([0.0; 3]));
         let (lb, _) = ib.light.towards(refshare_core::Vec3::from_array([0.0; 3]));
         assert!(la.dot(lb) > 0.5f64.to_radians().cos(), "{}: lights differ by more than 0.5°", ia.name);
-        let mut pixels = vec![[0.0; 3]; w * h];
-        place(&a, 0, &|p| ia.pixels[p], [0.0; 3], &mut pixels);
-        place(&b, wa, &|p| ib.pixels[p], [0.0; 3], &mut pixels);
+        let pixels = juxtapose(&ia.pixels, wa, &ib.pixels, wb, h);
         let saturation = match (ia.saturation, ib.saturation) {
             (Some(s), Some(t)) => Some([0, 1, 2].map(|c| s[c].min(t[c]))),
             (s, t) => s.or(t),
@@ -60,11 +50,11 @@ fn main() {
     let composite = Capture {
         source: Path::new(&args[2]).to_path_buf(),
         camera: a.camera,
-        geometry: Geometry::image_plane(w, h, mask, normal),
+        geometry: Geometry::image_plane(wa + wb, h, mask, normal),
         images,
         notes: Vec::new(),
     };
     let provenance = serde_json::json!({ "side_by_side": [args[0], args[1]] });
     manifest::write(&composite, Path::new(&args[2]), provenance).expect("written");
-    println!("{}: {w}×{h}, {} photos", args[2], composite.images.len());
+    println!("{}: {}×{h}, {} photos", args[2], wa + wb, composite.images.len());
 }

@@ -12,4 +12,5 @@ pub mod csv_file;
 pub mod experiments;
 pub mod figures;
 pub mod markdown;
+pub mod materials;
 pub mod real_bench;

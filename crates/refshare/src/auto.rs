@@ -523,8 +523,9 @@ fn rule(r: &Scored, b: &Scored, best: usize, reference: usize) -> (usize, String
     }
 }
 
-/// One standard error of the mean of `a − b` (paired; NaN with fewer than 2 pairs).
-fn paired_standard_error(a: &[f64], b: &[f64]) -> f64 {
+/// One standard error of the mean of `a − b` (paired; NaN with fewer than 2 pairs): the fold
+/// noise of the rule.
+pub fn paired_standard_error(a: &[f64], b: &[f64]) -> f64 {
     let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
     if d.len() < 2 || a.len() != b.len() {
         return f64::NAN;
