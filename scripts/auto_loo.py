@@ -10,10 +10,12 @@ error of the paired per-image difference to the reference, the first candidate t
 open) and the screen's verdict; table.csv holds each candidate's error on the test photographs
 (fitted alone, as `refshare fit --model KIND` fits it). The rule (crates/refshare/src/auto.rs) is
 replayed on every (object, k) for each multiple `m`, margin and radiance share on a grid (a candidate is
-open when its share of evaluations over the radiance bound is at most the share): the lowest-scoring open candidate
-replaces the reference only when it beats it by more than `m` x its noise and by more than the
-margin x the reference's score; where the reference is kept, its variant (auto.csv's
-`stands_in_for`) stands in for it when its fold score is lower. A case's loss is the
+open when its share of evaluations over the radiance bound is at most the share): keeping the
+reference gives the lower-scoring of it and its variant (auto.csv's `stands_in_for`), and the
+lowest-scoring open candidate replaces that only when it beats it by more than `m` x its noise
+and by more than the margin x its score. `--plain-reference` replays the rule before stop 42,
+which weighed the plain reference alone and let the variant stand in afterwards. Both pair the
+noise with the plain reference, as auto.csv records it, so either rule is replayed exactly. A case's loss is the
 log of the chosen candidate's test error over the best candidate's. Each object in turn is held
 out; the setting with the lowest summed loss over the *other* objects (ties: the larger multiple,
 the stricter share) is applied to it. Printed: per held-out object the multiple chosen without it and what it
@@ -75,19 +77,30 @@ def is_open(c, share):
     return math.isfinite(c["fold"]) and not c["albedo_or_nan"] and c["over"] <= share
 
 
+PLAIN_REFERENCE = "--plain-reference" in sys.argv
+
+
+def weighing(open_rows):
+    """The reference, what keeping it gives (it, or its variant where that scores lower), the
+    score a switch is weighed against, and the best plain candidate."""
+    ref = open_rows[0]
+    variants = [c for c in open_rows if c["stands_in_for"] == ref["label"] and c["fold"] < ref["fold"]]
+    kept = min(variants, key=lambda c: c["fold"]) if variants else ref
+    weighed = ref if PLAIN_REFERENCE else kept
+    best = min((c for c in open_rows if not c["stands_in_for"]), key=lambda c: c["fold"])
+    return ref, kept, weighed, best
+
+
 def choose(cands, setting):
     multiple, margin, share = setting
     open_rows = [c for c in cands if is_open(c, share)]
     if not open_rows:
         return cands[0]
-    ref = open_rows[0]
-    best = min((c for c in open_rows if not c["stands_in_for"]), key=lambda c: c["fold"])
+    ref, kept, weighed, best = weighing(open_rows)
     if best is not ref and math.isfinite(best["noise"]):
-        if ref["fold"] - best["fold"] > max(multiple * best["noise"], margin * ref["fold"]):
+        if weighed["fold"] - best["fold"] > max(multiple * best["noise"], margin * weighed["fold"]):
             return best
-    # A variant of the kept row that scores lower stands in for it.
-    variants = [c for c in open_rows if c["stands_in_for"] == ref["label"] and c["fold"] < ref["fold"]]
-    return min(variants, key=lambda c: c["fold"]) if variants else ref
+    return kept
 
 
 def loss(cases, keys, setting):
@@ -102,7 +115,8 @@ def main():
     # Several ER folders (other seeds: other input photos) pool their cases; an object held out
     # is held out in every run.
     cases = {}
-    for run, folder in enumerate(sys.argv[1:]):
+    folders = [a for a in sys.argv[1:] if not a.startswith("--")]
+    for run, folder in enumerate(folders):
         for (obj, k), cands in load(Path(folder))[0].items():
             cases[(obj, k, run)] = cands
     objects = sorted({key[0] for key in cases})
@@ -116,7 +130,7 @@ def main():
         for key in sorted(k for k in cases if k[0] == held):
             c = choose(cases[key], g)
             best = min(c2["test"] for c2 in cases[key])
-            run = f" (run {key[2] + 1})" if len(sys.argv) > 2 else ""
+            run = f" (run {key[2] + 1})" if len(folders) > 1 else ""
             picks.append(f"{key[1]}{run}: {c['label']} -> {c['test']:.4f} ({best:.4f})")
         print(f"{held:<10} {str(g):<18} " + "; ".join(picks))
     g = pick(list(cases))
@@ -125,11 +139,22 @@ def main():
     for m in MULTIPLES:
         print(f"  m = {m:<4} " + " ".join(f"{loss(cases, list(cases), (m, r, 0.10)):.3f}" for r in MARGINS))
     # The plateau's edges between the grid's margins, per run, at m = 3 (docs/RESULTS.md, "auto's rule").
-    fine = [0.25, 0.28, 0.29, 0.30, 0.31, 0.32, 0.33, 0.35]
+    fine = [0.10, 0.15, 0.20, 0.25, 0.28, 0.29, 0.30, 0.31, 0.32, 0.33, 0.35]
     print("summed log-loss per run at m = 3, share 0.10, margin " + " ".join(map(str, fine)) + ":")
-    for run, folder in enumerate(sys.argv[1:]):
+    for run, folder in enumerate(folders):
         keys = [k for k in cases if k[2] == run]
         print(f"  {folder:<16} " + " ".join(f"{loss(cases, keys, (3.0, r, 0.10)):.3f}" for r in fine))
+    # The gap the margin falls into: every case whose lowest fold score is another candidate's, by
+    # that candidate's gain as a share of the score it is weighed against, and what switching does
+    # on the test photographs (docs/RESULTS.md, "auto's rule: the family's score").
+    print("fold gains over what keeping the reference gives (share; test error switched / kept):")
+    gains = []
+    for key, cands in cases.items():
+        ref, kept, weighed, best = weighing([c for c in cands if is_open(c, 0.10)])
+        if best is not ref:
+            gains.append(((weighed["fold"] - best["fold"]) / weighed["fold"], key, best, kept))
+    for gain, key, best, kept in sorted(gains, key=lambda g: g[0]):
+        print(f"  {gain:6.3f}  {key[0]} k={key[1]} run {key[2] + 1}: {best['label']} {best['test'] / kept['test']:.3f}")
     print("screen rejections (candidate's test error vs the chosen one's):")
     for key in sorted(cases):
         chosen = next((c for c in cases[key] if c["chosen"]), cases[key][0])

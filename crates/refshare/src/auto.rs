@@ -13,14 +13,15 @@
 //! when that one leads.
 //!
 //! **The rule** (a noise margin): the candidates are listed safest first, and the first one
-//! in line is the reference. The lowest-scoring candidate replaces it only when it beats it by
-//! more than [`NOISE_MULTIPLE`] standard errors of their paired per-image differences (the fold
-//! noise) and by more than [`RELATIVE_MARGIN`] of the reference's score. A variant of the row
-//! kept ([`Candidate::stands_in_for`]: the per-pixel albedo with a prior towards the albedo of
-//! its surroundings, [`ALBEDO_PRIOR`]) takes its place when it scores lower: it is the same
-//! model, regularized, and needs no margin; it takes no part in the rule. Five folds cannot tell
-//! a 2 % difference from luck, folds of K − 1 inputs are harder on per-pixel fits than the fit to
-//! all K, and a shared residual that wins by luck can be wrong everywhere away from the inputs.
+//! in line is the reference. A variant of it ([`Candidate::stands_in_for`]: the per-pixel albedo
+//! with a prior towards the albedo of its surroundings, [`ALBEDO_PRIOR`]) is the same model,
+//! regularized: keeping the reference means keeping whichever of the two scores lower, with no
+//! margin between them. The lowest-scoring other candidate replaces what keeping the reference
+//! gives only when it beats it by more than [`NOISE_MULTIPLE`] standard errors of the candidate's
+//! paired per-image differences with the plain reference (the fold noise) and by more than
+//! [`RELATIVE_MARGIN`] of what keeping it gives. Five folds cannot tell a 2 % difference from
+//! luck, folds of K − 1 inputs are harder on per-pixel fits than the fit to all K, and a shared
+//! residual that wins by luck can be wrong everywhere away from the inputs.
 //!
 //! **The screen** ([`crate::screen`]): every validated candidate is fitted to every input and its
 //! fit rendered at the fitted points under a dense set of directions; a fit that predicts
@@ -44,18 +45,20 @@ use refshare_core::Result;
 pub const MAX_FOLDS: usize = 5;
 
 /// How many fold-noise standard errors a candidate must beat the reference by to replace it.
-/// With [`RELATIVE_MARGIN`], chosen by leave-one-object-out over the eight DiLiGenT objects at
-/// K ∈ {3, 5, 10} (docs/RESULTS.md, "auto's rule"): inside the settings that choose the best
-/// candidate on every object, away from their edges.
+/// Chosen by leave-one-object-out over the eight DiLiGenT objects at K ∈ {3, 5, 10}
+/// (docs/RESULTS.md, "auto's rule"): inside the settings that choose the best candidate on every
+/// object, away from their edges.
 pub const NOISE_MULTIPLE: f64 = 3.0;
 
 /// The share of the reference's fold error a candidate must also beat it by. Folds fit K − 1
-/// inputs: at K = 3 a per-pixel albedo fitted from two photographs leaves pixels lit by one, so
-/// the folds favour a shared albedo by more than their noise where the full fit does not need it
-/// (DiLiGenT buddha at K = 3: 12 % better on the folds, 23 % worse on new lights). Chosen on ER's
-/// seeds 1 and 2 pooled (two sets of input photos; one seed's plateau drifts) and checked on
-/// seed 3 (docs/RESULTS.md, "auto's rule": the gap it falls into is 0.28–0.31).
-pub const RELATIVE_MARGIN: f64 = 0.3;
+/// inputs, and a candidate that shares more across the surface can win them by luck. Over ER's
+/// three seeds (docs/RESULTS.md, "auto's rule", the family's score), against the score of
+/// keeping the reference family, the switches that should not be made gain at most 0.075 of it
+/// (a one-albedo or hybrid kind on a textured object; aside from the cow at K = 3, where the two
+/// choices are within 0.4–5.1 % of each other) and the ones that should (the ball's hybrids) at
+/// least 0.309: the margin is set inside that gap, near its middle, rather than at the
+/// cross-validated loss's minimum of 0.30, one grid step from the ball's edge.
+pub const RELATIVE_MARGIN: f64 = 0.2;
 
 /// The albedo prior of the per-pixel candidate's variant, in samples
 /// ([`crate::sharing::diffuse_base`]'s `albedo_prior`): with few photographs a point's own
@@ -462,9 +465,11 @@ fn validate_all(
 }
 
 /// The rule over the rows not rejected by the screen: the reference is the first such row
-/// (candidates are listed simplest and safest first); the lowest-scoring row replaces it only
+/// (candidates are listed simplest and safest first), and what keeping it gives is the lower of
+/// it and its variants ([`Candidate::stands_in_for`]). The lowest-scoring row replaces that only
 /// when it beats it by more than [`NOISE_MULTIPLE`] standard errors of their paired per-image
-/// differences and by more than [`RELATIVE_MARGIN`] of the reference's score. Sets each row's `noise`; `None` when no row is left.
+/// differences with the plain reference and by more than [`RELATIVE_MARGIN`] of its score. Sets
+/// each row's `noise`; `None` when no row is left.
 pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
     let open = |r: &Scored| r.held_out_rms.is_finite() && r.screen.as_ref().is_none_or(|s| s.passed());
     // The reference is the first open row that is no other's variant (a variant only where
@@ -473,6 +478,10 @@ pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
     let Some(reference) = rows.iter().position(plain).or_else(|| rows.iter().position(open)) else {
         return (None, "no candidate left: every one failed validation or the screen".into());
     };
+    let kept = lowest_of_family(rows, reference, &open);
+    // The noise stays paired with the plain reference, the yardstick NOISE_MULTIPLE was chosen
+    // on. Paired with its variant it is smaller, and on the textured-gloss capture of
+    // tests/real_kinds.rs (0.024 against 0.112) it let through a hybrid 15 % worse on new lights.
     let base = rows[reference].per_image.clone();
     for (i, r) in rows.iter_mut().enumerate() {
         r.noise = if i == reference { f64::NAN } else { paired_standard_error(&r.per_image, &base) };
@@ -481,30 +490,36 @@ pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
         .filter(|&i| plain(&rows[i]))
         .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms).then(a.cmp(&b)))
         .unwrap_or(reference);
-    let (chosen, reason) = rule(&rows[reference], &rows[best], best, reference);
-    // A variant of the kept row that scores lower stands in for it (no margin: it is the same
-    // candidate, regularized). It does not take part in the rule: the margins were chosen with
-    // the plain candidate as the reference.
-    let variant = (0..rows.len())
-        .filter(|&i| open(&rows[i]) && rows[i].stands_in_for == Some(chosen))
-        .filter(|&i| rows[i].held_out_rms < rows[chosen].held_out_rms)
-        .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms));
-    match variant {
-        None => (Some(chosen), format!("rule: {reason}")),
-        Some(v) => {
-            let (r, c) = (&rows[v], &rows[chosen]);
-            let why = format!("{} stands in for it ({:.4} < {:.4})", r.label, r.held_out_rms, c.held_out_rms);
-            (Some(v), format!("rule: {reason}; {why}"))
-        }
+    let (chosen, reason) = if best == reference {
+        (reference, format!("{} has the lowest held-out error", rows[reference].label))
+    } else {
+        rule(&rows[kept], &rows[best], best, reference)
+    };
+    let stand_in = lowest_of_family(rows, chosen, &open);
+    if stand_in == chosen {
+        return (Some(chosen), format!("rule: {reason}"));
     }
+    let (v, c) = (&rows[stand_in], &rows[chosen]);
+    let why =
+        format!("{} stands in for {} ({:.4} < {:.4})", v.label, c.label, v.held_out_rms, c.held_out_rms);
+    (Some(stand_in), format!("rule: {reason}; {why}"))
 }
 
-/// The noise-margin rule between the reference `r` (row `reference`) and the best row `b` (row
-/// `best`): the row chosen and why.
+/// Row `i`, or the lowest-scoring open row standing in for it where that scores lower (a variant
+/// is the same candidate, regularized: it needs no margin, and the rule weighs what keeping `i`
+/// gives, not its plain form: at K = 3 the folds fit two photographs, where the plain per-pixel
+/// albedo fits their noise and its variant does not).
+fn lowest_of_family(rows: &[Scored], i: usize, open: &dyn Fn(&Scored) -> bool) -> usize {
+    (0..rows.len())
+        .filter(|&j| open(&rows[j]) && rows[j].stands_in_for == Some(i))
+        .filter(|&j| rows[j].held_out_rms < rows[i].held_out_rms)
+        .min_by(|&a, &b| rows[a].held_out_rms.total_cmp(&rows[b].held_out_rms))
+        .unwrap_or(i)
+}
+
+/// The noise-margin rule between `r`, what keeping the reference (row `reference`) gives, and
+/// the best other row `b` (row `best`): the row chosen (`reference` when kept) and why.
 fn rule(r: &Scored, b: &Scored, best: usize, reference: usize) -> (usize, String) {
-    if best == reference {
-        return (reference, format!("{} has the lowest held-out error", r.label));
-    }
     let gain = r.held_out_rms - b.held_out_rms;
     // Too few held-back images for a noise estimate: nothing can show the gain is real.
     let margin = if b.noise.is_nan() {
@@ -596,10 +611,13 @@ mod tests {
         }
     }
 
+    /// An open variant of row 0.
+    fn variant(per_image: &[f64]) -> Scored {
+        Scored { stands_in_for: Some(0), ..row("variant", per_image, false) }
+    }
+
     #[test]
     fn a_variant_of_the_kept_row_that_scores_lower_stands_in_for_it_without_a_margin() {
-        let variant =
-            |per_image: &[f64]| Scored { stands_in_for: Some(0), ..row("variant", per_image, false) };
         // `other` is 10 % better than the reference: too little for the margin, the reference is
         // kept, and its variant, 5 % better, stands in for it.
         let mut rows = vec![
@@ -609,7 +627,7 @@ mod tests {
         ];
         let (chosen, reason) = choose(&mut rows);
         assert_eq!(chosen, Some(2), "{reason}");
-        assert!(reason.contains("ref kept") && reason.contains("variant stands in for it"), "{reason}");
+        assert!(reason.contains("variant kept") && reason.contains("variant stands in for ref"), "{reason}");
         // Scoring higher, it does not stand in.
         rows[2] = variant(&[1.1, 1.2, 1.0, 1.1, 1.1]);
         assert_eq!(choose(&mut rows).0, Some(0));
@@ -619,19 +637,39 @@ mod tests {
         // Alone open, it is chosen.
         let mut alone = vec![row("ref", &[1.0; 5], true), variant(&[0.9; 5])];
         assert_eq!(choose(&mut alone).0, Some(1));
-        // It takes no part in the rule: lower than `other`, yet `other` beating the reference by
-        // 35 % is chosen.
+        // Lower than `other`, it is what keeping the reference gives: `other`, 35 % better than
+        // the reference, is not better than it.
         rows[1] = row("other", &[0.65, 0.7, 0.6, 0.65, 0.65], false);
         rows[2] = variant(&[0.6, 0.66, 0.54, 0.6, 0.6]);
+        assert_eq!(choose(&mut rows).0, Some(2));
+    }
+
+    #[test]
+    fn a_candidate_must_beat_the_reference_s_lower_scoring_variant_by_the_margin() {
+        // `other` beats the plain reference by 35 %, more than the margin, and its variant by
+        // 18.75 %, less: the variant is kept. (The rule before stop 42 weighed the plain form
+        // alone and switched.)
+        let mut rows = vec![
+            row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
+            row("other", &[0.65, 0.715, 0.585, 0.65, 0.65], false),
+            variant(&[0.8, 0.88, 0.72, 0.8, 0.8]),
+        ];
+        let (chosen, reason) = choose(&mut rows);
+        assert_eq!(chosen, Some(2), "{reason}");
+        assert!(reason.contains("variant stands in for ref"), "{reason}");
+        // The noise stays paired with the plain reference.
+        assert!(rows[0].noise.is_nan() && rows[1].noise.is_finite() && rows[2].noise.is_finite());
+        // Beating the variant by 37.5 %, it replaces it.
+        rows[1] = row("other", &[0.5, 0.55, 0.45, 0.5, 0.5], false);
         assert_eq!(choose(&mut rows).0, Some(1));
     }
 
     #[test]
     fn a_steady_gain_below_the_relative_margin_keeps_the_reference() {
-        // 20 % better on every image (noise tiny), but the margin asks for 30 %.
+        // 15 % better on every image (noise tiny), but the margin asks for 20 %.
         let mut rows = vec![
             row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
-            row("b", &[0.8, 0.88, 0.72, 0.8, 0.8], false),
+            row("b", &[0.85, 0.935, 0.765, 0.85, 0.85], false),
         ];
         assert_eq!(choose(&mut rows).0, Some(0));
         assert!(rows[1].noise < 0.05, "{}", rows[1].noise);
