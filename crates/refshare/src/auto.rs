@@ -493,9 +493,10 @@ pub fn choose(rows: &mut [Scored]) -> (Option<usize>, String) {
     let (chosen, reason) = if best == reference {
         (reference, format!("{} has the lowest held-out error", rows[reference].label))
     } else {
-        rule(&rows[kept], &rows[best], best, reference)
+        let (switch, reason) = rule(&rows[kept], &rows[best]);
+        (if switch { best } else { reference }, reason)
     };
-    let stand_in = lowest_of_family(rows, chosen, &open);
+    let stand_in = if chosen == reference { kept } else { lowest_of_family(rows, chosen, &open) };
     if stand_in == chosen {
         return (Some(chosen), format!("rule: {reason}"));
     }
@@ -517,9 +518,9 @@ fn lowest_of_family(rows: &[Scored], i: usize, open: &dyn Fn(&Scored) -> bool) -
         .unwrap_or(i)
 }
 
-/// The noise-margin rule between `r`, what keeping the reference (row `reference`) gives, and
-/// the best other row `b` (row `best`): the row chosen (`reference` when kept) and why.
-fn rule(r: &Scored, b: &Scored, best: usize, reference: usize) -> (usize, String) {
+/// The noise-margin rule between `r`, what keeping the reference gives, and the best other row
+/// `b`: whether `b` replaces it, and why.
+fn rule(r: &Scored, b: &Scored) -> (bool, String) {
     let gain = r.held_out_rms - b.held_out_rms;
     // Too few held-back images for a noise estimate: nothing can show the gain is real.
     let margin = if b.noise.is_nan() {
@@ -532,9 +533,9 @@ fn rule(r: &Scored, b: &Scored, best: usize, reference: usize) -> (usize, String
         b.noise, r.held_out_rms
     );
     if gain > margin {
-        (best, format!("{} beats {} by {gain:.4} > {terms}", b.label, r.label))
+        (true, format!("{} beats {} by {gain:.4} > {terms}", b.label, r.label))
     } else {
-        (reference, format!("{} kept: the best, {}, gains {gain:.4} ≤ {terms}", r.label, b.label))
+        (false, format!("{} kept: the best, {}, gains {gain:.4} ≤ {terms}", r.label, b.label))
     }
 }
 
@@ -611,6 +612,11 @@ mod tests {
         }
     }
 
+    /// Per-image fold errors `k` times one fixed pattern: a gain the same on every image.
+    fn steady(k: f64) -> Vec<f64> {
+        [1.0, 1.1, 0.9, 1.0, 1.0].map(|x| k * x).to_vec()
+    }
+
     /// An open variant of row 0.
     fn variant(per_image: &[f64]) -> Scored {
         Scored { stands_in_for: Some(0), ..row("variant", per_image, false) }
@@ -621,8 +627,8 @@ mod tests {
         // `other` is 10 % better than the reference: too little for the margin, the reference is
         // kept, and its variant, 5 % better, stands in for it.
         let mut rows = vec![
-            row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
-            row("other", &[0.9, 0.99, 0.81, 0.9, 0.9], false),
+            row("ref", &steady(1.0), false),
+            row("other", &steady(0.9), false),
             variant(&[0.95, 1.04, 0.86, 0.95, 0.95]),
         ];
         let (chosen, reason) = choose(&mut rows);
@@ -640,7 +646,7 @@ mod tests {
         // Lower than `other`, it is what keeping the reference gives: `other`, 35 % better than
         // the reference, is not better than it.
         rows[1] = row("other", &[0.65, 0.7, 0.6, 0.65, 0.65], false);
-        rows[2] = variant(&[0.6, 0.66, 0.54, 0.6, 0.6]);
+        rows[2] = variant(&steady(0.6));
         assert_eq!(choose(&mut rows).0, Some(2));
     }
 
@@ -649,38 +655,29 @@ mod tests {
         // `other` beats the plain reference by 35 %, more than the margin, and its variant by
         // 18.75 %, less: the variant is kept. (The rule before stop 42 weighed the plain form
         // alone and switched.)
-        let mut rows = vec![
-            row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
-            row("other", &[0.65, 0.715, 0.585, 0.65, 0.65], false),
-            variant(&[0.8, 0.88, 0.72, 0.8, 0.8]),
-        ];
+        let mut rows =
+            vec![row("ref", &steady(1.0), false), row("other", &steady(0.65), false), variant(&steady(0.8))];
         let (chosen, reason) = choose(&mut rows);
         assert_eq!(chosen, Some(2), "{reason}");
         assert!(reason.contains("variant stands in for ref"), "{reason}");
         // The noise stays paired with the plain reference.
         assert!(rows[0].noise.is_nan() && rows[1].noise.is_finite() && rows[2].noise.is_finite());
         // Beating the variant by 37.5 %, it replaces it.
-        rows[1] = row("other", &[0.5, 0.55, 0.45, 0.5, 0.5], false);
+        rows[1] = row("other", &steady(0.5), false);
         assert_eq!(choose(&mut rows).0, Some(1));
     }
 
     #[test]
     fn a_steady_gain_below_the_relative_margin_keeps_the_reference() {
         // 15 % better on every image (noise tiny), but the margin asks for 20 %.
-        let mut rows = vec![
-            row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
-            row("b", &[0.85, 0.935, 0.765, 0.85, 0.85], false),
-        ];
+        let mut rows = vec![row("ref", &steady(1.0), false), row("b", &steady(0.85), false)];
         assert_eq!(choose(&mut rows).0, Some(0));
         assert!(rows[1].noise < 0.05, "{}", rows[1].noise);
     }
 
     #[test]
     fn a_large_steady_gain_replaces_the_reference_and_a_noisy_one_does_not() {
-        let mut steady = vec![
-            row("ref", &[1.0, 1.1, 0.9, 1.0, 1.0], false),
-            row("b", &[0.6, 0.66, 0.54, 0.6, 0.6], false),
-        ];
+        let mut steady = vec![row("ref", &steady(1.0), false), row("b", &steady(0.6), false)];
         assert_eq!(choose(&mut steady).0, Some(1));
         // 40 % better on average, all of it from one image: within 3 standard errors.
         let mut noisy =
